@@ -20,4 +20,4 @@ def test_readme_snippets_run(capsys):
 def test_readme_first_lines_are_the_two_commands():
     lines = README.read_text().splitlines()
     code = lines[lines.index("```bash") + 1 : lines.index("```bash") + 3]
-    assert code == ['pip install -e . && frachybrid reproduce', 'pip install -e ".[dev]" && pytest']
+    assert code == ["pip install -e . && frachybrid reproduce", 'pip install -e ".[dev]" && pytest']

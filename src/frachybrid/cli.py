@@ -3,11 +3,13 @@
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 from collections.abc import Sequence
 from pathlib import Path
+from typing import NoReturn
 
-from frachybrid.errors import FrachybridError
+from frachybrid.errors import FrachybridError, ParseError
 
 EXAMPLE = 'frachybrid tf "0.15 + 0.07/s^0.71" --times "4.39/(s+0.1746)" --margins'
 
@@ -38,21 +40,43 @@ def _cmd_tf(args: argparse.Namespace) -> int:
         m = fh.margins(G)
         print(f"gain crossover:  {m.gain_crossover:.6g} rad/s, phase margin {m.phase_margin:.4f} deg")
         print(f"phase crossover: {m.phase_crossover:.6g} rad/s, gain margin {m.gain_margin:.4f} dB")
-    out = Path(args.out)
+    from frachybrid.plotting.frequency import detached_figures
+
     if args.bode:
-        out.mkdir(parents=True, exist_ok=True)
-        fig = fh.bode(G).plot(label=str(G))
+        out = output_dir(args.out)
+        with detached_figures():
+            fig = fh.bode(G).plot(label=str(G))
         path = out / "bode.png"
         fig.savefig(path, dpi=120)
         print(f"wrote {path}")
     if args.step:
         sys_ = G.feedback() if args.closed_loop else G
         r = fh.step(sys_, args.t_final, args.t_final / 2000)
-        out.mkdir(parents=True, exist_ok=True)
+        out = output_dir(args.out)
         path = out / "step.png"
-        r.plot(label=str(sys_)).savefig(path, dpi=120)
+        with detached_figures():
+            fig = r.plot(label=str(sys_))
+        fig.savefig(path, dpi=120)
         print(f"step response: y({args.t_final:g} s) = {r.y[-1]:.6g}; wrote {path}")
     return 0
+
+
+class UsageError(Exception):
+    """A command line that cannot be carried out as given (exit code 2)."""
+
+
+def output_dir(path: str) -> Path:
+    """Create the output folder ``path`` (or accept an existing one); a usage error if impossible."""
+    out = Path(path)
+    if out.exists() and not out.is_dir():
+        raise UsageError(f"--out {path!r} exists and is not a folder")
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise UsageError(f"cannot create the output folder {path!r}: {exc.strerror or exc}") from None
+    if not os.access(out, os.W_OK):
+        raise UsageError(f"the output folder {path!r} is not writable")
+    return out
 
 
 def _cmd_reproduce(args: argparse.Namespace) -> int:
@@ -60,13 +84,13 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
 
     only = [s.strip() for s in args.only.split(",")] if args.only else None
     formats = [s.strip() for s in args.format.split(",")]
+    out = output_dir(args.out)
     try:
-        doc = reproduce(args.out, only=only, formats=formats, fast=args.fast, progress=not args.quiet)
-    except ValueError as exc:
-        print(f"frachybrid: error: {exc}", file=sys.stderr)
-        return 2
-    except Exception as exc:  # an example could not run: say which error, exit non-zero
-        print(f"frachybrid: reproduce failed: {type(exc).__name__}: {exc}", file=sys.stderr)
+        doc = reproduce(out, only=only, formats=formats, fast=args.fast, progress=not args.quiet)
+    except FrachybridError:
+        raise
+    except Exception as exc:  # an example could not run: say which error, exit 1
+        print(f"frachybrid: reproduce failed: {type(exc).__name__}: {_one_line(str(exc))}", file=sys.stderr)
         return 1
     print(f"\n{'example':<15}{'match':>7}{'differs':>9}{'computed':>10}{'time s':>9}")
     for ex in doc["examples"]:
@@ -80,9 +104,16 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
     return 0
 
 
+class _ArgumentParser(argparse.ArgumentParser):
+    """argparse with one-line errors (raised, so that :func:`main` decides the exit code)."""
+
+    def error(self, message: str) -> NoReturn:
+        raise UsageError(f"{message} (see '{self.prog} --help')")
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser (exposed for documentation and tests)."""
-    p = argparse.ArgumentParser(
+    p = _ArgumentParser(
         prog="frachybrid",
         description="Fractional-order hybrid control: analysis, simulation and the paper reproduced.",
         epilog=f"example: {EXAMPLE}",
@@ -110,15 +141,54 @@ def build_parser() -> argparse.ArgumentParser:
     return p
 
 
+def _one_line(text: str, limit: int = 300) -> str:
+    line = " ".join(text.split())
+    return line if len(line) <= limit else line[: limit - 3] + "..."
+
+
+def _message(exc: BaseException) -> str:
+    if isinstance(exc, ParseError):
+        first = str(exc).splitlines()[0]
+        shown = exc.text if len(exc.text) <= 60 else exc.text[:57] + "..."
+        return _one_line(f"{first} in {shown!r}")
+    return _one_line(str(exc))
+
+
 def main(argv: Sequence[str] | None = None) -> int:
-    """Entry point of the console script."""
+    """Entry point of the console script.
+
+    Exit codes: 0 success, 1 the run failed (or its output was closed early),
+    2 usage or bad input.  Errors are one line on stderr; set the environment
+    variable ``FRACHYBRID_DEBUG=1`` to see tracebacks of unexpected errors.
+    """
     parser = build_parser()
-    args = parser.parse_args(argv)
     try:
+        args = parser.parse_args(argv)
         return int(args.func(args))
-    except FrachybridError as exc:
-        print(f"frachybrid: error: {exc}", file=sys.stderr)
+    except (UsageError, FrachybridError) as exc:
+        print(f"frachybrid: error: {_message(exc)}", file=sys.stderr)
         return 2
+    except BrokenPipeError:
+        # the reader went away (``frachybrid ... | head``): stop quietly, no traceback at exit
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+        return 1
+    except OSError as exc:
+        where = f" {exc.filename!r}" if exc.filename else ""
+        print(f"frachybrid: error: cannot access{where}: {exc.strerror or exc}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print("frachybrid: interrupted", file=sys.stderr)
+        return 130
+    except Exception as exc:
+        if os.environ.get("FRACHYBRID_DEBUG"):
+            raise
+        print(
+            f"frachybrid: internal error: {type(exc).__name__}: {_message(exc)} "
+            "(set FRACHYBRID_DEBUG=1 for a traceback)",
+            file=sys.stderr,
+        )
+        return 1
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -1,11 +1,26 @@
 """Typed exceptions raised by frachybrid.
 
-Every error names the offending parameter and its value.
+Every error the package raises on purpose is a :class:`FrachybridError`; each
+concrete class also derives from :class:`ValueError`, so code written against
+the standard exceptions keeps working.  Messages name the offending parameter
+and its value.  Wrong *types* (a string where a number is expected) raise the
+same domain classes, with ``expected a real number, got str '1.5'``.
 """
 
 from __future__ import annotations
 
-__all__ = ["FrachybridError", "ModelError", "ParseError", "SolverError", "TuningError"]
+__all__ = [
+    "AnalysisError",
+    "DivergenceWarning",
+    "FrachybridError",
+    "FrachybridWarning",
+    "ModelError",
+    "ParseError",
+    "ReportError",
+    "SolverError",
+    "TuningError",
+    "ZenoWarning",
+]
 
 
 class FrachybridError(Exception):
@@ -15,7 +30,8 @@ class FrachybridError(Exception):
 class ParseError(FrachybridError, ValueError):
     """A model string could not be parsed.
 
-    The message quotes the input and marks the offending column with ``^``.
+    The message quotes the input and marks the offending column with ``^``;
+    its first line alone is a complete one-line message.
 
     Attributes
     ----------
@@ -28,8 +44,11 @@ class ParseError(FrachybridError, ValueError):
     def __init__(self, message: str, text: str, column: int) -> None:
         self.text = text
         self.column = column
-        marker = " " * (column + 4) + "^"
-        super().__init__(f"{message} (column {column + 1})\n    {text}\n{marker}")
+        start = 0 if len(text) <= 80 else max(0, column - 20)
+        prefix = "... " if start > 0 else ""
+        shown = prefix + text[start : start + 76] if len(text) > 80 else text
+        marker = " " * (column - start + len(prefix) + 4) + "^"
+        super().__init__(f"{message} (column {column + 1})\n    {shown}\n{marker}")
 
 
 class ModelError(FrachybridError, ValueError):
@@ -42,3 +61,23 @@ class SolverError(FrachybridError, ValueError):
 
 class TuningError(FrachybridError, ValueError):
     """A controller design problem is ill-posed."""
+
+
+class AnalysisError(FrachybridError, ValueError):
+    """An analysis (metrics, describing functions, limit cycles) is not defined for its input."""
+
+
+class ReportError(FrachybridError, ValueError):
+    """A report or scenario request names something that does not exist (an example, a format)."""
+
+
+class FrachybridWarning(UserWarning):
+    """Base class of the warnings frachybrid issues (filter them with this class)."""
+
+
+class DivergenceWarning(FrachybridWarning):
+    """A simulation was stopped because its values diverged (see ``result.diverged``)."""
+
+
+class ZenoWarning(FrachybridWarning):
+    """Events accumulated (Zeno behaviour) or chattered; see ``result.zeno``."""

@@ -36,6 +36,8 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from frachybrid.errors import AnalysisError
+
 __all__ = ["detect_limit_cycle", "step_metrics"]
 
 
@@ -120,7 +122,7 @@ def step_metrics(
         sel = (t >= window[0]) & (t <= window[1])
         t, r, y, u, e = t[sel], r[sel], y[sel], u[sel], e[sel]
     if t.size < 2:
-        raise ValueError("the metrics window holds fewer than two samples")
+        raise AnalysisError(f"the metrics window {window} holds fewer than two samples")
     rf = float(r[-1])
     out: dict[str, Any] = {
         "window": (float(t[0]), float(t[-1])),

@@ -30,6 +30,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from frachybrid._checks import integer, omega_grid, positive, real, show
 from frachybrid.errors import ModelError
 from frachybrid.frequency.response import as_ftf
 from frachybrid.models.transfer import FractionalTransferFunction
@@ -119,11 +120,19 @@ def _cascade(zeros: NDArray[np.complex128], poles: NDArray[np.complex128], gain:
     return control.ss(A, B, cy.reshape(1, n), [[dy]])
 
 
-def _check_band(wb: float, wh: float, n: int) -> None:
-    if not (math.isfinite(wb) and math.isfinite(wh) and 0 < wb < wh):
+def _check_band(wb: Any, wh: Any, n: Any) -> tuple[float, float, int]:
+    wb = positive(wb, "wb (rad/s)")
+    wh = positive(wh, "wh (rad/s)")
+    if not wb < wh:
         raise ModelError(f"need 0 < wb < wh (rad/s), got wb={wb!r}, wh={wh!r}")
-    if not isinstance(n, (int, np.integer)) or n < 1:
-        raise ModelError(f"n (number of pole/zero pairs on each side) must be an integer >= 1, got {n!r}")
+    n = integer(n, "n (pole/zero pairs on each side)", low=1, high=200)
+    return wb, wh, n
+
+
+def _check_method(method: Any) -> str:
+    if not isinstance(method, str) or method not in METHODS:
+        raise ModelError(f"method must be one of {METHODS}, got {show(method)}")
+    return method
 
 
 def oustaloup(
@@ -148,12 +157,11 @@ def oustaloup(
     >>> bool(abs(np.angle(a.freqresp([1.0])[0], deg=True) - 45) < 0.1)
     True
     """
-    if method not in METHODS:
-        raise ModelError(f"method must be one of {METHODS}, got {method!r}")
-    alpha = float(alpha)
-    if not math.isfinite(alpha):
-        raise ModelError(f"alpha must be finite, got {alpha!r}")
-    _check_band(wb, wh, n)
+    _check_method(method)
+    alpha = real(alpha, "alpha")
+    if abs(alpha) > 1000:
+        raise ModelError(f"alpha must satisfy |alpha| <= 1000, got {alpha!r}")
+    wb, wh, n = _check_band(wb, wh, n)
     ni = math.floor(alpha)
     f = alpha - ni
     zeros: list[complex] = []
@@ -228,9 +236,10 @@ def approximate(
     g = as_ftf(G)
     if not g.is_proper:
         raise ModelError(f"G must be proper to have a state-space approximation, got {g}")
-    if method not in METHODS:
-        raise ModelError(f"method must be one of {METHODS}, got {method!r}")
-    _check_band(wb, wh, n)
+    _check_method(method)
+    wb, wh, n = _check_band(wb, wh, n)
+    if delay_order is not None:
+        delay_order = integer(delay_order, "delay_order", low=1, high=20)
     if g.is_integer_order:
         sys = control.ss(FractionalTransferFunction(g.num, g.den).to_control())
         return _with_delay(sys, g.delay, delay_order)
@@ -273,7 +282,11 @@ def ss_freqresp(sys: Any, omega: ArrayLike) -> NDArray[np.complex128]:
     """
     import control
 
-    w = np.asarray(omega, dtype=float)
+    w = omega_grid(omega)
+    if not isinstance(sys, (control.StateSpace, control.TransferFunction)):
+        raise ModelError(
+            f"expected a python-control StateSpace or TransferFunction, got {type(sys).__name__}"
+        )
     if not isinstance(sys, control.StateSpace):
         sys = control.ss(sys)
     A, B, C, D = (np.asarray(m, dtype=float) for m in (sys.A, sys.B, sys.C, sys.D))
@@ -301,9 +314,13 @@ def approximation_error(
         Logarithmic grid points in the band.
     """
     g = as_ftf(G)
+    wb, wh, _ = _check_band(wb, wh, 1)
+    n_points = integer(n_points, "n_points", low=2, high=10**7)
     w = np.geomspace(wb, wh, n_points)
     exact = g.freqresp(w)
     app = approx.freqresp(w) if isinstance(approx, ZPKApproximation) else ss_freqresp(approx, w)
+    if app.shape != w.shape:
+        raise ModelError(f"approx: expected a SISO approximation, got {type(approx).__name__}")
     ratio = app / exact
     gain_err = float(np.max(np.abs(20 * np.log10(np.abs(ratio)))))
     phase_err = float(np.max(np.abs(np.degrees(np.angle(ratio)))))

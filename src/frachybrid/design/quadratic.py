@@ -35,6 +35,7 @@ import numpy as np
 from numpy.typing import NDArray
 from scipy.optimize import minimize_scalar
 
+from frachybrid import _checks
 from frachybrid.errors import ModelError
 from frachybrid.frequency.response import as_ftf
 from frachybrid.frequency.stability import StabilityReport, stability_of_terms
@@ -180,13 +181,13 @@ def quadratic_stability(
     >>> rep.is_quadratically_stable
     True
     """
-    gs = [as_ftf(g, f"plants[{i}]") for i, g in enumerate(plants)]
-    if len(gs) < 2:
-        raise ModelError(f"need at least two subsystems, got {len(gs)}")
-    if pairs not in ("adjacent", "all"):
-        raise ModelError(f"pairs must be 'adjacent' or 'all', got {pairs!r}")
-    if form not in ("characteristic", "return_difference"):
-        raise ModelError(f"form must be 'characteristic' or 'return_difference', got {form!r}")
+    gs = [as_ftf(g, f"plants[{i}]") for i, g in enumerate(_checks.models(plants, "plants", minimum=2))]
+    if not isinstance(pairs, str) or pairs not in ("adjacent", "all"):
+        raise ModelError(f"pairs must be 'adjacent' or 'all', got {_checks.show(pairs)}")
+    if not isinstance(form, str) or form not in ("characteristic", "return_difference"):
+        raise ModelError(f"form must be 'characteristic' or 'return_difference', got {_checks.show(form)}")
+    n_omega = _checks.integer(n_omega, "n_omega", low=16, high=10**7)
+    refine = _checks.boolean(refine, "refine")
     k = as_ftf(controller, "controller")
     chars = [characteristic_polynomial(k, g) for g in gs]
     if form == "characteristic":

@@ -13,11 +13,12 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
 from typing import ClassVar, Literal
 
 import numpy as np
 
+from frachybrid._checks import integer, real, show
 from frachybrid.design.quadratic import quadratic_stability
 from frachybrid.errors import TuningError
 from frachybrid.models.transfer import FractionalTransferFunction
@@ -90,6 +91,23 @@ class Spec:
     scale: ClassVar[float] = 1.0
     #: As an objective: maximise the achieved value instead of attaining the target.
     maximize: ClassVar[bool] = False
+
+    def __post_init__(self) -> None:
+        # every field is a number (float or int) or one of a few names: check them once, here
+        for f in fields(self):
+            v = getattr(self, f.name)
+            label = f"{type(self).__name__}.{f.name}"
+            if f.type in ("float", float):
+                v = real(v, label, TuningError)
+                if f.name.startswith("omega") and v <= 0:
+                    raise TuningError(f"{label} must be a positive frequency in rad/s, got {v!r}")
+                object.__setattr__(self, f.name, v)
+            elif f.type in ("int", int):
+                object.__setattr__(self, f.name, integer(v, label, TuningError, low=2))
+            elif isinstance(f.type, str) and f.type.startswith("Literal"):
+                options = tuple(x.strip(" '\"") for x in f.type[8:-1].split(","))
+                if not isinstance(v, str) or v not in options:
+                    raise TuningError(f"{label} must be one of {options}, got {show(v)}")
 
     def evaluate(self, K: FTF, plants: list[FTF]) -> SpecValue:
         """Achieved value on the worst subsystem."""

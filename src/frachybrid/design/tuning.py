@@ -24,6 +24,7 @@ from numpy.typing import NDArray
 from scipy.optimize import differential_evolution, minimize
 from scipy.stats import qmc
 
+from frachybrid._checks import boolean, integer, models, real, real_array, show
 from frachybrid.design.quadratic import QuadraticStabilityReport, quadratic_stability
 from frachybrid.design.specs import (
     ClosedLoopStable,
@@ -38,7 +39,7 @@ from frachybrid.design.specs import (
     SteadyStateError,
     check_specs,
 )
-from frachybrid.errors import ModelError, TuningError
+from frachybrid.errors import FrachybridError, TuningError
 from frachybrid.frequency.response import as_ftf
 from frachybrid.models import controllers as ctl
 from frachybrid.models.transfer import FractionalTransferFunction
@@ -145,16 +146,20 @@ def _resolve_family(
     elif callable(family):
         if bounds is None:
             raise TuningError("a user-parameterised controller needs bounds for its parameters")
+        bb = real_array(bounds, "bounds", TuningError, ndim=2)
         fam = Family(
             getattr(family, "__name__", "custom"),
-            tuple(f"p{i}" for i in range(len(bounds))),
-            tuple((float(b[0]), float(b[1])) for b in bounds),
+            tuple(f"p{i}" for i in range(len(bb))),
+            tuple((float(b[0]), float(b[1])) for b in bb),
             family,
         )
     else:
         raise TuningError(f"family must be a name, a Family or a callable, got {type(family).__name__}")
     if bounds is not None:
-        b = tuple((float(lo), float(hi)) for lo, hi in bounds)
+        b = tuple(
+            (real(p[0], f"bounds[{k}] low", TuningError), real(p[1], f"bounds[{k}] high", TuningError))
+            for k, p in enumerate(real_array(bounds, "bounds", TuningError, ndim=2))
+        )
         if len(b) != len(fam.parameters):
             raise TuningError(f"bounds: need {len(fam.parameters)} pairs for {fam.parameters}, got {len(b)}")
         for (lo, hi), name in zip(b, fam.parameters, strict=True):
@@ -178,20 +183,22 @@ def _shortcut_specs(kwargs: dict[str, Any]) -> list[Spec]:
     if pm is not None:
         if wc is None:
             raise TuningError("phase_margin needs crossover (rad/s): the margin is imposed at ω_cp")
-        specs.append(PhaseMargin(float(pm), float(wc)))
+        specs.append(PhaseMargin(pm, wc))
     if wc is not None:
-        specs.append(GainCrossover(float(wc)))
+        specs.append(GainCrossover(wc))
     if sens is not None:
-        specs.append(SensitivityBound(float(sens[0]), float(sens[1])))
+        m_db, w_s = real_array(sens, "sensitivity (M_dB, omega_s)", TuningError, shape=(2,))
+        specs.append(SensitivityBound(m_db, w_s))
     if noise is not None:
-        specs.append(NoiseRejection(float(noise[0]), float(noise[1])))
-    if flat:
+        n_db, w_t = real_array(noise, "noise (N_dB, omega_t)", TuningError, shape=(2,))
+        specs.append(NoiseRejection(n_db, w_t))
+    if boolean(flat, "flat_phase", TuningError):
         if wc is None:
             raise TuningError("flat_phase needs crossover (rad/s)")
-        specs.append(FlatPhase(float(wc)))
+        specs.append(FlatPhase(wc))
     if sse is not None:
-        specs.append(SteadyStateError(float(sse)))
-    specs.append(QuadraticStability(float(qmargin)))
+        specs.append(SteadyStateError(sse))
+    specs.append(QuadraticStability(qmargin))
     return specs
 
 
@@ -250,10 +257,10 @@ def tune_switching(
     True
     """
     t_start = time.perf_counter()
-    gs = [as_ftf(g, f"plants[{i}]") for i, g in enumerate(plants)]
-    if len(gs) < 1:
-        raise TuningError("need at least one subsystem")
+    gs = [as_ftf(g, f"plants[{i}]") for i, g in enumerate(models(plants, "plants", TuningError))]
     fam = _resolve_family(family, bounds)
+    if specs is not None and (isinstance(specs, (str, bytes)) or not isinstance(specs, (list, tuple))):
+        raise TuningError(f"specs: expected a list of Spec objects, got {type(specs).__name__} {show(specs)}")
     spec_list = list(specs) if specs is not None else _shortcut_specs(dict(shortcuts))
     if specs is not None and shortcuts:
         raise TuningError("give either specs or shortcut keywords, not both")
@@ -266,11 +273,13 @@ def tune_switching(
             raise TuningError(f"objective {objective!r} is not among the specs {names}")
         obj_idx = names.index(objective)
     else:
-        obj_idx = int(objective)
+        obj_idx = integer(objective, "objective", TuningError)
         if not 0 <= obj_idx < len(spec_list):
             raise TuningError(f"objective index {objective!r} out of range for {len(spec_list)} specs")
-    if not isinstance(n_starts, int) or n_starts < 1:
-        raise TuningError(f"n_starts must be an integer >= 1, got {n_starts!r}")
+    n_starts = integer(n_starts, "n_starts", TuningError, low=1)
+    seed = integer(seed, "seed", TuningError, low=0)
+    tol = real(tol, "tol", TuningError, low=0.0, low_open=True)
+    global_stage = boolean(global_stage, "global_stage", TuningError)
     obj_spec = spec_list[obj_idx]
     cons = [s for k, s in enumerate(spec_list) if k != obj_idx]
     lo = np.array([b[0] for b in fam.bounds])
@@ -311,9 +320,11 @@ def tune_switching(
                 [v.residual / s.scale for v, s in zip(vals, cons, strict=True) if s.kind == "ineq"]
             )
             eq = np.array([v.residual / s.scale for v, s in zip(vals, cons, strict=True) if s.kind == "eq"])
-            if not (math.isfinite(f) and np.all(np.isfinite(ineq)) and np.all(np.isfinite(eq))):
-                raise ValueError("non-finite")
-        except (ModelError, ValueError, ZeroDivisionError, FloatingPointError):
+            finite = math.isfinite(f) and bool(np.all(np.isfinite(ineq)) and np.all(np.isfinite(eq)))
+        except (FrachybridError, ValueError, ZeroDivisionError, FloatingPointError, OverflowError):
+            # a parameter point where a spec is undefined (e.g. a controller out of its family's domain)
+            finite = False
+        if not finite:
             f, ineq, eq = (
                 1e6,
                 -1e3 * np.ones(sum(s.kind == "ineq" for s in cons)),
@@ -334,9 +345,9 @@ def tune_switching(
         constraints.append({"type": "eq", "fun": lambda u: evaluate(u)[2]})
     starts = list(qmc.Sobol(len(lo), scramble=True, seed=seed).random(n_starts))
     if x0 is not None:
-        p0 = np.asarray(x0, dtype=float)
+        p0 = np.atleast_1d(real_array(x0, "x0", TuningError))
         if p0.shape != lo.shape or np.any(p0 < lo) or np.any(p0 > hi):
-            raise TuningError(f"x0 must have {lo.size} values inside the bounds, got {list(p0)}")
+            raise TuningError(f"x0 must have {lo.size} values inside the bounds, got {p0.tolist()}")
         starts.insert(0, to_unit(p0))
     messages: list[str] = []
     candidates: list[NDArray[np.float64]] = []

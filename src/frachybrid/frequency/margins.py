@@ -2,10 +2,19 @@
 
 Crossings are bracketed on a dense logarithmic grid (adaptively refined where
 the phase turns quickly) and then located with Brent's method; no value is
-read off a grid point.  Conventions follow ``control.margin``: the phase
-margin of a crossing is ``(arg L mod 360°) - 180°``; the critical gain
-crossover is the one with the smallest ``|PM|``; the critical phase crossover
-is the one whose gain margin is closest to 0 dB.
+read off a grid point.  Conventions follow ``control.margin`` (its polynomial
+method, ``control/margins.py``), at the ends of the axis too:
+
+* the phase margin of a crossing is ``(arg L mod 360°) - 180°``; the critical
+  gain crossover is the one with the smallest ``|PM|``;
+* the critical phase crossover is the one whose gain margin is closest to 0 dB
+  (gain margins are reported in dB, ``-20 log10 |L|``);
+* ``ω = 0`` is a phase crossover when ``L(0)`` is finite, real and negative
+  (e.g. ``2/(s-1)``: GM ``-6.02`` dB, i.e. the ratio 0.5, at ``ω = 0``);
+  ``L(0) = 0`` or an infinite ``L(0)`` (integrators) is not;
+* a crossing reached only in the limit ``ω → ∞`` is not reported (the
+  polynomial method finds finite roots only), and neither is a gain crossover at
+  ``ω = 0``.
 """
 
 from __future__ import annotations
@@ -18,11 +27,15 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy.optimize import brentq
 
+from frachybrid._checks import real_array
 from frachybrid.errors import ModelError
 from frachybrid.frequency.response import as_ftf, default_omega, unwrapped_phase
 from frachybrid.models.transfer import FractionalTransferFunction
 
-__all__ = ["Margins", "gain_crossovers", "margins", "phase_at"]
+__all__ = ["MAX_DELAY_STEPS", "Margins", "gain_crossovers", "margins", "phase_at"]
+
+#: Most linear grid steps (of 0.2 rad of delay phase each) searched for crossings of a delayed loop.
+MAX_DELAY_STEPS = 100_000
 
 
 @dataclass(frozen=True)
@@ -53,8 +66,8 @@ class Margins:
 
 def _grid(L: FractionalTransferFunction, omega: ArrayLike | None) -> NDArray[np.float64]:
     if omega is not None:
-        w = np.asarray(omega, dtype=float)
-        if w.ndim != 1 or w.size < 2 or np.any(np.diff(w) <= 0) or w[0] <= 0:
+        w = real_array(omega, "omega", ndim=1)
+        if w.size < 2 or np.any(np.diff(w) <= 0) or w[0] <= 0:
             raise ModelError("omega must be an increasing 1-D array of positive rad/s values")
         return w
     base = default_omega(L, 16)
@@ -62,11 +75,14 @@ def _grid(L: FractionalTransferFunction, omega: ArrayLike | None) -> NDArray[np.
     w = np.geomspace(base[0] * 1e-2, base[-1] * 1e2, n)
     if L.delay:
         # the delay turns the phase by theta*d(omega): keep each step below 0.2 rad, and stop
-        # where |L| < 1e-6 (gain margins beyond 120 dB are not reported for delayed loops)
+        # where |L| < 1e-6 (gain margins beyond 120 dB are not reported for delayed loops) or
+        # after MAX_DELAY_STEPS linear steps (theta*omega <= 0.2*MAX_DELAY_STEPS rad)
         mag = np.abs(L.freqresp(w))
         keep = np.nonzero(mag >= 1e-6)[0]
         top = w[min(keep[-1] + 1, w.size - 1)] if keep.size else w[-1]
-        lin = np.arange(w[0], top, 0.2 / L.delay)
+        lin_step = 0.2 / L.delay
+        top = min(top, w[0] + MAX_DELAY_STEPS * lin_step)
+        lin = np.arange(w[0], top, lin_step)
         w = np.union1d(w[w <= top], lin)
     for _ in range(30):
         v = L.freqresp(w)
@@ -91,14 +107,18 @@ def gain_crossovers(L: Any, omega: ArrayLike | None = None) -> NDArray[np.float6
     w = _grid(g, omega)
     with np.errstate(divide="ignore"):
         lm = np.log(np.abs(g.freqresp(w)))
-    idx = np.nonzero(np.sign(lm[1:]) * np.sign(lm[:-1]) < 0)[0]
-    out = [w[i] for i in np.nonzero(lm == 0)[0]]
+    # bracket sign changes between grid points that are off the level |L| = 1 by more than round-off;
+    # an all-pass loop (|L| = 1 at every frequency) has no isolated crossover and none is reported
+    off = np.nonzero(np.abs(lm) > 1e-13)[0]
+    idx = off[:-1][np.sign(lm[off[:-1]]) != np.sign(lm[off[1:]])]
+    nxt = off[1:][np.sign(lm[off[:-1]]) != np.sign(lm[off[1:]])]
+    out: list[float] = []
 
     def f(x: float) -> float:
         return float(np.log(np.abs(g.freqresp(np.array([math.exp(x)]))[0])))
 
-    for i in idx:
-        root = _bracketed_root(f, math.log(w[i]), math.log(w[i + 1]))
+    for i, j in zip(idx.tolist(), nxt.tolist(), strict=True):
+        root = _bracketed_root(f, math.log(w[i]), math.log(w[j]))
         if root is not None:
             out.append(math.exp(root))
     return np.sort(np.asarray(out, dtype=float))
@@ -120,6 +140,14 @@ def _bracketed_root(f: Any, a: float, b: float) -> float | None:
     if fb == 0:
         return b
     return float(brentq(f, a, b, xtol=1e-14, rtol=1e-14))
+
+
+def _zero_frequency_crossing(L: FractionalTransferFunction) -> tuple[float, float] | None:
+    """``(0, GM dB)`` when ``L(0)`` is finite, real and negative (a -180° crossing at ``ω = 0``)."""
+    (cn, qn), (cd, qd) = L.num[-1], L.den[-1]
+    if qn != qd or cn / cd >= 0:
+        return None
+    return 0.0, -20 * math.log10(abs(cn / cd))
 
 
 def margins(L: Any, omega: ArrayLike | None = None) -> Margins:
@@ -172,6 +200,9 @@ def margins(L: Any, omega: ArrayLike | None = None) -> Margins:
         wp = math.exp(x)
         mag = abs(complex(g.freqresp(np.array([wp]))[0]))
         pcs.append((wp, -20 * math.log10(mag) if mag > 0 else math.inf))
+    zero = _zero_frequency_crossing(g)
+    if zero is not None:
+        pcs.insert(0, zero)
     if gcs:
         wgc, pm = min(gcs, key=lambda t: abs(t[1]))
     else:

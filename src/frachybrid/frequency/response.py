@@ -10,6 +10,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from frachybrid._checks import omega_grid
 from frachybrid.errors import ModelError
 from frachybrid.models.transfer import FractionalTransferFunction, tf
 
@@ -114,7 +115,7 @@ def bode(G: Any, omega: ArrayLike | None = None) -> BodeData:
     -45.0
     """
     g = as_ftf(G)
-    w = default_omega(g) if omega is None else np.asarray(omega, dtype=float)
+    w = default_omega(g) if omega is None else omega_grid(omega)
     val = g.freqresp(w)
     with np.errstate(divide="ignore"):
         mag = 20 * np.log10(np.abs(val))
@@ -124,7 +125,7 @@ def bode(G: Any, omega: ArrayLike | None = None) -> BodeData:
 def nyquist(G: Any, omega: ArrayLike | None = None) -> NyquistData:
     """Nyquist data of ``G`` over ``omega`` (rad/s)."""
     g = as_ftf(G)
-    w = default_omega(g) if omega is None else np.asarray(omega, dtype=float)
+    w = default_omega(g) if omega is None else omega_grid(omega)
     return NyquistData(w, g.freqresp(w))
 
 

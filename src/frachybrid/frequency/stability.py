@@ -25,16 +25,17 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING, Literal
+from typing import TYPE_CHECKING, Any, Literal
 
 import numpy as np
 from numpy.typing import NDArray
 
+from frachybrid._checks import real
 from frachybrid.errors import ModelError
 from frachybrid.models import quasipoly as qp
 
 if TYPE_CHECKING:
-    from frachybrid.models.transfer import FractionalTransferFunction
+    pass
 
 __all__ = ["StabilityReport", "stability", "stability_of_terms"]
 
@@ -83,7 +84,7 @@ class StabilityReport:
         return self.is_stable
 
 
-def stability(G: FractionalTransferFunction, *, method: str = "auto", tol: float = 1e-9) -> StabilityReport:
+def stability(G: Any, *, method: str = "auto", tol: float = 1e-9) -> StabilityReport:
     """Stability of a transfer function's poles.
 
     Parameters
@@ -105,13 +106,16 @@ def stability(G: FractionalTransferFunction, *, method: str = "auto", tol: float
     >>> tf("1/s").is_stable().verdict
     'marginal'
     """
-    return stability_of_terms(G.den, method=method, tol=tol)
+    from frachybrid.frequency.response import as_ftf
+
+    return stability_of_terms(as_ftf(G).den, method=method, tol=tol)
 
 
 def stability_of_terms(terms: qp.Terms, *, method: str = "auto", tol: float = 1e-9) -> StabilityReport:
     """Stability of the zeros of a quasi-polynomial (see :func:`stability`)."""
-    if method not in ("auto", "matignon", "argument"):
+    if not isinstance(method, str) or method not in ("auto", "matignon", "argument"):
         raise ModelError(f"method must be 'auto', 'matignon' or 'argument', got {method!r}")
+    tol = real(tol, "tol", low=0.0, low_open=True)
     if not terms:
         raise ModelError("the zero quasi-polynomial has no defined zeros")
     m = qp.lowest(terms)
@@ -157,10 +161,11 @@ def _matignon(terms: qp.Terms, q: float) -> StabilityReport:
         coeffs[deg - round(e / qs)] += c
     w = np.roots(coeffs)
     arg = np.angle(w)
-    on_sheet = np.abs(arg) < qs * math.pi - ANGLE_TOL
+    # for q = 1 every root is a pole (no branch cut); otherwise the principal sheet |arg w| < q*pi
+    on_sheet = np.ones(w.size, dtype=bool) if qs == 1.0 else np.abs(arg) < qs * math.pi - ANGLE_TOL
     w = w[on_sheet]
     arg = arg[on_sheet]
-    poles = np.abs(w) ** (1 / qs) * np.exp(1j * arg / qs)
+    poles = w.astype(complex) if qs == 1.0 else np.abs(w) ** (1 / qs) * np.exp(1j * arg / qs)
     unstable = np.abs(arg) < qs * math.pi / 2 - ANGLE_TOL
     marginal = np.abs(np.abs(arg) - qs * math.pi / 2) <= ANGLE_TOL
     n_unst = int(np.count_nonzero(unstable))

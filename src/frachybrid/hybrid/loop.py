@@ -22,6 +22,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from frachybrid import _checks
 from frachybrid.errors import ModelError
 from frachybrid.frequency.response import as_ftf
 from frachybrid.hybrid.reset import ResetController
@@ -69,9 +70,7 @@ def _controller(K: Any, derivative_filter: float | None) -> ControllerRealizatio
                     f"controller {g} is improper (no state-space form); give derivative_filter=N (rad/s) for "
                     "a roll-off 1/(1+s/N)^k, or use npid()"
                 )
-            N = float(derivative_filter)
-            if not (math.isfinite(N) and N > 0):
-                raise ModelError(f"derivative_filter must be > 0 rad/s, got {derivative_filter!r}")
+            N = _checks.positive(derivative_filter, "derivative_filter (rad/s)")
             k = math.ceil(-g.relative_degree - 1e-12)
             g = g * FractionalTransferFunction(((1.0, 0.0),), ((1.0 / N, 1.0), (1.0, 0.0))) ** k
         sys = realize(g)
@@ -128,12 +127,14 @@ class Loop:
         object.__setattr__(self, "plant", sp)
         ctrl = _controller(controller, derivative_filter)
         object.__setattr__(self, "controller", ctrl)
+        if reference is None:
+            raise ModelError(
+                "reference: give a number, a profile or a function of t (None is not a reference)"
+            )
         object.__setattr__(self, "reference", as_signal(reference, "reference"))
         object.__setattr__(self, "disturbance", as_signal(disturbance, "disturbance"))
         object.__setattr__(self, "noise", as_signal(noise, "noise"))
-        ff = 0.0 if feedforward is None else float(feedforward)
-        if not math.isfinite(ff):
-            raise ModelError(f"feedforward must be finite, got {feedforward!r}")
+        ff = 0.0 if feedforward is None else _checks.real(feedforward, "feedforward")
         object.__setattr__(self, "feedforward", ff + ctrl.feedforward)
 
     @property

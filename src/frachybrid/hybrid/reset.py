@@ -8,7 +8,6 @@ frozen objects, so new variants are added without touching the controller.
 
 from __future__ import annotations
 
-import math
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any, Literal
@@ -16,6 +15,7 @@ from typing import Any, Literal
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from frachybrid import _checks
 from frachybrid.errors import ModelError
 
 __all__ = [
@@ -56,7 +56,7 @@ class ZeroCrossing:
     direction: Literal["either", "rising", "falling"] = "either"
 
     def __post_init__(self) -> None:
-        if self.direction not in ("either", "rising", "falling"):
+        if not isinstance(self.direction, str) or self.direction not in ("either", "rising", "falling"):
             raise ModelError(f"direction must be 'either', 'rising' or 'falling', got {self.direction!r}")
 
 
@@ -69,10 +69,13 @@ class FixedInstants:
     times: tuple[float, ...] = ()
 
     def __post_init__(self) -> None:
+        if self.period is not None:
+            object.__setattr__(self, "period", _checks.positive(self.period, "period (s)"))
+        object.__setattr__(self, "offset", _checks.real(self.offset, "offset (s)"))
+        times = _checks.real_array(self.times, "times (s)", ndim=1)
+        object.__setattr__(self, "times", tuple(times.tolist()))
         if self.period is None and not self.times:
             raise ModelError("FixedInstants needs a period or explicit times")
-        if self.period is not None and not (math.isfinite(self.period) and self.period > 0):
-            raise ModelError(f"period must be > 0 seconds, got {self.period!r}")
 
     def instants(self, t_final: float) -> list[float]:
         """All reset instants in ``(0, t_final)``."""
@@ -91,6 +94,10 @@ class PredicateReset:
     """Reset when ``fn(t, signals) `` becomes True (evaluated per step; located to the step)."""
 
     fn: Callable[[float, dict[str, float]], bool]
+
+    def __post_init__(self) -> None:
+        if not callable(self.fn):
+            raise ModelError(f"PredicateReset.fn must be callable, got {type(self.fn).__name__}")
 
 
 # ----------------------------------------------------------------------------- maps
@@ -130,6 +137,9 @@ class ToValue(ResetMap):
     n_reset: int
     c_r: float
 
+    def __post_init__(self) -> None:
+        _check_value_map(self)
+
     def value(self, ctx: ResetContext) -> float:
         """``K r / (n_reset c_r)``."""
         return self.K * ctx.r / (self.n_reset * self.c_r)
@@ -144,6 +154,10 @@ class VariableValue(ResetMap):
     c_r: float
     D_r: float
 
+    def __post_init__(self) -> None:
+        _check_value_map(self)
+        object.__setattr__(self, "D_r", _checks.real(self.D_r, "D_r"))
+
     def value(self, ctx: ResetContext) -> float:
         """``(K r - D_r e) / (n_reset c_r)``."""
         return (self.K * ctx.r - self.D_r * ctx.e) / (self.n_reset * self.c_r)
@@ -155,6 +169,10 @@ class StateFeedbackValue(ResetMap):
 
     E: tuple[float, ...]
     G: float
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "E", tuple(_checks.real_array(self.E, "E", ndim=1).tolist()))
+        object.__setattr__(self, "G", _checks.real(self.G, "G"))
 
     def value(self, ctx: ResetContext) -> float:
         """``E x_p + G r``."""
@@ -169,17 +187,27 @@ class CallableValue(ResetMap):
 
     fn: Callable[[ResetContext], float]
 
+    def __post_init__(self) -> None:
+        if not callable(self.fn):
+            raise ModelError(f"CallableValue.fn must be callable, got {type(self.fn).__name__}")
+
     def value(self, ctx: ResetContext) -> float:
         """Call the user function."""
         return float(self.fn(ctx))
 
 
+def _check_value_map(m: Any) -> None:
+    object.__setattr__(m, "K", _checks.real(m.K, "K"))
+    object.__setattr__(m, "n_reset", _checks.integer(m.n_reset, "n_reset", low=1))
+    c_r = _checks.real(m.c_r, "c_r")
+    if c_r == 0.0:
+        raise ModelError("c_r must be non-zero (the reset value is divided by it)")
+    object.__setattr__(m, "c_r", c_r)
+
+
 # ----------------------------------------------------------------------------- controller
 def _arr(name: str, v: ArrayLike, shape: tuple[int, ...]) -> NDArray[np.float64]:
-    a = np.asarray(v, dtype=float).reshape(shape)
-    if not np.all(np.isfinite(a)):
-        raise ModelError(f"{name} must be finite")
-    a = a.copy()
+    a = _checks.real_array(v, name, shape=shape)
     a.setflags(write=False)
     return a
 
@@ -231,17 +259,18 @@ class ResetController:
         feedforward: float = 0.0,
         name: str = "reset controller",
     ) -> None:
-        A = np.atleast_2d(np.asarray(A_r, dtype=float))
+        A = np.atleast_2d(_checks.real_array(A_r, "A_r"))
         n = A.shape[0]
-        if A.shape != (n, n):
-            raise ModelError(f"A_r must be square, got {A.shape}")
+        if A.ndim != 2 or A.shape != (n, n) or n == 0:
+            raise ModelError(f"A_r must be a non-empty square matrix, got shape {A.shape}")
         object.__setattr__(self, "A_r", _arr("A_r", A, (n, n)))
         object.__setattr__(self, "B_r", _arr("B_r", B_r, (n,)))
         object.__setattr__(self, "C_r", _arr("C_r", C_r, (n,)))
-        object.__setattr__(self, "D_r", float(D_r))
-        al = np.broadcast_to(np.asarray(alpha, dtype=float), (n,)).copy()
-        if np.any(~np.isfinite(al)) or np.any(al <= 0) or np.any(al > 2):
-            raise ModelError(f"alpha must lie in (0, 2] for every state, got {al.tolist()}")
+        object.__setattr__(self, "D_r", _checks.real(D_r, "D_r"))
+        al_in = _checks.real_array(alpha, "alpha")
+        if al_in.size not in (1, n):
+            raise ModelError(f"alpha: expected 1 or {n} orders, got {al_in.size}")
+        al = np.array([_checks.order(a, "alpha") for a in np.broadcast_to(al_in.ravel(), (n,))])
         al.setflags(write=False)
         object.__setattr__(self, "alpha", al)
         cond = ZeroCrossing() if condition is None else condition
@@ -257,10 +286,10 @@ class ResetController:
             reset_states = ~np.any(self.A_R != 0, axis=1)
             B_R = reset_states.astype(float)
         object.__setattr__(self, "B_R", _arr("B_R", B_R, (n,)))
-        if not math.isfinite(feedforward):
-            raise ModelError(f"feedforward must be finite, got {feedforward!r}")
-        object.__setattr__(self, "feedforward", float(feedforward))
-        object.__setattr__(self, "name", str(name))
+        object.__setattr__(self, "feedforward", _checks.real(feedforward, "feedforward"))
+        if not isinstance(name, str):
+            raise ModelError(f"name must be a string, got {type(name).__name__}")
+        object.__setattr__(self, "name", name)
 
     @property
     def nstates(self) -> int:
@@ -290,11 +319,8 @@ class ResetController:
 
 
 # ----------------------------------------------------------------------------- conveniences
-def _check_pos(name: str, v: float) -> float:
-    v = float(v)
-    if not (math.isfinite(v) and v > 0):
-        raise ModelError(f"{name} must be finite and > 0, got {v!r}")
-    return v
+def _check_pos(name: str, v: Any) -> float:
+    return _checks.positive(v, name)
 
 
 def _reset_pi(
@@ -307,7 +333,9 @@ def _reset_pi(
     feedforward: float = 0.0,
 ) -> ResetController:
     """One-state reset PI ``u = k_p e + (k_p/τ_i) x``, ``D^α x = e`` (the base of every Table II strategy)."""
+    kp = _checks.real(kp, "kp")
     ti = _check_pos("ti", ti)
+    alpha = _checks.order(alpha, "alpha")
     return ResetController(
         0.0, 1.0, kp / ti, kp, alpha, condition, reset_map, feedforward=feedforward, name=name
     )
@@ -330,6 +358,8 @@ def clegg(ki: float = 1.0, alpha: float = 1.0, condition: Any = None) -> ResetCo
     >>> clegg(2.0).C_r
     array([2.])
     """
+    ki = _checks.real(ki, "ki")
+    alpha = _checks.order(alpha, "alpha")
     return ResetController(0.0, 1.0, ki, 0.0, alpha, condition, ToZero(), name=f"CI^{alpha:g}")
 
 
@@ -356,10 +386,10 @@ def pi_ci(kp: float, ti: float, p_reset: float, alpha: float = 1.0, condition: A
     condition : reset condition, optional
         Default :class:`ZeroCrossing`.
     """
-    kp = float(kp)
+    kp = _checks.real(kp, "kp")
     ti = _check_pos("ti", ti)
-    if not 0.0 <= p_reset <= 1.0:
-        raise ModelError(f"p_reset must lie in [0, 1], got {p_reset!r}")
+    p_reset = _checks.real(p_reset, "p_reset", low=0.0, high=1.0)
+    alpha = _checks.order(alpha, "alpha")
     if p_reset == 1.0:  # the PI^α state would be unobservable: the PCI^α alone
         return _reset_pi(kp, ti, alpha, condition, ToZero(), f"PCI^{alpha:g}")
     C = [kp * (1 - p_reset) / ti, kp * p_reset / ti]
@@ -411,7 +441,7 @@ def general_reset(kp: float, ti: float, K: float, alpha: float = 1.0) -> ResetCo
     K : float
         Reset value gain (``1/P(0)`` in the paper).
     """
-    cr = kp / _check_pos("ti", ti)
+    cr = _checks.real(kp, "kp") / _check_pos("ti", ti)
     return _reset_pi(kp, ti, alpha, ZeroCrossing(), ToValue(K, 1, cr), "general reset")
 
 
@@ -435,9 +465,7 @@ def zheng_reset(
     period : float
         Reset period in seconds.
     """
-    return _reset_pi(
-        kp, ti, alpha, FixedInstants(period), StateFeedbackValue(tuple(E), G), "Zheng periodic reset"
-    )
+    return _reset_pi(kp, ti, alpha, FixedInstants(period), StateFeedbackValue(E, G), "Zheng periodic reset")
 
 
 def general_periodic_reset(
@@ -458,7 +486,7 @@ def general_periodic_reset(
     period : float
         Reset period in seconds.
     """
-    cr = kp / _check_pos("ti", ti)
+    cr = _checks.real(kp, "kp") / _check_pos("ti", ti)
     return _reset_pi(
         kp, ti, alpha, FixedInstants(period), VariableValue(K, 1, cr, kp), "general periodic reset"
     )

@@ -15,6 +15,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from frachybrid import _checks
 from frachybrid.errors import ModelError
 
 __all__ = ["Constant", "FunctionSignal", "PiecewiseConstant", "Sampled", "Signal", "as_signal"]
@@ -92,9 +93,16 @@ class FunctionSignal(Signal):
 
     def __call__(self, t: NDArray[np.float64]) -> NDArray[np.float64]:
         tt = np.asarray(t, dtype=float)
-        out = np.broadcast_to(np.asarray(self.fn(tt), dtype=float), tt.shape).copy()
+        raw = _checks.real_array(self.fn(tt), "signal function value", finite=False)
+        try:
+            out = np.broadcast_to(raw, tt.shape).copy()
+        except ValueError:
+            raise ModelError(
+                f"signal function returned shape {raw.shape} for a time array of shape {tt.shape}"
+            ) from None
         if not np.all(np.isfinite(out)):
-            raise ModelError("signal function returned non-finite values")
+            bad = float(tt[np.argmax(~np.isfinite(out))]) if out.ndim else 0.0
+            raise ModelError(f"signal function returned non-finite values (first at t = {bad:g} s)")
         return out
 
 
@@ -111,22 +119,31 @@ def as_signal(value: Any, name: str) -> Signal:
         return Constant(0.0)
     if isinstance(value, Signal):
         return value
-    if isinstance(value, (int, float, np.integer, np.floating)) and not isinstance(value, bool):
-        if not math.isfinite(float(value)):
-            raise ModelError(f"{name} must be finite, got {value!r}")
-        return Constant(float(value))
+    if _checks.is_number(value):
+        return Constant(_checks.real(value, name))
     if callable(value):
         return FunctionSignal(value)
     if isinstance(value, dict):
-        return PiecewiseConstant(tuple(map(float, value["times"])), tuple(map(float, value["values"])))
-    if isinstance(value, tuple) and len(value) == 3 and value[0] == "steps":
-        return PiecewiseConstant(tuple(map(float, value[1])), tuple(map(float, value[2])))
-    if isinstance(value, tuple) and len(value) == 2:
-        t = np.asarray(value[0], dtype=float)
-        v = np.asarray(value[1], dtype=float)
-        if t.shape != v.shape or t.ndim != 1 or np.any(np.diff(t) <= 0) or not np.all(np.isfinite(v)):
+        if set(value) != {"times", "values"}:
             raise ModelError(
-                f"{name}: sampled signal needs increasing times and finite values of equal length"
+                f"{name}: a step profile is a dict with keys 'times' and 'values', got {sorted(value)}"
+            )
+        return _steps(value["times"], value["values"], name)
+    if isinstance(value, tuple) and len(value) == 3 and isinstance(value[0], str) and value[0] == "steps":
+        return _steps(value[1], value[2], name)
+    if isinstance(value, tuple) and len(value) == 2:
+        t = _checks.real_array(value[0], f"{name} times", ndim=1)
+        v = _checks.real_array(value[1], f"{name} values", ndim=1)
+        if t.shape != v.shape or t.size < 2 or np.any(np.diff(t) <= 0):
+            raise ModelError(
+                f"{name}: a sampled signal needs at least two increasing times and as many values, "
+                f"got {t.size} times and {v.size} values"
             )
         return Sampled(t, v)
-    raise ModelError(f"{name}: cannot interpret {type(value).__name__} as a signal")
+    raise ModelError(f"{name}: cannot interpret {type(value).__name__} {_checks.show(value)} as a signal")
+
+
+def _steps(times: Any, values: Any, name: str) -> PiecewiseConstant:
+    t = _checks.real_array(times, f"{name} times", ndim=1)
+    v = _checks.real_array(values, f"{name} values", ndim=1)
+    return PiecewiseConstant(tuple(t.tolist()), tuple(v.tolist()))

@@ -57,6 +57,7 @@ from numpy.typing import NDArray
 from scipy.linalg import expm, null_space
 from scipy.optimize import brentq
 
+from frachybrid import _checks
 from frachybrid.errors import ModelError, SolverError
 from frachybrid.hybrid.loop import Loop
 from frachybrid.hybrid.reset import FixedInstants, PredicateReset, ResetContext, ZeroCrossing
@@ -253,19 +254,19 @@ def simulate(
     """
     if not isinstance(loop, Loop):
         raise ModelError(f"loop must be a frachybrid.Loop, got {type(loop).__name__}")
-    if not (isinstance(t_final, (int, float)) and math.isfinite(t_final) and t_final > 0):
-        raise SolverError(f"t_final must be a finite positive number of seconds, got {t_final!r}")
-    if not (isinstance(dt, (int, float)) and math.isfinite(dt) and 0 < dt <= t_final):
-        raise SolverError(f"dt must be a positive number of seconds <= t_final, got {dt!r}")
-    if memory not in MEMORY:
-        raise SolverError(f"memory must be one of {MEMORY}, got {memory!r}")
-    if not (math.isfinite(min_dwell) and min_dwell >= 0):
-        raise SolverError(f"min_dwell must be >= 0 seconds, got {min_dwell!r}")
-    if not isinstance(max_events, int) or max_events < 0:
-        raise SolverError(f"max_events must be an integer >= 0, got {max_events!r}")
+    t_final, dt, _ = _checks.time_grid(t_final, dt, 17 * loop.alpha.size + 12, what="simulate", whole=False)
+    if not isinstance(memory, str) or memory not in MEMORY:
+        raise SolverError(f"memory must be one of {MEMORY}, got {_checks.show(memory)}")
+    min_dwell = _checks.real(min_dwell, "min_dwell (s)", SolverError, low=0.0)
+    max_events = _checks.integer(max_events, "max_events", SolverError, low=0)
+    if oustaloup is not None:
+        bb = _checks.real_array(oustaloup, "oustaloup (w_b, w_h, n)", SolverError, shape=(3,))
+        if not (0 < bb[0] < bb[1]) or bb[2] != int(bb[2]) or bb[2] < 1:
+            raise SolverError(
+                f"oustaloup must be (w_b, w_h, n) with 0 < w_b < w_h rad/s and n >= 1, got {oustaloup!r}"
+            )
+        oustaloup = (float(bb[0]), float(bb[1]), int(bb[2]))
     meth = get_method(method)
-    t_final = float(t_final)
-    dt = float(dt)
     alpha = loop.alpha
     nP = loop.n_plant
     ctrl0 = loop.controller.reset

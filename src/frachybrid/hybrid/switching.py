@@ -13,7 +13,6 @@ and the output may jump at a switch; the result records every switch.
 
 from __future__ import annotations
 
-import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import Any
@@ -21,6 +20,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from frachybrid import _checks
 from frachybrid.errors import ModelError
 from frachybrid.frequency.response import as_ftf
 from frachybrid.models.statespace import FractionalStateSpace, realize
@@ -89,8 +89,18 @@ class Schedule(SwitchingRule):
     initial_mode: int = 0
 
     def __post_init__(self) -> None:
+        times = _checks.real_array(self.times, "times (s)", ndim=1)
+        object.__setattr__(self, "times", tuple(times.tolist()))
+        if isinstance(self.modes, (str, bytes)) or not hasattr(self.modes, "__iter__"):
+            raise ModelError(f"modes: expected a sequence of integers, got {_checks.show(self.modes)}")
+        object.__setattr__(
+            self, "modes", tuple(_checks.integer(m, f"modes[{k}]", low=0) for k, m in enumerate(self.modes))
+        )
+        object.__setattr__(self, "initial_mode", _checks.integer(self.initial_mode, "initial_mode", low=0))
         if len(self.times) != len(self.modes):
-            raise ModelError("times and modes must have the same length")
+            raise ModelError(
+                f"times and modes must have the same length, got {len(self.times)} and {len(self.modes)}"
+            )
         if any(b <= a for a, b in zip(self.times[:-1], self.times[1:], strict=True)):
             raise ModelError(f"switching times must increase, got {self.times}")
 
@@ -115,10 +125,10 @@ class RandomSwitching(SwitchingRule):
     initial_mode: int = 0
 
     def __post_init__(self) -> None:
-        if not (math.isfinite(self.mean_dwell) and self.mean_dwell > 0):
-            raise ModelError(f"mean_dwell must be > 0 seconds, got {self.mean_dwell!r}")
-        if self.min_dwell < 0:
-            raise ModelError(f"min_dwell must be >= 0 seconds, got {self.min_dwell!r}")
+        object.__setattr__(self, "mean_dwell", _checks.positive(self.mean_dwell, "mean_dwell (s)"))
+        object.__setattr__(self, "min_dwell", _checks.real(self.min_dwell, "min_dwell (s)", low=0.0))
+        object.__setattr__(self, "seed", _checks.integer(self.seed, "seed", low=0))
+        object.__setattr__(self, "initial_mode", _checks.integer(self.initial_mode, "initial_mode", low=0))
 
     def scheduled(self, t_final: float, n_modes: int) -> list[tuple[float, int]]:
         """Draw the switching times and modes."""
@@ -156,9 +166,15 @@ class SignalRule(SwitchingRule):
     min_dwell: float = 0.0
     initial_mode: int = 0
 
+    def __post_init__(self) -> None:
+        if not callable(self.fn):
+            raise ModelError(f"SignalRule.fn must be callable, got {type(self.fn).__name__}")
+        object.__setattr__(self, "min_dwell", _checks.real(self.min_dwell, "min_dwell (s)", low=0.0))
+        object.__setattr__(self, "initial_mode", _checks.integer(self.initial_mode, "initial_mode", low=0))
+
     def decide(self, t: float, signals: dict[str, float], mode: int) -> int:
-        """Evaluate the user function."""
-        return int(self.fn(t, signals, mode))
+        """Evaluate the user function (it must return an integer mode)."""
+        return _checks.integer(self.fn(t, signals, mode), "mode returned by SignalRule.fn", low=0)
 
     @property
     def is_state_dependent(self) -> bool:
@@ -182,6 +198,8 @@ class SwitchedPlant:
     models: tuple[Any, ...]
 
     def __init__(self, subsystems: Sequence[Any], rule: SwitchingRule) -> None:
+        if isinstance(subsystems, (str, bytes)) or not isinstance(subsystems, Sequence):
+            raise ModelError(f"subsystems must be a sequence of models, got {type(subsystems).__name__}")
         if len(subsystems) < 1:
             raise ModelError("a switched plant needs at least one subsystem")
         if not isinstance(rule, SwitchingRule):

@@ -7,26 +7,10 @@ in the paper's parameterisation ``K_p + K_i/s^λ + K_d s^μ``.  With ``λ = 1`` 
 
 from __future__ import annotations
 
-import math
-
-from frachybrid.errors import ModelError
+from frachybrid import _checks
 from frachybrid.models.transfer import FractionalTransferFunction
 
 __all__ = ["fpd", "fpi", "fpid", "npid", "pid"]
-
-
-def _check_gain(name: str, value: float) -> float:
-    v = float(value)
-    if not math.isfinite(v):
-        raise ModelError(f"{name} must be finite, got {value!r}")
-    return v
-
-
-def _check_order(name: str, value: float) -> float:
-    v = float(value)
-    if not math.isfinite(v) or not 0.0 < v <= 2.0:
-        raise ModelError(f"{name} must lie in (0, 2], got {value!r}")
-    return v
 
 
 def fpid(kp: float, ki: float, kd: float, lam: float, mu: float) -> FractionalTransferFunction:
@@ -44,8 +28,8 @@ def fpid(kp: float, ki: float, kd: float, lam: float, mu: float) -> FractionalTr
     >>> fpid(1.0, 2.0, 0.5, 0.8, 0.6)
     FractionalTransferFunction('(0.5*s^1.4 + s^0.8 + 2.0)/(s^0.8)')
     """
-    kp, ki, kd = _check_gain("kp", kp), _check_gain("ki", ki), _check_gain("kd", kd)
-    lam, mu = _check_order("lam", lam), _check_order("mu", mu)
+    kp, ki, kd = _checks.real(kp, "kp"), _checks.real(ki, "ki"), _checks.real(kd, "kd")
+    lam, mu = _checks.order(lam, "lam"), _checks.order(mu, "mu")
     num = [(kp, lam), (ki, 0.0), (kd, lam + mu)]
     return FractionalTransferFunction(num, [(1.0, lam)])
 
@@ -58,7 +42,7 @@ def pid(kp: float, ki: float, kd: float = 0.0) -> FractionalTransferFunction:
     kp, ki, kd : float
         Proportional, integral and derivative gains.
     """
-    kp, ki, kd = _check_gain("kp", kp), _check_gain("ki", ki), _check_gain("kd", kd)
+    kp, ki, kd = _checks.real(kp, "kp"), _checks.real(ki, "ki"), _checks.real(kd, "kd")
     return FractionalTransferFunction([(kp, 1.0), (ki, 0.0), (kd, 2.0)], [(1.0, 1.0)])
 
 
@@ -72,8 +56,8 @@ def fpi(kp: float, ki: float, lam: float) -> FractionalTransferFunction:
     lam : float
         Integral order λ in (0, 2].
     """
-    kp, ki = _check_gain("kp", kp), _check_gain("ki", ki)
-    lam = _check_order("lam", lam)
+    kp, ki = _checks.real(kp, "kp"), _checks.real(ki, "ki")
+    lam = _checks.order(lam, "lam")
     return FractionalTransferFunction([(kp, lam), (ki, 0.0)], [(1.0, lam)])
 
 
@@ -87,8 +71,8 @@ def fpd(kp: float, kd: float, mu: float) -> FractionalTransferFunction:
     mu : float
         Derivative order μ in (0, 2].
     """
-    kp, kd = _check_gain("kp", kp), _check_gain("kd", kd)
-    mu = _check_order("mu", mu)
+    kp, kd = _checks.real(kp, "kp"), _checks.real(kd, "kd")
+    mu = _checks.order(mu, "mu")
     return FractionalTransferFunction([(kp, 0.0), (kd, mu)])
 
 
@@ -102,9 +86,7 @@ def npid(kp: float, ki: float, kd: float, n: float) -> FractionalTransferFunctio
     n : float
         Filter corner ``N`` in rad/s (``> 0``).
     """
-    kp, ki, kd = _check_gain("kp", kp), _check_gain("ki", ki), _check_gain("kd", kd)
-    n = _check_gain("n", n)
-    if n <= 0:
-        raise ModelError(f"n (filter corner, rad/s) must be > 0, got {n!r}")
+    kp, ki, kd = _checks.real(kp, "kp"), _checks.real(ki, "ki"), _checks.real(kd, "kd")
+    n = _checks.positive(n, "n (filter corner, rad/s)")
     s = FractionalTransferFunction([(1.0, 1.0)])
     return kp + ki / s + kd * s / (1 + s / n)

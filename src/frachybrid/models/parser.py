@@ -13,6 +13,15 @@ Grammar (whitespace is ignored)::
 * A number directly followed by ``s``, ``(`` or ``exp`` multiplies it (``2s``).
 * ``exp(arg)`` is allowed only as a delay factor: ``arg`` must be ``-θ*s`` with
   ``θ >= 0``, and the factor must multiply (not be added to) the rest.
+* Only ASCII letters, digits and operators are accepted (any Unicode white
+  space separates tokens); a look-alike such as ``−`` (U+2212) is named in the
+  error.
+
+Stated limits (each raises :class:`~frachybrid.errors.ParseError` before any
+expansion work): at most :data:`MAX_LENGTH` characters, nesting (parentheses,
+``exp(``) at most :data:`MAX_DEPTH` deep, exponents of ``s`` at most
+``quasipoly.MAX_EXPONENT``, integer powers of sums at most 64, and expansions of
+at most ``quasipoly.MAX_TERMS`` terms (checked by a bound before expanding).
 
 Nothing is evaluated with :func:`eval`; anything else raises
 :class:`~frachybrid.errors.ParseError` with the column marked.
@@ -22,17 +31,34 @@ from __future__ import annotations
 
 import math
 import re
+import unicodedata
 from dataclasses import dataclass
 
 from frachybrid.errors import ModelError, ParseError
+from frachybrid.models import quasipoly as qp
 from frachybrid.models.transfer import FractionalTransferFunction
 
 __all__ = ["parse"]
 
 _NUMBER = re.compile(r"(?:\d+\.?\d*|\.\d+)(?:[eE][+-]?\d+)?")
 _IDENT = re.compile(r"[A-Za-z_][A-Za-z_0-9]*")
-MAX_LENGTH = 10_000
+#: Longest model string accepted: enough for the printed form of any model within the caps
+#: (2 x MAX_TERMS terms of at most 46 characters each, plus a delay factor).
+MAX_LENGTH = 25_000
+#: Deepest nesting of parentheses and ``exp(`` accepted.
 MAX_DEPTH = 100
+#: Largest integer power of a sum (``(s+1)^64``).
+MAX_POWER = 64
+_DIGITS = frozenset("0123456789")
+_LETTERS = frozenset("abcdefghijklmnopqrstuvwxyzABCDEFGHIJKLMNOPQRSTUVWXYZ_")
+
+
+def _describe(ch: str) -> str:
+    if ch.isascii():
+        return repr(ch)
+    name = unicodedata.name(ch, "unnamed character")
+    hint = "; use the ASCII '-'" if ch in "\u2212\u2013\u2014" else "; use ASCII characters only"
+    return f"{ch!r} (U+{ord(ch):04X} {name}{hint})"
 
 
 @dataclass(frozen=True)
@@ -52,19 +78,22 @@ def _tokenize(text: str) -> list[_Tok]:
         if ch.isspace():
             i += 1
             continue
-        if ch.isdigit() or (ch == "." and i + 1 < n and text[i + 1].isdigit()):
+        if ch in _DIGITS or (ch == "." and i + 1 < n and text[i + 1] in _DIGITS):
             m = _NUMBER.match(text, i)
             if m is None:  # pragma: no cover - guarded by the condition above
                 raise ParseError("malformed number", text, i)
             val = float(m.group())
             if not math.isfinite(val):
-                raise ParseError(f"number {m.group()!r} overflows", text, i)
+                raise ParseError(f"number {m.group()[:30]!r} overflows", text, i)
+            if val == 0.0 and any(c in "123456789" for c in re.split("[eE]", m.group())[0]):
+                raise ParseError(f"number {m.group()[:30]!r} underflows to 0", text, i)
             toks.append(_Tok("NUM", m.group(), i, val))
             i = m.end()
             continue
-        if ch.isalpha() or ch == "_":
+        if ch in _LETTERS:
             m = _IDENT.match(text, i)
-            assert m is not None
+            if m is None:  # pragma: no cover - guarded by the condition above
+                raise ParseError("malformed name", text, i)
             word = m.group()
             if word == "s":
                 toks.append(_Tok("S", word, i))
@@ -90,7 +119,7 @@ def _tokenize(text: str) -> list[_Tok]:
             toks.append(_Tok("RP", ch, i))
             i += 1
             continue
-        raise ParseError(f"unexpected character {ch!r}", text, i)
+        raise ParseError(f"unexpected character {_describe(ch)}", text, i)
     toks.append(_Tok("END", "", n))
     return toks
 
@@ -114,6 +143,11 @@ class _Parser:
         self.depth = 0
 
     # helpers
+    def _enter(self, t: _Tok) -> None:
+        self.depth += 1
+        if self.depth > MAX_DEPTH:
+            raise self.error(f"parentheses and exp( nested deeper than {MAX_DEPTH}", t.pos)
+
     def peek(self) -> _Tok:
         return self.toks[self.i]
 
@@ -186,12 +220,12 @@ class _Parser:
             raise self.error(str(exc), op.pos) from None
 
     def unary(self) -> _Val:
-        t = self.peek()
-        if t.kind == "OP" and t.text in "+-":
-            self.take()
-            v = self.unary()
-            return _Val(-v.g) if t.text == "-" else v
-        return self.power()
+        # a chain of signs is folded iteratively (no recursion, whatever its length)
+        negative = False
+        while self.peek().kind == "OP" and self.peek().text in "+-":
+            negative ^= self.take().text == "-"
+        v = self.power()
+        return _Val(-v.g) if negative else v
 
     def power(self) -> _Val:
         base = self.atom()
@@ -209,19 +243,24 @@ class _Parser:
             )
             if is_s_power:
                 qq = g.num[0][1] * q
-                if abs(qq) > 1e3:
-                    raise self.error(f"power {q!r} is too large", q_pos)
-                if qq >= 0:
-                    return _Val(FractionalTransferFunction(((1.0, qq),)))
-                return _Val(FractionalTransferFunction(((1.0, 0.0),), ((1.0, -qq),)))
+                if abs(qq) > qp.MAX_EXPONENT:
+                    raise self.error(
+                        f"power {q!r} is too large (|exponent of s| at most {qp.MAX_EXPONENT:g})", q_pos
+                    )
+                try:
+                    if qq >= 0:
+                        return _Val(FractionalTransferFunction(((1.0, qq),)))
+                    return _Val(FractionalTransferFunction(((1.0, 0.0),), ((1.0, -qq),)))
+                except ModelError as exc:
+                    raise self.error(str(exc), q_pos) from None
             if not float(q).is_integer():
                 raise self.error(f"non-integer power {q!r} is allowed only on s", q_pos)
             if base.delay_only:
                 raise self.error("powers of exp(...) are not supported", q_pos)
             if q < 0 and base.g.is_zero:
                 raise self.error("division by zero", q_pos)
-            if abs(q) > 64:
-                raise self.error(f"power {q!r} is too large (at most 64)", q_pos)
+            if abs(q) > MAX_POWER:
+                raise self.error(f"power {q!r} is too large (at most {MAX_POWER})", q_pos)
             try:
                 return _Val(base.g ** int(q))
             except ModelError as exc:
@@ -254,9 +293,7 @@ class _Parser:
             return _Val(FractionalTransferFunction(((1.0, 1.0),)))
         if t.kind == "LP":
             self.take()
-            self.depth += 1
-            if self.depth > MAX_DEPTH:
-                raise self.error(f"parentheses nested deeper than {MAX_DEPTH}", t.pos)
+            self._enter(t)
             v = self.expr()
             self.expect("RP", "')'")
             self.depth -= 1
@@ -264,9 +301,11 @@ class _Parser:
         if t.kind == "EXP":
             self.take()
             self.expect("LP", "'(' after exp")
+            self._enter(t)
             arg_pos = self.peek().pos
             arg = self.expr()
             self.expect("RP", "')'")
+            self.depth -= 1
             g = arg.g
             ok = (
                 not arg.delay_only

@@ -13,6 +13,7 @@ from __future__ import annotations
 import math
 from collections.abc import Iterable
 from fractions import Fraction
+from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -23,12 +24,36 @@ Terms = tuple[tuple[float, float], ...]
 
 #: Exponents are snapped to this many decimals before like powers are merged.
 EXPONENT_DECIMALS = 12
+#: Largest ``|exponent|`` of a model (a stated complexity cap; ``s^1000`` is the highest power).
+MAX_EXPONENT = 1000.0
+#: Most terms of one quasi-polynomial (a stated complexity cap).
+MAX_TERMS = 256
+#: Most coefficient products one multiplication may form (checked before the work is done).
+MAX_PAIRS = 1 << 20
 
 
 def snap_exponent(q: float) -> float:
-    """Snap an exponent to :data:`EXPONENT_DECIMALS` decimals (``-0.0`` becomes ``0.0``)."""
-    snapped = round(float(q), EXPONENT_DECIMALS)
-    return snapped + 0.0
+    """Snap an exponent to :data:`EXPONENT_DECIMALS` decimals (``-0.0`` becomes ``0.0``).
+
+    Raises
+    ------
+    ModelError
+        If a non-zero exponent would snap to zero (it is below the resolution).
+    """
+    snapped = round(float(q), EXPONENT_DECIMALS) + 0.0
+    if snapped == 0.0 and q != 0.0:
+        raise ModelError(
+            f"exponent {q!r} is below the resolution 1e-{EXPONENT_DECIMALS} of exponents (it would become 0)"
+        )
+    return snapped
+
+
+def _check_size(n: int, what: str) -> None:
+    if n > MAX_TERMS:
+        raise ModelError(
+            f"{what} would have {n} terms, more than the cap MAX_TERMS = {MAX_TERMS} "
+            "(expansions of sums of many distinct powers grow combinatorially)"
+        )
 
 
 def canonical(terms: Iterable[tuple[float, float]]) -> Terms:
@@ -37,19 +62,45 @@ def canonical(terms: Iterable[tuple[float, float]]) -> Terms:
     Raises
     ------
     ModelError
-        If a coefficient or exponent is not finite.
+        If a coefficient or exponent is not finite, an exponent is below the
+        resolution, or the result has more than :data:`MAX_TERMS` terms.
     """
+    items = terms if isinstance(terms, (list, tuple)) else list(terms)
+    if len(items) > 64:
+        return _canonical_vectorised(items)
     acc: dict[float, float] = {}
-    for c, q in terms:
+    for c, q in items:
         c = float(c)
         q = float(q)
         if not math.isfinite(c):
-            raise ModelError(f"coefficient must be finite, got {c!r}")
+            raise ModelError(f"coefficient must be finite, got {c!r} (overflow?)")
         if not math.isfinite(q):
             raise ModelError(f"exponent must be finite, got {q!r}")
         key = snap_exponent(q)
         acc[key] = acc.get(key, 0.0) + c
-    return tuple(sorted(((c, q) for q, c in acc.items() if c != 0.0), key=lambda t: -t[1]))
+    out = tuple(sorted(((c, q) for q, c in acc.items() if c != 0.0), key=lambda t: -t[1]))
+    _check_size(len(out), "a quasi-polynomial")
+    return out
+
+
+def _canonical_vectorised(items: Any) -> Terms:
+    """:func:`canonical` for many terms: the same snapping (Python ``round`` per distinct exponent)
+    and the same sums, accumulated in input order (``np.add.at``)."""
+    arr = np.asarray(items, dtype=float).reshape(-1, 2)
+    c, q = arr[:, 0], arr[:, 1]
+    if not np.all(np.isfinite(c)):
+        raise ModelError("coefficient must be finite (overflow?)")
+    if not np.all(np.isfinite(q)):
+        raise ModelError("exponent must be finite")
+    raw, inv_raw = np.unique(q, return_inverse=True)
+    snapped = np.array([snap_exponent(float(x)) for x in raw])
+    uniq, inv_snap = np.unique(snapped, return_inverse=True)
+    sums = np.zeros(uniq.size)
+    np.add.at(sums, inv_snap[inv_raw], c)
+    keep = sums != 0.0
+    out = tuple(zip(sums[keep][::-1].tolist(), uniq[keep][::-1].tolist(), strict=True))
+    _check_size(len(out), "a quasi-polynomial")
+    return out
 
 
 def add(a: Terms, b: Terms) -> Terms:
@@ -57,19 +108,71 @@ def add(a: Terms, b: Terms) -> Terms:
     return canonical(a + b)
 
 
+def _product(x: float, y: float, op: str) -> float:
+    """``x*y`` or ``x/y`` for non-zero ``x``, refusing underflow to 0 and overflow to inf."""
+    v = x * y if op == "*" else x / y
+    if v == 0.0 or not math.isfinite(v):
+        kind = "underflows to 0" if v == 0.0 else "overflows"
+        raise ModelError(f"coefficient {x!r} {op} {y!r} {kind}: rescale the model (e.g. change time units)")
+    return v
+
+
 def scale(a: Terms, k: float) -> Terms:
-    """Quasi-polynomial times a scalar."""
-    return canonical((c * k, q) for c, q in a)
+    """Quasi-polynomial times a scalar (``k = 0`` gives the zero quasi-polynomial)."""
+    if k == 0.0:
+        return ()
+    return canonical((_product(c, k, "*"), q) for c, q in a)
 
 
 def divide(a: Terms, k: float) -> Terms:
     """Quasi-polynomial divided by a scalar (``c/k`` exactly, so ``k/k == 1.0``)."""
-    return canonical((c / k, q) for c, q in a)
+    return canonical((_product(c, k, "/"), q) for c, q in a)
 
 
 def mul(a: Terms, b: Terms) -> Terms:
-    """Product of two quasi-polynomials."""
-    return canonical((ca * cb, qa + qb) for ca, qa in a for cb, qb in b)
+    """Product of two quasi-polynomials.
+
+    Raises
+    ------
+    ModelError
+        Before any work, if it would form more than :data:`MAX_PAIRS` products;
+        if a coefficient underflows or overflows; or if the result has more than
+        :data:`MAX_TERMS` terms.
+    """
+    if len(a) * len(b) > MAX_PAIRS:
+        raise ModelError(
+            f"a product of quasi-polynomials with {len(a)} and {len(b)} terms forms more than "
+            f"MAX_PAIRS = {MAX_PAIRS} products"
+        )
+    if len(a) * len(b) <= 64:
+        return canonical((_product(ca, cb, "*"), qa + qb) for ca, qa in a for cb, qb in b)
+    A = np.asarray(a, dtype=float)
+    B = np.asarray(b, dtype=float)
+    c = np.multiply.outer(A[:, 0], B[:, 0]).ravel()
+    if np.any(c == 0.0) or not np.all(np.isfinite(c)):
+        i = int(np.argmax((c == 0.0) | ~np.isfinite(c)))
+        _product(float(A[i // len(b), 0]), float(B[i % len(b), 0]), "*")
+    q = np.add.outer(A[:, 1], B[:, 1]).ravel()
+    return _canonical_vectorised(np.column_stack([c, q]))
+
+
+def power_terms_bound(a: Terms, n: int) -> int:
+    """Upper bound on the number of terms of ``a**n`` (``n >= 0``), computed without expanding.
+
+    The exponents of ``a**n`` are sums of ``n`` exponents of ``a``: at most the
+    multinomial count ``C(n + k - 1, k - 1)`` for ``k`` terms, and, when the
+    exponents are commensurate with order ``q``, at most
+    ``n (max - min)/q + 1``.
+    """
+    k = len(a)
+    if k <= 1 or n <= 1:
+        return k if n >= 1 else 1
+    bound = math.comb(n + k - 1, k - 1)
+    q = commensurate_order([e for _, e in a])
+    if q is not None:
+        span = a[0][1] - a[-1][1]
+        bound = min(bound, round(n * span / q) + 1)
+    return bound
 
 
 def shift(a: Terms, dq: float) -> Terms:
@@ -215,9 +318,32 @@ def commensurate_order(
 
 
 def validate_terms(terms: Iterable[tuple[float, float]], name: str) -> Terms:
-    """Canonicalise and check that exponents are non-negative."""
-    out = canonical(terms)
+    """Canonicalise user-given terms: real numbers only, exponents in ``[0, MAX_EXPONENT]``."""
+    from frachybrid._checks import real
+
+    if isinstance(terms, (str, bytes)):
+        raise ModelError(f"{name}: expected (coefficient, exponent) pairs, got a string {terms!r:.60}")
+    pairs: list[tuple[float, float]] = []
+    try:
+        for k, item in enumerate(terms):
+            if type(item) is tuple and len(item) == 2 and type(item[0]) is float and type(item[1]) is float:
+                pairs.append(item)
+                continue
+            if isinstance(item, (str, bytes)) or len(item) != 2:
+                raise ModelError(f"{name}[{k}]: expected a (coefficient, exponent) pair, got {item!r:.60}")
+            pairs.append((real(item[0], f"{name}[{k}] coefficient"), real(item[1], f"{name}[{k}] exponent")))
+    except TypeError:
+        raise ModelError(
+            f"{name}: expected a sequence of (coefficient, exponent) pairs, got {terms!r:.60}"
+        ) from None
+    out = canonical(pairs)
     for _, q in out:
         if q < 0:
             raise ModelError(f"{name}: exponents must be >= 0, got {q!r}")
     return out
+
+
+def check_exponent_cap(a: Terms, name: str) -> None:
+    """Refuse exponents above :data:`MAX_EXPONENT` (a model's stated complexity cap)."""
+    if a and a[0][1] > MAX_EXPONENT:
+        raise ModelError(f"{name}: exponent {a[0][1]!r} exceeds the cap MAX_EXPONENT = {MAX_EXPONENT:g}")

@@ -12,6 +12,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from frachybrid._checks import order, real, real_array
 from frachybrid.errors import ModelError
 
 __all__ = ["FractionalStateSpace", "realize"]
@@ -20,9 +21,15 @@ MAX_ORDER = 2.0
 
 
 def _mat(name: str, m: ArrayLike, shape: tuple[int, int]) -> NDArray[np.float64]:
-    a = np.array(m, dtype=float, copy=True).reshape(shape) if np.size(m) else np.zeros(shape)
-    if not np.all(np.isfinite(a)):
-        raise ModelError(f"{name} must be finite")
+    raw = real_array(m, name)
+    a = raw.reshape(shape) if raw.size == math.prod(shape) and raw.size else None
+    if a is None:
+        if raw.size == 0 and math.prod(shape) == 0:
+            a = np.zeros(shape)
+        else:
+            raise ModelError(
+                f"{name}: expected {math.prod(shape)} values (shape {shape}), got shape {raw.shape}"
+            )
     a.setflags(write=False)
     return a
 
@@ -54,20 +61,23 @@ class FractionalStateSpace:
     alpha: NDArray[np.float64]
 
     def __init__(self, A: ArrayLike, B: ArrayLike, C: ArrayLike, D: float, alpha: ArrayLike) -> None:
-        a = np.atleast_2d(np.asarray(A, dtype=float))
+        a = np.atleast_2d(real_array(A, "A"))
         n = a.shape[0]
-        if a.shape != (n, n):
+        if a.ndim != 2 or a.shape != (n, n):
             raise ModelError(f"A must be square, got shape {a.shape}")
         object.__setattr__(self, "A", _mat("A", a, (n, n)))
         object.__setattr__(self, "B", _mat("B", B, (n, 1)))
         object.__setattr__(self, "C", _mat("C", C, (1, n)))
-        d = float(D)
-        if not math.isfinite(d):
-            raise ModelError(f"D must be finite, got {D!r}")
-        object.__setattr__(self, "D", d)
-        al = np.broadcast_to(np.asarray(alpha, dtype=float), (n,)).copy()
-        if np.any(~np.isfinite(al)) or np.any(al <= 0) or np.any(al > MAX_ORDER):
-            raise ModelError(f"alpha must lie in (0, {MAX_ORDER:g}] for every state, got {al.tolist()}")
+        object.__setattr__(self, "D", real(D, "D"))
+        al_in = real_array(alpha, "alpha")
+        if al_in.size not in (1, n) and n:
+            raise ModelError(f"alpha: expected 1 or {n} orders, got {al_in.size}")
+        al = np.array(
+            [
+                order(v, "alpha", high=MAX_ORDER)
+                for v in np.broadcast_to(al_in.ravel()[:1] if al_in.size == 1 else al_in.ravel(), (n,))
+            ]
+        )
         al.setflags(write=False)
         object.__setattr__(self, "alpha", al)
 

@@ -16,6 +16,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from frachybrid._checks import is_number, real
 from frachybrid.errors import ModelError
 from frachybrid.models import quasipoly as qp
 
@@ -79,12 +80,12 @@ class FractionalTransferFunction:
         den: Sequence[tuple[float, float]] = ((1.0, 0.0),),
         delay: float = 0.0,
     ) -> None:
-        delay = float(delay)
-        if not math.isfinite(delay) or delay < 0:
-            raise ModelError(f"delay must be finite and >= 0 seconds, got {delay!r}")
+        delay = real(delay, "delay", low=0.0)
         n = qp.validate_terms(num, "num")
         d = qp.validate_terms(den, "den")
         n, d, delay = _normalise(n, d, delay)
+        qp.check_exponent_cap(n, "num")
+        qp.check_exponent_cap(d, "den")
         object.__setattr__(self, "num", n)
         object.__setattr__(self, "den", d)
         object.__setattr__(self, "delay", delay + 0.0)
@@ -203,7 +204,10 @@ class FractionalTransferFunction:
         ndarray of complex
             Same shape as ``omega``.
         """
-        w = np.asarray(omega, dtype=float)
+        w = np.asarray(omega)
+        if w.dtype.kind not in "iuf" and w.size:
+            raise ModelError(f"omega: expected real frequencies in rad/s, got {w.dtype} values")
+        w = w.astype(float, copy=False)
         if not np.all(np.isfinite(w)):
             raise ModelError("omega must be finite")
         if np.any(w < 0):
@@ -235,11 +239,12 @@ class FractionalTransferFunction:
         return stability(self, **kwargs)
 
     # ------------------------------------------------------------------ algebra
-    def _coerce(self, other: object) -> FractionalTransferFunction:
+    def _coerce(self, other: object) -> FractionalTransferFunction | None:
+        """``other`` as a transfer function, or ``None`` if it is not a model (operators then defer)."""
         if isinstance(other, FractionalTransferFunction):
             return other
-        if isinstance(other, (int, float, np.integer, np.floating)) and not isinstance(other, bool):
-            return FractionalTransferFunction(((float(other), 0.0),))
+        if is_number(other):
+            return FractionalTransferFunction(((real(other, "operand"), 0.0),))
         try:
             import control
 
@@ -247,10 +252,18 @@ class FractionalTransferFunction:
                 return FractionalTransferFunction.from_control(other)
         except ImportError:  # pragma: no cover
             pass
-        raise TypeError(f"cannot combine FractionalTransferFunction with {type(other).__name__}")
+        return None
+
+    def _operand(self, other: object) -> FractionalTransferFunction:
+        o = self._coerce(other)
+        if o is None:
+            raise ModelError(f"expected a transfer function or a number, got {type(other).__name__}")
+        return o
 
     def __add__(self, other: object) -> FractionalTransferFunction:
         o = self._coerce(other)
+        if o is None:
+            return NotImplemented
         if self.is_zero:
             return o
         if o.is_zero:
@@ -276,13 +289,21 @@ class FractionalTransferFunction:
         return self
 
     def __sub__(self, other: object) -> FractionalTransferFunction:
-        return self + (-self._coerce(other))
+        o = self._coerce(other)
+        if o is None:
+            return NotImplemented
+        return self + (-o)
 
     def __rsub__(self, other: object) -> FractionalTransferFunction:
-        return self._coerce(other) + (-self)
+        o = self._coerce(other)
+        if o is None:
+            return NotImplemented
+        return o + (-self)
 
     def __mul__(self, other: object) -> FractionalTransferFunction:
         o = self._coerce(other)
+        if o is None:
+            return NotImplemented
         return FractionalTransferFunction(
             qp.mul(self.num, o.num), qp.mul(self.den, o.den), self.delay + o.delay
         )
@@ -298,18 +319,38 @@ class FractionalTransferFunction:
         return FractionalTransferFunction(self.den, self.num)
 
     def __truediv__(self, other: object) -> FractionalTransferFunction:
-        return self * self._coerce(other).inv()
+        o = self._coerce(other)
+        if o is None:
+            return NotImplemented
+        return self * o.inv()
 
     def __rtruediv__(self, other: object) -> FractionalTransferFunction:
-        return self._coerce(other) * self.inv()
+        o = self._coerce(other)
+        if o is None:
+            return NotImplemented
+        return o * self.inv()
 
     def __pow__(self, n: int) -> FractionalTransferFunction:
-        if not isinstance(n, (int, np.integer)) or isinstance(n, bool):
+        if not isinstance(n, (int, np.integer)) or isinstance(n, (bool, np.bool_)):
             raise ModelError(f"only integer powers are defined, got {n!r}")
         n = int(n)
         base = self if n >= 0 else self.inv()
+        k = abs(n)
+        # complexity caps, checked before any expansion
+        for name, terms in (("numerator", base.num), ("denominator", base.den)):
+            if terms and qp.degree(terms) * k > qp.MAX_EXPONENT:
+                raise ModelError(
+                    f"power {n}: the {name} would reach s^{qp.degree(terms) * k:g}, above the cap "
+                    f"MAX_EXPONENT = {qp.MAX_EXPONENT:g}"
+                )
+            bound = qp.power_terms_bound(terms, k)
+            if bound > qp.MAX_TERMS:
+                raise ModelError(
+                    f"power {n} of a {name} with {len(terms)} terms may expand to up to {bound} terms, "
+                    f"more than the cap MAX_TERMS = {qp.MAX_TERMS}"
+                )
         out = FractionalTransferFunction(((1.0, 0.0),))
-        for _ in range(abs(n)):
+        for _ in range(k):
             out = out * base
         return out
 
@@ -323,9 +364,9 @@ class FractionalTransferFunction:
         sign : {-1, +1}
             Feedback sign.
         """
-        if sign not in (-1, 1):
+        if isinstance(sign, bool) or sign not in (-1, 1):
             raise ModelError(f"sign must be -1 or +1, got {sign!r}")
-        h = self._coerce(other)
+        h = self._operand(other)
         if self.delay or h.delay:
             raise ModelError("feedback of a delayed system is not a rational-with-delay model")
         num = qp.mul(self.num, h.den)
@@ -409,8 +450,8 @@ def tf(*args: Any, delay: float = 0.0) -> FractionalTransferFunction:
             return parse(a)
         if isinstance(a, FractionalTransferFunction):
             return a if not delay else a * FractionalTransferFunction(((1.0, 0.0),), delay=delay)
-        if isinstance(a, (int, float)) and not isinstance(a, bool):
-            return FractionalTransferFunction(((float(a), 0.0),), delay=delay)
+        if is_number(a):
+            return FractionalTransferFunction(((real(a, "tf"), 0.0),), delay=delay)
         g = FractionalTransferFunction.from_control(a)
         return g if not delay else FractionalTransferFunction(g.num, g.den, delay)
     if len(args) == 2:

@@ -2,16 +2,39 @@
 
 from __future__ import annotations
 
+from collections.abc import Iterator
+from contextlib import contextmanager
+from contextvars import ContextVar
 from typing import TYPE_CHECKING, Any
 
 if TYPE_CHECKING:
     from frachybrid.frequency.response import BodeData, NyquistData
 
+_DETACHED: ContextVar[bool] = ContextVar("frachybrid_detached_figures", default=False)
+
+
+@contextmanager
+def detached_figures() -> Iterator[None]:
+    """Inside this context, plots are plain ``matplotlib.figure.Figure`` objects unknown to pyplot.
+
+    They need no backend and no ``plt.close``, and are safe in threads (the
+    report writer, servers and workers use this).  Outside it, figures come from
+    ``pyplot.subplots`` with whatever backend the user has chosen: frachybrid
+    never changes the backend.
+    """
+    token = _DETACHED.set(True)
+    try:
+        yield
+    finally:
+        _DETACHED.reset(token)
+
 
 def _figure(nrows: int = 1, **kwargs: Any) -> Any:
-    import matplotlib
+    if _DETACHED.get():
+        from matplotlib.figure import Figure
 
-    matplotlib.use("Agg", force=False)
+        fig = Figure(figsize=kwargs.pop("figsize", None))
+        return fig, fig.subplots(nrows, 1, sharex=nrows > 1, **kwargs)
     import matplotlib.pyplot as plt
 
     return plt.subplots(nrows, 1, sharex=nrows > 1, **kwargs)

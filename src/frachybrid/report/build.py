@@ -14,6 +14,7 @@ from collections.abc import Iterable
 from pathlib import Path
 from typing import Any
 
+from frachybrid.errors import ReportError
 from frachybrid.report.examples import EXAMPLES, ExampleResult
 
 __all__ = ["FORMATS", "SCHEMA_VERSION", "reproduce"]
@@ -114,22 +115,18 @@ def reproduce(
     dict
         The JSON document (also written as ``results.json`` when asked).
     """
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
     from frachybrid import __version__
+    from frachybrid.plotting.frequency import detached_figures
     from frachybrid.report.figures import example_figures
 
     names = list(EXAMPLES) if only is None else list(only)
     for n in names:
         if n not in EXAMPLES:
-            raise ValueError(f"unknown example {n!r}; valid: {', '.join(EXAMPLES)}")
+            raise ReportError(f"unknown example {n!r}; valid: {', '.join(EXAMPLES)}")
     fmts = list(formats)
     for f in fmts:
         if f not in FORMATS:
-            raise ValueError(f"unknown format {f!r}; valid: {', '.join(FORMATS)}")
+            raise ReportError(f"unknown format {f!r}; valid: {', '.join(FORMATS)}")
     outdir = Path(out)
     outdir.mkdir(parents=True, exist_ok=True)
     t_start = time.perf_counter()
@@ -140,14 +137,15 @@ def reproduce(
         res = EXAMPLES[n](fast=fast, progress=bar if bar is not None else (lambda _s: None))
         results.append(res)
         files = []
-        for stem, fig in example_figures(res).items():
+        with detached_figures():
+            figures = example_figures(res)
+        for stem, fig in figures.items():
             png = outdir / f"{stem}.png"
             fig.savefig(png, dpi=110)
             fig.savefig(outdir / f"{stem}.svg")
             buf = io.BytesIO()
             fig.savefig(buf, format="png", dpi=110)
             files.append((stem, png.name, base64.b64encode(buf.getvalue()).decode("ascii")))
-            plt.close(fig)
         fig_files[n] = files
         if bar is not None:
             bar.close(res.elapsed)

@@ -42,6 +42,7 @@ from numpy.polynomial.legendre import leggauss
 from numpy.typing import ArrayLike, NDArray
 from scipy.special import gamma
 
+from frachybrid._checks import frequencies, integer, order, show
 from frachybrid.errors import ModelError
 from frachybrid.hybrid.reset import ResetController, ZeroCrossing
 
@@ -58,8 +59,8 @@ def _ml2(beta: float, z: NDArray[np.float64], terms: int = 80) -> NDArray[np.flo
 
 def clegg_df(omega: ArrayLike) -> NDArray[np.complex128]:
     """Clegg integrator ``(1/(jω))(1 + 4j/π)`` at ``omega`` (rad/s)."""
-    w = np.asarray(omega, dtype=float)
-    return (1 + 4j / math.pi) / (1j * w)
+    w = frequencies(omega)
+    return np.asarray((1 + 4j / math.pi) / (1j * w), dtype=np.complex128)
 
 
 def cialpha_df(omega: ArrayLike, alpha: float, harmonic: int = 1) -> NDArray[np.complex128]:
@@ -70,16 +71,16 @@ def cialpha_df(omega: ArrayLike, alpha: float, harmonic: int = 1) -> NDArray[np.
     >>> bool(np.allclose(cialpha_df([2.0], 1.0), clegg_df([2.0])))
     True
     """
-    if not 0 < alpha <= 2:
-        raise ModelError(f"alpha must lie in (0, 2], got {alpha!r}")
-    if harmonic < 1 or harmonic % 2 == 0:
+    alpha = order(alpha, "alpha")
+    harmonic = integer(harmonic, "harmonic", low=1)
+    if harmonic % 2 == 0:
         raise ModelError(f"harmonic must be an odd positive integer, got {harmonic!r}")
+    w = frequencies(omega)
     tau = (_NODES + 1) * math.pi / 2
     wq = _WEIGHTS * math.pi / 2
     X = tau ** (alpha + 1) * _ml2(alpha + 2, -(tau**2))
     # k-th harmonic of a half-wave antisymmetric signal: (2/π) ∫_0^π X (sin kτ + j cos kτ) dτ
     n1 = 2j / math.pi * np.sum(wq * X * np.exp(-1j * harmonic * tau))
-    w = np.asarray(omega, dtype=float)
     return n1 * w ** (-alpha)
 
 
@@ -93,7 +94,8 @@ def paper_cialpha_df(omega: ArrayLike, alpha: float) -> NDArray[np.complex128]:
     alpha : float
         Order of the CI^α.
     """
-    w = np.asarray(omega, dtype=float)
+    w = frequencies(omega)
+    alpha = order(alpha, "alpha")
     return (
         4
         / (math.pi * w**alpha)
@@ -161,10 +163,13 @@ def describing_function(
         raise ModelError(f"element must be a ResetController, got {type(element).__name__}")
     if not isinstance(element.condition, ZeroCrossing) or element.condition.direction != "either":
         raise ModelError("describing functions are defined here for resets at every zero crossing of e")
-    if method not in ("closed_form", "numerical"):
-        raise ModelError(f"method must be 'closed_form' or 'numerical', got {method!r}")
-    if not isinstance(harmonics, int) or harmonics < 1 or harmonics % 2 == 0:
+    if not isinstance(method, str) or method not in ("closed_form", "numerical"):
+        raise ModelError(f"method must be 'closed_form' or 'numerical', got {show(method)}")
+    harmonics = integer(harmonics, "harmonics", low=1)
+    if harmonics % 2 == 0:
         raise ModelError(f"harmonics must be an odd positive integer, got {harmonics!r}")
+    periods = integer(periods, "periods", low=2, high=10_000)
+    points_per_period = integer(points_per_period, "points_per_period", low=16, high=10**7)
     A = np.asarray(element.A_r)
     if np.any(A - np.diag(np.diag(A))):
         raise ModelError("only independent controller states (diagonal A_r) are supported")
@@ -172,9 +177,7 @@ def describing_function(
 
     if not isinstance(element.reset_map, ToZero):
         raise ModelError("describing functions need reset to zero (ToZero)")
-    w = np.atleast_1d(np.asarray(omega, dtype=float))
-    if np.any(w <= 0) or not np.all(np.isfinite(w)):
-        raise ModelError("omega must be positive and finite (rad/s)")
+    w = frequencies(omega)
     ks = list(range(1, harmonics + 1, 2))
     out = np.zeros((w.size, len(ks)), dtype=complex)
     reset_rows = np.any(np.eye(element.nstates) != element.A_R, axis=1) | (element.B_R != 0)

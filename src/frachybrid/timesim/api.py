@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import warnings
 from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
@@ -10,7 +11,8 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from frachybrid.errors import ModelError, SolverError
+from frachybrid import _checks
+from frachybrid.errors import DivergenceWarning, ModelError, SolverError
 from frachybrid.models.statespace import FractionalStateSpace, realize
 from frachybrid.models.transfer import FractionalTransferFunction
 from frachybrid.timesim.methods import Method, get_method
@@ -35,6 +37,11 @@ class TimeResponse:
         States, shape ``(len(t), n)``.
     method : str
         The method used (``"exact-lti"`` for the matrix-exponential path).
+    diverged : float or None
+        ``None`` normally.  If a state became non-finite or exceeded
+        :data:`DIVERGENCE_BOUND` in magnitude, the time (s) of the first such
+        sample: the arrays stop just before it and a
+        :class:`~frachybrid.errors.DivergenceWarning` was issued.
     """
 
     t: NDArray[np.float64]
@@ -42,6 +49,7 @@ class TimeResponse:
     u: NDArray[np.float64]
     x: NDArray[np.float64]
     method: str
+    diverged: float | None = None
 
     def plot(self, **kwargs: Any) -> Any:
         """Output and input against time; returns the figure."""
@@ -59,23 +67,68 @@ class TimeResponse:
         return pd.DataFrame(data, index=pd.Index(self.t, name="t"))
 
 
+#: States beyond this magnitude count as diverged (the run stops before float overflow).
+DIVERGENCE_BOUND = 1e100
+
+
+def _checked(
+    t: NDArray[np.float64],
+    y: NDArray[np.float64],
+    u: NDArray[np.float64],
+    x: NDArray[np.float64],
+    method: str,
+    skip_first: bool = False,
+) -> TimeResponse:
+    """A :class:`TimeResponse`, cut at the first diverged sample (with a warning) if there is one."""
+    with np.errstate(invalid="ignore", over="ignore"):
+        bad = (
+            ~np.isfinite(y) | np.any(~(np.abs(x) <= DIVERGENCE_BOUND), axis=1)
+            if x.shape[1]
+            else ~np.isfinite(y)
+        )
+    if skip_first:
+        bad[0] = False
+    if not np.any(bad):
+        return TimeResponse(t, y, u, x, method)
+    k = int(np.argmax(bad))
+    t_div = float(t[k])
+    warnings.warn(
+        f"the response diverged at t = {t_div:.6g} s (states beyond {DIVERGENCE_BOUND:g} or non-finite): "
+        "the result stops there (see TimeResponse.diverged)",
+        DivergenceWarning,
+        stacklevel=_checks.external_stacklevel(),
+    )
+    k = max(k, 1)
+    return TimeResponse(t[:k], y[:k], u[:k], x[:k], method, t_div)
+
+
+def _orders(alpha: Any, n: int) -> NDArray[np.float64]:
+    """One order per component, each in (0, 2]."""
+    a = _checks.real_array(alpha, "alpha", SolverError)
+    if a.size not in (1, n):
+        raise SolverError(f"alpha: expected 1 or {n} orders, got {a.size}")
+    return np.array([_checks.order(v, "alpha", SolverError) for v in np.broadcast_to(a.ravel(), (n,))])
+
+
 def _as_system(G: Any) -> FractionalStateSpace:
     if isinstance(G, FractionalStateSpace):
         return G
     return realize(G)
 
 
-def _grid(t_final: float, dt: float | None, default_steps: int = 2000) -> tuple[float, int]:
-    if not (isinstance(t_final, (int, float)) and math.isfinite(t_final) and t_final > 0):
-        raise SolverError(f"t_final must be a finite positive number of seconds, got {t_final!r}")
-    if dt is None:
-        dt = float(t_final) / default_steps
-    if not (isinstance(dt, (int, float)) and math.isfinite(dt) and dt > 0):
-        raise SolverError(f"dt must be a finite positive number of seconds, got {dt!r}")
-    n = round(t_final / dt)
-    if abs(n * dt - t_final) > 1e-9 * t_final:
-        raise SolverError(f"t_final={t_final!r} is not a whole number of steps dt={dt!r}")
-    return float(dt), int(n)
+def _signals_per_step(n_states: int) -> int:
+    """float64 arrays of the grid's length a linear solve keeps alive (for the up-front size check)."""
+    return 17 * max(1, n_states) + 4
+
+
+def _grid(
+    t_final: Any, dt: Any, n_states: int = 1, default_steps: int = 2000, allow_default: bool = True
+) -> tuple[float, int]:
+    if dt is None and allow_default:
+        t_f = _checks.real(t_final, "t_final", SolverError, low=0.0, low_open=True)
+        dt = t_f / default_steps
+    _, h, n = _checks.time_grid(t_final, dt, _signals_per_step(n_states))
+    return h, n
 
 
 def lsim(
@@ -112,33 +165,33 @@ def lsim(
     0.632121
     """
     sys = _as_system(G)
-    tt = np.asarray(t, dtype=float)
-    if tt.ndim != 1 or tt.size < 2:
+    tt = _checks.real_array(t, "t", SolverError, ndim=1)
+    if tt.size < 2:
         raise SolverError("t must be a 1-D array of at least two times")
+    _checks.check_samples(tt.size, _signals_per_step(sys.nstates), "lsim")
     if tt[0] != 0.0:
         raise SolverError(f"t must start at 0, got t[0]={tt[0]!r}")
     dt = float(tt[1] - tt[0])
     if dt <= 0 or np.max(np.abs(np.diff(tt) - dt)) > 1e-9 * max(1.0, abs(tt[-1])):
         raise SolverError("t must be uniformly spaced and increasing")
-    uu = np.asarray(u(tt) if callable(u) else u, dtype=float)
+    uu = _checks.real_array(u(tt) if callable(u) else u, "u", SolverError)
     if uu.shape != tt.shape:
         raise SolverError(f"u must have the shape of t {tt.shape}, got {uu.shape}")
-    if not np.all(np.isfinite(uu)):
-        raise SolverError("u contains non-finite values")
     n = sys.nstates
-    xi = np.zeros(n) if x0 is None else np.asarray(x0, dtype=float).reshape(n)
+    xi = np.zeros(n) if x0 is None else _checks.real_array(x0, "x0", SolverError, shape=(n,))
     meth = get_method(method)
     if n == 0:
         return TimeResponse(tt, sys.D * uu, uu, np.zeros((tt.size, 0)), "static")
-    if sys.is_integer_order and method == "trapezoidal":
-        x = solve_lti_exact(np.asarray(sys.A), np.asarray(sys.B), uu[:, None], xi, dt)
-        name = "exact-lti"
-    else:
-        b = uu[:, None] * sys.B[:, 0][None, :]
-        x = solve_linear(np.asarray(sys.A), np.asarray(sys.alpha), b, xi, dt, tt.size - 1, meth).x
-        name = type(meth).__name__
-    y = x @ sys.C[0] + sys.D * uu
-    return TimeResponse(tt, y, uu, x, name)
+    with np.errstate(all="ignore"):
+        if sys.is_integer_order and method == "trapezoidal":
+            x = solve_lti_exact(np.asarray(sys.A), np.asarray(sys.B), uu[:, None], xi, dt)
+            name = "exact-lti"
+        else:
+            b = uu[:, None] * sys.B[:, 0][None, :]
+            x = solve_linear(np.asarray(sys.A), np.asarray(sys.alpha), b, xi, dt, tt.size - 1, meth).x
+            name = type(meth).__name__
+        y = x @ sys.C[0] + sys.D * uu
+    return _checked(tt, y, uu, x, name)
 
 
 def step(
@@ -162,9 +215,10 @@ def step(
     >>> round(float(r.y[-1]), 3)
     0.829
     """
-    h, n = _grid(t_final, dt)
+    sys = _as_system(G)
+    h, n = _grid(t_final, dt, sys.nstates)
     t = np.arange(n + 1, dtype=float) * h
-    return lsim(G, np.ones(n + 1), t, method=method)
+    return lsim(sys, np.ones(n + 1), t, method=method)
 
 
 def impulse(
@@ -201,7 +255,7 @@ def impulse(
     if g.relative_degree >= 1:
         sg = g * FractionalTransferFunction(((1.0, 1.0),))
         r = step(sg, t_final, dt, method)
-        return TimeResponse(r.t, r.y, np.zeros_like(r.u), r.x, r.method)
+        return TimeResponse(r.t, r.y, np.zeros_like(r.u), r.x, r.method, r.diverged)
     return _singular_impulse(realize(g), t_final, dt, method)
 
 
@@ -243,7 +297,7 @@ def _singular_impulse(
 ) -> TimeResponse:
     from scipy.special import gamma
 
-    h, n = _grid(t_final, dt)
+    h, n = _grid(t_final, dt, sys.nstates)
     t = np.arange(n + 1, dtype=float) * h
     A = np.asarray(sys.A)
     alpha = np.asarray(sys.alpha)
@@ -275,7 +329,9 @@ def _singular_impulse(
     if nonzero:
         e0, c0 = min(nonzero)
         y[0] = math.copysign(math.inf, c0) if e0 < 0 else y[0]
-    return TimeResponse(t, y, np.zeros(n + 1), x, type(get_method(method)).__name__ + "+singular")
+    return _checked(
+        t, y, np.zeros(n + 1), x, type(get_method(method)).__name__ + "+singular", skip_first=True
+    )
 
 
 def solve_fde(
@@ -323,12 +379,13 @@ def solve_fde(
     >>> round(float(r.x[-1, 0]), 6)  # E_0.5(-1) = e erfc(1)
     0.427584
     """
+    corrector_iterations = _checks.integer(corrector_iterations, "corrector_iterations", SolverError, low=1)
     if callable(A):
         if forcing is not None:
             raise SolverError("forcing is for linear systems; put it inside f(t, x)")
-        x0f = np.atleast_1d(np.asarray(x0, dtype=float))
-        alf = np.broadcast_to(np.asarray(alpha, dtype=float), x0f.shape).copy()
-        h, steps = _grid(t_final, dt)
+        x0f = np.atleast_1d(_checks.real_array(x0, "x0", SolverError))
+        alf = _orders(alpha, x0f.size)
+        h, steps = _grid(t_final, dt, x0f.size, allow_default=False)
         sol = solve_nonlinear(
             A,
             alf,
@@ -336,23 +393,24 @@ def solve_fde(
             h,
             steps,
             method,
-            x1=None if x1 is None else np.asarray(x1, dtype=float),
+            x1=None if x1 is None else _checks.real_array(x1, "x1", SolverError, shape=(x0f.size,)),
             corrector_iterations=corrector_iterations,
         )
-        return TimeResponse(sol.t, sol.x[:, 0], np.zeros(steps + 1), sol.x, sol.method)
-    Am = np.atleast_2d(np.asarray(A, dtype=float))
+        return _checked(sol.t, sol.x[:, 0], np.zeros(steps + 1), sol.x, sol.method)
+    Am = np.atleast_2d(_checks.real_array(A, "A", SolverError))
     n = Am.shape[0]
-    if Am.shape != (n, n):
+    if Am.ndim != 2 or Am.shape != (n, n):
         raise SolverError(f"A must be square, got shape {Am.shape}")
-    al = np.broadcast_to(np.asarray(alpha, dtype=float), (n,)).copy()
-    h, steps = _grid(t_final, dt)
+    al = _orders(alpha, n)
+    h, steps = _grid(t_final, dt, n, allow_default=False)
     t = np.arange(steps + 1, dtype=float) * h
     if forcing is None:
         b = np.zeros((steps + 1, n))
     else:
-        b = np.asarray(forcing(t) if callable(forcing) else forcing, dtype=float).reshape(steps + 1, n)
-    x0a = np.asarray(x0, dtype=float).reshape(n)
-    sol = solve_linear(
-        Am, al, b, x0a, h, steps, method, x1=None if x1 is None else np.asarray(x1, dtype=float)
-    )
-    return TimeResponse(t, sol.x[:, 0], np.zeros(steps + 1), sol.x, sol.method)
+        b = _checks.real_array(
+            forcing(t) if callable(forcing) else forcing, "forcing", SolverError, shape=(steps + 1, n)
+        )
+    x0a = _checks.real_array(x0, "x0", SolverError, shape=(n,))
+    x1a = None if x1 is None else _checks.real_array(x1, "x1", SolverError, shape=(n,))
+    sol = solve_linear(Am, al, b, x0a, h, steps, method, x1=x1a)
+    return _checked(t, sol.x[:, 0], np.zeros(steps + 1), sol.x, sol.method)
