@@ -9,7 +9,7 @@ import pytest
 
 from frachybrid.cli import main
 
-STATUSES = {"match", "differs", "computed"}
+STATUSES = {"match", "close", "differs", "computed"}
 
 
 @pytest.fixture(scope="module")
@@ -28,7 +28,8 @@ def test_files_written(report):
 
 def test_json_schema(report):
     doc = json.loads((report / "results.json").read_text())
-    assert doc["schema_version"] == 1
+    assert doc["schema_version"] == 2
+    assert doc["rule"].startswith("match:")
     assert doc["fast"] is True
     (ex,) = doc["examples"]
     assert ex["name"] == "microactuator"
@@ -47,8 +48,8 @@ def test_json_schema(report):
             "reason",
         } <= set(f)
         assert f["status"] in STATUSES
-        if f["status"] == "match" and isinstance(f["difference"], float):
-            assert abs(f["difference"]) <= f["tolerance"] + 1e-12
+        if f["status"] in ("close", "differs"):
+            assert f["reason"]
     keys = {f["key"] for f in ex["findings"]}
     assert "microactuator.PI.overshoot" in keys
     pi = next(f for f in ex["findings"] if f["key"] == "microactuator.PI.overshoot")

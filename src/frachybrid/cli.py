@@ -92,12 +92,12 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
     except Exception as exc:  # an example could not run: say which error, exit 1
         print(f"frachybrid: reproduce failed: {type(exc).__name__}: {_one_line(str(exc))}", file=sys.stderr)
         return 1
-    print(f"\n{'example':<15}{'match':>7}{'differs':>9}{'computed':>10}{'time s':>9}")
+    print(f"\n{'example':<15}{'match':>7}{'close':>7}{'differs':>9}{'computed':>10}{'time s':>9}")
     for ex in doc["examples"]:
         st = [f["status"] for f in ex["findings"]]
         print(
-            f"{ex['name']:<15}{st.count('match'):>7}{st.count('differs'):>9}{st.count('computed'):>10}"
-            f"{ex['elapsed_s']:>9.1f}"
+            f"{ex['name']:<15}{st.count('match'):>7}{st.count('close'):>7}{st.count('differs'):>9}"
+            f"{st.count('computed'):>10}{ex['elapsed_s']:>9.1f}"
         )
     print(f"\nreport written to {args.out}/ ({', '.join(formats)}); total {doc['elapsed_s']:.1f} s")
     print("mismatches with the paper are findings, explained in the report where a reason was found")

@@ -128,3 +128,29 @@ def test_all_pairs_and_plot():
 def test_errors(args, kwargs):
     with pytest.raises(fh.ModelError):
         quadratic_stability(*args, **kwargs)
+
+
+def test_the_bound_is_90_degrees_exactly():
+    """A pair whose supremum lies between 90° and 91° (found by a parameter scan, verified densely here)."""
+    K = fh.pid(1.0, 1.0)
+    plants = ["1/(s+1)", "1/(s^2+8*s+1)"]
+    rep = fh.quadratic_stability(plants, K)
+    # independent dense evaluation of c_1 = s(s+1) + (s+1), c_2 = s(s^2+8s+1) + (s+1)
+    w = np.geomspace(1e-3, 1e3, 200_000)
+    c1 = np.polyval([1, 2, 1], 1j * w)
+    c2 = np.polyval([1, 8, 2, 1], 1j * w)
+    dense = np.degrees(np.max(np.abs(np.unwrap(np.angle(c1)) - np.unwrap(np.angle(c2)))))
+    assert 90.5 < dense < 91.0
+    assert rep.max_phase_difference == pytest.approx(dense, abs=1e-4)
+    assert all(s.verdict == "stable" for s in rep.loop_stability)
+    assert not rep.is_quadratically_stable
+
+
+def test_phase_is_continued_far_from_its_low_frequency_anchor():
+    """The maximum sits where both phases are far from their ω → 0 values (a 2π branch error gave 252.5°)."""
+    rep = fh.quadratic_stability(["1/(s+1)", "1/(s^2+s+1)"], fh.pid(1.0, 1.0))
+    w = np.geomspace(1e-3, 1e3, 200_000)
+    d = np.unwrap(np.angle(np.polyval([1, 2, 1], 1j * w))) - np.unwrap(
+        np.angle(np.polyval([1, 1, 2, 1], 1j * w))
+    )
+    assert rep.max_phase_difference == pytest.approx(np.degrees(np.max(np.abs(d))), abs=1e-4)

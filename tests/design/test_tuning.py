@@ -47,21 +47,29 @@ def test_infeasible_specs_are_reported():
 
 
 def test_explicit_specs_custom_family_and_global_stage():
-    def pi_fixed_ratio(kp):
-        return fh.pid(kp, kp / 2.0)
+    def pi_fixed_gain(ki):
+        return fh.pid(0.1, ki)
 
     specs = [fh.PhaseMargin(60.0, 0.5), fh.SteadyStateError(0.0)]
     r = fh.tune_switching(
         VEHICLE,
-        pi_fixed_ratio,
+        pi_fixed_gain,
         specs=specs,
         bounds=[(1e-3, 5.0)],
         n_starts=4,
         global_stage=True,
         objective="phase_margin",
     )
-    assert r.parameters["p0"] > 0
-    assert r.table[0].name == "phase_margin"
+    ki = r.parameters["p0"]
+    assert 1e-3 < ki < 5.0  # interior: the bounds are not what stops the search
+    # independent check of the objective: on the worst plant (G1) the phase at 0.5 rad/s is -120°,
+    # i.e. arg K(j0.5) = -(120° - atan(0.5/0.1746)) fixes K_i = 0.05 tan(...)
+    expected_ki = 0.05 * np.tan(np.radians(120.0 - np.degrees(np.arctan(0.5 / 0.1746))))
+    assert ki == pytest.approx(expected_ki, rel=1e-4)
+    K = fh.pid(0.1, ki)
+    pm = min(180 + np.degrees(np.angle((K * fh.tf(g)).freqresp(np.array([0.5]))[0])) for g in VEHICLE)
+    assert pm == pytest.approx(60.0, abs=1e-3)
+    assert r.table[0].achieved == pytest.approx(pm, abs=1e-9)
 
 
 def test_more_specs_evaluate():
@@ -95,6 +103,7 @@ def test_more_specs_evaluate():
     ],
 )
 def test_errors(kwargs, match):
+    kwargs = dict(kwargs)  # the parametrize dict is shared between runs: never mutate it
     fam = kwargs.pop("family")
     with pytest.raises(fh.TuningError, match=match):
         fh.tune_switching(VEHICLE, fam, n_starts=2, **kwargs)
@@ -106,4 +115,11 @@ def test_other_families_run(family):
         ["1/(s*(s+1))", "1.2/(s*(s+1.5))"], family, phase_margin=50, crossover=1.0, n_starts=2
     )
     assert set(r.parameters) == set(fh.design.tuning.FAMILIES[family].parameters)
-    assert r.elapsed > 0
+    assert r.feasible, str(r)
+    # independent check of both specs on the worst subsystem: |L(j1)| = 1 and PM >= 50° there
+    plants = [fh.tf("1/(s*(s+1))"), fh.tf("1.2/(s*(s+1.5))")]
+    vals = [complex((r.controller * g).freqresp(np.array([1.0]))[0]) for g in plants]
+    pms = [180 + np.degrees(np.angle(v)) for v in vals]
+    worst = int(np.argmin(pms))
+    assert abs(vals[worst]) == pytest.approx(1.0, abs=1e-3)
+    assert min(pms) >= 50.0 - 1e-3

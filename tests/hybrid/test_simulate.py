@@ -120,7 +120,9 @@ def test_every_table_ii_strategy_runs(controller):
     m = r.metrics()
     assert r.reset_times.size >= 1
     assert np.all(np.isfinite(r.y))
-    assert 0 <= m["overshoot_pct"] < 100
+    # every reset strategy has less overshoot than the plain PI's 36.30 % (the paper's point) and some
+    pi = fh.simulate(fh.Loop(PZT, fh.pid(KP, KP / TI)), 0.02, 1e-6).metrics()["overshoot_pct"]
+    assert 0.1 < m["overshoot_pct"] < pi
 
 
 def test_general_reset_jumps_u_to_feedforward_value():
@@ -320,3 +322,15 @@ def test_time_points_repeat_only_at_events():
     r = fh.simulate(fh.Loop("1/(s+1)", fh.clegg(1.0)), 30.0, 1e-3)  # several chunks between resets
     dup = r.t[1:][np.diff(r.t) == 0]
     np.testing.assert_allclose(np.sort(dup), np.sort(r.reset_times))
+
+
+@pytest.mark.parametrize("alpha", [1.0, 0.8])
+def test_partial_reset_keeps_non_reset_states_exactly(alpha):
+    """PI^α + CI^α: only the CI state is reset; the PI^α and plant states pass unchanged, bit for bit."""
+    r = fh.simulate(fh.Loop("1/(s+1)", fh.pi_ci(2.0, 0.2, 0.5, alpha)), 10.0, 1e-3)
+    resets = [ev for ev in r.events if ev.kind == "reset"]
+    assert resets
+    for ev in resets:
+        assert ev.state_after[0] == ev.state_before[0]  # plant
+        assert ev.state_after[1] == ev.state_before[1]  # PI^α integrator (A_R = 1)
+        assert ev.state_after[2] == 0.0  # CI^α, reset to zero

@@ -1,7 +1,5 @@
 from __future__ import annotations
 
-import math
-
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
@@ -100,4 +98,4 @@ def test_print_parse_round_trip(num, den, delay):
     except fh.ModelError:
         return  # e.g. coefficients cancel to a zero denominator
     assert tf(str(g)) == g
-    assert math.isfinite(len(repr(g)))
+    assert repr(g) == f"FractionalTransferFunction({str(g)!r})"

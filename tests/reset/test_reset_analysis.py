@@ -123,3 +123,32 @@ def test_describing_function_errors():
         describing_function(fh.clegg(), [1.0], method="magic")
     with pytest.raises(fh.ModelError):
         describing_function(fh.clegg(), [-1.0])
+
+
+@pytest.mark.parametrize("k", [0.5, 2.0, 10.0])
+def test_df_margins_of_a_clegg_integrator_on_an_integrator_are_analytic(k):
+    """N(ω) P(jω) = -k (1 + 4j/π)/ω² for the CI and P = k/s: ω_c = sqrt(k |1 + 4j/π|),
+    PM = 180° - 90° (plant) - 38.15° (Clegg lag 90° - atan(4/π)) = atan(4/π) = 51.85°, whatever k."""
+    from frachybrid.reset.analysis import describing_function_margins
+
+    wc, pm = describing_function_margins(fh.clegg(1.0), f"{k}/s")
+    assert wc == pytest.approx(math.sqrt(k * abs(1 + 4j / math.pi)), rel=1e-10)
+    assert pm == pytest.approx(math.degrees(math.atan(4 / math.pi)), abs=1e-9)
+
+
+def test_df_margins_of_pi_plus_ci_match_a_direct_computation():
+    from scipy.optimize import brentq
+
+    from frachybrid.reset.analysis import describing_function_margins
+
+    C = fh.pi_ci(1.6, 1.6 / 18.5, 0.5, 0.75)
+    P = fh.tf("0.93/(0.61*s+1)")
+
+    def L(w):
+        return complex(fh.describing_function(C, [w])[0] * P.freqresp(np.array([w]))[0])
+
+    wc = brentq(lambda w: abs(L(w)) - 1.0, 1.0, 100.0, xtol=1e-14)
+    pm = 180.0 + math.degrees(np.angle(L(wc)))
+    got = describing_function_margins(C, P)
+    assert got[0] == pytest.approx(wc, rel=1e-9)
+    assert got[1] == pytest.approx(pm, abs=1e-7)

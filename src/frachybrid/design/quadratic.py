@@ -116,15 +116,6 @@ def characteristic_polynomial(K: Any, G: Any) -> qp.Terms:
     return qp.add(qp.mul(k.den, g.den), qp.mul(k.num, g.num))
 
 
-def _phase_on(terms: qp.Terms, omega: NDArray[np.float64]) -> NDArray[np.float64]:
-    v = qp.evaluate_jw(terms, omega)
-    ph = np.unwrap(np.angle(v))
-    c0, q0 = terms[-1]
-    anchor = q0 * math.pi / 2 + (0.0 if c0 > 0 else math.pi)
-    k = round((anchor - ph[0]) / (2 * math.pi))
-    return ph + 2 * math.pi * k
-
-
 def _limits(terms: qp.Terms) -> tuple[float, float]:
     c0, q0 = terms[-1]
     cn, qn = terms[0]
@@ -190,27 +181,37 @@ def quadratic_stability(
     refine = _checks.boolean(refine, "refine")
     k = as_ftf(controller, "controller")
     chars = [characteristic_polynomial(k, g) for g in gs]
+    values: list[Any]
     if form == "characteristic":
-        polys = chars
-        phase_fns = [lambda w, t=t: _phase_on(t, w) for t in polys]
-        lims = [_limits(t) for t in polys]
+        values = [lambda w, t=t: qp.evaluate_jw(t, w) for t in chars]
+        lims = [_limits(t) for t in chars]
     else:
-        opens = [k * g for g in gs]
-        polys = chars
-        rds = [FractionalTransferFunction(((1.0, 0.0),)) + L for L in opens]
-
-        def rd_phase(w: NDArray[np.float64], g: FractionalTransferFunction) -> NDArray[np.float64]:
-            ph = np.unwrap(np.angle(g.freqresp(w)))
-            return ph - 2 * math.pi * round(ph[0] / (2 * math.pi))
-
-        phase_fns = [lambda w, g=g: rd_phase(w, g) for g in rds]
+        rds = [FractionalTransferFunction(((1.0, 0.0),)) + k * g for g in gs]
+        values = [g.freqresp for g in rds]
         lims = []
         for g in rds:
             lo_n, hi_n = _limits(g.num)
             lo_d, hi_d = _limits(g.den)
             lims.append((lo_n - lo_d, hi_n - hi_d))
-    w = _grid(polys, n_omega)
-    phases = [fn(w) for fn in phase_fns]
+    w = _grid(chars, n_omega)
+    # refine the grid until every curve turns by less than 0.2 rad between neighbours, so that the
+    # phase is continued correctly (lightly damped roots turn it quickly)
+    for _ in range(30):
+        vals = [fn(w) for fn in values]
+        turn = np.max([np.abs(np.angle(v[1:] / v[:-1])) for v in vals], axis=0)
+        bad = np.nonzero(turn > 0.2)[0]
+        if bad.size == 0 or w.size > 20 * n_omega:
+            break
+        w = np.insert(w, bad + 1, np.sqrt(w[bad] * w[bad + 1]))
+    vals = [fn(w) for fn in values]
+    phases = []
+    limits = []
+    for v, (lo_lim, hi_lim) in zip(vals, lims, strict=True):
+        ph = np.unwrap(np.angle(v))
+        ph += 2 * math.pi * round((lo_lim - ph[0]) / (2 * math.pi))  # anchored at the ω → 0 asymptote
+        # the ω → ∞ limit on the same continuous branch (unstable roots change the net turn)
+        limits.append((lo_lim, hi_lim + 2 * math.pi * round((ph[-1] - hi_lim) / (2 * math.pi))))
+        phases.append(ph)
     idx_pairs = (
         list(zip(range(len(gs) - 1), range(1, len(gs)), strict=True))
         if pairs == "adjacent"
@@ -219,16 +220,22 @@ def quadratic_stability(
     results: list[PairPhase] = []
     for i, j in idx_pairs:
         diff = np.abs(phases[i] - phases[j])
-        lo = abs(lims[i][0] - lims[j][0])
-        hi = abs(lims[i][1] - lims[j][1])
+        lo = abs(limits[i][0] - limits[j][0])
+        hi = abs(limits[i][1] - limits[j][1])
         kmax = int(np.argmax(diff))
         best, wbest = float(diff[kmax]), float(w[kmax])
         if refine and 0 < kmax < w.size - 1:
             a, b = math.log(w[kmax - 1]), math.log(w[kmax + 1])
+            w0 = np.array([w[kmax - 1]])
+            v0 = [values[i](w0)[0], values[j](w0)[0]]
+            p0 = [phases[i][kmax - 1], phases[j][kmax - 1]]
 
-            def neg(x: float, i: int = i, j: int = j, w0: float = float(w[kmax - 1])) -> float:
-                ww = np.array([w0, math.exp(x)])
-                return -float(abs(phase_fns[i](ww)[-1] - phase_fns[j](ww)[-1]))
+            def neg(x: float, i: int = i, j: int = j, v0: Any = v0, p0: Any = p0) -> float:
+                # continue each phase from the grid point below (less than 0.4 rad away)
+                ww = np.array([math.exp(x)])
+                pi_ = p0[0] + float(np.angle(values[i](ww)[0] / v0[0]))
+                pj_ = p0[1] + float(np.angle(values[j](ww)[0] / v0[1]))
+                return -abs(pi_ - pj_)
 
             res = minimize_scalar(neg, bounds=(a, b), method="bounded", options={"xatol": 1e-12})
             if -res.fun > best:

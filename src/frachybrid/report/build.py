@@ -15,12 +15,13 @@ from pathlib import Path
 from typing import Any
 
 from frachybrid.errors import ReportError
+from frachybrid.report.compare import RULE
 from frachybrid.report.examples import EXAMPLES, ExampleResult
 
 __all__ = ["FORMATS", "SCHEMA_VERSION", "reproduce"]
 
 FORMATS = ("html", "md", "json")
-SCHEMA_VERSION = 1
+SCHEMA_VERSION = 2
 
 
 class _Bar:
@@ -73,15 +74,24 @@ def _table_html(tab: dict[str, Any]) -> str:
     return f"<table><thead><tr>{head}</tr></thead><tbody>{body}</tbody></table>"
 
 
+def _tolerance_text(f: Any) -> str:
+    if f.status == "close" and f.rel_tolerance is not None:
+        return f"±{f.rel_tolerance:.1%} (relative)"
+    if f.tolerance is not None:
+        return f"±{f.tolerance:.3g}"
+    return "—"
+
+
 def _findings_rows(res: ExampleResult) -> dict[str, Any]:
     return {
-        "columns": ["quantity", "computed", "paper", "unit", "status", "reason"],
+        "columns": ["quantity", "computed", "paper", "unit", "tolerance", "status", "reason"],
         "rows": [
             {
                 "quantity": f.quantity,
                 "computed": f.computed,
                 "paper": "—" if f.paper is None else f.paper,
                 "unit": f.unit,
+                "tolerance": _tolerance_text(f),
                 "status": f.status,
                 "reason": f.reason,
             }
@@ -155,6 +165,7 @@ def reproduce(
         "python": platform.python_version(),
         "fast": fast,
         "elapsed_s": time.perf_counter() - t_start,
+        "rule": RULE,
         "examples": [
             {
                 "name": r.name,
@@ -194,18 +205,19 @@ def _json(v: Any) -> Any:
 
 _INTRO = (
     "Every number below is computed from the models stated in HosseinNia, Tejado and Vinagre, *Hybrid Systems "
-    "and Control With Fractional Dynamics (II): Control*; nothing is tuned toward a printed value. "
-    "`match` means within the stated tolerance, `differs` is a finding (with the reason where one was found), "
-    "`computed` has no printed counterpart."
+    "and Control With Fractional Dynamics (II): Control*; nothing is tuned toward a printed value."
 )
 
 
 def _summary_counts(results: list[ExampleResult]) -> str:
-    n = {"match": 0, "differs": 0, "computed": 0}
+    n = {"match": 0, "close": 0, "differs": 0, "computed": 0}
     for r in results:
         for f in r.findings:
             n[f.status] = n.get(f.status, 0) + 1
-    return f"{n['match']} match, {n['differs']} differ, {n['computed']} computed without a printed value"
+    return (
+        f"{n['match']} match, {n['close']} close, {n['differs']} differ, "
+        f"{n['computed']} computed without a printed value"
+    )
 
 
 def _markdown(
@@ -215,6 +227,8 @@ def _markdown(
         f"# The paper reproduced (frachybrid {doc['frachybrid_version']})",
         "",
         _INTRO,
+        "",
+        f"Rule: {RULE}",
         "",
         f"Summary: {_summary_counts(results)}. Total time {doc['elapsed_s']:.1f} s"
         + (" (fast settings)." if doc["fast"] else "."),
@@ -245,6 +259,7 @@ def _html(
         "</head><body>",
         f"<h1>The paper reproduced (frachybrid {html.escape(doc['frachybrid_version'])})</h1>",
         f"<p>{html.escape(_INTRO)}</p>",
+        f"<p><b>Rule:</b> {html.escape(RULE)}</p>",
         f"<p><b>Summary:</b> {html.escape(_summary_counts(results))}. Total time {doc['elapsed_s']:.1f} s.</p>",
     ]
     for r in results:

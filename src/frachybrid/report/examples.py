@@ -17,90 +17,23 @@ from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
+from scipy.optimize import brentq
 
 import frachybrid as fh
+from frachybrid.report.compare import Finding, Printed, claim, compare, computed
 from frachybrid.reset.analysis import describing_function_margins
 
-__all__ = ["EXAMPLES", "ExampleResult", "Finding", "run_microactuator", "run_servo", "run_vehicle"]
+__all__ = [
+    "EXAMPLES",
+    "PRINTED",
+    "ExampleResult",
+    "Finding",
+    "run_microactuator",
+    "run_servo",
+    "run_vehicle",
+]
 
 Progress = Callable[[str], None]
-
-
-@dataclass(frozen=True)
-class Finding:
-    """A reproduced number next to the paper's.
-
-    ``status`` is ``"match"`` (within ``tolerance``), ``"differs"`` or ``"computed"`` (no printed value).
-    """
-
-    key: str
-    quantity: str
-    computed: float | str | bool
-    paper: float | str | bool | None
-    unit: str
-    tolerance: float | None
-    status: str
-    reason: str = ""
-
-    def as_dict(self) -> dict[str, Any]:
-        """JSON-ready mapping (with the difference where both values are numbers)."""
-        diff = None
-        if (
-            isinstance(self.computed, (int, float))
-            and isinstance(self.paper, (int, float))
-            and not isinstance(self.paper, bool)
-        ):
-            diff = float(self.computed) - float(self.paper)
-        return {
-            "key": self.key,
-            "quantity": self.quantity,
-            "computed": _jsonable(self.computed),
-            "paper": _jsonable(self.paper),
-            "difference": diff,
-            "unit": self.unit,
-            "tolerance": self.tolerance,
-            "status": self.status,
-            "reason": self.reason,
-        }
-
-
-def _jsonable(v: Any) -> Any:
-    if isinstance(v, (bool, str)) or v is None:
-        return v
-    f = float(v)
-    return f if math.isfinite(f) else str(f)
-
-
-def _claim(key: str, quantity: str, computed: bool, expected: bool, reason: str = "") -> Finding:
-    """A yes/no claim of the paper: ``match`` when the computed answer is the expected one."""
-    return Finding(
-        key, quantity, computed, expected, "", None, "match" if computed == expected else "differs", reason
-    )
-
-
-def _cmp(
-    key: str,
-    quantity: str,
-    computed: float,
-    paper: float | None,
-    unit: str,
-    tol: float,
-    reason_if_differs: str = "",
-    reason_if_match: str = "",
-) -> Finding:
-    if paper is None:
-        return Finding(key, quantity, computed, None, unit, None, "computed", reason_if_match)
-    ok = math.isfinite(computed) and abs(computed - paper) <= tol
-    return Finding(
-        key,
-        quantity,
-        computed,
-        paper,
-        unit,
-        tol,
-        "match" if ok else "differs",
-        reason_if_match if ok else reason_if_differs,
-    )
 
 
 @dataclass
@@ -121,17 +54,77 @@ def _noop(_: str) -> None:
     return None
 
 
+# ============================================================================ printed values
+#: The paper's printed values, as printed (digits kept), per example.
+PRINTED: dict[str, dict[str, Printed]] = {
+    "vehicle": {
+        "spec.omega_cp": Printed("0.8", "rad/s", "Example 1 text: crossover 'around 0.8 rad/s' (spec)"),
+        "spec.pm": Printed("80", "deg", "Example 1 text: phase margin 'around 80°' (spec)"),
+        "FPI.kp": Printed("0.15", "", "Example 1, FPI parameters"),
+        "FPI.ki": Printed("0.07", "", "Example 1, FPI parameters"),
+        "PID.kp": Printed("0.1", "", "Example 1, PID parameters"),
+        "FPI.max_phase_difference": Printed("27.35", "deg", "Example 1 text, Fig. 2"),
+        "PID.max_phase_difference": Printed("10.57", "deg", "Example 1 text, Fig. 2"),
+    },
+    "microactuator": {
+        **{
+            f"{name}.{q}": Printed(text, unit, "Table II")
+            for name, row in {
+                "PCI": ("650.3390", "0.5315", "55.81", "0.284"),
+                "PI": ("31.5634", "0.5305", "36.30", "0.284"),
+                "PCI+Feedforward": ("4.8773", "0.6639", "24.56", "0.18"),
+                "General reset": ("3.1660", "0.5325", "15.50", "0.284"),
+                "Zheng et al.": ("0.0870", "0.7054", "0.42", "0.403"),
+                "General reset (periodic)": ("0.1595", "0.5646", "3.2", "0.30"),
+            }.items()
+            for (q, unit), text in zip(
+                (("ise", ""), ("max_u", ""), ("overshoot", "%"), ("ts", "ms")), row, strict=True
+            )
+        },
+        "Zheng.u_limit": Printed("0.336", "", "Example 2 text: (k_p/τ_i)(E_1 + G) r = 0.336"),
+    },
+    "servo": {
+        "spec.omega_cg": Printed("5.5", "rad/s", "Example 3 text: ω_cg ≃ 5.5 rad/s (spec)"),
+        "spec.pm": Printed("45", "deg", "Example 3 text: φ_m ≃ 45° (spec)"),
+    },
+}
+
+#: Numerical uncertainty of exact frequency-domain values (Brent to 1e-14 relative, evaluated exactly).
+EXACT = 1e-9
+
+
+def _grid_maximum(K: Any, plants: list[Any], lo: float, hi: float, n: int) -> float:
+    """Largest sampled |arg c_1 - arg c_2| (deg) on ``logspace(lo, hi, n)`` rad/s (no refinement)."""
+    from frachybrid.design.quadratic import characteristic_polynomial
+    from frachybrid.models import quasipoly as qp
+
+    w = np.logspace(lo, hi, n)
+    c = [characteristic_polynomial(K, g) for g in plants]
+    d = np.unwrap(np.angle(qp.evaluate_jw(c[0], w))) - np.unwrap(np.angle(qp.evaluate_jw(c[1], w)))
+    return float(np.degrees(np.max(np.abs(d))))
+
+
+def _forced_pi(plant: Any, w_c: float, pm: float, lam: float) -> tuple[float, float]:
+    """``(K_p, K_i)`` of ``K_p + K_i/s^λ`` with ``|K P(jω_c)| = 1`` and phase margin ``pm`` exactly."""
+    k_target = cmath.exp(1j * math.radians(pm - 180.0)) / complex(fh.tf(plant).freqresp(np.array([w_c]))[0])
+    b = (1j * w_c) ** -lam
+    ki = k_target.imag / b.imag
+    return k_target.real - ki * b.real, ki
+
+
 # ============================================================================ Example 1: vehicle
 def run_vehicle(fast: bool = False, progress: Progress = _noop) -> ExampleResult:
     """Example 1: robust FPI / PID for the vehicle (throttle G1, brake G2)."""
     t0 = time.perf_counter()
     out = ExampleResult("vehicle", "Example 1 — velocity control of a vehicle with switching dynamics")
+    P = PRINTED["vehicle"]
     G = [fh.tf("4.39/(s+0.1746)"), fh.tf("4.45/(s+0.445)")]
     printed = {"FPI": fh.fpi(0.15, 0.07, 0.71), "PID": fh.pid(0.1, 0.11, 0.223)}
-    paper_phase = {"FPI": 27.35, "PID": 10.57}
-    w_cp, pm_spec = 0.8, 80.0
+    w_cp, pm_spec = P["spec.omega_cp"].value, P["spec.pm"].value
     progress("margins of the printed controllers")
     rows = []
+    kp_fpi, ki_fpi = _forced_pi(G[0], w_cp, pm_spec, 0.71)
+    k_target = cmath.exp(1j * math.radians(pm_spec - 180.0)) / complex(G[0].freqresp(np.array([w_cp]))[0])
     for name, K in printed.items():
         for i, g in enumerate(G):
             m = fh.margins(K * g)
@@ -147,66 +140,64 @@ def run_vehicle(fast: bool = False, progress: Progress = _noop) -> ExampleResult
                 }
             )
         m1 = fh.margins(K * G[0])
-        out.findings.append(
-            _cmp(
-                f"vehicle.{name}.crossover_G1",
-                f"{name} (paper) gain crossover on G1",
-                m1.gain_crossover,
-                w_cp,
-                "rad/s",
-                0.01,
-                "the printed parameters do not put the crossover at the 0.8 rad/s specification",
-            )
+        v1 = complex((K * G[0]).freqresp(np.array([w_cp]))[0])
+        at_spec = (
+            f"at the specified {w_cp:g} rad/s, |L| = {20 * math.log10(abs(v1)):.2f} dB and "
+            f"180° + arg L = {180 + math.degrees(cmath.phase(v1)):.2f}°"
         )
         out.findings.append(
-            _cmp(
+            compare(
+                f"vehicle.{name}.crossover_G1",
+                f"{name} (paper): gain crossover on G1 against the {w_cp:g} rad/s spec",
+                m1.gain_crossover,
+                P["spec.omega_cp"],
+                uncertainty=EXACT,
+                reason=f"the printed parameters cross at {m1.gain_crossover:.3f} rad/s; {at_spec}",
+            )
+        )
+        if name == "PID":
+            why = (
+                f"it crosses at {m1.gain_crossover:.3f} rad/s with {m1.phase_margin:.2f}°; both specs at once "
+                f"force K_p = Re K(jω_cp) = {k_target.real:.4f} (printed {P['PID.kp'].text})"
+            )
+        else:
+            why = (
+                f"it crosses at {m1.gain_crossover:.3f} rad/s with {m1.phase_margin:.2f}°; {at_spec}; the exact "
+                f"λ = 0.71 solution is K_p = {kp_fpi:.4f}, K_i = {ki_fpi:.4f}"
+            )
+        out.findings.append(
+            compare(
                 f"vehicle.{name}.pm_G1",
-                f"{name} (paper) phase margin on G1",
+                f"{name} (paper): phase margin on G1 against the {pm_spec:g}° spec",
                 m1.phase_margin,
-                pm_spec,
-                "deg",
-                0.5,
+                P["spec.pm"],
+                uncertainty=EXACT,
+                reason=why,
             )
         )
     out.tables["printed controllers"] = {"columns": list(rows[0]), "rows": rows}
-    # why the printed controllers miss: the specs fix K(j w_cp) exactly
-    k_target = cmath.exp(1j * math.radians(pm_spec - 180.0)) / complex(G[0].freqresp(np.array([w_cp]))[0])
-    b = (1j * w_cp) ** -0.71
-    ki = k_target.imag / b.imag
-    kp = k_target.real - ki * b.real
     out.findings.append(
-        _cmp(
+        compare(
             "vehicle.PID.kp_forced",
             "PID K_p forced by PM 80° and 0 dB at 0.8 rad/s on G1 (Re K(jω) = K_p)",
             k_target.real,
-            0.1,
-            "",
-            1e-3,
-            "no K_i, K_d can satisfy both specs with the printed K_p = 0.1",
+            P["PID.kp"],
+            uncertainty=EXACT,
+            reason=f"Re K(jω_cp) = K_p must be {k_target.real:.4f}: no K_i, K_d meet both specs with K_p = 0.1",
         )
     )
-    out.findings.append(
-        _cmp(
-            "vehicle.FPI.kp_forced",
-            "FPI K_p for λ = 0.71 meeting both specs exactly",
-            kp,
-            0.15,
-            "",
-            5e-3,
-            "the unique (K_p, K_i) for λ = 0.71 is not the printed pair (not a rounding)",
+    for param, val in (("kp", kp_fpi), ("ki", ki_fpi)):
+        out.findings.append(
+            compare(
+                f"vehicle.FPI.{param}_forced",
+                f"FPI {'K_p' if param == 'kp' else 'K_i'} for λ = 0.71 meeting both specs exactly",
+                val,
+                P[f"FPI.{param}"],
+                uncertainty=EXACT,
+                reason=f"the unique (K_p, K_i) for λ = 0.71 is ({kp_fpi:.4f}, {ki_fpi:.4f}), not a rounding of "
+                "the printed pair",
+            )
         )
-    )
-    out.findings.append(
-        _cmp(
-            "vehicle.FPI.ki_forced",
-            "FPI K_i for λ = 0.71 meeting both specs exactly",
-            ki,
-            0.07,
-            "",
-            5e-3,
-            "see K_p",
-        )
-    )
     progress("quadratic stability")
     qs = {}
 
@@ -223,29 +214,47 @@ def run_vehicle(fast: bool = False, progress: Progress = _noop) -> ExampleResult
         return "; ".join(parts)
 
     for name, K in printed.items():
-        alt = alternatives(name, K)
         q = fh.quadratic_stability(G, K)
         q_rd = fh.quadratic_stability(G, K, form="return_difference")
         qs[name] = q
-        out.findings.append(
-            _cmp(
-                f"vehicle.{name}.max_phase_difference",
-                f"{name} (paper): max |arg c1 - arg c2|",
-                q.max_phase_difference,
-                paper_phase[name],
-                "deg",
-                0.05,
-                f"the exact characteristic polynomials give {q.max_phase_difference:.2f}°; 1 + K G_i gives "
-                f"{q_rd.max_phase_difference:.2f}°; {alt}: no definition tried reproduces the printed value",
-                "exact characteristic polynomials c_i = den K den G_i + num K num G_i",
+        pr = P[f"{name}.max_phase_difference"]
+        sampled = _grid_maximum(K, G, -2, 2, 100)
+        consistent = f"{sampled:.{len(pr.text.split('.')[1])}f}" == pr.text
+        grid_note = (
+            f"on the 100-point grid logspace(-2, 2, 100) rad/s the sampled maximum is {sampled:.3f}°"
+            + (
+                ", which prints as the paper's value: consistent with a maximum read off that grid"
+                if consistent
+                else ""
             )
         )
         out.findings.append(
-            _claim(
+            compare(
+                f"vehicle.{name}.max_phase_difference",
+                f"{name} (paper): max |arg c1 - arg c2|",
+                q.max_phase_difference,
+                pr,
+                uncertainty=1e-6,
+                close_rel=0.002,
+                reason=f"the supremum over ω ≥ 0 is {q.max_phase_difference:.3f}° at "
+                f"{q.pairs[0].omega_at_max:.3f} rad/s; {grid_note}"
+                + (
+                    ""
+                    if consistent
+                    else f"; 1 + K G_i gives {q_rd.max_phase_difference:.2f}°; {alternatives(name, K)}: no reading "
+                    "tried reproduces the printed value"
+                ),
+                reason_match="exact characteristic polynomials c_i = den K den G_i + num K num G_i",
+            )
+        )
+        out.findings.append(
+            claim(
                 f"vehicle.{name}.quadratically_stable",
                 f"{name} (paper): quadratically stable",
                 q.is_quadratically_stable,
                 True,
+                f"max phase difference {q.max_phase_difference:.2f}° < 90°; closed loops "
+                + ", ".join(r.verdict for r in q.loop_stability),
             )
         )
     out.figures["fig2_phase_difference"] = qs
@@ -255,22 +264,22 @@ def run_vehicle(fast: bool = False, progress: Progress = _noop) -> ExampleResult
         tres = fh.tune_switching(G, fam, phase_margin=pm_spec, crossover=w_cp, n_starts=8 if fast else 16)
         tuned[fam.upper()] = tres
         out.findings.append(
-            _claim(
+            claim(
                 f"vehicle.tuned_{fam}.feasible",
                 f"tuned {fam.upper()} meets every spec",
                 tres.feasible,
                 True,
-                ", ".join(f"{k}={v:.4g}" for k, v in tres.parameters.items()),
+                ", ".join(f"{k}={v:.4g}" for k, v in tres.parameters.items())
+                + "; "
+                + ", ".join(f"{r.name} {r.achieved:.4g} {r.unit}" for r in tres.table),
             )
         )
         out.findings.append(
-            _cmp(
+            computed(
                 f"vehicle.tuned_{fam}.max_phase_difference",
                 f"tuned {fam.upper()}: max phase difference",
                 tres.quadratic.max_phase_difference,
-                None,
                 "deg",
-                0.0,
             )
         )
     out.tables["tuned controllers"] = {
@@ -291,7 +300,8 @@ def run_vehicle(fast: bool = False, progress: Progress = _noop) -> ExampleResult
     progress("random-switching manoeuvre")
     dt = 1e-2 if fast else 1e-3
     t_final = 120.0
-    ref = ("steps", [0.0, 5.0, 65.0], [0.0, 20.0, 0.0])
+    v_ref = 20.0
+    ref = ("steps", [0.0, 5.0, 65.0], [0.0, v_ref, 0.0])
     rule = fh.RandomSwitching(mean_dwell=8.0, min_dwell=3.0, seed=7)
     sims = {}
     nf = 10.0
@@ -312,61 +322,57 @@ def run_vehicle(fast: bool = False, progress: Progress = _noop) -> ExampleResult
     }
     for name, r in no_switch.items():
         out.findings.append(
-            _cmp(
+            computed(
                 f"vehicle.throttle_only.{name}.overshoot",
                 f"{name}: overshoot to 20 km/h, throttle dynamics only (no switching)",
                 r.metrics(window=up_window)["overshoot_pct"],
-                None,
                 "%",
-                0.0,
             )
         )
     for name, r in sims.items():
         up = r.metrics(window=up_window)
         out.findings.append(
-            _cmp(
+            computed(
                 f"vehicle.manoeuvre.{name}.overshoot_up",
                 f"{name}: overshoot accelerating to 20 km/h",
                 up["overshoot_pct"],
-                None,
                 "%",
-                0.0,
             )
         )
         out.findings.append(
-            _cmp(
+            computed(
                 f"vehicle.manoeuvre.{name}.undershoot_down",
                 f"{name}: undershoot below 0 km/h when stopping",
-                -float(np.min(r.y[r.t >= 65.0])),
-                None,
+                max(0.0, -float(np.min(r.y[r.t >= 65.0]))),
                 "km/h",
-                0.0,
             )
         )
         out.findings.append(
-            _cmp(
+            computed(
                 f"vehicle.manoeuvre.{name}.first_reach",
                 f"{name}: time to first reach 20 km/h",
                 up["first_reach_time"],
-                None,
                 "s",
-                0.0,
             )
         )
     pid_os = sims["PID"].metrics(window=up_window)["overshoot_pct"]
     fpi_os = sims["FPI"].metrics(window=up_window)["overshoot_pct"]
     pid_ns = no_switch["PID"].metrics(window=up_window)["overshoot_pct"]
     fpi_ns = no_switch["FPI"].metrics(window=up_window)["overshoot_pct"]
-    claim = pid_ns > fpi_ns + 5.0 and pid_os > fpi_os
+    u_ss = [v_ref / g.dcgain() for g in G]
+    switches_at_speed = [
+        ev.time for ev in sims["FPI"].events if ev.kind == "switch" and up_window[0] < ev.time < up_window[1]
+    ]
     out.findings.append(
-        _claim(
+        claim(
             "vehicle.claim.pid_more_overshoot",
             "paper: the PID has a considerably higher overshoot than the FPI",
-            bool(claim),
+            bool(pid_ns > fpi_ns + 5.0 and pid_os > fpi_os),
             True,
-            f"throttle only: FPI {fpi_ns:.2f} %, PID {pid_ns:.2f} %; with random switching: "
-            f"FPI {fpi_os:.2f} %, PID {pid_os:.2f} % (switching at constant speed itself "
-            "causes overshoot: G1 and G2 need different steady-state inputs)",
+            f"throttle only: FPI {fpi_ns:.2f} %, PID {pid_ns:.2f} %; with random switching: FPI {fpi_os:.2f} %, "
+            f"PID {pid_os:.2f} %. Holding {v_ref:g} km/h needs the steady-state input {u_ss[0]:.3f} on G1 and "
+            f"{u_ss[1]:.3f} on G2, so each of the {len(switches_at_speed)} switches at constant speed "
+            "(at " + ", ".join(f"{t:.1f}" for t in switches_at_speed) + " s) starts a transient of its own",
         )
     )
     out.settings = {
@@ -395,14 +401,6 @@ def run_vehicle(fast: bool = False, progress: Progress = _noop) -> ExampleResult
 PZT = "3e6/(s^2+1810*s+1e6)"
 KP, TI = 0.08, 8 / 3 * 1e-4
 K_FF = 1 / 3
-TABLE_II = {  # paper's printed values: ISE, max(u), Mp (%), t_s (ms)
-    "PCI": (650.3390, 0.5315, 55.81, 0.284),
-    "PI": (31.5634, 0.5305, 36.30, 0.284),
-    "PCI+Feedforward": (4.8773, 0.6639, 24.56, 0.18),
-    "General reset": (3.1660, 0.5325, 15.50, 0.284),
-    "Zheng et al.": (0.0870, 0.7054, 0.42, 0.403),
-    "General reset (periodic)": (0.1595, 0.5646, 3.2, 0.30),
-}
 
 
 def microactuator_controllers() -> dict[str, Any]:
@@ -417,114 +415,172 @@ def microactuator_controllers() -> dict[str, Any]:
     }
 
 
+ZERO_CROSSING = ("PCI", "PI", "PCI+Feedforward", "General reset")
+
+
+def _late_reset_overshoot(name: str, dt: float) -> float:
+    """Overshoot (%) when the zero crossing is only detected at the first sample of period ``dt`` after it."""
+    cr = KP / TI
+    reset_map: Any = fh.ToValue(K_FF, 1, cr) if name == "General reset" else fh.ToZero()
+    ff = K_FF if name == "PCI+Feedforward" else 0.0
+    C = fh.ResetController(
+        0.0, 1.0, cr, KP, 1.0, fh.PredicateReset(lambda t, sig: sig["e"] <= 0), reset_map, feedforward=ff
+    )
+    return float(fh.simulate(fh.Loop(PZT, C), 0.02, dt).metrics()["overshoot_pct"])
+
+
 def run_microactuator(fast: bool = False, progress: Progress = _noop) -> ExampleResult:
-    """Example 2: reset strategies for the PZT micro-actuator (Table II, Figs. 5-7)."""
+    """Example 2: reset strategies for the PZT micro-actuator (Table II, Figs. 5-7).
+
+    Every simulated metric is computed at ``dt`` and at ``2 dt``; the difference is the stated
+    numerical uncertainty of the finding.
+    """
     t0 = time.perf_counter()
     out = ExampleResult("microactuator", "Example 2 — reset control of a PZT micro-actuator")
+    P = PRINTED["microactuator"]
     t_final = 0.02
     dt = 1e-6 if fast else 2e-7
     sims: dict[str, Any] = {}
     rows = []
-    ratios: dict[str, list[float]] = {"ISE": [], "t_s": []}
+    ratios: dict[str, dict[str, float]] = {"ISE": {}, "t_s": {}}
+    max_u_info: dict[str, tuple[float, float, float]] = {}
+    metrics: dict[str, tuple[dict[str, Any], dict[str, Any]]] = {}
     for k, (name, C) in enumerate(microactuator_controllers().items()):
         progress(f"Table II strategy {k + 1}/6: {name}")
         r = fh.simulate(fh.Loop(PZT, C), t_final, dt)
+        coarse = fh.simulate(fh.Loop(PZT, C), t_final, 2 * dt).metrics()
         sims[name] = r
         m = r.metrics()
-        p_ise, p_u, p_mp, p_ts = TABLE_II[name]
+        metrics[name] = (m, coarse)
+        i_max = int(np.argmax(np.abs(r.u)))
+        first_reset = float(r.reset_times[0]) if r.reset_times.size else math.inf
+        max_u_info[name] = (m["max_u"], float(r.t[i_max]), first_reset)
         ts_ms = 1e3 * m["first_reach_time"]
         rows.append(
             {
                 "strategy": name,
                 "ISE": m["ise"],
-                "ISE (paper)": p_ise,
+                "ISE (paper)": P[f"{name}.ise"].text,
                 "max(u)": m["max_u"],
-                "max(u) (paper)": p_u,
+                "max(u) (paper)": P[f"{name}.max_u"].text,
                 "Mp %": m["overshoot_pct"],
                 "max |y-r| % after reach": m["max_deviation_pct"],
-                "Mp % (paper)": p_mp,
+                "Mp % (paper)": P[f"{name}.overshoot"].text,
                 "t_s ms": ts_ms,
-                "t_s ms (paper)": p_ts,
+                "t_s ms (paper)": P[f"{name}.ts"].text,
                 "resets": int(r.reset_times.size),
             }
         )
-        ratios["ISE"].append(p_ise / m["ise"])
-        ratios["t_s"].append(p_ts / ts_ms)
+        ratios["ISE"][name] = P[f"{name}.ise"].value / m["ise"]
+        ratios["t_s"][name] = P[f"{name}.ts"].value / ts_ms
+    shared = [n for n in ZERO_CROSSING if max_u_info[n][1] < max_u_info[n][2]]
+    for name in microactuator_controllers():
+        m, coarse = metrics[name]
+        u_max, t_umax, t_reset = max_u_info[name]
+        if name in shared:
+            why_u = (
+                f"max |u| = {u_max:.6f} is reached at t = {1e3 * t_umax:.4f} ms, before the first reset at "
+                f"{1e3 * t_reset:.4f} ms, so {', '.join(shared)} (same PI base) all have this value; the printed "
+                + " / ".join(P[f"{n}.max_u"].text for n in shared)
+                + " cannot all follow from the model"
+            )
+        else:
+            why_u = (
+                f"max |u| = {u_max:.6f} at t = {1e3 * t_umax:.4f} ms (the printed value is not reproduced)"
+            )
         out.findings.append(
-            _cmp(
+            compare(
                 f"microactuator.{name}.max_u",
                 f"{name}: max |u|",
                 m["max_u"],
-                p_u,
-                "",
-                2e-3,
-                "differs from the printed value",
+                P[f"{name}.max_u"],
+                uncertainty=abs(m["max_u"] - coarse["max_u"]),
+                reason=why_u,
             )
         )
+        unc_mp = abs(m["overshoot_pct"] - coarse["overshoot_pct"])
+        if name == "PCI":
+            why_mp = (
+                f"the overshoot is {m['overshoot_pct']:.2f} %; hypothesis: the printed 55.81 % is the largest "
+                f"deviation max |y − r|/r after the first reach, {m['max_deviation_pct']:.2f} % here (the limit "
+                "cycle's undershoot; see the next row)"
+            )
+        elif name in ZERO_CROSSING:
+            late = {d: _late_reset_overshoot(name, d) for d in (1e-5, 2e-5, 5e-5)} if name != "PI" else {}
+            why_mp = (
+                f"{m['overshoot_pct']:.2f} % with the crossing located exactly; the overshoot is sensitive to the "
+                "reset instant: detected at the first sample after the crossing it is "
+                + ", ".join(f"{v:.2f} % (sampling {1e6 * d:g} µs)" for d, v in late.items())
+                if late
+                else f"{m['overshoot_pct']:.2f} % computed"
+            )
+        else:
+            why_mp = (
+                f"{m['overshoot_pct']:.2f} % with resets exactly every 1 ms from t = 0; the printed value is not "
+                "reproduced"
+            )
         out.findings.append(
-            _cmp(
+            compare(
                 f"microactuator.{name}.overshoot",
                 f"{name}: overshoot M_p",
                 m["overshoot_pct"],
-                p_mp,
-                "%",
-                0.5,
-                "differs from the printed value",
+                P[f"{name}.overshoot"],
+                uncertainty=unc_mp,
+                close_rel=0.02,
+                reason=why_mp,
             )
         )
         if name == "PCI":
             out.findings.append(
-                _cmp(
+                compare(
                     "microactuator.PCI.max_deviation",
-                    "PCI: max |y − r|/r after the first reach (limit-cycle undershoot)",
+                    "PCI: max |y − r|/r after the first reach (hypothesis for the printed M_p)",
                     m["max_deviation_pct"],
-                    p_mp,
-                    "%",
-                    0.5,
-                    "",
-                    "explains the printed 55.81 %: for the PCI the paper's M_p is the largest deviation, not the overshoot",
+                    P["PCI.overshoot"],
+                    uncertainty=abs(m["max_deviation_pct"] - coarse["max_deviation_pct"]),
+                    close_rel=0.005,
+                    reason=f"{m['max_deviation_pct']:.2f} % against the printed 55.81 % "
+                    f"({abs(m['max_deviation_pct'] / 55.81 - 1):.2%} apart): a number that supports reading the "
+                    "paper's M_p for the PCI as the largest deviation, not a definition the paper states",
                 )
             )
+        ratio = ratios["t_s"][name]
+        slip = name in ZERO_CROSSING and all(0.095 <= ratios["t_s"][n] <= 0.105 for n in ZERO_CROSSING)
+        ts_ms = 1e3 * m["first_reach_time"]
         out.findings.append(
-            _cmp(
+            compare(
                 f"microactuator.{name}.ts",
                 f"{name}: t_s (first time y reaches r)",
                 ts_ms,
-                p_ts,
-                "ms",
-                0.01,
-                "see the t_s note: a factor ~10 for the zero-crossing strategies",
+                P[f"{name}.ts"],
+                uncertainty=abs(ts_ms - 1e3 * coarse["first_reach_time"]),
+                reason=f"printed/computed = {ratio:.3f}"
+                + (
+                    "; interpretation: for all four zero-crossing strategies the ratio is 0.100 ± 0.005, as if the "
+                    "printed times were in units of 10 ms (a unit slip)"
+                    if slip
+                    else "; no common factor explains this row"
+                ),
             )
         )
         out.findings.append(
-            _cmp(
+            compare(
                 f"microactuator.{name}.ise",
                 f"{name}: ISE = ∫e² dt over 20 ms",
                 m["ise"],
-                p_ise,
-                "s",
-                1e-3 * p_ise,
-                "the printed ISE is not ∫e²dt on [0, 20 ms] in any single unit",
+                P[f"{name}.ise"],
+                uncertainty=abs(m["ise"] - coarse["ise"]),
+                reason=f"printed/computed = {ratios['ISE'][name]:.4g}; over the six strategies the ratio ranges "
+                f"{min(ratios['ISE'].values()):.3g}–{max(ratios['ISE'].values()):.3g}: no single unit maps ∫e²dt "
+                "onto the printed column",
             )
         )
     out.tables["Table II"] = {"columns": list(rows[0]), "rows": rows}
-    ise_r = np.array(ratios["ISE"])
-    ts_r = np.array(ratios["t_s"])
     out.notes.append(
-        "ISE: the ratio printed/computed ranges over "
-        f"{ise_r.min():.3g}–{ise_r.max():.3g}; no single unit (ms, µm², sample sums at dt) maps our ∫e²dt onto "
-        "the printed column, so the printed ISE does not follow from the stated model and horizon."
+        "Uncertainty of every simulated metric: its change when the time step is doubled (shown as the tolerance "
+        "minus the printed precision in results.json)."
     )
-    out.notes.append(
-        "t_s: for the four zero-crossing strategies printed/computed = "
-        + ", ".join(f"{x:.3f}" for x in ts_r[:4])
-        + " — a factor 1/10, as if the paper's times were in units of 10 ms (a unit slip); for the periodic strategies "
-        + ", ".join(f"{x:.3f}" for x in ts_r[4:])
-        + "."
-    )
-    out.figures["fig5_zero_crossing"] = {
-        k: sims[k] for k in ("PI", "PCI", "PCI+Feedforward", "General reset")
-    }
+    out.figures["fig5_zero_crossing"] = {k: sims[k] for k in ZERO_CROSSING}
     out.figures["fig7_periodic"] = {k: sims[k] for k in ("PI", "Zheng et al.", "General reset (periodic)")}
     progress("general reset for several α")
     alphas = (0.8, 0.9, 1.0, 1.1, 1.2)
@@ -543,26 +599,49 @@ def run_microactuator(fast: bool = False, progress: Progress = _noop) -> Example
     tss = [r["t_s ms"] for r in arow]
     trend = all(b < a for a, b in itertools.pairwise(mps)) and all(b > a for a, b in itertools.pairwise(tss))
     out.findings.append(
-        _claim(
+        claim(
             "microactuator.claim.alpha_trend",
             "paper: higher α → lower overshoot but slower response (general reset)",
             trend,
             True,
-            "Mp: "
+            "α = "
+            + ", ".join(f"{a:g}" for a in alphas)
+            + ": Mp "
             + ", ".join(f"{v:.2f}" for v in mps)
-            + " %; t_s: "
+            + " %; t_s "
             + ", ".join(f"{v:.3f}" for v in tss)
             + " ms",
         )
     )
-    u_inf = KP / TI * (-2.8e-4 + 0.0014)
+    progress("Zheng controller: periodic steady state")
+
+    def zheng_steady(step: float) -> tuple[float, float, float, float]:
+        """After 100 ms: u just after the last reset, u's range over the last period, and y at the end."""
+        r = fh.simulate(fh.Loop(PZT, microactuator_controllers()["Zheng et al."]), 0.1, step)
+        k = int(np.searchsorted(r.t, r.reset_times[-1], side="right"))
+        last = r.t >= r.reset_times[-1]
+        return float(r.u[k]), float(np.min(r.u[last])), float(np.max(r.u[last])), float(r.y[-1])
+
+    u_after, u_lo, u_hi, y_inf = zheng_steady(dt)
+    u_after_coarse = zheng_steady(2 * dt)[0]
+    u_limit = KP / TI * (-2.8e-4 + 0.0014)
     out.findings.append(
-        _cmp("microactuator.zheng_u_limit", "Zheng controller: (k_p/τ_i)(E_1 + G) r", u_inf, 0.336, "", 5e-4)
+        compare(
+            "microactuator.zheng_u_limit",
+            "Zheng controller: simulated u just after a reset in the periodic steady state (paper: u → 0.336)",
+            u_after,
+            P["Zheng.u_limit"],
+            uncertainty=abs(u_after - u_after_coarse),
+            reason=f"the loop settles with y → {y_inf:.5f} r, not r (a steady offset of {100 * (y_inf - 1):.2f} %, "
+            f"which is the whole 'overshoot' of this strategy), so u jumps to {u_after:.5f} at each reset and drifts "
+            f"to {u_lo:.5f} before the next ({u_lo:.4f}–{u_hi:.4f}); the paper's (k_p/τ_i)(E_1 + G) r = "
+            f"{u_limit:.4f} assumes x_p → (r, 0)",
+        )
     )
     progress("PCI limit cycle (Poincaré map)")
     lc = fh.poincare_limit_cycle(fh.Loop(PZT, fh.pi_ci(KP, TI, 1.0)), t_final=0.1, dt=1e-6)
     out.findings.append(
-        _claim(
+        claim(
             "microactuator.PCI.limit_cycle",
             "PCI: limit cycle (paper: yes)",
             lc.found,
@@ -575,15 +654,17 @@ def run_microactuator(fast: bool = False, progress: Progress = _noop) -> Example
     )
     lsim = fh.simulate(fh.Loop(PZT, fh.pi_ci(KP, TI, 1.0)), 0.1, 1e-6)
     out.figures["pci_limit_cycle"] = lsim
+    lm = lsim.metrics()
+    lm2 = fh.simulate(fh.Loop(PZT, fh.pi_ci(KP, TI, 1.0)), 0.1, 2e-6).metrics()
     out.findings.append(
-        _cmp(
+        compare(
             "microactuator.PCI.overshoot_100ms",
             "PCI: max overshoot over 100 ms (limit cycle)",
-            lsim.metrics()["overshoot_pct"],
-            55.81,
-            "%",
-            0.5,
-            "the limit cycle does not reach the printed 55.81 % either",
+            lm["overshoot_pct"],
+            P["PCI.overshoot"],
+            uncertainty=abs(lm["overshoot_pct"] - lm2["overshoot_pct"]),
+            reason=f"over 100 ms the overshoot stays {lm['overshoot_pct']:.2f} %: the limit cycle does not reach "
+            f"55.81 % above r either (its largest deviation is {lm['max_deviation_pct']:.2f} %, below r)",
         )
     )
     out.settings = {
@@ -593,6 +674,7 @@ def run_microactuator(fast: bool = False, progress: Progress = _noop) -> Example
         "K (feedforward)": K_FF,
         "t_final s": t_final,
         "dt s": dt,
+        "uncertainty": "change of each metric when dt is doubled",
         "metrics window": "[0, 20 ms]",
         "t_s": "first time y reaches r",
         "memory": "restart",
@@ -608,14 +690,30 @@ def run_microactuator(fast: bool = False, progress: Progress = _noop) -> Example
 SERVO = "0.93/(0.61*s+1)"
 
 
+def _retuning_boundary(alphas: tuple[float, float], w_c: float, pm: float) -> float:
+    """The order α at which the exact FPI meeting both servo specs has K_p = 0 (K_p < 0 on one side)."""
+    return float(brentq(lambda a: _forced_pi(SERVO, w_c, pm, a)[0], *alphas, xtol=1e-10))
+
+
 def run_servo(fast: bool = False, progress: Progress = _noop) -> ExampleResult:
     """Example 3: base and reset controllers for the servomotor; FPCI α sweep; DF claims."""
     t0 = time.perf_counter()
     out = ExampleResult("servo", "Example 3 — reset control of a velocity servomotor")
+    Pr = PRINTED["servo"]
+    w_spec, pm_spec = Pr["spec.omega_cg"].value, Pr["spec.pm"].value
     P = fh.tf(SERVO)
     base = {"PI": fh.pid(1.6, 18.5), "PID": fh.pid(1.528, 23.16, 0.152), "FPI": fh.fpi(0.067, 13.4, 0.75)}
     progress("base controllers")
     rows = []
+    pms = {name: fh.margins(K * P).phase_margin for name, K in base.items()}
+    pm_range = f"{min(pms.values()):.1f}–{max(pms.values()):.1f}°"
+    kp_pi, ki_pi = _forced_pi(SERVO, w_spec, pm_spec, 1.0)
+    kp_fpi, ki_fpi = _forced_pi(SERVO, w_spec, pm_spec, 0.75)
+    exact = {
+        "PI": f"K_p = {kp_pi:.4g}, K_i = {ki_pi:.4g} (printed 1.6, 18.5)",
+        "PID": f"K_p = Re K(jω) = {kp_pi:.4g} (printed 1.528)",
+        "FPI": f"K_p = {kp_fpi:.4g}, K_i = {ki_fpi:.4g} (printed 0.067, 13.4)",
+    }
     for name, K in base.items():
         mg = fh.margins(K * P)
         rows.append(
@@ -626,26 +724,24 @@ def run_servo(fast: bool = False, progress: Progress = _noop) -> ExampleResult:
             }
         )
         out.findings.append(
-            _cmp(
+            compare(
                 f"servo.{name}.crossover",
-                f"{name}: gain crossover",
+                f"{name}: gain crossover against the ≃{Pr['spec.omega_cg'].text} rad/s spec",
                 mg.gain_crossover,
-                5.5,
-                "rad/s",
-                0.1,
-                "",
-                "≈ 5.5 rad/s as specified",
+                Pr["spec.omega_cg"],
+                uncertainty=EXACT,
+                reason=f"crosses at {mg.gain_crossover:.3f} rad/s",
             )
         )
         out.findings.append(
-            _cmp(
+            compare(
                 f"servo.{name}.pm",
-                f"{name}: phase margin",
+                f"{name}: phase margin against the ≃{Pr['spec.pm'].text}° spec",
                 mg.phase_margin,
-                45.0,
-                "deg",
-                1.0,
-                "the printed controllers give 40–42°, not ≈45°",
+                Pr["spec.pm"],
+                uncertainty=EXACT,
+                reason=f"the three printed base controllers give {pm_range}; meeting both specs exactly needs "
+                f"{exact[name]}",
             )
         )
     out.tables["base controllers"] = {"columns": list(rows[0]), "rows": rows}
@@ -693,7 +789,7 @@ def run_servo(fast: bool = False, progress: Progress = _noop) -> ExampleResult:
     mp_base = {r["controller"]: r["Mp %"] for r in srows}
     reduced = all(mp_base[rn] < mp_base[bn] for rn, bn in (("PCI", "PI"), ("PCID", "PID"), ("FPCI", "FPI")))
     out.findings.append(
-        _claim(
+        claim(
             "servo.claim.overshoot_reduced",
             "paper: reset reduces the overshoot in every case",
             reduced,
@@ -702,15 +798,21 @@ def run_servo(fast: bool = False, progress: Progress = _noop) -> ExampleResult:
         )
     )
     for name in ("PCI", "PCID", "FPCI"):
-        lc = {r["controller"]: r["limit cycle"] for r in srows}[name]
+        row = next(r for r in srows if r["controller"] == name)
+        lc_m = {**sims_base, **sims_reset}[name].metrics()["limit_cycle"]
         expected = name != "FPCI"
         out.findings.append(
-            _claim(
+            claim(
                 f"servo.{name}.limit_cycle",
                 f"{name}: limit cycle (paper: {'yes' if expected else 'no'})",
-                lc,
+                bool(row["limit cycle"]),
                 expected,
-                f"detected over [{t_final / 2:g}, {t_final:g}] s: {lc}",
+                f"over [{t_final / 2:g}, {t_final:g}] s: "
+                + (
+                    f"period {lc_m['period']:.4f} s, amplitude {lc_m['amplitude']:.4f}, {row['resets']} resets"
+                    if row["limit cycle"]
+                    else f"no sustained oscillation ({row['resets']} resets)"
+                ),
             )
         )
     progress("FPCI α sweep")
@@ -731,23 +833,36 @@ def run_servo(fast: bool = False, progress: Progress = _noop) -> ExampleResult:
         )
     out.tables["FPCI alpha sweep"] = {"columns": list(sweep[0]), "rows": sweep}
     out.figures["fpci_sweep"] = sweep
+    boundary = _retuning_boundary((0.6, 0.75), w_spec, pm_spec)
+    kp_lo = _forced_pi(SERVO, w_spec, pm_spec, 0.65)[0]
+    kp_hi = _forced_pi(SERVO, w_spec, pm_spec, 0.70)[0]
     fr = [s["rise s"] for s in sweep]
     faster = all(b <= a + 1e-9 for a, b in itertools.pairwise(fr))
     out.findings.append(
-        _claim(
+        claim(
             "servo.claim.higher_alpha_faster",
             "paper: higher α → faster response (FPCI)",
             faster,
             True,
-            "10–90 % rise time per α: "
+            "with Table III's K_p = 0.067, K_i = 13.4 fixed, the 10–90 % rise time per α is "
             + ", ".join(f"{x:.3f}" for x in fr)
-            + " s (with Table III's K_p, K_i fixed: lower α is faster)",
+            + f" s: lower α is faster. Retuning both specs exactly per α is possible only above α = {boundary:.3f} "
+            f"(K_p = {kp_lo:.3f} at α = 0.65, {kp_hi:.3f} at α = 0.70)",
+        )
+    )
+    out.findings.append(
+        computed(
+            "servo.retuning_boundary",
+            "α below which an FPI meeting PM 45° at 5.5 rad/s exactly needs K_p < 0",
+            boundary,
+            "",
+            "root of K_p(α) of the exact two-spec solution (Brent)",
         )
     )
     lcs = [s["limit cycle"] for s in sweep]
     monotone_lc = all((not b) or a for a, b in zip(lcs[1:], lcs[:-1], strict=True))
     out.findings.append(
-        _claim(
+        claim(
             "servo.claim.lower_alpha_fewer_cycles",
             "paper: lower α → less chance of limit cycles (FPCI)",
             monotone_lc,
@@ -770,32 +885,40 @@ def run_servo(fast: bool = False, progress: Progress = _noop) -> ExampleResult:
     def get(p: float, a: float) -> dict[str, Any]:
         return next(r for r in df_rows if r["P_reset"] == p and r["alpha"] == a)
 
+    pm_col, wc_col = "DF phase margin deg", "DF crossover rad/s"
     claim1 = all(
-        get(0.5, a)["DF phase margin deg"] > get(0.5, 1.0)["DF phase margin deg"]
-        and get(0.5, a)["DF crossover rad/s"] > get(0.5, 1.0)["DF crossover rad/s"]
+        get(0.5, a)[pm_col] > get(0.5, 1.0)[pm_col] and get(0.5, a)[wc_col] > get(0.5, 1.0)[wc_col]
         for a in (0.5, 0.75)
     )
     out.findings.append(
-        _claim(
+        claim(
             "servo.claim.df_pialpha_beats_pici",
             "paper: with P_reset = 0.5, PI^α+CI^α has higher PM and crossover than PI+CI",
             claim1,
             True,
-            "DF analysis on the servomotor with the PI base (the paper does not name its plant)",
+            "at P_reset = 0.5: "
+            + "; ".join(
+                f"α = {a:g}: PM {get(0.5, a)[pm_col]:.2f}°, ω_c {get(0.5, a)[wc_col]:.3f} rad/s"
+                for a in (0.5, 0.75, 1.0)
+            )
+            + " (DF analysis on the servomotor with the PI base; the paper does not name its plant)",
         )
     )
-    lower_p = all(
-        get(p1, a)["DF phase margin deg"] > get(p2, a)["DF phase margin deg"]
-        for a in (0.5, 0.75, 1.0)
-        for p1, p2 in ((0.25, 0.5), (0.5, 0.75))
-    )
+    pairs = ((0.25, 0.5), (0.5, 0.75))
+    pm_up = all(get(p1, a)[pm_col] > get(p2, a)[pm_col] for a in (0.5, 0.75, 1.0) for p1, p2 in pairs)
+    wc_up = all(get(p1, a)[wc_col] > get(p2, a)[wc_col] for a in (0.5, 0.75, 1.0) for p1, p2 in pairs)
     out.findings.append(
-        _claim(
+        claim(
             "servo.claim.df_lower_preset_higher",
-            "paper: lower P_reset → higher PM and crossover",
-            lower_p,
+            "paper: lower P_reset → higher PM and higher crossover",
+            pm_up and wc_up,
             True,
-            "on this plant a lower P_reset lowers both (table)",
+            f"lower P_reset raises the PM: {'yes' if pm_up else 'no'}; raises the crossover: "
+            f"{'yes' if wc_up else 'no'}; at α = 0.75, P_reset 0.25/0.5/0.75: PM "
+            + "/".join(f"{get(p, 0.75)[pm_col]:.2f}" for p in (0.25, 0.5, 0.75))
+            + "°, ω_c "
+            + "/".join(f"{get(p, 0.75)[wc_col]:.3f}" for p in (0.25, 0.5, 0.75))
+            + " rad/s",
         )
     )
     progress("CI^α describing function: exact, numerical, paper")
@@ -835,8 +958,8 @@ def run_servo(fast: bool = False, progress: Progress = _noop) -> ExampleResult:
         "dt s": dt,
         "PID/PCID derivative": f"roll-off 1/(1+s/{nf:g})",
         "limit-cycle window": f"second half of [0, {t_final:g}] s",
-        "FPCI sweep": "K_p = 0.067, K_i = 13.4 fixed (Table III); retuning both specs per α needs K_p < 0 "
-        "below α ≈ 0.6",
+        "FPCI sweep": f"K_p = 0.067, K_i = 13.4 fixed (Table III); an exact two-spec retuning per α needs K_p < 0 "
+        f"below α = {boundary:.3f}",
         "memory": "restart",
     }
     out.elapsed = time.perf_counter() - t0
