@@ -1,19 +1,27 @@
-"""Benchmark: hybrid loops of the paper, warm JIT, best of 3.
+"""Benchmark: hybrid loops, side by side in one process (warm JIT, best of 3).
 
-* the micro-actuator with a fractional general reset controller (α = 0.9), 20 ms at dt = 1e-7 (2e5 steps);
-* the vehicle with the paper's FPI and random switching, 100 s at dt = 1e-3 (1e5 steps).
+    python benchmarks/hybrid_loop.py [--quick]
 
-Run: ``python benchmarks/hybrid_loop.py``.
+1. The paper's loops: the micro-actuator with a fractional general reset (α = 0.9, 2e5 steps) and
+   the vehicle with the FPI and random switching (1e5 steps).
+2. Every memory policy on a fractional plant with a Clegg integrator: time, steps solved / steps
+   kept (goal <= 1.1), and the floor: one linear solve of the same length (``fh.step``).
+3. Per-event cost against the number of events (periodic resets of a CI^0.7 state, 1e5 steps, up to
+   1e4 events), for ``restart`` (a new segment per event) and ``keep`` (one global history): the cost
+   per event is (time with events - time without) / events.
+4. ``reset-restart`` against ``restart`` + ``oustaloup`` on the same loop (goal: no slower than their sum).
 """
 
 from __future__ import annotations
 
+import argparse
 import time
+from typing import Any
 
 import frachybrid as fh
 
 
-def best(fn, repeat: int = 3) -> tuple[float, object]:
+def best(fn: Any, repeat: int = 3) -> tuple[float, Any]:
     out, tmin = None, float("inf")
     for _ in range(repeat):
         t0 = time.perf_counter()
@@ -23,14 +31,67 @@ def best(fn, repeat: int = 3) -> tuple[float, object]:
 
 
 def main() -> None:
-    pzt = fh.Loop("3e6/(s^2+1810*s+1e6)", fh.general_reset(0.08, 8 / 3 * 1e-4, 1 / 3, alpha=0.9))
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--quick", action="store_true", help="smaller sizes")
+    args = p.parse_args()
+    scale = 10 if args.quick else 1
+    pzt = fh.Loop("3e6/(s^2+1810*s+1e6)", fh.paper.general_reset(0.08, 8 / 3 * 1e-4, 1 / 3, alpha=0.9))
     fh.simulate(pzt, 1e-3, 1e-6)  # warm the JIT
-    t, r = best(lambda: fh.simulate(pzt, 0.02, 1e-7))
-    print(f"micro-actuator, general reset alpha=0.9, 2e5 steps: {t:.2f} s ({len(r.reset_times)} resets)")  # type: ignore[attr-defined]
+    t, r = best(lambda: fh.simulate(pzt, 0.02, 1e-7 * scale))
+    print(
+        f"micro-actuator, general reset alpha=0.9, {0.02 / (1e-7 * scale):.0e} steps: {t:.3f} s "
+        f"({len(r.reset_times)} resets, solved/kept {r.settings['solved_steps'] / r.settings['kept_steps']:.3f})"
+    )
     plant = fh.SwitchedPlant(["4.39/(s+0.1746)", "4.45/(s+0.445)"], fh.RandomSwitching(8.0, 2.0, seed=1))
     car = fh.Loop(plant, fh.fpi(0.15, 0.07, 0.71), reference=("steps", [0.0, 50.0], [10.0, 0.0]))
-    t, r = best(lambda: fh.simulate(car, 100.0, 1e-3))
-    print(f"vehicle, FPI, random switching, 1e5 steps: {t:.2f} s ({len(r.switch_times)} switches)")  # type: ignore[attr-defined]
+    t, r = best(lambda: fh.simulate(car, 100.0, 1e-3 * scale))
+    print(
+        f"vehicle, FPI, random switching, {100 / (1e-3 * scale):.0e} steps: {t:.3f} s ({len(r.switch_times)} switches)"
+    )
+
+    print("\nmemory policies: 1/(s^0.5+1) with a Clegg integrator, 8 s")
+    loop = fh.Loop("1/(s^0.5+1)", fh.clegg(2.0))
+    dt = 1e-4 * scale
+    n = round(8.0 / dt)
+    t_floor, _ = best(lambda: fh.step("1/(s^0.5+1)", 8.0, dt))
+    print(f"{'policy':<15}{'time s':>9}{'x floor':>9}{'resets':>8}{'solved/kept':>13}")
+    times = {}
+    for memory in ("restart", "keep", "oustaloup", "reset-restart"):
+        band = (1e-3, 1e4, 8) if memory in ("oustaloup", "reset-restart") else None
+        t, r = best(
+            lambda memory=memory, band=band: fh.simulate(loop, 8.0, dt, memory=memory, oustaloup=band)
+        )
+        times[memory] = t
+        ratio = r.settings["solved_steps"] / r.settings["kept_steps"]
+        print(f"{memory:<15}{t:>9.3f}{t / t_floor:>9.2f}{len(r.reset_times):>8}{ratio:>13.3f}")
+    print(f"floor: fh.step of the plant alone, {n} steps: {t_floor:.3f} s")
+    total = times["restart"] + times["oustaloup"]
+    print(
+        f"reset-restart {times['reset-restart']:.3f} s vs restart + oustaloup {total:.3f} s: "
+        f"ratio {times['reset-restart'] / total:.2f} (goal <= 1)"
+    )
+
+    print("\nper-event cost: CI^0.7 state D^a x = -x + 1, reset to 0 at fixed instants, 1e5 steps")
+    steps = 100_000 // scale
+    T = 10.0
+    print(f"{'events':>8}{'restart s':>11}{'per event us':>14}{'keep s':>9}{'per event us':>14}")
+    base: dict[str, float] = {}
+    for events in (0, 10, 100, 1000, 10_000 // scale):
+        cond = fh.FixedInstants(T / (events + 1)) if events else fh.FixedInstants(times=(2 * T,))
+        C = fh.ResetController(-1.0, 1.0, 1.0, 0.0, 0.7, cond, fh.ToZero())
+        lp = fh.Loop("0", C, reference=1.0)
+        row = [f"{events:>8}"]
+        for memory in ("restart", "keep"):
+            t, r = best(
+                lambda lp=lp, memory=memory: fh.simulate(lp, T, T / steps, memory=memory, max_events=10**6),
+                repeat=1 if events >= 1000 else 3,
+            )
+            if events == 0:
+                base[memory] = t
+            per = (t - base[memory]) / events * 1e6 if events else float("nan")
+            row.append(f"{t:>11.3f}" if memory == "restart" else f"{t:>9.3f}")
+            row.append(f"{per:>14.1f}")
+        print("".join(row))
 
 
 if __name__ == "__main__":

@@ -104,8 +104,8 @@ FACTORIES = {
     "npid": (fh.npid, (1.0, 2.0, 0.5, 10.0)),
     "clegg": (fh.clegg, (1.0, 0.5)),
     "pi_ci": (fh.pi_ci, (1.0, 0.5, 0.5, 0.8)),
-    "general_reset": (fh.general_reset, (0.08, 2.7e-4, 1 / 3, 0.9)),
-    "zheng_reset": (fh.zheng_reset, (0.08, 2.7e-4, (-2.8e-4, -6.8e-7), 0.0014, 1e-3)),
+    "general_reset": (fh.paper.general_reset, (0.08, 2.7e-4, 1 / 3, 0.9)),
+    "zheng_reset": (fh.paper.zheng_reset, (0.08, 2.7e-4, (-2.8e-4, -6.8e-7), 0.0014, 1e-3)),
     "oustaloup": (fh.oustaloup, (0.5, 1e-3, 1e3, 5)),
     "RandomSwitching": (fh.RandomSwitching, (8.0, 3.0, 7)),
     "PhaseMargin": (fh.PhaseMargin, (80.0, 0.8)),
@@ -128,7 +128,7 @@ def test_factories_accept_good_values_and_type_bad_ones(name, data):
     # accepted: the value must have been a real number (or a sequence where one is expected)
     ok_number = isinstance(value, (int, float, np.integer, np.floating)) and not isinstance(value, bool)
     ok_number = ok_number or (isinstance(value, np.ndarray) and value.ndim == 0)
-    ok_sequence = isinstance(args[slot], tuple) and isinstance(value, list)
+    ok_sequence = isinstance(args[slot], tuple) and isinstance(value, (list, np.ndarray))
     assert ok_number or ok_sequence, f"{name} accepted {value!r} in slot {slot}"
     assert out is not None
 
@@ -147,7 +147,7 @@ def _sane(r) -> None:
 
 
 @settings(max_examples=120, deadline=None)
-@given(models, grid_values, grid_values, st.sampled_from(["step", "impulse"]))
+@given(models, grid_values, grid_values, st.sampled_from(["step", "impulse", "simulate", "keep"]))
 def test_time_domain_calls_return_sane_results_or_typed_errors(model, t_final, dt, which):
     if isinstance(t_final, (int, float)) and isinstance(dt, (int, float)):
         try:
@@ -163,11 +163,11 @@ def test_time_domain_calls_return_sane_results_or_typed_errors(model, t_final, d
             elif which == "impulse":
                 r = fh.impulse(model, t_final, dt)
             else:
-                r = fh.simulate(fh.Loop(model, fh.clegg(1.0)), t_final, dt)
+                memory = "keep" if which == "keep" else "restart"
+                r = fh.simulate(fh.Loop(model, fh.clegg(1.0, 0.7)), t_final, dt, memory=memory)
         except fh.FrachybridError:
             return
-    if which != "simulate":
-        _sane(r)
+    _sane(r)
 
 
 @pytest.mark.parametrize("argv", [["tf", "é"], ["tf", "(s+1)^65"], ["reproduce", "--only", "x"], ["tf"]])

@@ -120,8 +120,8 @@ SLOTS = [
     (fh.fpid, (1.0, 2.0, 0.5, 0.8, 0.6)),
     (fh.clegg, (1.0, 0.5)),
     (fh.pi_ci, (1.0, 0.5, 0.5, 0.8)),
-    (fh.general_reset, (0.08, 2.7e-4, 1 / 3, 0.9)),
-    (fh.general_periodic_reset, (0.08, 2.7e-4, 1 / 3, 1e-3)),
+    (fh.paper.general_reset, (0.08, 2.7e-4, 1 / 3, 0.9)),
+    (fh.paper.general_periodic_reset, (0.08, 2.7e-4, 1 / 3, 1e-3)),
 ]
 
 
@@ -213,8 +213,14 @@ def test_the_package_raises_only_its_own_error_classes():
     offenders = []
     for path in SRC.rglob("*.py"):
         tree = ast.parse(path.read_text())
+        protocol = {  # the mapping protocol requires KeyError from __getitem__
+            id(n)
+            for f in ast.walk(tree)
+            if isinstance(f, ast.FunctionDef) and f.name == "__getitem__"
+            for n in ast.walk(f)
+        }
         for node in ast.walk(tree):
-            if isinstance(node, ast.Raise) and isinstance(node.exc, ast.Call):
+            if isinstance(node, ast.Raise) and isinstance(node.exc, ast.Call) and id(node) not in protocol:
                 name = getattr(node.exc.func, "id", None)
                 if name in BUILTIN:
                     offenders.append(f"{path.relative_to(SRC)}:{node.lineno} raises {name}")

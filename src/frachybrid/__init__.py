@@ -6,6 +6,7 @@ HosseinNia, Tejado and Vinagre, "Hybrid Systems and Control With Fractional
 Dynamics (II): Control".
 """
 
+from frachybrid import paper
 from frachybrid.approximation.oustaloup import (
     ZPKApproximation,
     approximate,
@@ -25,11 +26,17 @@ from frachybrid.design.specs import (
 )
 from frachybrid.design.tuning import TuningResult, tune_switching
 from frachybrid.errors import (
+    AnalysisError,
+    DivergenceWarning,
     FrachybridError,
+    FrachybridWarning,
     ModelError,
     ParseError,
+    ReportError,
     SolverError,
     TuningError,
+    ZenoError,
+    ZenoWarning,
 )
 from frachybrid.frequency.margins import Margins, gain_crossovers, margins
 from frachybrid.frequency.response import (
@@ -41,34 +48,35 @@ from frachybrid.frequency.response import (
     sensitivity,
 )
 from frachybrid.frequency.stability import StabilityReport, stability
-from frachybrid.hybrid.loop import Loop
-from frachybrid.hybrid.reset import (
+from frachybrid.hybrid.events import BecomesTrue, Crossing, EventContext, EventSource, Outcome
+from frachybrid.hybrid.loop import Loop, LoopMatrices
+from frachybrid.hybrid.memory import Keep, MemoryPolicy, Oustaloup, ResetRestart, Restart
+from frachybrid.hybrid.reset_controllers import (
     CallableValue,
     FixedInstants,
     PredicateReset,
+    ResetCondition,
     ResetContext,
     ResetController,
+    ResetMap,
     StateFeedbackValue,
     ToValue,
     ToZero,
     VariableValue,
     ZeroCrossing,
     clegg,
-    general_periodic_reset,
-    general_reset,
     pi_ci,
-    reset_pi_feedforward,
-    zheng_reset,
+    reset_pi,
 )
-from frachybrid.hybrid.result import Event, SimulationResult
+from frachybrid.hybrid.result import Event, SimulationResult, Zeno
 from frachybrid.hybrid.simulate import simulate
-from frachybrid.hybrid.switching import RandomSwitching, Schedule, SignalRule, SwitchedPlant
-from frachybrid.metrics import step_metrics
+from frachybrid.hybrid.switching import RandomSwitching, Schedule, SignalRule, SwitchedPlant, SwitchingRule
+from frachybrid.metrics import LimitCycle, StepMetrics, step_metrics
 from frachybrid.models.controllers import fpd, fpi, fpid, npid, pid
 from frachybrid.models.parser import parse
 from frachybrid.models.statespace import FractionalStateSpace, realize
 from frachybrid.models.transfer import FractionalTransferFunction, tf
-from frachybrid.reset.describing import cialpha_df, clegg_df, describing_function, paper_cialpha_df
+from frachybrid.reset.describing import cialpha_df, clegg_df, describing_function
 from frachybrid.reset.hbeta import HBetaResult, hbeta_condition
 from frachybrid.reset.limitcycle import PoincareCycle, harmonic_balance, poincare_limit_cycle
 from frachybrid.timesim.api import TimeResponse, impulse, lsim, solve_fde, step
@@ -77,23 +85,36 @@ from frachybrid.timesim.methods import GrunwaldLetnikov, ProductTrapezoidal
 __version__ = "0.1.0"
 
 __all__ = [
+    "AnalysisError",
+    "BecomesTrue",
     "BodeData",
     "CallableValue",
     "ClosedLoopStable",
+    "Crossing",
+    "DivergenceWarning",
     "Event",
+    "EventContext",
+    "EventSource",
     "FixedInstants",
     "FlatPhase",
     "FrachybridError",
+    "FrachybridWarning",
     "FractionalStateSpace",
     "FractionalTransferFunction",
     "GainCrossover",
     "GrunwaldLetnikov",
     "HBetaResult",
+    "Keep",
+    "LimitCycle",
     "Loop",
+    "LoopMatrices",
     "Margins",
+    "MemoryPolicy",
     "ModelError",
     "NoiseRejection",
     "NyquistData",
+    "Oustaloup",
+    "Outcome",
     "ParseError",
     "PhaseMargin",
     "PoincareCycle",
@@ -102,8 +123,13 @@ __all__ = [
     "QuadraticStability",
     "QuadraticStabilityReport",
     "RandomSwitching",
+    "ReportError",
+    "ResetCondition",
     "ResetContext",
     "ResetController",
+    "ResetMap",
+    "ResetRestart",
+    "Restart",
     "Schedule",
     "SensitivityBound",
     "SignalRule",
@@ -112,7 +138,9 @@ __all__ = [
     "StabilityReport",
     "StateFeedbackValue",
     "SteadyStateError",
+    "StepMetrics",
     "SwitchedPlant",
+    "SwitchingRule",
     "TimeResponse",
     "ToValue",
     "ToZero",
@@ -120,6 +148,9 @@ __all__ = [
     "TuningResult",
     "VariableValue",
     "ZPKApproximation",
+    "Zeno",
+    "ZenoError",
+    "ZenoWarning",
     "ZeroCrossing",
     "__version__",
     "approximate",
@@ -134,8 +165,6 @@ __all__ = [
     "fpi",
     "fpid",
     "gain_crossovers",
-    "general_periodic_reset",
-    "general_reset",
     "harmonic_balance",
     "hbeta_condition",
     "impulse",
@@ -144,14 +173,14 @@ __all__ = [
     "npid",
     "nyquist",
     "oustaloup",
-    "paper_cialpha_df",
+    "paper",
     "parse",
     "pi_ci",
     "pid",
     "poincare_limit_cycle",
     "quadratic_stability",
     "realize",
-    "reset_pi_feedforward",
+    "reset_pi",
     "sensitivity",
     "simulate",
     "solve_fde",
@@ -160,5 +189,4 @@ __all__ = [
     "step_metrics",
     "tf",
     "tune_switching",
-    "zheng_reset",
 ]

@@ -19,6 +19,7 @@ __all__ = [
     "ReportError",
     "SolverError",
     "TuningError",
+    "ZenoError",
     "ZenoWarning",
 ]
 
@@ -57,6 +58,10 @@ class ModelError(FrachybridError, ValueError):
 
 class SolverError(FrachybridError, ValueError):
     """A time-domain solver was given invalid settings or failed."""
+
+
+class ZenoError(SolverError):
+    """Events accumulated or chattered and the simulation was asked to raise (``on_zeno="raise"``)."""
 
 
 class TuningError(FrachybridError, ValueError):

@@ -31,6 +31,8 @@ Definitions
 from __future__ import annotations
 
 import math
+from collections.abc import Iterator, Mapping
+from dataclasses import dataclass, fields
 from typing import Any
 
 import numpy as np
@@ -38,7 +40,80 @@ from numpy.typing import NDArray
 
 from frachybrid.errors import AnalysisError
 
-__all__ = ["detect_limit_cycle", "step_metrics"]
+__all__ = ["LimitCycle", "StepMetrics", "detect_limit_cycle", "step_metrics"]
+
+
+class _Record(Mapping[str, Any]):
+    """Mapping access to a frozen record's fields (``m["overshoot_pct"]`` and ``m.overshoot_pct``)."""
+
+    def __getitem__(self, key: str) -> Any:
+        if key not in self._keys():
+            raise KeyError(key)
+        return getattr(self, key)
+
+    def _keys(self) -> tuple[str, ...]:
+        return tuple(f.name for f in fields(self))  # type: ignore[arg-type]
+
+    def __iter__(self) -> Iterator[str]:
+        return iter(self._keys())
+
+    def __len__(self) -> int:
+        return len(self._keys())
+
+
+@dataclass(frozen=True)
+class LimitCycle(_Record):
+    """A detected sustained oscillation: ``detected``, ``period`` (s), ``amplitude`` (output units)."""
+
+    detected: bool
+    period: float
+    amplitude: float
+
+
+@dataclass(frozen=True)
+class StepMetrics(_Record):
+    """Metrics of a step response (see the module docstring for each definition).
+
+    Attributes
+    ----------
+    window : (float, float)
+        Interval (s) the metrics cover.
+    ise, iae, itae : float
+        Integrals of ``e²`` (s), ``|e|`` (s) and ``t|e|`` (s²).
+    max_u : float
+        ``max |u|``.
+    overshoot_pct, max_deviation_pct : float
+        Percent of the final reference (``nan`` with a zero final reference).
+    rise_time, first_reach_time, settling_time : float
+        Seconds; ``nan`` when not reached (:meth:`text` prints "not reached").
+    steady_state_error : float
+        Mean ``r - y`` over the last 5 % of the window.
+    limit_cycle : LimitCycle
+    """
+
+    window: tuple[float, float]
+    ise: float
+    iae: float
+    itae: float
+    max_u: float
+    overshoot_pct: float
+    rise_time: float
+    first_reach_time: float
+    max_deviation_pct: float
+    settling_time: float
+    steady_state_error: float
+    limit_cycle: LimitCycle
+
+    def text(self, key: str, digits: int = 4) -> str:
+        """A value for display: ``nan`` times as "not reached", numerical noise below 1e-12 as 0."""
+        v = self[key]
+        if isinstance(v, float):
+            if math.isnan(v):
+                return "not reached" if key.endswith("_time") else "—"
+            if abs(v) < 1e-12:
+                v = 0.0
+            return f"{v:.{digits}g}"
+        return str(v)
 
 
 def _trapz(y: NDArray[np.float64], t: NDArray[np.float64]) -> float:
@@ -54,7 +129,7 @@ def detect_limit_cycle(
     rel_tol: float = 0.05,
     min_cycles: int = 3,
     amplitude_tol: float = 1e-6,
-) -> dict[str, Any]:
+) -> LimitCycle:
     """Detect a sustained oscillation in the second half of ``t``.
 
     Events used: the resets if there are at least ``min_cycles + 1`` in the second
@@ -69,19 +144,19 @@ def detect_limit_cycle(
         s = np.sign(e)
         idx = np.nonzero((s[1:] * s[:-1] < 0) & (t[1:] >= half))[0]
         ev = t[idx + 1]
-    out: dict[str, Any] = {"detected": False, "period": math.nan, "amplitude": 0.0}
+    none = LimitCycle(False, math.nan, 0.0)
     if ev.size < min_cycles + 1:
-        return out
+        return none
     d = np.diff(ev)
     if np.mean(d) <= 0 or np.std(d) > rel_tol * np.mean(d):
         # zero crossings of a sinusoid alternate; every second interval is the period
         if d.size >= 2 * min_cycles:
             d2 = d[:-1] + d[1:]
             if np.std(d2) > rel_tol * np.mean(d2):
-                return out
+                return none
             period = float(np.mean(d2[::2]))
         else:
-            return out
+            return none
     else:
         period = float(np.mean(d))
     first = (t >= ev[0]) & (t <= ev[1])
@@ -89,10 +164,9 @@ def detect_limit_cycle(
     a_first = float(np.ptp(e[first])) if np.any(first) else 0.0
     a_last = float(np.ptp(e[last])) if np.any(last) else 0.0
     if a_last < amplitude_tol or a_last < 0.5 * a_first:
-        return out
+        return none
     tail = t >= t[-1] - period
-    out.update(detected=True, period=period, amplitude=0.5 * float(np.ptp(y[tail])))
-    return out
+    return LimitCycle(True, period, 0.5 * float(np.ptp(y[tail])))
 
 
 def step_metrics(
@@ -105,7 +179,7 @@ def step_metrics(
     window: tuple[float, float] | None = None,
     reset_times: NDArray[np.float64] | None = None,
     settle_band: float = 0.02,
-) -> dict[str, Any]:
+) -> StepMetrics:
     """Metrics of a (step) response; see the module docstring for the definitions.
 
     Parameters
@@ -170,4 +244,4 @@ def step_metrics(
     tail = t >= t[-1] - 0.05 * (t[-1] - t[0])
     out["steady_state_error"] = float(np.mean((r - y)[tail]))
     out["limit_cycle"] = detect_limit_cycle(t, y, e, reset_times)
-    return out
+    return StepMetrics(**out)

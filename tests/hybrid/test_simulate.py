@@ -107,11 +107,11 @@ def test_microactuator_pi_row_of_table_ii():
     "controller",
     [
         fh.pi_ci(KP, TI, 1.0),
-        fh.reset_pi_feedforward(KP, TI, 1 / 3),
-        fh.general_reset(KP, TI, 1 / 3),
-        fh.zheng_reset(KP, TI, (-2.8e-4, -6.8e-7), 0.0014, 1e-3),
-        fh.general_periodic_reset(KP, TI, 1 / 3, 1e-3),
-        fh.general_reset(KP, TI, 1 / 3, alpha=0.9),
+        fh.paper.reset_pi_feedforward(KP, TI, 1 / 3),
+        fh.paper.general_reset(KP, TI, 1 / 3),
+        fh.paper.zheng_reset(KP, TI, (-2.8e-4, -6.8e-7), 0.0014, 1e-3),
+        fh.paper.general_periodic_reset(KP, TI, 1 / 3, 1e-3),
+        fh.paper.general_reset(KP, TI, 1 / 3, alpha=0.9),
     ],
     ids=["PCI", "PCI+FF", "general", "Zheng", "general-periodic", "general-0.9"],
 )
@@ -126,7 +126,7 @@ def test_every_table_ii_strategy_runs(controller):
 
 
 def test_general_reset_jumps_u_to_feedforward_value():
-    r = fh.simulate(fh.Loop(PZT, fh.general_reset(KP, TI, 1 / 3)), 0.005, 1e-6)
+    r = fh.simulate(fh.Loop(PZT, fh.paper.general_reset(KP, TI, 1 / 3)), 0.005, 1e-6)
     ev = r.events[0]
     idx = np.nonzero(r.t == ev.time)[0]
     assert r.u[idx[-1]] == pytest.approx(1 / 3, rel=1e-9)  # e = 0 at the reset: u = K r
@@ -135,7 +135,7 @@ def test_general_reset_jumps_u_to_feedforward_value():
 def test_reset_to_k_r_does_not_refire():
     """First-order plant, DC gain 1 = 1/K: at the first crossing y = r and the reset makes u = K r, so
     the plant sits at equilibrium and e ≡ 0 afterwards: exactly one reset, no re-firing."""
-    loop = fh.Loop("1/(s+1)", fh.general_reset(0.5, 0.125, 1.0))  # PI kp=0.5, ki=4: underdamped
+    loop = fh.Loop("1/(s+1)", fh.paper.general_reset(0.5, 0.125, 1.0))  # PI kp=0.5, ki=4: underdamped
     r = fh.simulate(loop, 10.0, 1e-3)
     assert r.reset_times.size == 1
     after = r.t > r.reset_times[0]
@@ -182,7 +182,7 @@ def test_memory_semantics_agree_before_first_reset_and_differ_after():
 
 
 def test_memory_semantics_agree_for_integer_plant():
-    loop = fh.Loop(PZT, fh.general_reset(KP, TI, 1 / 3, alpha=1.1))
+    loop = fh.Loop(PZT, fh.paper.general_reset(KP, TI, 1 / 3, alpha=1.1))
     a = fh.simulate(loop, 0.01, 1e-6).metrics()
     b = fh.simulate(loop, 0.01, 1e-6, memory="oustaloup").metrics()
     assert a["overshoot_pct"] == pytest.approx(b["overshoot_pct"], abs=0.1)
@@ -229,7 +229,9 @@ def test_noise_and_disturbance_inputs():
 def test_result_helpers():
     r = fh.simulate(fh.Loop("1/(s+1)", fh.clegg(1.0)), 10.0, 1e-2)
     df = r.to_pandas()
-    assert {"t", "r", "y", "u", "e", "mode"} <= set(df.columns)
+    assert {"r", "y", "u", "e", "mode"} <= set(df.columns)
+    assert df.index.name == "t"
+    np.testing.assert_array_equal(df.index.to_numpy(), r.t)
     assert r.plot() is not None
     assert r.settings["dt"] == 1e-2
 
@@ -286,7 +288,7 @@ def test_python_control_plant_and_state_feedback_map():
     import control
 
     plant = control.tf([3e6], [1, 1810, 1e6])
-    C = fh.zheng_reset(KP, TI, (-2.8e-4, -6.8e-7), 0.0014, 1e-3)
+    C = fh.paper.zheng_reset(KP, TI, (-2.8e-4, -6.8e-7), 0.0014, 1e-3)
     r = fh.simulate(fh.Loop(plant, C), 0.005, 1e-6)
     ev = r.events[0]
     x_p = ev.state_before[:2]
@@ -334,3 +336,79 @@ def test_partial_reset_keeps_non_reset_states_exactly(alpha):
         assert ev.state_after[0] == ev.state_before[0]  # plant
         assert ev.state_after[1] == ev.state_before[1]  # PI^α integrator (A_R = 1)
         assert ev.state_after[2] == 0.0  # CI^α, reset to zero
+
+
+# --------------------------------------------------------------------------- abnormal endings
+def _zeno_reference(t):
+    return np.where(t < 1, (1 - t) * np.sin(1 / np.maximum(1 - t, 1e-300)), 0.0)
+
+
+def test_accumulating_resets_are_flagged_and_regularized():
+    """A Clegg on 0.001/(s+1) tracking (1 - t) sin(1/(1 - t)): resets accumulate towards t = 1."""
+    loop = fh.Loop("0.001/(s+1)", fh.clegg(), reference=_zeno_reference)
+    with pytest.warns(fh.ZenoWarning, match="accumulating"):
+        r = fh.simulate(loop, 1.5, 1e-4)
+    assert r.zeno is not None
+    assert r.zeno.kind == "accumulating"
+    assert r.zeno.action == "regularize"
+    assert r.zeno.dwell == pytest.approx(1e-3)
+    assert 0.9 < r.zeno.time < 1.0
+    after = r.reset_times[r.reset_times > r.zeno.time]
+    assert np.all(np.diff(after) >= r.zeno.dwell - 1e-12)
+    assert r.t[-1] == pytest.approx(1.5)
+
+
+def _chattering_loop():
+    rule = fh.SignalRule(lambda t, s, m: 1 if s["y"] > 0.5 else 0)
+    return fh.Loop(fh.SwitchedPlant(["1/(s+1)", "-1/(s+1)"], rule), fh.pid(2.0, 0.0))
+
+
+def test_chattering_switches_are_flagged_and_regularized():
+    with pytest.warns(fh.ZenoWarning, match="chattering"):
+        r = fh.simulate(_chattering_loop(), 100.0, 0.01)
+    assert r.zeno is not None
+    assert r.zeno.kind == "chattering"
+    assert r.switch_times.size < 1000  # not one per step any more
+    later = r.switch_times[r.switch_times > r.zeno.time]
+    assert np.all(np.diff(later) >= r.zeno.dwell - 1e-9)
+
+
+def test_on_zeno_stop_and_raise():
+    with pytest.warns(fh.ZenoWarning, match="stopped"):
+        r = fh.simulate(_chattering_loop(), 100.0, 0.01, on_zeno="stop")
+    assert r.zeno is not None
+    assert r.zeno.action == "stop"
+    assert r.t[-1] == pytest.approx(r.zeno.time)
+    with pytest.raises(fh.ZenoError, match="chattering"):
+        fh.simulate(_chattering_loop(), 100.0, 0.01, on_zeno="raise")
+
+
+def test_max_events_flags_instead_of_crashing():
+    with pytest.warns(fh.ZenoWarning):
+        r = fh.simulate(_chattering_loop(), 100.0, 0.01, max_events=100)
+    assert r.events_truncated
+    assert len(r.events) == 100
+    assert r.t[-1] == pytest.approx(100.0)
+
+
+@pytest.mark.parametrize(
+    ("controller", "t_final"),
+    [(fh.pid(0.5, 0.0), 2000.0), (fh.clegg(0.1), 1000.0), (fh.clegg(0.1, 0.7), 1000.0)],
+)
+def test_divergence_stops_the_run_with_a_flag(controller, t_final):
+    with pytest.warns(fh.DivergenceWarning, match="diverged"):
+        r = fh.simulate(fh.Loop("1/(s-1)", controller), t_final, 0.01)
+    assert r.diverged is not None
+    assert r.diverged < t_final
+    assert np.all(np.isfinite(r.y))
+    assert r.t[-1] <= r.diverged
+
+
+def test_simulation_size_is_checked_up_front():
+    with pytest.raises(fh.SolverError, match="samples would need"):
+        fh.simulate(fh.Loop("1/(s+1)", fh.clegg()), 1e4, 1e-8)
+
+
+def test_on_zeno_is_validated():
+    with pytest.raises(fh.SolverError, match="on_zeno"):
+        fh.simulate(fh.Loop("1/(s+1)", fh.clegg()), 1.0, 0.1, on_zeno="ignore")

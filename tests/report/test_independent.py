@@ -115,7 +115,9 @@ def test_periodic_overshoot_is_not_called_a_match(doc):
 def test_zheng_limit_is_the_simulated_value(doc):
     f = _finding(doc, "microactuator.zheng_u_limit")
     r = fh.simulate(
-        fh.Loop("3e6/(s^2+1810*s+1e6)", fh.zheng_reset(0.08, 8 / 3 * 1e-4, (-2.8e-4, -6.8e-7), 0.0014, 1e-3)),
+        fh.Loop(
+            "3e6/(s^2+1810*s+1e6)", fh.paper.zheng_reset(0.08, 8 / 3 * 1e-4, (-2.8e-4, -6.8e-7), 0.0014, 1e-3)
+        ),
         0.1,
         1e-6,
     )

@@ -118,7 +118,7 @@ def test_harmonic_balance_reports_phase_crossover():
 
 def test_describing_function_errors():
     with pytest.raises(fh.ModelError):
-        describing_function(fh.general_reset(1.0, 1.0, 1.0), [1.0])
+        describing_function(fh.paper.general_reset(1.0, 1.0, 1.0), [1.0])
     with pytest.raises(fh.ModelError):
         describing_function(fh.clegg(), [1.0], method="magic")
     with pytest.raises(fh.ModelError):
@@ -152,3 +152,45 @@ def test_df_margins_of_pi_plus_ci_match_a_direct_computation():
     got = describing_function_margins(C, P)
     assert got[0] == pytest.approx(wc, rel=1e-9)
     assert got[1] == pytest.approx(pm, abs=1e-7)
+
+
+@pytest.mark.parametrize("alpha", [0.5, 0.8, 1.2])
+def test_keep_memory_df_is_the_papers_formula_read_as_a_reciprocal(alpha):
+    """Under memory keep the CI^α DF is (4/(πω^α))(sin(απ/2) + (π/4)e^{-jαπ/2}) exactly (the reciprocal
+    of the paper's printed term); the simulator reproduces it; restart differs for α ≠ 1."""
+    w = np.array([0.5, 1.0, 3.0])
+    closed = cialpha_df(w, alpha, memory="keep")
+    np.testing.assert_allclose(closed, fh.paper.paper_cialpha_df(w, alpha), rtol=1e-14)
+    num = fh.describing_function(
+        fh.clegg(1.0, alpha), [1.0], method="numerical", memory="keep", periods=8, points_per_period=4000
+    )
+    assert abs(num[0] / closed[1] - 1) < 1e-3  # the start-up transient of a full memory decays like t^-α
+    restart = cialpha_df([1.0], alpha)
+    assert abs(restart[0] / closed[1] - 1) > 0.1
+
+
+def test_keep_memory_higher_harmonics():
+    hos = fh.describing_function(
+        fh.clegg(1.0, 0.7),
+        [1.0],
+        method="numerical",
+        memory="keep",
+        harmonics=5,
+        periods=8,
+        points_per_period=4000,
+    )[0]
+    exact = [cialpha_df([1.0], 0.7, k, memory="keep")[0] for k in (1, 3, 5)]
+    np.testing.assert_allclose(hos, exact, rtol=0, atol=5e-4)
+    assert exact[1] == pytest.approx(4 * math.sin(0.35 * math.pi) / (3 * math.pi))
+
+
+@pytest.mark.parametrize("memory", ["restart", "keep", "oustaloup", "reset-restart"])
+def test_numerical_df_runs_under_every_policy(memory):
+    n = fh.describing_function(
+        fh.clegg(1.0, 0.6), [1.0], method="numerical", memory=memory, periods=4, points_per_period=1000
+    )
+    assert np.isfinite(n[0])
+    expected = cialpha_df([1.0], 0.6, memory="keep" if memory == "keep" else "restart")[0]
+    assert (
+        abs(n[0] / expected - 1) < 2e-2
+    )  # oustaloup: a filter approximation of restart (it clears the state)

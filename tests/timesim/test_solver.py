@@ -99,7 +99,7 @@ def test_integer_order_trapezoid_matches_matrix_exponential():
 
 
 def test_fft_history_matches_direct(monkeypatch):
-    import frachybrid.timesim.solver as sv
+    import frachybrid.timesim.history as sv
 
     A = np.array([[-1.0, 0.3], [-0.2, -0.5]])
     b = np.column_stack([np.ones(4097), np.sin(np.arange(4097) * 1e-3)])

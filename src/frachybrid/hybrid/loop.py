@@ -25,13 +25,40 @@ from numpy.typing import NDArray
 from frachybrid import _checks
 from frachybrid.errors import ModelError
 from frachybrid.frequency.response import as_ftf
-from frachybrid.hybrid.reset import ResetController
+from frachybrid.hybrid.events import Breakpoints, EventSource
+from frachybrid.hybrid.reset_controllers import ResetController
 from frachybrid.hybrid.signals import Signal, as_signal
 from frachybrid.hybrid.switching import Schedule, SwitchedPlant
 from frachybrid.models.statespace import FractionalStateSpace, realize
 from frachybrid.models.transfer import FractionalTransferFunction
 
-__all__ = ["ControllerRealization", "Loop"]
+__all__ = ["ControllerRealization", "Loop", "LoopMatrices"]
+
+
+@dataclass(frozen=True)
+class LoopMatrices:
+    """Closed-loop matrices of one plant mode; the exogenous input is ``w = [r, d, n]``.
+
+    ``D^α X = A X + B w`` with ``X = [x_p, x_c]``, and the loop signals
+    ``y = Y·X + Yw·w``, ``u = U·X + Uw·w``, ``e = E·X + Ew·w``.  Mapping access
+    (``m["A"]``) is kept for the field names.
+    """
+
+    A: NDArray[np.float64]
+    B: NDArray[np.float64]
+    Y: NDArray[np.float64]
+    Yw: NDArray[np.float64]
+    U: NDArray[np.float64]
+    Uw: NDArray[np.float64]
+    E: NDArray[np.float64]
+    Ew: NDArray[np.float64]
+
+    def __getitem__(self, name: str) -> NDArray[np.float64]:
+        return getattr(self, name)
+
+    def signal(self, name: str) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """``(row on X, row on w)`` of the linear signal ``"y"``, ``"u"`` or ``"e"``."""
+        return {"y": (self.Y, self.Yw), "u": (self.U, self.Uw), "e": (self.E, self.Ew)}[name]
 
 
 @dataclass(frozen=True)
@@ -152,12 +179,8 @@ class Loop:
         """Orders of the closed-loop state ``[x_p, x_c]``."""
         return np.concatenate([self.plant.alpha, self.controller.alpha])
 
-    def matrices(self, mode: int) -> dict[str, NDArray[np.float64]]:
-        """Closed-loop matrices for a plant mode; exogenous input ``w = [r, d, n]``.
-
-        Returns ``A``, ``B`` (``D^α X = A X + B w``) and output maps ``Y``, ``Yw``,
-        ``U``, ``Uw``, ``E``, ``Ew`` with ``y = Y X + Yw w`` etc.
-        """
+    def matrices(self, mode: int) -> LoopMatrices:
+        """Closed-loop matrices for a plant mode (see :class:`LoopMatrices`)."""
         p = self.plant.subsystems[mode]
         c = self.controller
         Ap, Bp, Cp, Dp = np.asarray(p.A), np.asarray(p.B[:, 0]), np.asarray(p.C[0]), p.D
@@ -178,7 +201,7 @@ class Loop:
         A[:npl] += np.outer(Bp, Ux)
         A[npl:] += np.outer(c.B, Ex)
         B = np.vstack([np.outer(Bp, Uw), np.outer(c.B, Ew)])
-        return {"A": A, "B": B, "Y": Yx, "Yw": Yw, "U": Ux, "Uw": Uw, "E": Ex, "Ew": Ew}
+        return LoopMatrices(A, B, Yx, Yw, Ux, Uw, Ex, Ew)
 
     def exogenous(self, t: NDArray[np.float64], left_end: bool = False) -> NDArray[np.float64]:
         """``w = [r, d, n]`` at times ``t``, shape ``(len(t), 3)``; optionally the last as a left limit."""
@@ -194,3 +217,14 @@ class Loop:
         return tuple(
             sorted(set(self.reference.breakpoints + self.disturbance.breakpoints + self.noise.breakpoints))
         )
+
+    def event_sources(self) -> list[EventSource]:
+        """Everything that can interrupt this loop's flow: the reset condition, the switching rule,
+        the jumps of the exogenous signals."""
+        out: list[EventSource] = []
+        if self.controller.reset is not None:
+            out.append(self.controller.reset.condition)
+        out.append(self.plant.rule)
+        if self.breakpoints:
+            out.append(Breakpoints(self.breakpoints))
+        return out

@@ -3,12 +3,15 @@
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Any, Literal
+from typing import TYPE_CHECKING, Any, Literal
 
 import numpy as np
 from numpy.typing import NDArray
 
-__all__ = ["Event", "SimulationResult"]
+if TYPE_CHECKING:
+    from frachybrid.metrics import StepMetrics
+
+__all__ = ["Event", "SimulationResult", "Zeno"]
 
 
 @dataclass(frozen=True)
@@ -35,6 +38,37 @@ class Event:
 
 
 @dataclass(frozen=True)
+class Zeno:
+    """Events that accumulated (Zeno behaviour) or chattered, and what was done about it.
+
+    Attributes
+    ----------
+    time : float
+        When it was detected (s).
+    count : int
+        Events of that source up to then.
+    kind : {"accumulating", "chattering"}
+        Intervals shrinking geometrically towards ``limit``, or an event at (nearly) every step.
+    action : {"regularize", "stop"}
+        What followed (``"raise"`` raises :class:`~frachybrid.errors.ZenoError` instead).
+    dwell : float
+        Minimum time (s) between events of that source imposed from ``time`` on (``"regularize"``).
+    limit : float
+        The extrapolated accumulation time (s) of an accumulating sequence (``nan`` for chattering).
+    source : str
+        The kind of events (``"reset"``, ``"switch"``).
+    """
+
+    time: float
+    count: int
+    kind: Literal["accumulating", "chattering"]
+    action: str
+    dwell: float
+    limit: float
+    source: str
+
+
+@dataclass(frozen=True)
 class SimulationResult:
     """Time histories of a simulated loop.
 
@@ -51,9 +85,15 @@ class SimulationResult:
     suppressed_events : int
         Resets suppressed by ``min_dwell`` (time regularisation).
     events_truncated : bool
-        True if ``max_events`` was reached (later resets were not applied).
+        True if ``max_events`` was reached (later events were not applied).
     settings : dict
-        dt, horizon, method, memory semantics and options used.
+        dt, horizon, method, memory semantics and options used, and the solver's step counts
+        (``solved_steps``, ``kept_steps``).
+    zeno : Zeno or None
+        Set when events accumulated or chattered (a :class:`~frachybrid.errors.ZenoWarning` was issued).
+    diverged : float or None
+        The time (s) at which the run was stopped because a state became non-finite or exceeded
+        the stated bound (a :class:`~frachybrid.errors.DivergenceWarning` was issued).
     """
 
     t: NDArray[np.float64]
@@ -68,6 +108,8 @@ class SimulationResult:
     suppressed_events: int = 0
     events_truncated: bool = False
     settings: dict[str, Any] = field(default_factory=dict)
+    zeno: Zeno | None = None
+    diverged: float | None = None
 
     @property
     def reset_times(self) -> NDArray[np.float64]:
@@ -79,8 +121,8 @@ class SimulationResult:
         """Times of the plant switches (s)."""
         return np.array([ev.time for ev in self.events if ev.kind == "switch"])
 
-    def metrics(self, window: tuple[float, float] | None = None, **kwargs: Any) -> dict[str, Any]:
-        """Performance metrics; see :func:`frachybrid.metrics.step_metrics`."""
+    def metrics(self, window: tuple[float, float] | None = None, **kwargs: Any) -> StepMetrics:
+        """Performance metrics, a :class:`~frachybrid.metrics.StepMetrics` (see ``step_metrics``)."""
         from frachybrid.metrics import step_metrics
 
         return step_metrics(
@@ -94,11 +136,12 @@ class SimulationResult:
         return simulation_plot(self, **kwargs)
 
     def to_pandas(self) -> Any:
-        """A DataFrame with columns t, r, y, u, e, mode and the states."""
+        """A DataFrame indexed by ``t`` (s) with columns r, y, u, e, mode and the states.
+
+        At an event the time appears twice (the values just before and just after)."""
         import pandas as pd
 
         data: dict[str, Any] = {
-            "t": self.t,
             "r": self.r,
             "y": self.y,
             "u": self.u,
@@ -109,4 +152,4 @@ class SimulationResult:
             data[f"xp{i}"] = self.x_plant[:, i]
         for i in range(self.x_controller.shape[1]):
             data[f"xc{i}"] = self.x_controller[:, i]
-        return pd.DataFrame(data)
+        return pd.DataFrame(data, index=pd.Index(self.t, name="t"))

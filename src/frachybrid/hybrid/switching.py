@@ -15,7 +15,7 @@ from __future__ import annotations
 
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, ClassVar
 
 import numpy as np
 from numpy.typing import NDArray
@@ -23,6 +23,7 @@ from numpy.typing import NDArray
 from frachybrid import _checks
 from frachybrid.errors import ModelError
 from frachybrid.frequency.response import as_ftf
+from frachybrid.hybrid.events import EventContext, EventSource, IsTrue, Outcome
 from frachybrid.models.statespace import FractionalStateSpace, realize
 
 __all__ = [
@@ -55,19 +56,22 @@ def output_realization(G: Any) -> FractionalStateSpace:
     return sys
 
 
-class SwitchingRule:
-    """Base class of switching rules.
+class SwitchingRule(EventSource):
+    """Base class of switching rules (an :class:`~frachybrid.hybrid.events.EventSource`).
 
-    Subclasses provide ``scheduled(t_final)`` (a list of ``(time, mode)`` events known
-    in advance) and/or ``decide(t, signals, mode)`` (a state-dependent rule
-    evaluated on the time grid; returns the new mode).
+    Extension contract: give switches known in advance by :meth:`scheduled` (``(time, mode)``
+    pairs), and/or a state-dependent rule by overriding :meth:`decide` and setting
+    ``is_state_dependent``; its indicator is "``decide`` asks for another mode", evaluated at every
+    step and located to the step.  :meth:`apply` changes the plant's mode (the state is carried
+    unchanged, see the module docstring).
     """
 
+    kind: ClassVar[str] = "switch"
     initial_mode: int = 0
     min_dwell: float = 0.0
 
-    def scheduled(self, t_final: float, n_modes: int) -> list[tuple[float, int]]:
-        """Switches known in advance on ``[0, t_final]``."""
+    def scheduled(self, t_final: float, n_modes: int) -> list[tuple[float, Any]]:
+        """Switches known in advance on ``[0, t_final]``: ``(time, new mode)``."""
         return []
 
     def decide(self, t: float, signals: dict[str, float], mode: int) -> int:
@@ -78,6 +82,22 @@ class SwitchingRule:
     def is_state_dependent(self) -> bool:
         """True if :meth:`decide` must be evaluated during the simulation."""
         return False
+
+    def indicator(self, mode: int) -> IsTrue | None:
+        """For state-dependent rules: ``decide(t, signals, mode) != mode`` (a request waits out the dwell)."""
+        if not self.is_state_dependent:
+            return None
+        return IsTrue(lambda t, sig: self.decide(t, dict(sig), mode) != mode)
+
+    def apply(self, ctx: EventContext, payload: Any) -> Outcome:
+        """Switch to the scheduled mode, or to the one :meth:`decide` asks for."""
+        new = int(payload) if payload is not None else self.decide(ctx.t, dict(ctx.signals), ctx.mode)
+        n_modes = ctx.loop.plant.n_modes
+        if not 0 <= new < n_modes:
+            raise ModelError(
+                f"switching rule asked for mode {new} at t = {ctx.t:g} s; the plant has {n_modes}"
+            )
+        return Outcome(ctx.state, new)
 
 
 @dataclass(frozen=True)

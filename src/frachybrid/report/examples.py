@@ -408,10 +408,10 @@ def microactuator_controllers() -> dict[str, Any]:
     return {
         "PCI": fh.pi_ci(KP, TI, 1.0),
         "PI": fh.pid(KP, KP / TI),
-        "PCI+Feedforward": fh.reset_pi_feedforward(KP, TI, K_FF),
-        "General reset": fh.general_reset(KP, TI, K_FF),
-        "Zheng et al.": fh.zheng_reset(KP, TI, (-2.8e-4, -6.8e-7), 0.0014, 1e-3),
-        "General reset (periodic)": fh.general_periodic_reset(KP, TI, K_FF, 1e-3),
+        "PCI+Feedforward": fh.paper.reset_pi_feedforward(KP, TI, K_FF),
+        "General reset": fh.paper.general_reset(KP, TI, K_FF),
+        "Zheng et al.": fh.paper.zheng_reset(KP, TI, (-2.8e-4, -6.8e-7), 0.0014, 1e-3),
+        "General reset (periodic)": fh.paper.general_periodic_reset(KP, TI, K_FF, 1e-3),
     }
 
 
@@ -444,7 +444,7 @@ def run_microactuator(fast: bool = False, progress: Progress = _noop) -> Example
     rows = []
     ratios: dict[str, dict[str, float]] = {"ISE": {}, "t_s": {}}
     max_u_info: dict[str, tuple[float, float, float]] = {}
-    metrics: dict[str, tuple[dict[str, Any], dict[str, Any]]] = {}
+    metrics: dict[str, tuple[Any, Any]] = {}
     for k, (name, C) in enumerate(microactuator_controllers().items()):
         progress(f"Table II strategy {k + 1}/6: {name}")
         r = fh.simulate(fh.Loop(PZT, C), t_final, dt)
@@ -587,7 +587,7 @@ def run_microactuator(fast: bool = False, progress: Progress = _noop) -> Example
     gsims = {}
     arow = []
     for a in alphas:
-        r = fh.simulate(fh.Loop(PZT, fh.general_reset(KP, TI, K_FF, alpha=a)), t_final, dt)
+        r = fh.simulate(fh.Loop(PZT, fh.paper.general_reset(KP, TI, K_FF, alpha=a)), t_final, dt)
         gsims[a] = r
         m = r.metrics()
         arow.append(
@@ -611,6 +611,41 @@ def run_microactuator(fast: bool = False, progress: Progress = _noop) -> Example
             + " %; t_s "
             + ", ".join(f"{v:.3f}" for v in tss)
             + " ms",
+        )
+    )
+    progress("α sweep under each memory policy")
+    sem = []
+    for mem in ("restart", "keep", "oustaloup"):
+        mp_m, ts_m = [], []
+        for a in alphas:
+            m = fh.simulate(
+                fh.Loop(PZT, fh.paper.general_reset(KP, TI, K_FF, alpha=a)), t_final, dt, memory=mem
+            ).metrics()
+            mp_m.append(m["overshoot_pct"])
+            ts_m.append(1e3 * m["first_reach_time"])
+        ok = all(b < a_ for a_, b in itertools.pairwise(mp_m)) and all(
+            b > a_ for a_, b in itertools.pairwise(ts_m)
+        )
+        sem.append(
+            {
+                "memory": mem,
+                "higher α: less overshoot, slower": ok,
+                "Mp % per α": ", ".join(f"{v:.2f}" for v in mp_m),
+                "t_s ms per α": ", ".join(f"{v:.3f}" for v in ts_m),
+            }
+        )
+    out.tables["general reset α sweep (α = 0.8 … 1.2) under each memory policy"] = {
+        "columns": list(sem[0]),
+        "rows": sem,
+    }
+    keep_sem = next(r for r in sem if r["memory"] == "keep")
+    out.findings.append(
+        claim(
+            "microactuator.claim.alpha_trend_keep",
+            "paper: higher α → lower overshoot, slower (general reset) — with the CI^α keeping its memory",
+            bool(keep_sem["higher α: less overshoot, slower"]),
+            True,
+            f"Mp per α = 0.8 … 1.2: {keep_sem['Mp % per α']} %; t_s {keep_sem['t_s ms per α']} ms",
         )
     )
     progress("Zheng controller: periodic steady state")
@@ -921,36 +956,137 @@ def run_servo(fast: bool = False, progress: Progress = _noop) -> ExampleResult:
             + " rad/s",
         )
     )
-    progress("CI^α describing function: exact, numerical, paper")
+    progress("CI^α describing function under each memory policy")
     from frachybrid.reset.describing import cialpha_df, describing_function, paper_cialpha_df
 
     dfrows = []
+    rel_keep: list[float] = []
     for a in (0.2, 0.5, 0.8, 1.0, 1.2, 1.5, 1.8):
-        ex = complex(cialpha_df([1.0], a)[0])
-        num = complex(
-            describing_function(
-                fh.clegg(1.0, a), [1.0], method="numerical", periods=3, points_per_period=2000
-            )[0]
-        )
         pap = complex(paper_cialpha_df([1.0], a)[0])
-        dfrows.append(
-            {
-                "alpha": a,
-                "|N| exact": abs(ex),
-                "arg N exact deg": math.degrees(cmath.phase(ex)),
-                "|N| numerical": abs(num),
-                "arg N numerical deg": math.degrees(cmath.phase(num)),
-                "|N| paper (reciprocal)": abs(pap),
-                "arg N paper deg": math.degrees(cmath.phase(pap)),
-                "|paper - exact| / |exact|": abs(pap - ex) / abs(ex),
-            }
+        df_row: dict[str, Any] = {"alpha": a}
+        for mem in ("restart", "keep", "oustaloup"):
+            num = complex(
+                describing_function(
+                    fh.clegg(1.0, a),
+                    [1.0],
+                    method="numerical",
+                    memory=mem,
+                    periods=8 if mem == "keep" else 3,
+                    points_per_period=2000,
+                )[0]
+            )
+            df_row[f"N numerical, {mem}"] = f"{abs(num):.4f} ∠ {math.degrees(cmath.phase(num)):.2f}°"
+            if mem == "keep":
+                rel_keep.append(abs(num / pap - 1))
+        ex_r = complex(cialpha_df([1.0], a)[0])
+        df_row["N exact, restart"] = f"{abs(ex_r):.4f} ∠ {math.degrees(cmath.phase(ex_r)):.2f}°"
+        df_row["eq. (DF_FPICI) printed"] = f"{abs(1 / pap):.4f} ∠ {math.degrees(cmath.phase(1 / pap)):.2f}°"
+        df_row["its reciprocal (= exact keep)"] = f"{abs(pap):.4f} ∠ {math.degrees(cmath.phase(pap)):.2f}°"
+        df_row["|reciprocal - restart| / |restart|"] = abs(pap - ex_r) / abs(ex_r)
+        dfrows.append(df_row)
+    out.tables["CI^a describing function at ω = 1 rad/s, per memory policy"] = {
+        "columns": list(dfrows[0]),
+        "rows": dfrows,
+    }
+    worst_keep = max(rel_keep)
+    out.findings.append(
+        computed(
+            "servo.df_semantics",
+            "which memory semantics eq. (DF_FPICI) describes",
+            "keep (as a reciprocal)",
+            "",
+            f"the reciprocal of the printed CI^α term is exactly the DF of a CI^α whose state keeps its whole "
+            f"history (Weyl steady state ω^-α sin(ωt - απ/2) with jumps zeroing it at each crossing); the "
+            f"simulated keep-memory DF agrees to {worst_keep:.1e} (relative) for α = 0.2 … 1.8; restart memory "
+            f"and Oustaloup filters (which the reset clears) give a different DF for α ≠ 1",
         )
-    out.tables["CI^a describing function at ω = 1 rad/s"] = {"columns": list(dfrows[0]), "rows": dfrows}
+    )
     out.notes.append(
         "Eq. (DF_FPICI) as printed puts (4τ_i/(πω^α))(sin(απ/2) + (π/4)e^{-jαπ/2}) in a denominator, so the CI^α "
-        "term grows like ω^α and is not the Clegg DF at α = 1; its reciprocal is, and is compared above with the exact "
-        "CI^α DF under memory restart (N(ω) = ω^{-α}(2j/π)∫_0^π τ^{α+1}E_{2,α+2}(-τ²)e^{-jτ}dτ, which the numerical "
-        "simulation reproduces): they agree only at α = 1. The DF-margin table uses the exact DF."
+        "term grows like ω^α and is not the Clegg DF at α = 1. Its reciprocal is the exact describing function of "
+        "the CI^α under memory keep (derived in frachybrid.reset.describing and reproduced by the simulator); under "
+        "memory restart the exact DF is N(ω) = ω^{-α}(2j/π)∫_0^π τ^{α+1}E_{2,α+2}(-τ²)e^{-jτ}dτ. The DF-margin "
+        "tables are given for both."
+    )
+    df_keep = []
+    for p_reset in (0.25, 0.5, 0.75, 1.0):
+        for a in (0.5, 0.75, 1.0):
+            wc, pm = describing_function_margins(fh.pi_ci(kp, ti, p_reset, a), SERVO, memory="keep")
+            df_keep.append(
+                {"P_reset": p_reset, "alpha": a, "DF crossover rad/s": wc, "DF phase margin deg": pm}
+            )
+    out.tables["DF margins of PI^a+CI^a, memory keep"] = {"columns": list(df_keep[0]), "rows": df_keep}
+    kget = {(r["P_reset"], r["alpha"]): r for r in df_keep}
+    keep_lower = all(
+        kget[(p1, a)][pm_col] > kget[(p2, a)][pm_col] and kget[(p1, a)][wc_col] > kget[(p2, a)][wc_col]
+        for a in (0.5, 0.75, 1.0)
+        for p1, p2 in pairs
+    )
+    keep_beats = all(
+        kget[(0.5, a)][pm_col] > kget[(0.5, 1.0)][pm_col]
+        and kget[(0.5, a)][wc_col] > kget[(0.5, 1.0)][wc_col]
+        for a in (0.5, 0.75)
+    )
+    out.findings.append(
+        claim(
+            "servo.claim.df_lower_preset_higher_keep",
+            "paper: lower P_reset → higher PM and crossover (with the keep-memory DF)",
+            keep_lower,
+            True,
+            "at α = 0.75, P_reset 0.25/0.5/0.75: PM "
+            + "/".join(f"{kget[(p, 0.75)][pm_col]:.2f}" for p in (0.25, 0.5, 0.75))
+            + "°, ω_c "
+            + "/".join(f"{kget[(p, 0.75)][wc_col]:.3f}" for p in (0.25, 0.5, 0.75))
+            + " rad/s",
+        )
+    )
+    out.findings.append(
+        claim(
+            "servo.claim.df_pialpha_beats_pici_keep",
+            "paper: with P_reset = 0.5, PI^α+CI^α beats PI+CI (with the keep-memory DF)",
+            keep_beats,
+            True,
+            "; ".join(
+                f"α = {a:g}: PM {kget[(0.5, a)][pm_col]:.2f}°, ω_c {kget[(0.5, a)][wc_col]:.3f} rad/s"
+                for a in (0.5, 0.75, 1.0)
+            ),
+        )
+    )
+    progress("fractional claims under each memory policy")
+    sem_rows = []
+    for mem in ("restart", "keep", "oustaloup"):
+        sweep_m = []
+        for a in alphas:
+            C = fh.ResetController(0.0, 1.0, 13.4, 0.067, float(a))
+            r = fh.simulate(fh.Loop(SERVO, C), t_final, dt, memory=mem)
+            m = r.metrics()
+            sweep_m.append((float(a), m["rise_time"], m["limit_cycle"]["detected"]))
+        rises = [x[1] for x in sweep_m]
+        no_lc = [a for a, _, lc in sweep_m if not lc]
+        sem_rows.append(
+            {
+                "memory": mem,
+                "FPCI: higher α faster": all(b <= a_ + 1e-9 for a_, b in itertools.pairwise(rises)),
+                "FPCI rise s (α = 0.5 / 0.75 / 1)": f"{rises[0]:.3f} / {rises[5]:.3f} / {rises[-1]:.3f}",
+                "FPCI α = 0.75: no limit cycle": 0.75 in no_lc,
+                "α without limit cycle": ", ".join(f"{a:g}" for a in no_lc) or "none",
+            }
+        )
+    out.tables["the paper's fractional claims under each memory policy"] = {
+        "columns": list(sem_rows[0]),
+        "rows": sem_rows,
+    }
+    keep_row = next(r for r in sem_rows if r["memory"] == "keep")
+    out.findings.append(
+        claim(
+            "servo.FPCI.limit_cycle_keep",
+            "FPCI (α = 0.75): no limit cycle (paper: no) — with the CI^α keeping its memory",
+            bool(keep_row["FPCI α = 0.75: no limit cycle"]),
+            True,
+            f"under memory keep the α without a limit cycle are {keep_row['α without limit cycle']}; under "
+            f"restart (and Oustaloup filters, which the reset clears) only "
+            f"{next(r for r in sem_rows if r['memory'] == 'restart')['α without limit cycle']}",
+        )
     )
     out.settings = {
         "plant": SERVO,
@@ -960,7 +1096,7 @@ def run_servo(fast: bool = False, progress: Progress = _noop) -> ExampleResult:
         "limit-cycle window": f"second half of [0, {t_final:g}] s",
         "FPCI sweep": f"K_p = 0.067, K_i = 13.4 fixed (Table III); an exact two-spec retuning per α needs K_p < 0 "
         f"below α = {boundary:.3f}",
-        "memory": "restart",
+        "memory": "restart (the semantics table repeats the FPCI sweep under keep and oustaloup)",
     }
     out.elapsed = time.perf_counter() - t0
     return out

@@ -9,6 +9,7 @@ import numpy as np
 from numpy.typing import NDArray
 from scipy.optimize import brentq
 
+from frachybrid._checks import frequencies
 from frachybrid.frequency.response import as_ftf
 from frachybrid.reset.describing import describing_function
 
@@ -16,19 +17,27 @@ __all__ = ["describing_function_margins"]
 
 
 def describing_function_margins(
-    controller: Any, plant: Any, omega: NDArray[np.float64] | None = None
+    controller: Any, plant: Any, omega: NDArray[np.float64] | None = None, memory: str = "restart"
 ) -> tuple[float, float]:
     """Gain crossover (rad/s) and phase margin (degrees) of ``N(ω) P(jω)`` (first crossing).
 
-    ``N`` is the closed-form describing function of the reset controller (exact for
-    CI^α reset integrators under memory restart).  Returns ``(nan, inf)`` if
-    ``|N P|`` never crosses 1 on ``omega`` (default ``1e-3 .. 1e5`` rad/s).
+    Parameters
+    ----------
+    controller : ResetController
+        Reset at every zero crossing, reset to zero, independent states.
+    plant : model
+    omega : ndarray, optional
+        Grid (rad/s) for bracketing; default ``1e-3 .. 1e5``.
+    memory : {"restart", "keep"}
+        Which exact closed-form CI^α describing function (see :mod:`frachybrid.reset.describing`).
+
+    Returns ``(nan, inf)`` if ``|N P|`` never crosses 1 on ``omega``.
     """
     g = as_ftf(plant, "plant")
-    w = np.geomspace(1e-3, 1e5, 3000) if omega is None else np.asarray(omega, dtype=float)
+    w = np.geomspace(1e-3, 1e5, 3000) if omega is None else frequencies(omega)
 
     def L(x: NDArray[np.float64]) -> NDArray[np.complex128]:
-        return describing_function(controller, x) * g.freqresp(x)
+        return describing_function(controller, x, memory=memory) * g.freqresp(x)
 
     mag = np.log(np.abs(L(w)))
     idx = np.nonzero(np.sign(mag[1:]) != np.sign(mag[:-1]))[0]

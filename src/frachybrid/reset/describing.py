@@ -16,12 +16,20 @@ CI^α (restart memory)
     400-point Gauss–Legendre quadrature of the (entire) Mittag-Leffler series:
     this is the exact describing function of the CI^α under memory restart,
     computed to ~1e-13.
+CI^α (keep memory)
+    With the whole history kept (:class:`~frachybrid.hybrid.memory.Keep`), the steady state is
+    the Weyl integral ``ω^{-α} sin(ωt - φ)``, ``φ = απ/2``, minus the jumps that zero the state at
+    each crossing ``t_k = kπ/ω``, where it equals ``∓ω^{-α} sin φ``: on ``(0, π/ω)``
+    ``x = ω^{-α}(sin(ωt - φ) + sin φ)``.  Its first harmonic is exactly
+    ``N(ω) = ω^{-α}((4/π) sin φ + e^{-jφ}) = (4/(πω^α))(sin(απ/2) + (π/4) e^{-jαπ/2})``, and the
+    odd harmonics ``k > 1`` are ``N_k = 4 sin φ/(π k ω^α)``.
 The paper's eq. (DF_FPICI)
     prints the CI^α term as ``P_reset / [(4τ_i/(πω^α))(sin(απ/2) + (π/4)e^{-jαπ/2})]``,
-    which grows like ``ω^α`` and at ``α = 1`` is *not* the Clegg DF.  Its
-    reciprocal ``(4/(πω^α))(sin(απ/2) + (π/4)e^{-jαπ/2})`` does reduce to the Clegg
-    DF at ``α = 1``; :func:`paper_cialpha_df` implements that corrected reading so
-    it can be compared with the exact value (they agree only at ``α = 1``).
+    which grows like ``ω^α`` and at ``α = 1`` is *not* the Clegg DF.  Its reciprocal
+    ``(4/(πω^α))(sin(απ/2) + (π/4)e^{-jαπ/2})`` is exactly the keep-memory DF above (and the
+    Clegg DF at ``α = 1``); :func:`frachybrid.paper.paper_cialpha_df` implements that reading.
+    It differs from the restart-memory DF for ``α ≠ 1``: the paper's formula describes a CI^α
+    whose state keeps its history through resets.
 
 Numerical (``method="numerical"``)
 ----------------------------------
@@ -44,7 +52,7 @@ from scipy.special import gamma
 
 from frachybrid._checks import frequencies, integer, order, show
 from frachybrid.errors import ModelError
-from frachybrid.hybrid.reset import ResetController, ZeroCrossing
+from frachybrid.hybrid.reset_controllers import ResetController, ZeroCrossing
 
 __all__ = ["cialpha_df", "clegg_df", "describing_function", "paper_cialpha_df"]
 
@@ -63,12 +71,27 @@ def clegg_df(omega: ArrayLike) -> NDArray[np.complex128]:
     return np.asarray((1 + 4j / math.pi) / (1j * w), dtype=np.complex128)
 
 
-def cialpha_df(omega: ArrayLike, alpha: float, harmonic: int = 1) -> NDArray[np.complex128]:
-    """Exact describing function (harmonic ``k``) of CI^α with memory restart at ``omega`` (rad/s).
+def cialpha_df(
+    omega: ArrayLike, alpha: float, harmonic: int = 1, memory: str = "restart"
+) -> NDArray[np.complex128]:
+    """Exact describing function (harmonic ``k``) of CI^α at ``omega`` (rad/s).
+
+    Parameters
+    ----------
+    omega : array_like
+        Frequencies in rad/s.
+    alpha : float
+        Order of the CI^α, in (0, 2].
+    harmonic : int
+        Odd harmonic (1: the describing function).
+    memory : {"restart", "keep"}
+        What the state remembers at a reset (see the module docstring for both closed forms).
 
     Examples
     --------
     >>> bool(np.allclose(cialpha_df([2.0], 1.0), clegg_df([2.0])))
+    True
+    >>> bool(np.allclose(cialpha_df([2.0], 1.0, memory="keep"), clegg_df([2.0])))
     True
     """
     alpha = order(alpha, "alpha")
@@ -76,6 +99,15 @@ def cialpha_df(omega: ArrayLike, alpha: float, harmonic: int = 1) -> NDArray[np.
     if harmonic % 2 == 0:
         raise ModelError(f"harmonic must be an odd positive integer, got {harmonic!r}")
     w = frequencies(omega)
+    if not isinstance(memory, str) or memory not in ("restart", "keep"):
+        raise ModelError(f"closed forms exist for memory 'restart' and 'keep', got {show(memory)}")
+    if memory == "keep":
+        phi = alpha * math.pi / 2
+        if harmonic == 1:
+            n = 4 / math.pi * math.sin(phi) + complex(math.cos(phi), -math.sin(phi))
+        else:
+            n = complex(4 * math.sin(phi) / (math.pi * harmonic), 0.0)
+        return np.asarray(n * w ** (-alpha), dtype=np.complex128)
     tau = (_NODES + 1) * math.pi / 2
     wq = _WEIGHTS * math.pi / 2
     X = tau ** (alpha + 1) * _ml2(alpha + 2, -(tau**2))
@@ -85,7 +117,8 @@ def cialpha_df(omega: ArrayLike, alpha: float, harmonic: int = 1) -> NDArray[np.
 
 
 def paper_cialpha_df(omega: ArrayLike, alpha: float) -> NDArray[np.complex128]:
-    """The corrected reading of the paper's CI^α term: ``(4/(πω^α))(sin(απ/2) + (π/4) e^{-jαπ/2})``.
+    """The corrected (reciprocal) reading of the paper's CI^α term:
+    ``(4/(πω^α))(sin(απ/2) + (π/4) e^{-jαπ/2})``, the exact CI^α DF under memory keep.
 
     Parameters
     ----------
@@ -114,7 +147,7 @@ def _harmonics(t: NDArray[np.float64], y: NDArray[np.float64], omega: float, k: 
 
 
 def _numerical_state(
-    alpha: float, a_rr: float, omega: float, harmonic: int, memory: str, periods: int, points_per_period: int
+    alpha: float, a_rr: float, omega: float, harmonic: int, memory: Any, periods: int, points_per_period: int
 ) -> complex:
     """DF of one reset state ``D^α x = a x + e``, reset to 0 at zero crossings, ``u = x``."""
     from frachybrid.hybrid.loop import Loop
@@ -133,7 +166,7 @@ def describing_function(
     omega: ArrayLike,
     method: str = "closed_form",
     harmonics: int = 1,
-    memory: str = "restart",
+    memory: Any = "restart",
     *,
     periods: int = 6,
     points_per_period: int = 4000,
@@ -150,8 +183,9 @@ def describing_function(
     harmonics : int
         ``1`` for the describing function; ``k > 1`` returns an array of shape
         ``(len(omega), (k+1)//2)`` with the odd harmonics ``1, 3, ..., k`` (HOSIDF).
-    memory : {"restart", "oustaloup"}
-        Memory semantics for ``"numerical"`` (see :func:`frachybrid.simulate`).
+    memory : str or MemoryPolicy
+        Memory semantics: for ``"closed_form"`` ``"restart"`` or ``"keep"``; for ``"numerical"``
+        any policy of :func:`frachybrid.simulate`.
     periods, points_per_period : int
         Simulation length and resolution for ``"numerical"``.
 
@@ -173,7 +207,7 @@ def describing_function(
     A = np.asarray(element.A_r)
     if np.any(A - np.diag(np.diag(A))):
         raise ModelError("only independent controller states (diagonal A_r) are supported")
-    from frachybrid.hybrid.reset import ToZero
+    from frachybrid.hybrid.reset_controllers import ToZero
 
     if not isinstance(element.reset_map, ToZero):
         raise ModelError("describing functions need reset to zero (ToZero)")
@@ -198,7 +232,7 @@ def describing_function(
                     raise ModelError(
                         "closed forms exist for pure (CI^α) reset integrators only (A_r[i,i] = 0)"
                     )
-                out[:, col] += gain * cialpha_df(w, a, k)
+                out[:, col] += gain * cialpha_df(w, a, k, memory)
             else:
                 out[:, col] += gain * np.array(
                     [_numerical_state(a, aii, float(wk), k, memory, periods, points_per_period) for wk in w]

@@ -30,12 +30,12 @@ from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
-from scipy.linalg import expm
 from scipy.optimize import brentq, root
 
 from frachybrid.errors import ModelError
 from frachybrid.hybrid.loop import Loop
-from frachybrid.hybrid.reset import ResetContext, ZeroCrossing
+from frachybrid.hybrid.reset_controllers import ResetContext, ZeroCrossing
+from frachybrid.timesim.lti import foh_state
 
 __all__ = ["PoincareCycle", "harmonic_balance", "poincare_limit_cycle"]
 
@@ -68,14 +68,6 @@ class PoincareCycle:
     residual: float
 
 
-def _flow_matrix(A: NDArray[np.float64], b: NDArray[np.float64], tau: float) -> NDArray[np.float64]:
-    n = A.shape[0]
-    M = np.zeros((n + 1, n + 1))
-    M[:n, :n] = A
-    M[:n, n] = b
-    return expm(M * tau)
-
-
 def poincare_limit_cycle(
     loop: Loop,
     t_guess: float | None = None,
@@ -89,7 +81,7 @@ def poincare_limit_cycle(
     Parameters
     ----------
     loop : Loop
-        Integer-order plant and :class:`~frachybrid.hybrid.reset.ResetController` with
+        Integer-order plant and :class:`~frachybrid.hybrid.reset_controllers.ResetController` with
         zero-crossing resets; constant reference, no disturbance or noise.
     t_guess, x_guess : optional
         Initial guess of the period and post-reset state; by default from a
@@ -114,8 +106,13 @@ def poincare_limit_cycle(
     nP = loop.n_plant
     n = A.shape[0]
 
+    one = np.ones(1)
+
     def flow(x: NDArray[np.float64], tau: float) -> NDArray[np.float64]:
-        return (_flow_matrix(A, b, tau) @ np.append(x, 1.0))[:n]
+        # exact flow with the constant input (the first-order hold with w0 = w1)
+        if tau == 0.0:
+            return np.asarray(x, dtype=float).copy()
+        return foh_state(A, b[:, None], x, one, one, tau, tau)
 
     def reset(x: NDArray[np.float64]) -> NDArray[np.float64]:
         ctx = ResetContext(0.0, r, 0.0, x[nP:], x[:nP])

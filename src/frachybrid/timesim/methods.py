@@ -31,6 +31,9 @@ class Method:
     exact_exponents: ClassVar[tuple[float, ...]] = ()
     #: Powers below this limit get starting weights.
     correction_limit: ClassVar[float] = 1.0
+    #: The weights integrate the piecewise-linear interpolant of ``f`` exactly (product integration),
+    #: so an event inside a step can be corrected by splitting that step (see ``timesim.history``).
+    product_integration: ClassVar[bool] = False
     starting_weights: bool = True
     max_terms: int = 6
 
@@ -89,6 +92,7 @@ class ProductTrapezoidal(Method):
     name: ClassVar[str] = "trapezoidal"
     order: ClassVar[float] = 2.0
     exact_exponents: ClassVar[tuple[float, ...]] = (0.0, 1.0)
+    product_integration: ClassVar[bool] = True
 
     def weights(self, alpha: float, n: int) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         """Trapezoid weights and first-point corrections."""

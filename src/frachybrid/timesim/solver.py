@@ -1,10 +1,10 @@
 """Solvers for linear Caputo systems ``D^{α_i} x_i = (A x + b(t))_i`` on a uniform grid.
 
-The history sum of the convolution schemes is evaluated with the nested
-block splitting of Hairer, Lubich and Schlichte: the interval is halved
-recursively; the contribution of the finished left half to the right half is
-added in one FFT convolution (small blocks directly), and leaves of
-``LEAF`` steps are advanced by the compiled kernel.  Cost O(N log² N), memory O(N).
+The history sum of the convolution schemes is evaluated with the nested block splitting of
+Hairer, Lubich and Schlichte, implemented once in :class:`frachybrid.timesim.history.CQStepper`
+(compiled leaves, FFT blocks, weights shared per order).  Cost O(N log² N), memory O(N).
+Integer-order LTI systems are stepped exactly by the first-order-hold matrix exponential of
+:mod:`frachybrid.timesim.lti`.
 """
 
 from __future__ import annotations
@@ -15,21 +15,16 @@ from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
-from scipy import fft as sp_fft
-from scipy.linalg import expm
 from scipy.signal import fftconvolve
 
 from frachybrid.errors import SolverError
 from frachybrid.timesim import kernels
+from frachybrid.timesim.history import CQStepper
+from frachybrid.timesim.lti import foh_step
 from frachybrid.timesim.methods import Method, get_method
-from frachybrid.timesim.weights import correction_exponents, rectangle_weights, starting_weights
+from frachybrid.timesim.weights import rectangle_weights
 
 __all__ = ["LinearSolution", "solve_linear", "solve_lti_exact", "solve_nonlinear"]
-
-#: Steps per leaf block advanced by the compiled kernel.
-LEAF = 256
-#: Below this many products a history block is summed directly instead of by FFT.
-DIRECT_LIMIT = 256 * 256
 
 
 @dataclass(frozen=True)
@@ -51,59 +46,6 @@ def _check_inputs(A: NDArray[np.float64], alpha: NDArray[np.float64], dt: float,
         raise SolverError(f"orders alpha must lie in (0, 2], got {alpha.tolist()}")
     if not np.all(np.isfinite(A)):
         raise SolverError("A must be finite")
-
-
-class _WeightSpectra:
-    """FFTs of the weights, one per power-of-two block length (shared by every block of a level).
-
-    A block of ``L`` history lags uses the first ``L_c >= L`` weights (``L_c`` a power of two)
-    transformed on ``n >= 1.5 L_c`` points: the extra lags only reach outputs past the block,
-    and since the finished half holds at most ``L_c/2`` samples, ``n >= L_c/2 + L_c - 1`` leaves
-    no circular wrap-around in the outputs that are kept.
-    """
-
-    def __init__(self, w: NDArray[np.float64]) -> None:
-        self.w = w
-        self.cache: dict[int, NDArray[np.complex128]] = {}
-
-    def get(self, lags: int) -> tuple[int, NDArray[np.complex128]]:
-        lc = 1 << max(0, (lags - 1).bit_length())
-        nfft = sp_fft.next_fast_len(lc + lc // 2, real=True)
-        spec = self.cache.get(lc)
-        if spec is None:
-            spec = sp_fft.rfft(self.w[:, :lc], nfft, axis=1)
-            self.cache[lc] = spec
-        return nfft, spec
-
-
-def _history(
-    n1: int,
-    n2: int,
-    m_start: int,
-    w: NDArray[np.float64],
-    hist: NDArray[np.float64],
-    args: tuple[NDArray[Any], ...],
-    x: NDArray[np.float64],
-    f: NDArray[np.float64],
-    spectra: _WeightSpectra | None = None,
-) -> None:
-    """Advance steps ``n1 <= n < n2`` given the history of steps ``< n1`` in ``hist``."""
-    if n2 - n1 <= LEAF:
-        kernels.linear_leaf(n1, n2, m_start, w, hist, *args, x, f)  # type: ignore[call-arg]
-        return
-    if spectra is None:
-        spectra = _WeightSpectra(w)
-    # the finished part is the largest power of two below the block length (<= half the lags)
-    mid = n1 + (1 << ((n2 - n1 - 1).bit_length() - 1))
-    _history(n1, mid, m_start, w, hist, args, x, f, spectra)
-    if (mid - n1) * (n2 - mid) <= DIRECT_LIMIT:
-        kernels.direct_history(n1, mid, n2, w, f, hist)
-    else:
-        nfft, spec = spectra.get(n2 - n1)
-        fs = sp_fft.rfft(f[n1:mid].T, nfft, axis=1)
-        conv = sp_fft.irfft(fs * spec, nfft, axis=1)
-        hist[mid:n2] += conv[:, mid - n1 : n2 - n1].T
-    _history(mid, n2, m_start, w, hist, args, x, f, spectra)
 
 
 def solve_linear(
@@ -154,121 +96,47 @@ def solve_linear(
     if not np.all(np.isfinite(b)):
         raise SolverError("forcing (input) contains non-finite values")
     x0 = np.asarray(x0, dtype=float).reshape(d)
-    v0 = np.zeros(d) if x1 is None else np.asarray(x1, dtype=float).reshape(d)
-    if not (np.all(np.isfinite(x0)) and np.all(np.isfinite(v0))):
+    v0 = None if x1 is None else np.asarray(x1, dtype=float).reshape(d)
+    if not (np.all(np.isfinite(x0)) and (v0 is None or np.all(np.isfinite(v0)))):
         raise SolverError("initial values must be finite")
-    N = n_steps
-    t = np.arange(N + 1, dtype=float) * dt
-    # weights per component (shared between equal orders)
-    w = np.empty((d, N + 1))
-    s = np.empty((d, N + 1))
-    cache: dict[float, tuple[NDArray[np.float64], NDArray[np.float64]]] = {}
-    for i, a in enumerate(alpha):
-        if a not in cache:
-            cache[a] = meth.weights(float(a), N)
-        w[i], s[i] = cache[a]
-    gammas = (
-        correction_exponents(alpha, meth.correction_limit, meth.max_terms)
-        if meth.uses_starting_weights
-        else []
-    )
-    m = len({0.0, *meth.exact_exponents, *gammas}) if gammas else 0
-    if m > N:
-        gammas, m = [], 0
-    Wc = np.zeros((d, N + 1, m))
-    for i, a in enumerate(alpha):
-        Wc[i] = starting_weights(float(a), w[i], s[i], gammas, meth.exact_exponents, N)
-    ha = np.asarray(dt**alpha, dtype=float)
-    taylor = x0[None, :] + np.where(alpha > 1, 1.0, 0.0)[None, :] * v0[None, :] * t[:, None]
     if source is not None:
         src = np.asarray(source, dtype=float)
-        if src.shape != (N + 1, d) or not np.all(np.isfinite(src)):
-            raise SolverError(f"source must be finite with shape {(N + 1, d)}")
-        taylor = taylor + src
-    x = np.zeros((N + 1, d))
-    f = np.zeros((N + 1, d))
-    x[0] = x0
-    f[0] = A @ x0 + b[0]
-    if m:
-        _startup(A, alpha, b, w, s, Wc, ha, taylor, f[0], x, f, m)
-    # extra_n = (w_n + s_n) f_0 + Σ_j W[n, j] f_j  (known once the start-up block is solved)
-    extra = (w + s).T * f[0][None, :]
-    for i in range(d):
-        if m:
-            extra[:, i] += Wc[i] @ f[1 : m + 1, i]
-    Minv = np.linalg.inv(np.eye(d) - (ha * w[:, 0])[:, None] * A)
-    hist = np.zeros((N + 1, d))
-    # hist holds Σ_{1 <= j < block start} w_{n-j} f_j; f_0 is in `extra`
-    f0 = f[0].copy()
-    f[0] = 0.0
-    args = (np.ascontiguousarray(extra), np.ascontiguousarray(taylor), b, A, Minv, ha)
-    _history(1, N + 1, m, np.ascontiguousarray(w), hist, args, x, f)
-    f[0] = f0
-    return LinearSolution(t, x, type(meth).__name__, tuple(gammas))
+        if src.shape != (n_steps + 1, d) or not np.all(np.isfinite(src)):
+            raise SolverError(f"source must be finite with shape {(n_steps + 1, d)}")
+    st = CQStepper(alpha, meth, float(dt), n_steps, x0, x1=v0)
+    st.set_dynamics(A)
+    st.bu = b
+    if source is not None:
+        # a known additive term enters T: fold it into the forcing's Volterra image exactly by
+        # solving for z = x - g, with D^α z = A z + (b + A g) (g is given on the grid)
+        st.bu = np.ascontiguousarray(b + src @ A.T)
 
+    def fill(_s: CQStepper, _a: int, _b: int) -> None:
+        return None
 
-def _startup(
-    A: NDArray[np.float64],
-    alpha: NDArray[np.float64],
-    b: NDArray[np.float64],
-    w: NDArray[np.float64],
-    s: NDArray[np.float64],
-    Wc: NDArray[np.float64],
-    ha: NDArray[np.float64],
-    taylor: NDArray[np.float64],
-    f0: NDArray[np.float64],
-    x: NDArray[np.float64],
-    f: NDArray[np.float64],
-    m: int,
-) -> None:
-    """Solve the coupled first ``m`` steps (the starting weights couple them) as one linear system."""
-    d = A.shape[0]
-    size = m * d
-    M = np.eye(size)
-    rhs = np.zeros(size)
-    for n in range(1, m + 1):
-        for i in range(d):
-            r = (n - 1) * d + i
-            rhs[r] = taylor[n, i] + ha[i] * (w[i, n] + s[i, n]) * f0[i]
-            # coefficient of f_j (j = 1..m) in row (n, i)
-            for j in range(1, m + 1):
-                cj = Wc[i, n, j - 1] + (w[i, n - j] if j <= n else 0.0)
-                if cj == 0.0:
-                    continue
-                cj *= ha[i]
-                rhs[r] += cj * b[j, i]
-                M[r, (j - 1) * d : j * d] -= cj * A[i, :]
-    sol = np.linalg.solve(M, rhs).reshape(m, d)
-    x[1 : m + 1] = sol
-    f[1 : m + 1] = sol @ A.T + b[1 : m + 1]
+    while st.n < n_steps:
+        st.advance(n_steps, fill)
+    x = st.x if source is None else st.x + src
+    return LinearSolution(st.time(np.arange(n_steps + 1)), x, type(meth).__name__, st.gammas)
 
 
 def solve_lti_exact(
     A: NDArray[np.float64], B: NDArray[np.float64], u: NDArray[np.float64], x0: NDArray[np.float64], dt: float
 ) -> NDArray[np.float64]:
-    """Exact integer-order LTI step ``x' = A x + B u`` with first-order hold on ``u``.
+    """Exact integer-order LTI steps ``x' = A x + B u``, first-order hold on ``u`` (shape ``(N+1, p)``)."""
+    step = foh_step(np.asarray(A, dtype=float), np.asarray(B, dtype=float), dt)
+    u = np.ascontiguousarray(u, dtype=float)
+    x = np.zeros((u.shape[0], A.shape[0]))
+    x[0] = np.asarray(x0, dtype=float)
+    kernels.lti_scan(step.Ad, step.G0, step.G1, u, x, 0.0, dt, _NO_ROW(A.shape[0]), np.zeros(1), _INACTIVE)
+    return x
 
-    Uses the matrix exponential of the augmented matrix
-    ``[[A, B, 0], [0, 0, I/dt], [0, 0, 0]] * dt`` (the same discretisation as
-    ``control.forced_response``).  ``u`` has shape ``(N+1, p)``.
-    """
-    d = A.shape[0]
-    p = B.shape[1]
-    M = np.zeros((d + 2 * p, d + 2 * p))
-    M[:d, :d] = A * dt
-    M[:d, d : d + p] = B * dt
-    M[d : d + p, d + p :] = np.eye(p)
-    E = expm(M)
-    Ad = E[:d, :d]
-    G1 = E[:d, d + p :]
-    G0 = E[:d, d : d + p] - G1
-    return kernels.lti_foh(
-        np.ascontiguousarray(Ad),
-        np.ascontiguousarray(G0),
-        np.ascontiguousarray(G1),
-        np.ascontiguousarray(u, dtype=float),
-        np.asarray(x0, dtype=float),
-    )
+
+_INACTIVE = np.zeros(kernels.IND_SIZE)
+
+
+def _NO_ROW(d: int) -> NDArray[np.float64]:
+    return np.zeros(d)
 
 
 #: Steps per leaf of the nonlinear solver (its leaf is a Python loop calling ``f``).

@@ -3,25 +3,35 @@
 ``D^α x_r = A_r x_r + B_r e`` between resets, ``u = C_r x_r + D_r e``; at a reset
 ``x_r⁺ = A_R x_r + B_R v`` where the reset value ``v`` comes from a *reset map*
 and the instants from a *reset condition*.  Conditions and maps are small
-frozen objects, so new variants are added without touching the controller.
+frozen objects, so new variants are added without touching the controller or the simulator:
+
+* a condition is a :class:`ResetCondition`, an :class:`~frachybrid.hybrid.events.EventSource`
+  that says when (``scheduled`` instants and/or an ``indicator``); its ``apply`` resets the
+  controller through its map;
+* a map is a :class:`ResetMap` with ``value(ctx)``.
+
+The paper's particular strategies (general reset, Zheng et al., ...) live in
+:mod:`frachybrid.paper`; :func:`reset_pi` is the one-state reset PI they are built on.
 """
 
 from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import Any, Literal
+from typing import Any, ClassVar, Literal
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from frachybrid import _checks
 from frachybrid.errors import ModelError
+from frachybrid.hybrid.events import BecomesTrue, Crossing, EventContext, EventSource, Outcome
 
 __all__ = [
     "CallableValue",
     "FixedInstants",
     "PredicateReset",
+    "ResetCondition",
     "ResetContext",
     "ResetController",
     "ResetMap",
@@ -31,17 +41,38 @@ __all__ = [
     "VariableValue",
     "ZeroCrossing",
     "clegg",
-    "general_periodic_reset",
-    "general_reset",
     "pi_ci",
-    "reset_pi_feedforward",
-    "zheng_reset",
+    "reset_pi",
 ]
 
 
 # ----------------------------------------------------------------------------- conditions
+class ResetCondition(EventSource):
+    """Base class of reset conditions.
+
+    Extension contract: override :meth:`~frachybrid.hybrid.events.EventSource.scheduled` and/or
+    :meth:`~frachybrid.hybrid.events.EventSource.indicator`; :meth:`apply` resets the loop's
+    controller with its :class:`ResetMap` (override it for a condition with its own effect).
+    """
+
+    kind: ClassVar[str] = "reset"
+
+    def apply(self, ctx: EventContext, payload: Any) -> Outcome:
+        """``x_r⁺ = A_R x_r + B_R v`` with ``v`` from the controller's reset map."""
+        ctrl = ctx.loop.controller.reset
+        if ctrl is None:  # pragma: no cover - the simulator binds conditions of reset controllers only
+            raise ModelError("a reset condition fired in a loop without a reset controller")
+        n_p = ctx.loop.n_plant
+        rc = ResetContext(
+            ctx.t, float(ctx.signals["r"]), float(ctx.signals["e"]), ctx.state[n_p:], ctx.state[:n_p]
+        )
+        out = ctx.state.copy()
+        out[n_p:] = ctrl.reset(rc)
+        return Outcome(out, ctx.mode)
+
+
 @dataclass(frozen=True)
-class ZeroCrossing:
+class ZeroCrossing(ResetCondition):
     """Reset when the error crosses zero.
 
     Parameters
@@ -59,9 +90,13 @@ class ZeroCrossing:
         if not isinstance(self.direction, str) or self.direction not in ("either", "rising", "falling"):
             raise ModelError(f"direction must be 'either', 'rising' or 'falling', got {self.direction!r}")
 
+    def indicator(self, mode: int) -> Crossing:
+        """The error ``e`` crossing zero in :attr:`direction` (detected in compiled code)."""
+        return Crossing("e", direction=self.direction)
+
 
 @dataclass(frozen=True)
-class FixedInstants:
+class FixedInstants(ResetCondition):
     """Reset at ``t_k = offset + k·period`` seconds (``k >= 1``), or at explicit ``times``."""
 
     period: float | None = None
@@ -77,6 +112,10 @@ class FixedInstants:
         if self.period is None and not self.times:
             raise ModelError("FixedInstants needs a period or explicit times")
 
+    def scheduled(self, t_final: float, n_modes: int) -> list[tuple[float, Any]]:
+        """The reset instants inside the horizon."""
+        return [(t, None) for t in self.instants(t_final)]
+
     def instants(self, t_final: float) -> list[float]:
         """All reset instants in ``(0, t_final)``."""
         out = [t for t in self.times if 0 < t < t_final]
@@ -90,14 +129,21 @@ class FixedInstants:
 
 
 @dataclass(frozen=True)
-class PredicateReset:
-    """Reset when ``fn(t, signals) `` becomes True (evaluated per step; located to the step)."""
+class PredicateReset(ResetCondition):
+    """Reset when ``fn(t, signals)`` becomes True (evaluated per step; located to the step).
+
+    ``signals`` holds ``r, y, u, e, d, n`` at the step.
+    """
 
     fn: Callable[[float, dict[str, float]], bool]
 
     def __post_init__(self) -> None:
         if not callable(self.fn):
             raise ModelError(f"PredicateReset.fn must be callable, got {type(self.fn).__name__}")
+
+    def indicator(self, mode: int) -> BecomesTrue:
+        """The predicate turning true."""
+        return BecomesTrue(self.fn)  # type: ignore[arg-type]
 
 
 # ----------------------------------------------------------------------------- maps
@@ -274,8 +320,11 @@ class ResetController:
         al.setflags(write=False)
         object.__setattr__(self, "alpha", al)
         cond = ZeroCrossing() if condition is None else condition
-        if not isinstance(cond, (ZeroCrossing, FixedInstants, PredicateReset)):
-            raise ModelError(f"condition must be ZeroCrossing, FixedInstants or PredicateReset, got {cond!r}")
+        if not isinstance(cond, ResetCondition):
+            raise ModelError(
+                "condition must be a ResetCondition (ZeroCrossing, FixedInstants, PredicateReset, ...), "
+                f"got {cond!r}"
+            )
         object.__setattr__(self, "condition", cond)
         rm = ToZero() if reset_map is None else reset_map
         if not isinstance(rm, ResetMap):
@@ -295,6 +344,11 @@ class ResetController:
     def nstates(self) -> int:
         """Number of controller states."""
         return int(self.A_r.shape[0])
+
+    @property
+    def reset_mask(self) -> NDArray[np.bool_]:
+        """Which controller states a reset changes (``A_R`` rows unlike the identity's, or ``B_R != 0``)."""
+        return np.asarray(np.any(np.eye(self.nstates) != self.A_R, axis=1) | (self.B_R != 0))
 
     def reset(self, ctx: ResetContext) -> NDArray[np.float64]:
         """``x_r⁺ = A_R x_r + B_R v``."""
@@ -323,16 +377,41 @@ def _check_pos(name: str, v: Any) -> float:
     return _checks.positive(v, name)
 
 
-def _reset_pi(
+def reset_pi(
     kp: float,
     ti: float,
-    alpha: float,
-    condition: Any,
-    reset_map: ResetMap,
-    name: str,
+    alpha: float = 1.0,
+    condition: Any = None,
+    reset_map: ResetMap | None = None,
     feedforward: float = 0.0,
+    name: str = "reset PI",
 ) -> ResetController:
-    """One-state reset PI ``u = k_p e + (k_p/τ_i) x``, ``D^α x = e`` (the base of every Table II strategy)."""
+    """One-state reset PI ``u = k_p e + (k_p/τ_i) x``, ``D^α x = e``, reset by a condition and a map.
+
+    The base of every strategy of the paper's Table II (see :mod:`frachybrid.paper`).
+
+    Parameters
+    ----------
+    kp : float
+        Proportional gain.
+    ti : float
+        Integral time in seconds (``> 0``).
+    alpha : float
+        Order of the integrator, in (0, 2].
+    condition : ResetCondition, optional
+        Default :class:`ZeroCrossing`.
+    reset_map : ResetMap, optional
+        Default :class:`ToZero`.
+    feedforward : float
+        Static gain ``K`` with ``u += K r``.
+    name : str
+        Name in results.
+
+    Examples
+    --------
+    >>> reset_pi(0.08, 8 / 3 * 1e-4).C_r
+    array([300.])
+    """
     kp = _checks.real(kp, "kp")
     ti = _check_pos("ti", ti)
     alpha = _checks.order(alpha, "alpha")
@@ -391,7 +470,7 @@ def pi_ci(kp: float, ti: float, p_reset: float, alpha: float = 1.0, condition: A
     p_reset = _checks.real(p_reset, "p_reset", low=0.0, high=1.0)
     alpha = _checks.order(alpha, "alpha")
     if p_reset == 1.0:  # the PI^α state would be unobservable: the PCI^α alone
-        return _reset_pi(kp, ti, alpha, condition, ToZero(), f"PCI^{alpha:g}")
+        return reset_pi(kp, ti, alpha, condition, ToZero(), name=f"PCI^{alpha:g}")
     C = [kp * (1 - p_reset) / ti, kp * p_reset / ti]
     return ResetController(
         np.zeros((2, 2)),
@@ -404,89 +483,4 @@ def pi_ci(kp: float, ti: float, p_reset: float, alpha: float = 1.0, condition: A
         A_R=np.diag([1.0, 0.0]),
         B_R=[0.0, 1.0],
         name=f"PI^{alpha:g}+CI^{alpha:g}",
-    )
-
-
-def reset_pi_feedforward(kp: float, ti: float, K: float, alpha: float = 1.0) -> ResetController:
-    """PCI with feedforward (Nesic et al.): ``u = k_p e + (k_p/τ_i) x + K r``, ``x`` reset to 0 at e = 0.
-
-    Parameters
-    ----------
-    kp : float
-        Proportional gain ``k_p``.
-    ti : float
-        Integral time ``τ_i`` in seconds (``> 0``).
-    alpha : float
-        Order of the integrator, in (0, 2].
-    K : float
-        Feedforward gain (``1/P(0)`` in the paper).
-    """
-    return _reset_pi(kp, ti, alpha, ZeroCrossing(), ToZero(), "PCI+feedforward", feedforward=K)
-
-
-def general_reset(kp: float, ti: float, K: float, alpha: float = 1.0) -> ResetController:
-    """General reset at zero crossings (eq. (resetnonzero)): ``x⁺ = K r / c_r`` with ``c_r = k_p/τ_i``.
-
-    After a reset ``u = c_r x + D_r e = K r``: the controller output jumps to the
-    feedforward value only when the error first crosses zero.
-
-    Parameters
-    ----------
-    kp : float
-        Proportional gain ``k_p``.
-    ti : float
-        Integral time ``τ_i`` in seconds (``> 0``).
-    alpha : float
-        Order of the integrator, in (0, 2].
-    K : float
-        Reset value gain (``1/P(0)`` in the paper).
-    """
-    cr = _checks.real(kp, "kp") / _check_pos("ti", ti)
-    return _reset_pi(kp, ti, alpha, ZeroCrossing(), ToValue(K, 1, cr), "general reset")
-
-
-def zheng_reset(
-    kp: float, ti: float, E: tuple[float, ...], G: float, period: float, alpha: float = 1.0
-) -> ResetController:
-    """Reset PI at fixed instants of Zheng et al. (eq. (rcimp)): ``x⁺ = E x_p + G r`` every ``period`` s.
-
-    Parameters
-    ----------
-    kp : float
-        Proportional gain ``k_p``.
-    ti : float
-        Integral time ``τ_i`` in seconds (``> 0``).
-    alpha : float
-        Order of the integrator, in (0, 2].
-    E : tuple of float
-        State-feedback gains on the plant states (output coordinates ``y, y', ...``).
-    G : float
-        Reference gain.
-    period : float
-        Reset period in seconds.
-    """
-    return _reset_pi(kp, ti, alpha, FixedInstants(period), StateFeedbackValue(E, G), "Zheng periodic reset")
-
-
-def general_periodic_reset(
-    kp: float, ti: float, K: float, period: float, alpha: float = 1.0
-) -> ResetController:
-    """General reset at fixed instants (eq. (fracresetnonzero)): ``x⁺ = (K r - D_r e(t_k))/c_r``.
-
-    Parameters
-    ----------
-    kp : float
-        Proportional gain ``k_p``.
-    ti : float
-        Integral time ``τ_i`` in seconds (``> 0``).
-    alpha : float
-        Order of the integrator, in (0, 2].
-    K : float
-        Reset value gain.
-    period : float
-        Reset period in seconds.
-    """
-    cr = _checks.real(kp, "kp") / _check_pos("ti", ti)
-    return _reset_pi(
-        kp, ti, alpha, FixedInstants(period), VariableValue(K, 1, cr, kp), "general periodic reset"
     )

@@ -1,0 +1,547 @@
+"""The convolution history of a Caputo system, advanced one block of steps at a time.
+
+:class:`CQStepper` solves ``D^{α_i} x_i = (A x + b)_i`` in Volterra form,
+
+    x_n = T_n + h^{α_i} ( Σ_{j<=n} w_{n-j} f_j + s_n f_0 + Σ_{j<=m} W_{n,j} f_j )  (+ event corrections),
+
+on ``t_n = t0 + n h``.  The history sum is organised as in Hairer, Lubich and Schlichte (1985):
+leaves of :data:`LEAF` steps are advanced by the compiled kernel
+(:func:`frachybrid.timesim.kernels.cq_leaf`); when a block of ``2^l`` leaves is complete, its
+contribution to the next ``2^l`` leaves is added in one FFT convolution (small blocks directly).
+The blocks are pushed lazily, when the next leaf starts, so the stepper can always roll back inside
+the current leaf: an event located inside a step discards only the steps after it, and
+nothing is solved twice.  Cost O(N log² N), memory O(N).
+
+Events with memory (``memory="keep"``)
+--------------------------------------
+A jump ``J`` of the state at ``τ`` inside step ``(t_{k-1}, t_k]`` enters as ``J H(t - τ)`` in ``T``
+(the history is never restarted).  The right-hand side ``f`` jumps at ``τ`` too; the product
+trapezoid would integrate the linear interpolant of ``f_{k-1}`` and ``f_k`` across it, an O(h)
+error.  :meth:`CQStepper.apply_events` replaces that step by the exact product integral of the
+piecewise-linear ``f`` split at ``τ`` (a *sub-step correction*): the step itself is solved with the
+corrected implicit weight, the correction is added exactly for the next :data:`NEAR` steps, and for
+all later steps it is carried by two virtual history samples at ``k`` and ``k + 1`` matched to the
+exact correction at lags ``NEAR`` and ``2 NEAR`` (its far field is smooth).  The remaining error is
+that of the solution's ``(t - τ)^α`` start after the event, which the starting weights (applied at
+``t = 0`` only) do not cover: order ``min(2, 1 + α)`` with events present, as the tests measure.
+Grünwald–Letnikov (order 1) needs no sub-step correction.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+from scipy import fft as sp_fft
+from scipy.special import gamma
+
+from frachybrid.errors import SolverError
+from frachybrid.timesim import kernels
+from frachybrid.timesim.methods import Method, get_method
+from frachybrid.timesim.weights import correction_exponents, starting_weights
+
+__all__ = ["LEAF", "NEAR", "CQStepper", "EventPiece", "WeightBank", "bank_for"]
+
+#: Steps per leaf advanced by the compiled kernel.
+LEAF = 256
+#: Blocks with at most this many products are summed directly instead of by FFT.
+DIRECT_LIMIT = 256 * 256
+#: Steps after an in-step event that receive the exact sub-step correction.
+NEAR = 16
+#: Most bytes the shared weight banks may hold before they are cleared.
+BANK_BYTES = 512 * 2**20
+
+
+class WeightBank:
+    """Weights of one method, per distinct order, computed once for the longest horizon asked.
+
+    Shorter horizons are prefixes (the weights in units of ``h`` do not depend on ``h``), so every
+    state of an order, every segment of a hybrid run and every later call share them.  Also holds
+    Lubich starting weights per ``(order, exponents)`` and the FFT spectra of the weights per
+    power-of-two block length.
+    """
+
+    def __init__(self, method: Method) -> None:
+        self.method = method
+        self._w: dict[float, tuple[NDArray[np.float64], NDArray[np.float64]]] = {}
+        self._start: dict[tuple[float, tuple[float, ...]], NDArray[np.float64]] = {}
+        self._spec: dict[tuple[float, int], NDArray[np.complex128]] = {}
+
+    @property
+    def nbytes(self) -> int:
+        """Bytes held."""
+        return (
+            sum(a.nbytes + b.nbytes for a, b in self._w.values())
+            + sum(a.nbytes for a in self._start.values())
+            + sum(a.nbytes for a in self._spec.values())
+        )
+
+    def weights(self, alpha: float, n: int) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """``w_0..w_n`` and first-point corrections ``s_0..s_n`` of order ``alpha``."""
+        have = self._w.get(alpha)
+        if have is None or have[0].size < n + 1:
+            size = max(n, 2 * (have[0].size - 1) if have is not None else 0)
+            have = self.method.weights(alpha, size)
+            self._w[alpha] = have
+            self._spec = {k: v for k, v in self._spec.items() if k[0] != alpha}
+            self._start = {k: v for k, v in self._start.items() if k[0] != alpha}
+        return have[0][: n + 1], have[1][: n + 1]
+
+    def starting(self, alpha: float, gammas: tuple[float, ...], n: int) -> NDArray[np.float64]:
+        """Lubich starting weights ``W[0..n, :]`` of order ``alpha`` for the exponents ``gammas``."""
+        key = (alpha, gammas)
+        have = self._start.get(key)
+        if have is None or have.shape[0] < n + 1:
+            w, s = self.weights(alpha, n)
+            size = w.size - 1
+            have = starting_weights(alpha, w, s, list(gammas), self.method.exact_exponents, size)
+            self._start[key] = have
+        return have[: n + 1]
+
+    def spectrum(self, alpha: float, block: int) -> NDArray[np.complex128]:
+        """``rfft(w[:2 block], 2 block)``: the weights of one block length, transformed once."""
+        key = (alpha, block)
+        spec = self._spec.get(key)
+        if spec is None:
+            w, _ = self.weights(alpha, 2 * block - 1)
+            spec = sp_fft.rfft(w[: 2 * block], 2 * block)
+            self._spec[key] = spec
+        return spec
+
+
+_BANKS: dict[Method, WeightBank] = {}
+
+
+def bank_for(method: str | Method) -> WeightBank:
+    """The shared :class:`WeightBank` of a method (cleared when the banks exceed :data:`BANK_BYTES`)."""
+    meth = get_method(method)
+    if sum(b.nbytes for b in _BANKS.values()) > BANK_BYTES:
+        _BANKS.clear()
+    bank = _BANKS.get(meth)
+    if bank is None:
+        bank = _BANKS[meth] = WeightBank(meth)
+    return bank
+
+
+@dataclass(frozen=True)
+class EventPiece:
+    """One event inside a step, for :meth:`CQStepper.apply_events`.
+
+    ``tau`` (s) is the instant; ``f_minus`` and ``f_plus`` the right-hand side just before and
+    after it; ``jump`` the change of the state (zero for a switch or an input breakpoint).
+    """
+
+    tau: float
+    f_minus: NDArray[np.float64]
+    f_plus: NDArray[np.float64]
+    jump: NDArray[np.float64]
+
+
+Fill = Callable[["CQStepper", int, int], None]
+
+
+@dataclass
+class _Indicator:
+    row: NDArray[np.float64]
+    state: NDArray[np.float64] = field(default_factory=lambda: np.zeros(kernels.IND_SIZE))
+
+
+class CQStepper:
+    """Incremental convolution-quadrature solver of ``D^{α_i} x_i = (A x + b)_i``.
+
+    Parameters
+    ----------
+    alpha : (d,) array
+        Orders in (0, 2].
+    method : str or Method
+        ``"trapezoidal"`` (product trapezoid, order 2 with starting weights) or ``"gl"``.
+    h : float
+        Step in seconds.
+    n_max : int
+        Most steps this stepper will take (arrays are allocated for them).
+    x0 : (d,) array
+        ``x(t0)``.
+    x1 : (d,) array, optional
+        ``x'(t0)`` of the components with ``α > 1``.
+    t0 : float
+        Start time (s).
+    starting : bool
+        Use the method's starting weights (the first ``m`` steps are then solved together).
+    bank : WeightBank, optional
+        Where the weights come from (default: the method's shared bank).
+
+    Notes
+    -----
+    Call :meth:`set_dynamics` before advancing; :meth:`advance` fills the forcing ``b`` (attribute
+    ``bu``) through the ``fill`` callback, one leaf at a time.
+    """
+
+    def __init__(
+        self,
+        alpha: NDArray[np.float64],
+        method: str | Method,
+        h: float,
+        n_max: int,
+        x0: NDArray[np.float64],
+        *,
+        x1: NDArray[np.float64] | None = None,
+        t0: float = 0.0,
+        starting: bool = True,
+        bank: WeightBank | None = None,
+        leaf: int = LEAF,
+    ) -> None:
+        self.method = get_method(method)
+        self.alpha = np.asarray(alpha, dtype=float).reshape(-1)
+        d = self.alpha.size
+        if not (math.isfinite(h) and h > 0):
+            raise SolverError(f"h must be a positive number of seconds, got {h!r}")
+        if n_max < 1:
+            raise SolverError(f"need at least one step, got n_max={n_max}")
+        self.d, self.h, self.n_max, self.t0, self.leaf = d, float(h), int(n_max), float(t0), int(leaf)
+        self.bank = bank if bank is not None else bank_for(self.method)
+        self.orders = sorted({float(a) for a in self.alpha})
+        w = np.empty((d, self.n_max + 1))
+        s = np.empty((d, self.n_max + 1))
+        for i, a in enumerate(self.alpha):
+            w[i], s[i] = self.bank.weights(float(a), self.n_max)
+        self.w, self.s = np.ascontiguousarray(w), s
+        gammas: list[float] = (
+            correction_exponents(self.alpha, self.method.correction_limit, self.method.max_terms)
+            if starting and self.method.uses_starting_weights
+            else []
+        )
+        m = len({0.0, *self.method.exact_exponents, *gammas}) if gammas else 0
+        if m > self.n_max:
+            gammas, m = [], 0
+        self.gammas, self.m = tuple(gammas), m
+        self.ha = np.asarray(self.h**self.alpha, dtype=float)
+        x0 = np.asarray(x0, dtype=float).reshape(d)
+        self.c0 = x0.copy()
+        self.c1 = np.where(self.alpha > 1, 1.0, 0.0) * (np.zeros(d) if x1 is None else np.asarray(x1, float))
+        N = self.n_max + 1
+        self.x = np.zeros((N, d))
+        self.x[0] = x0
+        self.src = np.zeros((N, d))
+        self.hist = np.zeros((N, d))
+        self.extra = np.zeros((N, d))
+        self.bu = np.zeros((N, d))
+        self.ind_off = np.zeros(N)
+        self.near = np.zeros((1, d))
+        self.vsrc = np.zeros((1, d))
+        self.use_near = False
+        self.f0 = np.zeros(d)
+        self.n = 0
+        self.solved = 0
+        self._pushed = 0
+        self._started = False
+        self._indicator: _Indicator | None = None
+        self.A = np.zeros((d, d))
+        self.Minv = np.eye(d)
+
+    # ------------------------------------------------------------------ set-up
+    def set_dynamics(self, A: NDArray[np.float64]) -> None:
+        """Use ``A`` from the next step on (a mode switch); precomputes the implicit step's inverse."""
+        A = np.ascontiguousarray(A, dtype=float)
+        self.A = A
+        self.Minv = np.ascontiguousarray(
+            np.linalg.inv(np.eye(self.d) - (self.ha * self.w[:, 0])[:, None] * A)
+        )
+
+    def set_indicator(
+        self, row: NDArray[np.float64] | None, state: NDArray[np.float64] | None = None
+    ) -> None:
+        """A linear indicator ``row · x_n + ind_off[n]`` checked by the kernel at every step (or none)."""
+        if row is None:
+            self._indicator = None
+            return
+        ind = _Indicator(np.ascontiguousarray(row, dtype=float))
+        if state is not None:
+            ind.state = state
+        self._indicator = ind
+
+    def time(self, n: int | NDArray[np.int64]) -> Any:
+        """``t_n`` in seconds."""
+        return self.t0 + np.asarray(n) * self.h
+
+    # ------------------------------------------------------------------ stepping
+    def _startup(self, fill: Fill) -> None:
+        m = self.m
+        fill(self, 0, m + 1)
+        self.f0 = self.A @ self.x[0] + self.bu[0]
+        if m:
+            Wc = np.stack([self.bank.starting(float(a), self.gammas, self.n_max) for a in self.alpha])
+            T = self.c0[None, :] + self.c1[None, :] * self.time(np.arange(m + 1))[:, None]
+            sol = _startup_solve(self.A, self.bu, self.w, self.s, Wc, self.ha, T, self.f0, m)
+            self.x[1 : m + 1] = sol
+            self.src[1 : m + 1] = sol @ self.A.T + self.bu[1 : m + 1]
+            self.extra = np.ascontiguousarray(
+                (self.w + self.s).T * self.f0[None, :]
+                + np.einsum("inj,ji->ni", Wc, self.src[1 : m + 1], optimize=True)
+            )
+            self.n = m
+            self.solved += m
+        else:
+            self.extra = np.ascontiguousarray((self.w + self.s).T * self.f0[None, :])
+        self._started = True
+
+    def _push(self, leaf_index: int) -> None:
+        """Add the contributions of the blocks completed by leaves ``< leaf_index`` (lazily, in order)."""
+        L = self.leaf
+        while self._pushed < leaf_index:
+            c = self._pushed + 1  # number of completed leaves
+            level = 0
+            while c % (1 << level) == 0:
+                b = (c >> level) - 1
+                if b % 2 == 0:
+                    B = L << level
+                    a = 1 + b * B
+                    lo, hi = a + B, min(a + 2 * B, self.n_max + 1)
+                    if lo < hi:
+                        self._add_block(a, a + B, hi, B)
+                level += 1
+            self._pushed += 1
+
+    def _add_block(self, a: int, b: int, c: int, B: int) -> None:
+        if B * B <= DIRECT_LIMIT:
+            kernels.direct_block(a, b, c, self.w, self.src, self.hist)
+            return
+        fs = sp_fft.rfft(self.src[a:b].T, 2 * B, axis=1)
+        for order in self.orders:
+            rows = np.nonzero(self.alpha == order)[0]
+            conv = sp_fft.irfft(fs[rows] * self.bank.spectrum(order, B)[None, :], 2 * B, axis=1)
+            self.hist[b:c, rows] += conv[:, B : B + (c - b)].T
+
+    def advance(self, n_stop: int, fill: Fill) -> int:
+        """Compute steps up to ``n_stop`` (at most to the end of the current leaf); return the last index.
+
+        With an indicator set, the kernel stops at the first step where it fires; that step is
+        computed (``self.n`` points at it) and can be rolled back with :meth:`rollback`.
+        """
+        n_stop = min(int(n_stop), self.n_max)
+        if not self._started:
+            self._startup(fill)
+            if self.n >= n_stop:
+                return self.n
+        if self.n >= n_stop:
+            return self.n
+        n_next = self.n + 1
+        L = self.leaf
+        i = (n_next - 1) // L
+        self._push(i)
+        n_local = 1 + i * L
+        end = min(n_local + L, n_stop + 1)
+        fill(self, n_next, end)
+        ind = self._indicator
+        if ind is None:
+            row, state = _NO_ROW_CACHE.get(self.d), _NO_STATE
+        else:
+            row, state = ind.row, ind.state
+        k = kernels.cq_leaf(
+            n_next,
+            end,
+            n_local,
+            self.w,
+            self.hist,
+            self.src,
+            self.extra,
+            self.c0,
+            self.c1,
+            self.t0,
+            self.h,
+            self.bu,
+            self.A,
+            self.Minv,
+            self.ha,
+            self.x,
+            self.near,
+            self.vsrc,
+            self.use_near,
+            row,
+            self.ind_off,
+            state,
+        )
+        last = k if k < end else end - 1
+        self.solved += last - self.n
+        self.n = last
+        return last
+
+    def rollback(self, k: int) -> None:
+        """Forget steps ``>= k`` (they must lie in the current, not yet pushed leaf)."""
+        if k <= self.m and self.m:
+            raise SolverError("cannot roll back into the start-up block")
+        if (k - 1) // self.leaf < self._pushed:
+            raise SolverError("cannot roll back past a pushed leaf")
+        self.n = k - 1
+
+    # ------------------------------------------------------------------ events with memory
+    def physical_f(self, n: int) -> NDArray[np.float64]:
+        """``f_n = A x_n + b_n`` as stored (without virtual history samples)."""
+        if n == 0:
+            return self.f0.copy()
+        return self.src[n] - (self.vsrc[n] if self.use_near else 0.0)
+
+    def _ensure_near(self) -> None:
+        if not self.use_near:
+            self.near = np.zeros((self.n_max + 1, self.d))
+            self.vsrc = np.zeros((self.n_max + 1, self.d))
+            self.use_near = True
+
+    def _pieces_integral(
+        self,
+        t: NDArray[np.float64],
+        knots: list[float],
+        fl: list[NDArray[np.float64]],
+        fr: list[NDArray[np.float64]],
+    ) -> NDArray[np.float64]:
+        """``(1/Γ(α)) Σ_p ∫_{knots[p]}^{knots[p+1]} (t - s)^{α-1} L_p(s) ds`` for linear ``L_p`` from
+        ``fl[p]`` to ``fr[p]``; ``t`` of shape (M,), result (M, d)."""
+        out = np.zeros((t.size, self.d))
+        al = self.alpha[None, :]
+        for p in range(len(knots) - 1):
+            a, b = knots[p], knots[p + 1]
+            if b - a <= 1e-14 * self.h:
+                continue
+            ta = (t - a)[:, None]
+            r = np.minimum((b - a) / ta, 1.0)
+            with np.errstate(divide="ignore"):
+                lg = np.log1p(-r)  # -inf at t = b: (1 - r)^α = 0
+            e_a = -np.expm1(al * lg)  # 1 - (1 - r)^α
+            e_a1 = -np.expm1((al + 1) * lg)
+            P0 = ta**al * e_a / al
+            P1 = ta ** (al + 1) * (e_a / al - e_a1 / (al + 1))
+            out += fl[p][None, :] * P0 + (fr[p] - fl[p])[None, :] * P1 / (b - a)
+        return out / gamma(self.alpha)[None, :]
+
+    def apply_events(self, k: int, events: list[EventPiece], fill: Fill) -> None:
+        """Apply events located inside step ``(t_{k-1}, t_k]`` and solve step ``k`` again with memory kept.
+
+        ``self.n`` must be ``>= k - 1`` with step ``k`` rolled back or never computed; afterwards
+        ``self.n == k``.  The dynamics after the events must already be set (:meth:`set_dynamics`).
+        """
+        if not events:
+            return
+        self.n = k - 1
+        for ev in events:
+            self.c0 = self.c0 + ev.jump
+        fill(self, k, k + 1)
+        tk = float(self.time(k))
+        if not self.method.product_integration:
+            # first-order methods: the jump enters T, the step is solved again as usual
+            self._solve_step(k, np.zeros(self.d), np.zeros(self.d))
+            return
+        self._ensure_near()
+        f_prev = self.physical_f(k - 1)
+        knots = [float(self.time(k - 1))] + [ev.tau for ev in events] + [tk]
+        left = [f_prev] + [ev.f_plus for ev in events]
+        right_known = [ev.f_minus for ev in events]
+        # the correction at t_k, split into the part independent of f_k and the coefficient of f_k
+        zero = np.zeros(self.d)
+        tk_arr = np.array([tk])
+        base = self._pieces_integral(tk_arr, knots, left, [*right_known, zero])[0]
+        base -= self._pieces_integral(tk_arr, knots[:1] + knots[-1:], [f_prev], [zero])[0]
+        ones = np.ones(self.d)
+        coef = self._pieces_integral(tk_arr, knots[-2:], [zero], [ones])[0]
+        coef -= self._pieces_integral(tk_arr, knots[:1] + knots[-1:], [zero], [ones])[0]
+        f_k = self._solve_step(k, base, coef)
+        # later steps: exact near field, then two virtual history samples for the far field
+        last = min(k + 2 * NEAR, self.n_max)
+        if last <= k:
+            return
+        m = np.arange(k + 1, last + 1)
+        tm = self.time(m)
+        C = self._pieces_integral(tm, knots, left, [*right_known, f_k])
+        C -= self._pieces_integral(tm, knots[:1] + knots[-1:], [f_prev], [f_k])
+        v_k = np.zeros(self.d)
+        v_k1 = np.zeros(self.d)
+        if k + 2 * NEAR <= self.n_max:
+            P = NEAR
+            for i in range(self.d):
+                M2 = self.ha[i] * np.array(
+                    [[self.w[i, P], self.w[i, P - 1]], [self.w[i, 2 * P], self.w[i, 2 * P - 1]]]
+                )
+                # least squares: for α = 1 the kernel is constant and one sample suffices (singular M2)
+                sol = np.linalg.lstsq(M2, np.array([C[P - 1, i], C[2 * P - 1, i]]), rcond=1e-10)[0]
+                v_k[i], v_k1[i] = sol
+            near_end = min(k + P, self.n_max + 1)
+        else:
+            near_end = last + 1
+        lags = m - k
+        virtual = self.ha[None, :] * (
+            self.w[:, lags].T * v_k[None, :]
+            + np.where(lags[:, None] >= 2, self.w[:, np.maximum(lags - 1, 0)].T, 0.0) * v_k1[None, :]
+        )
+        sel = m < near_end
+        self.near[m[sel]] += C[sel] - virtual[sel]
+        self.src[k] += v_k
+        self.vsrc[k] += v_k
+        if k + 1 <= self.n_max:
+            self.vsrc[k + 1] += v_k1
+
+    def _solve_step(
+        self, k: int, base: NDArray[np.float64], coef: NDArray[np.float64]
+    ) -> NDArray[np.float64]:
+        """Solve step ``k`` with an extra ``base + coef ⊙ f_k`` in the right-hand side; return ``f_k``."""
+        i0 = ((k - 1) // self.leaf) * self.leaf + 1
+        self._push((k - 1) // self.leaf)
+        local = np.einsum("ij,ji->i", self.w[:, k - np.arange(i0, k)], self.src[i0:k]) if k > i0 else 0.0
+        H = self.hist[k] + local
+        tk = float(self.time(k))
+        near = self.near[k] if self.use_near else 0.0
+        rhs = self.c0 + self.c1 * tk + self.ha * (H + self.extra[k] + self.w[:, 0] * self.bu[k]) + near + base
+        rhs = rhs + coef * self.bu[k]
+        G = self.ha * self.w[:, 0] + coef
+        xk = np.linalg.solve(np.eye(self.d) - G[:, None] * self.A, rhs)
+        self.x[k] = xk
+        f_k = self.A @ xk + self.bu[k]
+        self.src[k] = f_k + (self.vsrc[k] if self.use_near else 0.0)
+        self.n = k
+        self.solved += 1
+        return np.asarray(f_k)
+
+
+_NO_STATE = np.zeros(kernels.IND_SIZE)
+
+
+class _RowCache(dict[int, NDArray[np.float64]]):
+    def get(self, d: int) -> NDArray[np.float64]:  # type: ignore[override]
+        row = dict.get(self, d)
+        if row is None:
+            row = self[d] = np.zeros(d)
+        return row
+
+
+_NO_ROW_CACHE = _RowCache()
+
+
+def _startup_solve(
+    A: NDArray[np.float64],
+    bu: NDArray[np.float64],
+    w: NDArray[np.float64],
+    s: NDArray[np.float64],
+    Wc: NDArray[np.float64],
+    ha: NDArray[np.float64],
+    T: NDArray[np.float64],
+    f0: NDArray[np.float64],
+    m: int,
+) -> NDArray[np.float64]:
+    """The first ``m`` steps, coupled by the starting weights, as one linear system; returns ``x_1..x_m``."""
+    d = A.shape[0]
+    size = m * d
+    M = np.eye(size)
+    rhs = np.zeros(size)
+    for n in range(1, m + 1):
+        for i in range(d):
+            r = (n - 1) * d + i
+            rhs[r] = T[n, i] + ha[i] * (w[i, n] + s[i, n]) * f0[i]
+            for j in range(1, m + 1):
+                cj = Wc[i, n, j - 1] + (w[i, n - j] if j <= n else 0.0)
+                if cj == 0.0:
+                    continue
+                cj *= ha[i]
+                rhs[r] += cj * bu[j, i]
+                M[r, (j - 1) * d : j * d] -= cj * A[i, :]
+    return np.asarray(np.linalg.solve(M, rhs).reshape(m, d), dtype=np.float64)
