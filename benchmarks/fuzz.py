@@ -443,6 +443,8 @@ GRIDS: list[tuple[Any, Any]] = [
     (1.0, [0.1]),
     (1000.0, 0.01),
     (1.0, 2.0),
+    (4000.0, 10.0),  # stiff steps (h |λ| >> 1) with a reset in almost every step
+    (400 * 59358.42, 59358.42),  # located instants on the dwell's end (a former infinite loop)
 ]
 
 
@@ -460,6 +462,15 @@ def fuzz_time(rec: Recorder) -> None:
                 lambda m=model, a=t_final, b=dt: fh.simulate(fh.Loop(m, fh.clegg(1.0)), a, b),
                 _sane,
             )
+            for memory in ("keep", "reset-restart"):
+                rec.run(
+                    "simulate",
+                    f"clegg^0.7 {memory} " + what,
+                    lambda m=model, a=t_final, b=dt, mem=memory: fh.simulate(
+                        fh.Loop(m, fh.clegg(1.0, 0.7)), a, b, memory=mem
+                    ),
+                    _sane,
+                )
             rec.run(
                 "simulate",
                 "pid " + what,

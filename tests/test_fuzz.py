@@ -11,6 +11,7 @@ Properties:
 
 from __future__ import annotations
 
+import contextlib
 import math
 import warnings
 
@@ -149,12 +150,10 @@ def _sane(r) -> None:
 @settings(max_examples=120, deadline=None)
 @given(models, grid_values, grid_values, st.sampled_from(["step", "impulse", "simulate", "keep"]))
 def test_time_domain_calls_return_sane_results_or_typed_errors(model, t_final, dt, which):
-    if isinstance(t_final, (int, float)) and isinstance(dt, (int, float)):
-        try:
+    if isinstance(t_final, (int, float, np.number)) and isinstance(dt, (int, float, np.number)):
+        with np.errstate(all="ignore"), contextlib.suppress(OverflowError, ZeroDivisionError):
             if dt > 0 and t_final / dt > 2e4:  # keep the CI run short; huge grids are refused anyway
                 t_final = dt * 2e4 if math.isfinite(dt * 2e4) else t_final
-        except (OverflowError, ZeroDivisionError):
-            pass
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", fh.errors.FrachybridWarning)
         try:

@@ -1,6 +1,7 @@
 from __future__ import annotations
 
 import math
+import warnings
 
 import numpy as np
 import pytest
@@ -412,3 +413,24 @@ def test_simulation_size_is_checked_up_front():
 def test_on_zeno_is_validated():
     with pytest.raises(fh.SolverError, match="on_zeno"):
         fh.simulate(fh.Loop("1/(s+1)", fh.clegg()), 1.0, 0.1, on_zeno="ignore")
+
+
+@pytest.mark.parametrize("dt", [10.0, 100.0, 59358.42])
+def test_keep_stays_bounded_on_stiff_steps_with_chattering_resets(dt):
+    """h|λ| >> 1 and an event in (almost) every step: the chord rule for f(τ-) keeps 'keep' bounded.
+
+    Regression: with f(τ-) from the interpolated state the error grew ~10x per event (|y| ~ 1e28 at
+    dt = 100); at dt = 59358.42 the located instant fell on the dwell's end, one dwell test said
+    "inside" and the other "outside", and the run looped on the same step.
+    """
+    loop = fh.Loop("1/(s+1)", fh.clegg(1.0, 0.7))
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", fh.errors.ZenoWarning)
+        keep = fh.simulate(loop, 400 * dt, dt, memory="keep")
+        restart = fh.simulate(loop, 400 * dt, dt, memory="restart")
+    assert len(keep.events) > 5
+    assert keep.diverged is None
+    # the loop settles at y = 1 either way; the reset controller's input stays of order one
+    assert np.max(np.abs(keep.y)) < 2.0
+    assert np.max(np.abs(restart.y)) < 2.0
+    assert abs(keep.y[-1] - 1.0) < 0.5

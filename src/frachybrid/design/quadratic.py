@@ -33,7 +33,6 @@ from typing import Any, Literal
 
 import numpy as np
 from numpy.typing import NDArray
-from scipy.optimize import minimize_scalar
 
 from frachybrid import _checks
 from frachybrid.errors import ModelError
@@ -113,7 +112,31 @@ def characteristic_polynomial(K: Any, G: Any) -> qp.Terms:
     g = as_ftf(G, "plant")
     if k.delay or g.delay:
         raise ModelError("delays are not supported in the characteristic polynomial")
+    if len(k.den) * len(g.den) + len(k.num) * len(g.num) <= 64:
+        fast = _small_characteristic(k, g)
+        if fast is not None:
+            return fast
     return qp.add(qp.mul(k.den, g.den), qp.mul(k.num, g.num))
+
+
+def _small_characteristic(k: FractionalTransferFunction, g: FractionalTransferFunction) -> qp.Terms | None:
+    """``qp.add(qp.mul(den, den), qp.mul(num, num))`` for small factors, summed in the same order (so
+    the same floats) without the general path's per-call overhead; ``None`` defers to that path for
+    anything it would reject (underflow, overflow, exponents below the resolution)."""
+    out: dict[float, float] = {}
+    for a, b in ((k.den, g.den), (k.num, g.num)):
+        part: dict[float, float] = {}
+        for ca, qa in a:
+            for cb, qb in b:
+                c = ca * cb
+                q = round(qa + qb, qp.EXPONENT_DECIMALS) + 0.0
+                if c == 0.0 or not math.isfinite(c) or (q == 0.0 and qa + qb != 0.0):
+                    return None
+                part[q] = part.get(q, 0.0) + c
+        for q, c in sorted(part.items(), key=lambda t: -t[0]):
+            if c != 0.0:
+                out[q] = out.get(q, 0.0) + c
+    return tuple(sorted(((c, q) for q, c in out.items() if c != 0.0), key=lambda t: -t[1]))
 
 
 def _limits(terms: qp.Terms) -> tuple[float, float]:
@@ -137,6 +160,130 @@ def _scale(terms: qp.Terms) -> tuple[float, float]:
     from frachybrid.frequency.stability import root_scale
 
     return root_scale(terms)
+
+
+class _Curves:
+    """The ``L`` curves ``c_i(jω)`` evaluated together: a coefficient matrix over the union of the
+    exponents times the powers ``(jω)^q`` (one matrix product per grid), and their exact limits."""
+
+    def __init__(
+        self,
+        values: Any,
+        limits: list[tuple[float, float]],
+    ) -> None:
+        self.values = values  # omega -> (L, n) complex
+        self.limits = limits
+
+    @classmethod
+    def of_polynomials(cls, chars: list[qp.Terms]) -> _Curves:
+        exps = sorted({q for t in chars for _, q in t})
+        col = {q: i for i, q in enumerate(exps)}
+        C = np.zeros((len(chars), len(exps)))
+        for i, t in enumerate(chars):
+            for c, q in t:
+                C[i, col[q]] = c
+        powers = np.array(exps)
+        rot = np.array([qp.evaluate_jw(((1.0, e),), np.ones(1))[0] for e in exps])
+
+        def values(w: NDArray[np.float64]) -> NDArray[np.complex128]:
+            P = np.power(w[None, :], powers[:, None]) * rot[:, None]
+            return np.asarray(C @ P)
+
+        return cls(values, [_limits(t) for t in chars])
+
+    @classmethod
+    def of_return_differences(cls, k: FractionalTransferFunction, gs: list[Any]) -> _Curves:
+        rds = [FractionalTransferFunction(((1.0, 0.0),)) + k * g for g in gs]
+        lims = []
+        for g in rds:
+            lo_n, hi_n = _limits(g.num)
+            lo_d, hi_d = _limits(g.den)
+            lims.append((lo_n - lo_d, hi_n - hi_d))
+        return cls(lambda w: np.array([g.freqresp(w) for g in rds]), lims)
+
+
+def _pair_phases(
+    curves: _Curves, w: NDArray[np.float64], n_omega: int, pairs: str, refine: bool
+) -> list[PairPhase]:
+    """Continuous phases of every curve on a grid refined until no curve turns by more than 0.2 rad
+    between neighbours (lightly damped roots turn it quickly), then each pair's maximum difference."""
+    for _ in range(30):
+        vals = curves.values(w)
+        turn = np.max(np.abs(np.angle(vals[:, 1:] / vals[:, :-1])), axis=0)
+        bad = np.nonzero(turn > 0.2)[0]
+        if bad.size == 0 or w.size > 20 * n_omega:
+            break
+        w = np.insert(w, bad + 1, np.sqrt(w[bad] * w[bad + 1]))
+        vals = None
+    if vals is None or vals.shape[1] != w.size:
+        vals = curves.values(w)
+    phases = np.unwrap(np.angle(vals), axis=1)
+    limits = []
+    for i, (lo_lim, hi_lim) in enumerate(curves.limits):
+        phases[i] += 2 * math.pi * round((lo_lim - phases[i, 0]) / (2 * math.pi))  # the ω → 0 asymptote
+        # the ω → ∞ limit on the same continuous branch (unstable roots change the net turn)
+        limits.append((lo_lim, hi_lim + 2 * math.pi * round((phases[i, -1] - hi_lim) / (2 * math.pi))))
+    L = phases.shape[0]
+    idx_pairs = (
+        list(zip(range(L - 1), range(1, L), strict=True))
+        if pairs == "adjacent"
+        else list(combinations(range(L), 2))
+    )
+    results: list[PairPhase] = []
+    for i, j in idx_pairs:
+        diff = np.abs(phases[i] - phases[j])
+        lo = abs(limits[i][0] - limits[j][0])
+        hi = abs(limits[i][1] - limits[j][1])
+        kmax = int(np.argmax(diff))
+        best, wbest = float(diff[kmax]), float(w[kmax])
+        if refine and 0 < kmax < w.size - 1:
+            best, wbest = _refine(curves, w, phases, i, j, kmax, best, wbest)
+        mx, wmx = max([(best, wbest), (lo, 0.0), (hi, math.inf)], key=lambda c: c[0])
+        results.append(
+            PairPhase(i, j, w, np.degrees(diff), math.degrees(lo), math.degrees(hi), math.degrees(mx), wmx)
+        )
+    return results
+
+
+def _refine(
+    curves: _Curves,
+    w: NDArray[np.float64],
+    phases: NDArray[np.float64],
+    i: int,
+    j: int,
+    kmax: int,
+    best: float,
+    wbest: float,
+) -> tuple[float, float]:
+    """A bounded scalar search for the maximum between the grid neighbours of ``kmax``."""
+    from scipy.optimize import minimize_scalar
+
+    a, b = math.log(w[kmax - 1]), math.log(w[kmax + 1])
+    v0 = curves.values(np.array([w[kmax - 1]]))[[i, j], 0]
+    p0 = (phases[i, kmax - 1], phases[j, kmax - 1])
+
+    def neg(x: float) -> float:
+        # continue each phase from the grid point below (less than 0.4 rad away)
+        v = curves.values(np.array([math.exp(x)]))[[i, j], 0]
+        return -abs(p0[0] + float(np.angle(v[0] / v0[0])) - p0[1] - float(np.angle(v[1] / v0[1])))
+
+    res = minimize_scalar(neg, bounds=(a, b), method="bounded", options={"xatol": 1e-12})
+    if -res.fun > best:
+        return float(-res.fun), math.exp(float(res.x))
+    return best, wbest
+
+
+def max_phase_difference(
+    plants: list[FractionalTransferFunction],
+    controller: FractionalTransferFunction,
+    pairs: str = "adjacent",
+    n_omega: int = 600,
+) -> float:
+    """Largest pairwise phase difference (degrees) of the characteristic polynomials, without the
+    loops' own stability tests or the refinement (what a tuner evaluates at every point)."""
+    chars = [characteristic_polynomial(controller, g) for g in plants]
+    results = _pair_phases(_Curves.of_polynomials(chars), _grid(chars, n_omega), n_omega, pairs, False)
+    return max(p.max_deg for p in results)
 
 
 def quadratic_stability(
@@ -181,70 +328,11 @@ def quadratic_stability(
     refine = _checks.boolean(refine, "refine")
     k = as_ftf(controller, "controller")
     chars = [characteristic_polynomial(k, g) for g in gs]
-    values: list[Any]
     if form == "characteristic":
-        values = [lambda w, t=t: qp.evaluate_jw(t, w) for t in chars]
-        lims = [_limits(t) for t in chars]
+        curves = _Curves.of_polynomials(chars)
     else:
-        rds = [FractionalTransferFunction(((1.0, 0.0),)) + k * g for g in gs]
-        values = [g.freqresp for g in rds]
-        lims = []
-        for g in rds:
-            lo_n, hi_n = _limits(g.num)
-            lo_d, hi_d = _limits(g.den)
-            lims.append((lo_n - lo_d, hi_n - hi_d))
-    w = _grid(chars, n_omega)
-    # refine the grid until every curve turns by less than 0.2 rad between neighbours, so that the
-    # phase is continued correctly (lightly damped roots turn it quickly)
-    for _ in range(30):
-        vals = [fn(w) for fn in values]
-        turn = np.max([np.abs(np.angle(v[1:] / v[:-1])) for v in vals], axis=0)
-        bad = np.nonzero(turn > 0.2)[0]
-        if bad.size == 0 or w.size > 20 * n_omega:
-            break
-        w = np.insert(w, bad + 1, np.sqrt(w[bad] * w[bad + 1]))
-    vals = [fn(w) for fn in values]
-    phases = []
-    limits = []
-    for v, (lo_lim, hi_lim) in zip(vals, lims, strict=True):
-        ph = np.unwrap(np.angle(v))
-        ph += 2 * math.pi * round((lo_lim - ph[0]) / (2 * math.pi))  # anchored at the ω → 0 asymptote
-        # the ω → ∞ limit on the same continuous branch (unstable roots change the net turn)
-        limits.append((lo_lim, hi_lim + 2 * math.pi * round((ph[-1] - hi_lim) / (2 * math.pi))))
-        phases.append(ph)
-    idx_pairs = (
-        list(zip(range(len(gs) - 1), range(1, len(gs)), strict=True))
-        if pairs == "adjacent"
-        else list(combinations(range(len(gs)), 2))
-    )
-    results: list[PairPhase] = []
-    for i, j in idx_pairs:
-        diff = np.abs(phases[i] - phases[j])
-        lo = abs(limits[i][0] - limits[j][0])
-        hi = abs(limits[i][1] - limits[j][1])
-        kmax = int(np.argmax(diff))
-        best, wbest = float(diff[kmax]), float(w[kmax])
-        if refine and 0 < kmax < w.size - 1:
-            a, b = math.log(w[kmax - 1]), math.log(w[kmax + 1])
-            w0 = np.array([w[kmax - 1]])
-            v0 = [values[i](w0)[0], values[j](w0)[0]]
-            p0 = [phases[i][kmax - 1], phases[j][kmax - 1]]
-
-            def neg(x: float, i: int = i, j: int = j, v0: Any = v0, p0: Any = p0) -> float:
-                # continue each phase from the grid point below (less than 0.4 rad away)
-                ww = np.array([math.exp(x)])
-                pi_ = p0[0] + float(np.angle(values[i](ww)[0] / v0[0]))
-                pj_ = p0[1] + float(np.angle(values[j](ww)[0] / v0[1]))
-                return -abs(pi_ - pj_)
-
-            res = minimize_scalar(neg, bounds=(a, b), method="bounded", options={"xatol": 1e-12})
-            if -res.fun > best:
-                best, wbest = float(-res.fun), math.exp(float(res.x))
-        cands = [(best, wbest), (lo, 0.0), (hi, math.inf)]
-        mx, wmx = max(cands, key=lambda c: c[0])
-        results.append(
-            PairPhase(i, j, w, np.degrees(diff), math.degrees(lo), math.degrees(hi), math.degrees(mx), wmx)
-        )
+        curves = _Curves.of_return_differences(k, gs)
+    results = _pair_phases(curves, _grid(chars, n_omega), n_omega, pairs, refine)
     loops = tuple(stability_of_terms(c) for c in chars)
     max_diff = max(p.max_deg for p in results)
     ok = max_diff < 90.0 and all(r.verdict == "stable" for r in loops)

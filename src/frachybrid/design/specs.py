@@ -14,12 +14,14 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 from dataclasses import dataclass, fields
+from functools import lru_cache
 from typing import ClassVar, Literal
 
 import numpy as np
+from numpy.typing import NDArray
 
 from frachybrid._checks import integer, real, show
-from frachybrid.design.quadratic import quadratic_stability
+from frachybrid.design.quadratic import max_phase_difference
 from frachybrid.errors import TuningError
 from frachybrid.models.transfer import FractionalTransferFunction
 
@@ -59,12 +61,44 @@ class SpecValue:
         return self.residual >= -1e-3
 
 
-def _phase_deg(L: FTF, omega: float) -> float:
-    """Continuous phase (degrees) of L(jω), unwrapped from the low-frequency asymptote."""
+@lru_cache(maxsize=4096)
+def _response(G: FTF, omega: float) -> tuple[complex, float]:
+    """``G(jω)`` and its continuous phase (rad) at ``ω``, unwrapped over 600 points from ``1e-6 ω``
+    and anchored to the exact low-frequency asymptote (cached: a plant's is computed once)."""
     from frachybrid.frequency.response import unwrapped_phase
 
     w = np.geomspace(omega * 1e-6, omega, 600)
-    return float(np.degrees(unwrapped_phase(L, w)[-1]))
+    return complex(G.freqresp(w[-1:])[0]), float(unwrapped_phase(G, w)[-1])
+
+
+def _anchor(G: FTF) -> float:
+    (cn, _), (cd, _) = G.num[-1], G.den[-1]
+    return math.atan2(0.0, cn / cd)
+
+
+def _loop(K: FTF, G: FTF, omega: float) -> tuple[complex, float]:
+    """``L(jω) = K(jω) G(jω)`` and the continuous phase (rad) of ``L`` as :func:`unwrapped_phase`
+    gives it on the 600-point sweep, from the phases of ``K`` and ``G`` (the plant's is cached).
+
+    The phases add; the anchor of ``L`` (the sign of its lowest coefficients, in ``{0, π}``) may
+    differ from the sum of the two anchors by ``2π``, which is corrected here.
+    """
+    vk, pk = _response(K, omega)
+    vg, pg = _response(G, omega)
+    (cnk, _), (cdk, _) = K.num[-1], K.den[-1]
+    (cng, _), (cdg, _) = G.num[-1], G.den[-1]
+    shift = math.atan2(0.0, (cnk * cng) / (cdk * cdg)) - _anchor(K) - _anchor(G)
+    return vk * vg, pk + pg + 2 * math.pi * round(shift / (2 * math.pi))
+
+
+def _phase_deg(K: FTF, G: FTF, omega: float) -> float:
+    """Continuous phase (degrees) of ``K(jω) G(jω)``, unwrapped from the low-frequency asymptote."""
+    return math.degrees(_loop(K, G, omega)[1])
+
+
+@lru_cache(maxsize=1024)
+def _plant_sweep(G: FTF, lo: float, hi: float, n: int) -> NDArray[np.complex128]:
+    return np.asarray(G.freqresp(np.geomspace(lo, hi, n)))
 
 
 def _worst(values: list[float], lower_is_worse: bool = True) -> tuple[float, int]:
@@ -73,10 +107,11 @@ def _worst(values: list[float], lower_is_worse: bool = True) -> tuple[float, int
 
 
 def _peak_db(
-    K: FTF, plants: list[FTF], w: np.ndarray, closed: Callable[[np.ndarray], np.ndarray]
+    K: FTF, plants: list[FTF], band: tuple[float, float], closed: Callable[[np.ndarray], np.ndarray]
 ) -> tuple[float, int]:
-    """Largest ``|closed(L(jω))|`` in dB over ``w`` and the subsystems, and which subsystem."""
-    vals = [float(np.max(20 * np.log10(np.abs(closed((K * g).freqresp(w)))))) for g in plants]
+    """Largest ``|closed(L(jω))|`` in dB over 200 log-spaced ``ω`` in ``band`` and the subsystems."""
+    kv = K.freqresp(np.geomspace(band[0], band[1], 200))
+    vals = [float(np.max(20 * np.log10(np.abs(closed(kv * _plant_sweep(g, *band, 200)))))) for g in plants]
     return _worst(vals, lower_is_worse=False)
 
 
@@ -132,7 +167,7 @@ class PhaseMargin(Spec):
 
     def evaluate(self, K: FTF, plants: list[FTF]) -> SpecValue:
         """Phase margin at ``omega_cp`` (not at the actual crossover; see :class:`GainCrossover`)."""
-        pms = [180.0 + _phase_deg(K * g, self.omega_cp) for g in plants]
+        pms = [180.0 + _phase_deg(K, g, self.omega_cp) for g in plants]
         pm, i = _worst(pms)
         return SpecValue(self.name, pm, self.phi_m, pm - self.phi_m, self.kind, self.unit, i)
 
@@ -149,9 +184,9 @@ class GainCrossover(Spec):
 
     def evaluate(self, K: FTF, plants: list[FTF]) -> SpecValue:
         """Gain (dB) at ``omega_cp`` on the subsystem with the least phase there."""
-        pms = [180.0 + _phase_deg(K * g, self.omega_cp) for g in plants]
+        pms = [180.0 + _phase_deg(K, g, self.omega_cp) for g in plants]
         _, i = _worst(pms)
-        mag = abs(complex((K * plants[i]).freqresp(np.array([self.omega_cp]))[0]))
+        mag = abs(_loop(K, plants[i], self.omega_cp)[0])
         db = 20 * math.log10(mag) if mag > 0 else -math.inf
         return SpecValue(self.name, db, 0.0, db, self.kind, self.unit, i)
 
@@ -167,8 +202,7 @@ class SensitivityBound(Spec):
 
     def evaluate(self, K: FTF, plants: list[FTF]) -> SpecValue:
         """Largest ``|S|`` (dB) over ``[ω_s 1e-4, ω_s]`` and subsystems."""
-        w = np.geomspace(self.omega_s * 1e-4, self.omega_s, 200)
-        v, i = _peak_db(K, plants, w, lambda L: 1 / (1 + L))
+        v, i = _peak_db(K, plants, (self.omega_s * 1e-4, self.omega_s), lambda L: 1 / (1 + L))
         return SpecValue(self.name, v, self.m_db, self.m_db - v, self.kind, self.unit, i)
 
 
@@ -183,8 +217,7 @@ class NoiseRejection(Spec):
 
     def evaluate(self, K: FTF, plants: list[FTF]) -> SpecValue:
         """Largest ``|T|`` (dB) over ``[ω_t, ω_t 1e4]`` and subsystems."""
-        w = np.geomspace(self.omega_t, self.omega_t * 1e4, 200)
-        v, i = _peak_db(K, plants, w, lambda L: L / (1 + L))
+        v, i = _peak_db(K, plants, (self.omega_t, self.omega_t * 1e4), lambda L: L / (1 + L))
         return SpecValue(self.name, v, self.n_db, self.n_db - v, self.kind, self.unit, i)
 
 
@@ -199,11 +232,11 @@ class FlatPhase(Spec):
 
     def evaluate(self, K: FTF, plants: list[FTF]) -> SpecValue:
         """Central difference of the exact phase (relative step 1e-5) on the worst-phase subsystem."""
-        pms = [180.0 + _phase_deg(K * g, self.omega_cp) for g in plants]
+        pms = [180.0 + _phase_deg(K, g, self.omega_cp) for g in plants]
         _, i = _worst(pms)
-        L = K * plants[i]
         h = self.omega_cp * 1e-5
-        v = L.freqresp(np.array([self.omega_cp - h, self.omega_cp + h]))
+        pair = np.array([self.omega_cp - h, self.omega_cp + h])
+        v = K.freqresp(pair) * _plant_sweep(plants[i], pair[0], pair[1], 2)
         d = math.degrees(math.atan2((v[1] / v[0]).imag, (v[1] / v[0]).real)) / (2 * h)
         return SpecValue(self.name, d, 0.0, d, self.kind, self.unit, i)
 
@@ -237,13 +270,13 @@ class QuadraticStability(Spec):
 
     def evaluate(self, K: FTF, plants: list[FTF]) -> SpecValue:
         """Max phase difference (degrees); closed-loop stability is checked by :class:`ClosedLoopStable`."""
-        rep = quadratic_stability(plants, K, self.pairs, n_omega=self.n_omega, refine=False)
+        worst = max_phase_difference(plants, K, self.pairs, n_omega=self.n_omega)
         bound = 90.0 - self.margin_deg
         return SpecValue(
             self.name,
-            rep.max_phase_difference,
+            worst,
             bound,
-            bound - rep.max_phase_difference,
+            bound - worst,
             self.kind,
             self.unit,
             None,

@@ -21,8 +21,6 @@ from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
-from scipy.optimize import differential_evolution, minimize
-from scipy.stats import qmc
 
 from frachybrid._checks import boolean, integer, models, real, real_array, show
 from frachybrid.design.quadratic import QuadraticStabilityReport, quadratic_stability
@@ -256,6 +254,9 @@ def tune_switching(
     >>> r.feasible
     True
     """
+    from scipy.optimize import differential_evolution, minimize
+    from scipy.stats import qmc
+
     t_start = time.perf_counter()
     gs = [as_ftf(g, f"plants[{i}]") for i, g in enumerate(models(plants, "plants", TuningError))]
     fam = _resolve_family(family, bounds)
@@ -335,6 +336,7 @@ def tune_switching(
         return out
 
     def violation(u: NDArray[np.float64]) -> float:
+
         _, ineq, eq = evaluate(u)
         return float(np.sum(np.maximum(0.0, -ineq)) + np.sum(np.abs(eq)))
 

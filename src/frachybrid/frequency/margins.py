@@ -25,7 +25,6 @@ from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
-from scipy.optimize import brentq
 
 from frachybrid._checks import real_array
 from frachybrid.errors import ModelError
@@ -130,6 +129,8 @@ def _bracketed_root(f: Any, a: float, b: float) -> float | None:
     Grid brackets come from vectorised evaluations; a crossing that exists only in
     round-off (``|L| = 1`` to 1e-16 along a flat stretch) is not a crossing.
     """
+    from scipy.optimize import brentq
+
     fa, fb = f(a), f(b)
     if fa * fb > 0:
         # a grid point lying on the level to round-off is the root; otherwise no crossing

@@ -33,12 +33,15 @@ from typing import TYPE_CHECKING, Any, ClassVar, Literal
 import numpy as np
 from numpy.typing import NDArray
 
+from frachybrid._lazy import lazy_module
 from frachybrid.errors import ModelError
-from frachybrid.timesim import kernels
+from frachybrid.timesim import indicator as layout
 
 if TYPE_CHECKING:
     from frachybrid.hybrid.loop import Loop
 
+
+kernels = lazy_module("frachybrid.timesim.kernels")
 __all__ = [
     "LINEAR_SIGNALS",
     "BecomesTrue",
@@ -205,7 +208,7 @@ class Watch:
 
     source: EventSource
     indicator: Indicator | None = None
-    state: NDArray[np.float64] = field(default_factory=lambda: np.zeros(kernels.IND_SIZE))
+    state: NDArray[np.float64] = field(default_factory=lambda: np.zeros(layout.IND_SIZE))
     pred_state: bool = False
     last_event: float = -math.inf
     dwell: float = 0.0
@@ -214,39 +217,43 @@ class Watch:
         """Watch ``indicator`` from now on (sign memory cleared)."""
         self.indicator = indicator
         self.dwell = dwell
-        suppressed = self.state[kernels.IND_SUPPRESSED]
+        suppressed = self.state[layout.IND_SUPPRESSED]
         self.state[:] = 0.0
-        self.state[kernels.IND_SUPPRESSED] = suppressed
+        self.state[layout.IND_SUPPRESSED] = suppressed
         if isinstance(indicator, Crossing):
-            self.state[kernels.IND_ACTIVE] = 1.0
-            self.state[kernels.IND_DIRECTION] = indicator.direction_code
-        self.state[kernels.IND_DWELL_UNTIL] = self.last_event + dwell
+            self.state[layout.IND_ACTIVE] = 1.0
+            self.state[layout.IND_DIRECTION] = indicator.direction_code
+        self.state[layout.IND_DWELL_UNTIL] = self.last_event + dwell
         self.pred_state = False
 
     def fired(self, t: float) -> None:
         """An event of this source happened at ``t``: the sign is re-established by what follows."""
         self.last_event = t
-        self.state[kernels.IND_LAST_SIGN] = 0.0
-        self.state[kernels.IND_DWELL_UNTIL] = t + self.dwell
+        self.state[layout.IND_LAST_SIGN] = 0.0
+        self.state[layout.IND_DWELL_UNTIL] = t + self.dwell
+
+    def in_dwell(self, t: float) -> bool:
+        """Whether ``t`` (s) falls inside the dwell after the last event (the compiled scans' test)."""
+        return t < self.state[layout.IND_DWELL_UNTIL]
 
     def suppress(self, sign: float) -> None:
         """A firing sample whose located instant falls inside the dwell: count it and consume it
         (the crossing's new ``sign`` becomes the memory; a predicate must turn false again)."""
-        self.state[kernels.IND_SUPPRESSED] += 1.0
+        self.state[layout.IND_SUPPRESSED] += 1.0
         if isinstance(self.indicator, Crossing):
-            self.state[kernels.IND_LAST_SIGN] = sign
+            self.state[layout.IND_LAST_SIGN] = sign
         elif isinstance(self.indicator, BecomesTrue):
             self.pred_state = True
 
     def set_dwell(self, dwell: float) -> None:
         """Use a (longer) dwell from now on (Zeno regularisation)."""
         self.dwell = dwell
-        self.state[kernels.IND_DWELL_UNTIL] = self.last_event + dwell
+        self.state[layout.IND_DWELL_UNTIL] = self.last_event + dwell
 
     @property
     def suppressed(self) -> int:
         """Crossings suppressed by the dwell so far."""
-        return int(self.state[kernels.IND_SUPPRESSED])
+        return int(self.state[layout.IND_SUPPRESSED])
 
     def _values(
         self, t: NDArray[np.float64], signals: Mapping[str, NDArray[np.float64]]
@@ -275,7 +282,7 @@ class Watch:
         """Index in ``[first, last)`` of the first firing sample (the state advances up to it), else None.
 
         ``scales`` gives the round-off scale of the linear signals (values within
-        ``kernels.ZERO_BAND`` of it count as zero)."""
+        ``layout.ZERO_BAND`` of it count as zero)."""
         ind = self.indicator
         if ind is None or first >= last:
             return None
@@ -299,7 +306,7 @@ class Watch:
             val = bool(ind.fn(float(t[k]), {name: float(v[k]) for name, v in signals.items()}))
             if val and not st:
                 if t[k] < self.last_event + self.dwell:
-                    self.state[kernels.IND_SUPPRESSED] += 1.0
+                    self.state[layout.IND_SUPPRESSED] += 1.0
                 else:
                     self.pred_state = True
                     return k

@@ -34,15 +34,16 @@ from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
-from scipy.optimize import brentq
 
+from frachybrid._lazy import lazy_module
 from frachybrid.errors import SolverError
 from frachybrid.hybrid.events import Crossing, Watch
-from frachybrid.timesim import kernels
+from frachybrid.timesim import indicator as layout
 from frachybrid.timesim.history import NEAR, CQStepper, EventPiece, bank_for
 from frachybrid.timesim.lti import FOHStep, foh_state, foh_step
 from frachybrid.timesim.methods import Method
 
+kernels = lazy_module("frachybrid.timesim.kernels")
 __all__ = ["CQKeepFlow", "CQRestartFlow", "Chunk", "Flow", "LTIFlow", "ModeSystem"]
 
 Exogenous = Callable[..., NDArray[np.float64]]
@@ -265,6 +266,7 @@ class LTIFlow(Flow):
         z0, w0, w1 = chunk.Z[k - 1], chunk.W[k - 1], chunk.W[k]
 
         def f(tau: float) -> float:
+
             z = foh_state(sys.A, sys.B, z0, w0, w1, h, tau)
             return float(row @ z + roww @ (w0 + (tau / h) * (w1 - w0)) - ind.level)
 
@@ -280,6 +282,8 @@ class LTIFlow(Flow):
         elif fb == 0.0:
             tau = h
         else:
+            from scipy.optimize import brentq
+
             tau = brentq(f, 0.0, h, xtol=1e-15 * max(1.0, abs(float(chunk.t[k]))), rtol=1e-15, maxiter=200)
         return float(chunk.t[k - 1] + tau), foh_state(sys.A, sys.B, z0, w0, w1, h, tau)
 
@@ -288,7 +292,7 @@ class LTIFlow(Flow):
         return np.asarray(chunk.Z[k])
 
 
-_INACTIVE = np.zeros(kernels.IND_SIZE)
+_INACTIVE = np.zeros(layout.IND_SIZE)
 
 
 class _CQFlow(Flow):
@@ -301,11 +305,12 @@ class _CQFlow(Flow):
         dt: float,
         alpha: NDArray[np.float64],
         method: Method,
+        horizon: int = 0,
     ) -> None:
         super().__init__(systems, exogenous, dt)
         self.alpha = np.asarray(alpha, dtype=float)
         self.method = method
-        self.bank = bank_for(method)
+        self.bank = bank_for(method, horizon)
         self.st: CQStepper | None = None
         self.W = np.zeros((1, 3))
         self._row = np.zeros(self.alpha.size)
@@ -314,12 +319,17 @@ class _CQFlow(Flow):
         self._left_end_index = -1
 
     def _fill(self, st: CQStepper, a: int, b: int) -> None:
+        if self.W.shape[0] < b:  # the exogenous samples grow with the stepper
+            W = np.zeros((max(b, st.capacity + 1), 3))
+            W[: self.W.shape[0]] = self.W
+            self.W = W
         times = st.time(np.arange(a, b))
         left = b - 1 == self._left_end_index
         self.W[a:b] = self.exogenous(np.asarray(times, dtype=float), left_end=left)
         sys = self.systems[self.mode]
         st.bu[a:b] = self.W[a:b] @ sys.B.T
-        st.ind_off[a:b] = self.W[a:b] @ self._roww - self._level
+        if st.indicating:
+            st.ind_off[a:b] = self.W[a:b] @ self._roww - self._level
 
     def _arm(self, hint: Watch | None) -> None:
         assert self.st is not None
@@ -359,7 +369,7 @@ class CQRestartFlow(_CQFlow):
             raise SolverError(f"empty segment at t = {self.t0!r} s")
         st = CQStepper(self.alpha, self.method, h, n, self.Z0, t0=self.t0, bank=self.bank, starting=starting)
         st.set_dynamics(self.systems[self.mode].A)
-        self.W = np.zeros((n + 1, 3))
+        self.W = np.zeros((st.capacity + 1, 3))
         self._left_end_index = n
         self.t_stop = t_stop
         return st
@@ -414,8 +424,9 @@ class CQKeepFlow(_CQFlow):
         method: Method,
         t_final: float,
     ) -> None:
-        super().__init__(systems, exogenous, dt, alpha, method)
-        self.N = max(1, math.ceil(t_final / dt - 1e-9))
+        N = max(1, math.ceil(t_final / dt - 1e-9))
+        super().__init__(systems, exogenous, dt, alpha, method, N)
+        self.N = N
         self.h = t_final / self.N
         self.t_final = t_final
         self._pending: tuple[float, NDArray[np.float64], NDArray[np.float64]] | None = None
@@ -430,7 +441,7 @@ class CQKeepFlow(_CQFlow):
             self.alpha, self.method, self.h, self.N, self.Z0, bank=self.bank, starting=starting
         )
         self.st.set_dynamics(self.systems[self.mode].A)
-        self.W = np.zeros((self.N + 1, 3))
+        self.W = np.zeros((self.st.capacity + 1, 3))
         self.done = 0
         self._left_end_index = self.N
         self._pending = None
@@ -511,6 +522,30 @@ class CQKeepFlow(_CQFlow):
             return self._interp(sub, sub.t.size - 1, watch)
         return self._interp(chunk, k, watch)
 
+    def _chord(self, k: int, tau: float, second: bool) -> NDArray[np.float64] | None:
+        """``f(τ-)`` on the scheme's own chord: the linear interpolant, at ``τ``, of ``f`` between the
+        step's left end (``t_{k-1}``, or the previous event in the same step) and the ``f_k`` solved
+        without this event.
+
+        Taking ``f(τ-)`` from the chord rather than from the interpolated state keeps the piece before
+        the event identical to the step the scheme would take without it, so only the jump of ``f``
+        is new; with ``f(τ-) = A Z(τ-) + B w`` instead, stiff steps (``h |λ| >~ 10``) with events in
+        consecutive steps amplified the error by a factor ~10 per event.
+        """
+        st = self.st
+        assert st is not None
+        if second:
+            assert self._step_events is not None
+            prev = self._step_events[1][-1]
+            t_left, f_left = prev.tau, prev.f_plus
+        else:
+            t_left, f_left = float(st.time(k - 1)), st.physical_f(k - 1)
+        t_k = float(st.time(k))
+        if not t_k > t_left:
+            return None
+        theta = (tau - t_left) / (t_k - t_left)
+        return np.asarray(f_left + theta * (st.physical_f(k) - f_left))
+
     def event(self, tau: float, Z_minus: NDArray[np.float64], Z_plus: NDArray[np.float64], mode: int) -> None:
         """Apply the event inside its grid step with the sub-step correction; the history continues."""
         st = self.st
@@ -520,10 +555,17 @@ class CQKeepFlow(_CQFlow):
         new = self.systems[mode]
         w_minus = self.exogenous(np.array([tau]), left_end=True)[0]
         w_plus = self.exogenous(np.array([tau]))[0]
-        piece = EventPiece(tau, old.rhs(Z_minus, w_minus), new.rhs(Z_plus, w_plus), Z_plus - Z_minus)
+        f_jump = new.rhs(Z_plus, w_plus) - old.rhs(Z_minus, w_minus)
+        second = self._step_events is not None and self._step_events[0] == k
+        f_minus = self._chord(k, tau, second) if st.n >= k else None
+        if f_minus is None:
+            f_minus = old.rhs(Z_minus, w_minus)
+        piece = EventPiece(tau, f_minus, f_minus + f_jump, Z_plus - Z_minus)
         pieces = [piece]
         lo, hi = k, min(k + 2 * NEAR + 2, st.n_max + 1)
-        if self._step_events is not None and self._step_events[0] == k:
+        st.reserve(hi - 1)
+        if second:
+            assert self._step_events is not None
             # a second event in the same step: undo the first one's changes and apply both together
             _, first, snap_now = self._step_events
             st.c0[:] = snap_now[0]

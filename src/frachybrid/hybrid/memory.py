@@ -41,7 +41,6 @@ from typing import Any, ClassVar
 
 import numpy as np
 from numpy.typing import NDArray
-from scipy.linalg import null_space
 
 from frachybrid import _checks
 from frachybrid.errors import ModelError, SolverError
@@ -112,6 +111,8 @@ class Coordinates:
         cls, alpha: NDArray[np.float64], band: tuple[float, float], n: int, expand: set[int]
     ) -> Coordinates:
         """States in ``expand`` (fractional ones) realised by Oustaloup filters of ``s^-α`` on ``band``."""
+        from scipy.linalg import null_space
+
         from frachybrid.approximation.oustaloup import oustaloup
 
         wb, wh = band

@@ -42,7 +42,7 @@ from frachybrid.hybrid.flows import Chunk, CQKeepFlow, CQRestartFlow, Flow, LTIF
 from frachybrid.hybrid.loop import Loop
 from frachybrid.hybrid.memory import MEMORY, Coordinates, MemoryPolicy, Restart, as_memory
 from frachybrid.hybrid.result import Event, SimulationResult, Zeno
-from frachybrid.timesim import kernels
+from frachybrid.timesim import indicator as layout
 from frachybrid.timesim.methods import Method, get_method
 
 __all__ = ["DIVERGENCE_BOUND", "MEMORY", "ZENO_WINDOW", "simulate"]
@@ -149,7 +149,8 @@ def _flow(problem: _Problem, policy: MemoryPolicy, method: Method, dt: float, t_
         return LTIFlow(problem.systems, loop.exogenous, dt)
     if policy.keeps_history:
         return CQKeepFlow(problem.systems, loop.exogenous, dt, problem.coords.alpha, method, t_final)
-    return CQRestartFlow(problem.systems, loop.exogenous, dt, problem.coords.alpha, method)
+    horizon = math.ceil(t_final / dt)
+    return CQRestartFlow(problem.systems, loop.exogenous, dt, problem.coords.alpha, method, horizon)
 
 
 def _diverged(chunk: Chunk, bound: float) -> int | None:
@@ -290,7 +291,7 @@ def simulate(
                 diverged = float(chunk.t[k])
                 rec.samples(chunk, 1, k)
                 break
-            if tau < watch.last_event + watch.dwell:
+            if watch.in_dwell(tau):
                 # located inside the dwell (the sample that fired lies after it): suppressed, consumed
                 sig_k = system.signals(chunk.Z[k : k + 1], chunk.W[k : k + 1])
                 ind = watch.indicator
@@ -332,8 +333,8 @@ def simulate(
                 truncated = True
                 continue
             wch = watcher.watches[i_src]
-            if tau - wch.last_event < wch.dwell:  # a scheduled event too close to the previous one
-                wch.state[kernels.IND_SUPPRESSED] += 1.0
+            if wch.in_dwell(tau):  # a scheduled event too close to the previous one
+                wch.state[layout.IND_SUPPRESSED] += 1.0
                 continue
             ctx = EventContext(tau, X_new, mode, _signals(problem.systems[mode], Z_new, w_plus), loop)
             out = src.apply(ctx, payload)

@@ -17,7 +17,6 @@ from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
-from scipy.optimize import brentq
 
 import frachybrid as fh
 from frachybrid.report.compare import Finding, Printed, claim, compare, computed
@@ -727,6 +726,8 @@ SERVO = "0.93/(0.61*s+1)"
 
 def _retuning_boundary(alphas: tuple[float, float], w_c: float, pm: float) -> float:
     """The order α at which the exact FPI meeting both servo specs has K_p = 0 (K_p < 0 on one side)."""
+    from scipy.optimize import brentq
+
     return float(brentq(lambda a: _forced_pi(SERVO, w_c, pm, a)[0], *alphas, xtol=1e-10))
 
 

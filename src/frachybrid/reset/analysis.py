@@ -7,7 +7,6 @@ from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
-from scipy.optimize import brentq
 
 from frachybrid._checks import frequencies
 from frachybrid.frequency.response import as_ftf
@@ -37,6 +36,7 @@ def describing_function_margins(
     w = np.geomspace(1e-3, 1e5, 3000) if omega is None else frequencies(omega)
 
     def L(x: NDArray[np.float64]) -> NDArray[np.complex128]:
+
         return describing_function(controller, x, memory=memory) * g.freqresp(x)
 
     mag = np.log(np.abs(L(w)))
@@ -44,6 +44,8 @@ def describing_function_margins(
     if idx.size == 0:
         return math.nan, math.inf
     i = int(idx[0])
+    from scipy.optimize import brentq
+
     wc = math.exp(
         brentq(
             lambda x: float(np.log(np.abs(L(np.array([math.exp(x)]))[0]))),

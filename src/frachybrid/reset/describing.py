@@ -48,7 +48,6 @@ from typing import Any
 import numpy as np
 from numpy.polynomial.legendre import leggauss
 from numpy.typing import ArrayLike, NDArray
-from scipy.special import gamma
 
 from frachybrid._checks import frequencies, integer, order, show
 from frachybrid.errors import ModelError
@@ -61,6 +60,8 @@ _NODES, _WEIGHTS = leggauss(400)
 
 def _ml2(beta: float, z: NDArray[np.float64], terms: int = 80) -> NDArray[np.float64]:
     """``E_{2,β}(z)`` by its series (used for ``|z| <= π² ≈ 9.9``: terms decay like 1/Γ(2k))."""
+    from scipy.special import gamma
+
     k = np.arange(terms)
     return np.sum(z[:, None] ** k / gamma(2 * k + beta), axis=1)
 

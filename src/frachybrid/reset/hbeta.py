@@ -26,7 +26,6 @@ from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import NDArray
-from scipy.optimize import minimize_scalar
 
 from frachybrid.errors import ModelError
 from frachybrid.hybrid.loop import Loop
@@ -106,6 +105,7 @@ def hbeta_condition(loop: Loop, omega: NDArray[np.float64] | None = None) -> HBe
     weight = 1.0 + (w / scale) ** 2  # Re H decays like 1/ω²: weigh it back so the tail does not dominate
 
     def worst(beta: float) -> float:
+
         H = beta * hp + hr
         return float(np.min(H.real * weight) / np.max(np.abs(H) * np.sqrt(weight)))
 
@@ -114,6 +114,8 @@ def hbeta_condition(loop: Loop, omega: NDArray[np.float64] | None = None) -> HBe
     k = int(np.argmax(vals))
     lo, hi = betas[max(k - 1, 0)], betas[min(k + 1, betas.size - 1)]
     if hi > lo:
+        from scipy.optimize import minimize_scalar
+
         res = minimize_scalar(
             lambda b: -worst(b), bounds=(lo, hi), method="bounded", options={"xatol": 1e-10}
         )

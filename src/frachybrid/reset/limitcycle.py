@@ -30,7 +30,6 @@ from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
-from scipy.optimize import brentq, root
 
 from frachybrid.errors import ModelError
 from frachybrid.hybrid.loop import Loop
@@ -115,6 +114,7 @@ def poincare_limit_cycle(
         return foh_state(A, b[:, None], x, one, one, tau, tau)
 
     def reset(x: NDArray[np.float64]) -> NDArray[np.float64]:
+
         ctx = ResetContext(0.0, r, 0.0, x[nP:], x[:nP])
         out = x.copy()
         out[nP:] = ctrl.reset(ctx)
@@ -151,6 +151,8 @@ def poincare_limit_cycle(
 
         # unknowns: the post-reset state and k flow times; equations: k crossings and closure
         z0 = np.concatenate([x_guess, taus0])
+        from scipy.optimize import root
+
         sol = root(F, z0, method="hybr", options={"xtol": 1e-13})
         resid = float(np.max(np.abs(F(sol.x))))
         if sol.success and resid < 1e-9 and np.all(np.abs(sol.x[n:]) > 1e-9):
@@ -199,6 +201,8 @@ def harmonic_balance(
     omega : ndarray, optional
         Grid (rad/s) for bracketing; default ``1e-3 .. 1e4``.
     """
+    from scipy.optimize import brentq
+
     from frachybrid.frequency.response import as_ftf
     from frachybrid.reset.describing import describing_function
 

@@ -179,7 +179,22 @@ def lsim(
         raise SolverError(f"u must have the shape of t {tt.shape}, got {uu.shape}")
     n = sys.nstates
     xi = np.zeros(n) if x0 is None else _checks.real_array(x0, "x0", SolverError, shape=(n,))
+    return _lsim(sys, uu, tt, xi, dt, method)
+
+
+def _lsim(
+    sys: FractionalStateSpace,
+    uu: NDArray[np.float64],
+    tt: NDArray[np.float64],
+    xi: NDArray[np.float64],
+    dt: float,
+    method: str | Method,
+    constant_input: bool = False,
+) -> TimeResponse:
+    """:func:`lsim` on checked arrays (kept, not copied: they become the result's ``u`` and ``t``);
+    with ``constant_input`` (``u ≡ u[0]``) the forcing is a broadcast view, not an array."""
     meth = get_method(method)
+    n = sys.nstates
     if n == 0:
         return TimeResponse(tt, sys.D * uu, uu, np.zeros((tt.size, 0)), "static")
     with np.errstate(all="ignore"):
@@ -187,10 +202,16 @@ def lsim(
             x = solve_lti_exact(np.asarray(sys.A), np.asarray(sys.B), uu[:, None], xi, dt)
             name = "exact-lti"
         else:
-            b = uu[:, None] * sys.B[:, 0][None, :]
+            b = (
+                np.broadcast_to(uu[0] * sys.B[:, 0], (uu.size, n))
+                if constant_input
+                else uu[:, None] * sys.B[:, 0][None, :]
+            )
             x = solve_linear(np.asarray(sys.A), np.asarray(sys.alpha), b, xi, dt, tt.size - 1, meth).x
+            del b
             name = type(meth).__name__
-        y = x @ sys.C[0] + sys.D * uu
+        y = x @ sys.C[0]
+        y += sys.D * uu
     return _checked(tt, y, uu, x, name)
 
 
@@ -217,8 +238,11 @@ def step(
     """
     sys = _as_system(G)
     h, n = _grid(t_final, dt, sys.nstates)
-    t = np.arange(n + 1, dtype=float) * h
-    return lsim(sys, np.ones(n + 1), t, method=method)
+    t = np.arange(n + 1, dtype=float)
+    t *= h
+    if sys.nstates:
+        get_method(method)  # a clear error before any work
+    return _lsim(sys, np.ones(n + 1), t, np.zeros(sys.nstates), h, method, constant_input=True)
 
 
 def impulse(
@@ -345,6 +369,7 @@ def solve_fde(
     x1: ArrayLike | None = None,
     method: str | Method = "trapezoidal",
     corrector_iterations: int = 1,
+    jit: bool | None = None,
 ) -> TimeResponse:
     """Solve ``D^{α_i} x_i = (A x + b(t))_i`` (linear) or ``D^{α_i} x_i = f_i(t, x)`` (general).
 
@@ -367,6 +392,9 @@ def solve_fde(
     method : str or Method
     corrector_iterations : int
         Corrector evaluations per step (general systems only).
+    jit : bool or None
+        General systems: compile ``f`` with numba (``None``: for long runs; see
+        :func:`frachybrid.timesim.solver.solve_nonlinear`).
 
     Returns
     -------
@@ -395,6 +423,7 @@ def solve_fde(
             method,
             x1=None if x1 is None else _checks.real_array(x1, "x1", SolverError, shape=(x0f.size,)),
             corrector_iterations=corrector_iterations,
+            jit=jit,
         )
         return _checked(sol.t, sol.x[:, 0], np.zeros(steps + 1), sol.x, sol.method)
     Am = np.atleast_2d(_checks.real_array(A, "A", SolverError))

@@ -36,24 +36,31 @@ from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
-from scipy import fft as sp_fft
-from scipy.special import gamma
 
+from frachybrid._lazy import lazy_module
 from frachybrid.errors import SolverError
-from frachybrid.timesim import kernels
+from frachybrid.timesim import indicator as layout
 from frachybrid.timesim.methods import Method, get_method
-from frachybrid.timesim.weights import correction_exponents, starting_weights
+from frachybrid.timesim.weights import StartingData, correction_exponents, starting_data
 
+sp_fft = lazy_module("scipy.fft")
+
+kernels = lazy_module("frachybrid.timesim.kernels")
 __all__ = ["LEAF", "NEAR", "CQStepper", "EventPiece", "WeightBank", "bank_for"]
 
 #: Steps per leaf advanced by the compiled kernel.
 LEAF = 256
 #: Blocks with at most this many products are summed directly instead of by FFT.
-DIRECT_LIMIT = 256 * 256
+DIRECT_LIMIT = 128 * 128
 #: Steps after an in-step event that receive the exact sub-step correction.
 NEAR = 16
 #: Most bytes the shared weight banks may hold before they are cleared.
 BANK_BYTES = 512 * 2**20
+#: FFTs of at least this many points run on two threads.
+FFT_THREADS_FROM = 1 << 20
+#: Rows a stepper allocates at first when its forcing is filled leaf by leaf (it doubles as needed,
+#: so a segment that ends early at an event costs what it used, not its whole horizon).
+INITIAL_CAPACITY = 4096
 
 
 class WeightBank:
@@ -61,64 +68,104 @@ class WeightBank:
 
     Shorter horizons are prefixes (the weights in units of ``h`` do not depend on ``h``), so every
     state of an order, every segment of a hybrid run and every later call share them.  Also holds
-    Lubich starting weights per ``(order, exponents)`` and the FFT spectra of the weights per
-    power-of-two block length.
+    the factored Lubich starting weights per ``(order, exponents)`` and the FFT spectra of the
+    weights per power-of-two block length.
     """
 
-    def __init__(self, method: Method) -> None:
+    def __init__(self, method: Method, private: bool = False) -> None:
         self.method = method
+        self.private = private
         self._w: dict[float, tuple[NDArray[np.float64], NDArray[np.float64]]] = {}
-        self._start: dict[tuple[float, tuple[float, ...]], NDArray[np.float64]] = {}
+        self._start: dict[tuple[float, tuple[float, ...]], StartingData] = {}
         self._spec: dict[tuple[float, int], NDArray[np.complex128]] = {}
+        self._stacked: dict[tuple[float, ...], NDArray[np.float64]] = {}
 
     @property
     def nbytes(self) -> int:
         """Bytes held."""
         return (
             sum(a.nbytes + b.nbytes for a, b in self._w.values())
-            + sum(a.nbytes for a in self._start.values())
+            + sum(a.R.nbytes for a in self._start.values())
             + sum(a.nbytes for a in self._spec.values())
+            + sum(a.nbytes for a in self._stacked.values())
         )
 
     def weights(self, alpha: float, n: int) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         """``w_0..w_n`` and first-point corrections ``s_0..s_n`` of order ``alpha``."""
         have = self._w.get(alpha)
         if have is None or have[0].size < n + 1:
-            size = max(n, 2 * (have[0].size - 1) if have is not None else 0)
+            size = max(n, 2 * (have[0].size - 1) if have is not None and have[0].size < 1 << 22 else 0)
             have = self.method.weights(alpha, size)
             self._w[alpha] = have
             self._spec = {k: v for k, v in self._spec.items() if k[0] != alpha}
             self._start = {k: v for k, v in self._start.items() if k[0] != alpha}
+            self._stacked = {k: v for k, v in self._stacked.items() if alpha not in k}
         return have[0][: n + 1], have[1][: n + 1]
 
-    def starting(self, alpha: float, gammas: tuple[float, ...], n: int) -> NDArray[np.float64]:
-        """Lubich starting weights ``W[0..n, :]`` of order ``alpha`` for the exponents ``gammas``."""
+    def release_starting(self) -> None:
+        """Drop the starting data (a private bank's, once its stepper no longer needs it)."""
+        self._start.clear()
+
+    def stacked(self, orders: tuple[float, ...], n: int) -> NDArray[np.float64]:
+        """``w_0..w_n`` of each order as the rows of one array (a view: nothing is copied per call)."""
+        if len(orders) == 1:
+            return self.weights(orders[0], n)[0][None, :]
+        have = self._stacked.get(orders)
+        if have is None or have.shape[1] < n + 1:
+            for a in orders:
+                self.weights(a, n)
+            size = min(self._w[a][0].size for a in orders)
+            have = np.stack([self._w[a][0][:size] for a in orders])
+            self._stacked[orders] = have
+        return have[:, : n + 1]
+
+    def starting(self, alpha: float, gammas: tuple[float, ...], n: int) -> StartingData:
+        """Factored starting weights of order ``alpha`` for the exponents ``gammas``, rows ``0..n``."""
         key = (alpha, gammas)
         have = self._start.get(key)
-        if have is None or have.shape[0] < n + 1:
+        if have is None or have.R.shape[1] < n + 1:
             w, s = self.weights(alpha, n)
-            size = w.size - 1
-            have = starting_weights(alpha, w, s, list(gammas), self.method.exact_exponents, size)
+            have = starting_data(alpha, w, s, list(gammas), self.method.exact_exponents, w.size - 1)
             self._start[key] = have
-        return have[: n + 1]
+        return have
 
-    def spectrum(self, alpha: float, block: int) -> NDArray[np.complex128]:
-        """``rfft(w[:2 block], 2 block)``: the weights of one block length, transformed once."""
+    def spectrum(self, alpha: float, block: int, n_max: int) -> NDArray[np.complex128]:
+        """``rfft(w[:2 block], 2 block)``: the weights of one block length, transformed once.
+
+        A block longer than half the horizon ``n_max`` never uses lags beyond ``n_max``: its weights are
+        cut there (not cached; at most one such block per run), so no weights past the horizon are made.
+        """
+        if 2 * block - 1 > n_max:
+            w, _ = self.weights(alpha, n_max)
+            return np.asarray(sp_fft.rfft(w, 2 * block, workers=_workers(2 * block)))
         key = (alpha, block)
         spec = self._spec.get(key)
         if spec is None:
             w, _ = self.weights(alpha, 2 * block - 1)
-            spec = sp_fft.rfft(w[: 2 * block], 2 * block)
+            spec = sp_fft.rfft(w[: 2 * block], 2 * block, workers=_workers(2 * block))
             self._spec[key] = spec
         return spec
+
+
+def _workers(size: int) -> int:
+    """Threads for one transform: two for the long ones (measured 2x at 2^21 points on 2 cores)."""
+    return 2 if size >= FFT_THREADS_FROM else 1
 
 
 _BANKS: dict[Method, WeightBank] = {}
 
 
-def bank_for(method: str | Method) -> WeightBank:
-    """The shared :class:`WeightBank` of a method (cleared when the banks exceed :data:`BANK_BYTES`)."""
+#: Horizons of at least this many steps get a private bank (freed with the run, not kept in the
+#: shared cache: at 10^7 steps the weights, spectra and starting data are ~40 bytes per step).
+PRIVATE_FROM = 1 << 21
+
+
+def bank_for(method: str | Method, n_steps: int = 0) -> WeightBank:
+    """The shared :class:`WeightBank` of a method (cleared when the banks exceed :data:`BANK_BYTES`),
+    or a new private one for horizons of :data:`PRIVATE_FROM` steps or more."""
     meth = get_method(method)
+    if n_steps >= PRIVATE_FROM:
+        return WeightBank(meth, private=True)
     if sum(b.nbytes for b in _BANKS.values()) > BANK_BYTES:
         _BANKS.clear()
     bank = _BANKS.get(meth)
@@ -147,7 +194,7 @@ Fill = Callable[["CQStepper", int, int], None]
 @dataclass
 class _Indicator:
     row: NDArray[np.float64]
-    state: NDArray[np.float64] = field(default_factory=lambda: np.zeros(kernels.IND_SIZE))
+    state: NDArray[np.float64] = field(default_factory=lambda: np.zeros(layout.IND_SIZE))
 
 
 class CQStepper:
@@ -173,11 +220,19 @@ class CQStepper:
         Use the method's starting weights (the first ``m`` steps are then solved together).
     bank : WeightBank, optional
         Where the weights come from (default: the method's shared bank).
+    forcing : (n_max + 1, d) array, optional
+        ``b`` on the whole grid, given once (then no ``fill`` callback is needed); otherwise the
+        callback of :meth:`advance` fills the attribute ``bu`` leaf by leaf.
+    leaf : int, optional
+        Steps per leaf (default :data:`LEAF`).
 
     Notes
     -----
-    Call :meth:`set_dynamics` before advancing; :meth:`advance` fills the forcing ``b`` (attribute
-    ``bu``) through the ``fill`` callback, one leaf at a time.
+    Memory: the states ``x``, the history sources and sums and the forcing (unless given): four
+    arrays of ``capacity + 1`` rows, where the capacity starts at :data:`INITIAL_CAPACITY` (or
+    ``n_max`` with ``forcing``) and doubles when a step needs it (:meth:`reserve`); and the shared
+    weights (one row per distinct order, views into the bank).  The start-up terms (``f_0`` and the
+    starting weights) are folded into the history sums as rows are allocated.
     """
 
     def __init__(
@@ -192,7 +247,8 @@ class CQStepper:
         t0: float = 0.0,
         starting: bool = True,
         bank: WeightBank | None = None,
-        leaf: int = LEAF,
+        forcing: NDArray[np.float64] | None = None,
+        leaf: int | None = None,
     ) -> None:
         self.method = get_method(method)
         self.alpha = np.asarray(alpha, dtype=float).reshape(-1)
@@ -201,14 +257,17 @@ class CQStepper:
             raise SolverError(f"h must be a positive number of seconds, got {h!r}")
         if n_max < 1:
             raise SolverError(f"need at least one step, got n_max={n_max}")
-        self.d, self.h, self.n_max, self.t0, self.leaf = d, float(h), int(n_max), float(t0), int(leaf)
-        self.bank = bank if bank is not None else bank_for(self.method)
+        self.d, self.h, self.n_max, self.t0 = d, float(h), int(n_max), float(t0)
+        self.leaf = int(LEAF if leaf is None else leaf)
+        self.bank = bank if bank is not None else bank_for(self.method, self.n_max)
         self.orders = sorted({float(a) for a in self.alpha})
-        w = np.empty((d, self.n_max + 1))
-        s = np.empty((d, self.n_max + 1))
-        for i, a in enumerate(self.alpha):
-            w[i], s[i] = self.bank.weights(float(a), self.n_max)
-        self.w, self.s = np.ascontiguousarray(w), s
+        self.wrow = np.array([self.orders.index(float(a)) for a in self.alpha], dtype=np.int64)
+        self._rows: list[NDArray[np.int64] | None] = (
+            [None]
+            if len(self.orders) == 1
+            else [np.nonzero(self.wrow == k)[0] for k in range(len(self.orders))]
+        )
+        self.w0 = np.array([self.bank.weights(float(a), 0)[0][0] for a in self.alpha])
         gammas: list[float] = (
             correction_exponents(self.alpha, self.method.correction_limit, self.method.max_terms)
             if starting and self.method.uses_starting_weights
@@ -222,14 +281,28 @@ class CQStepper:
         x0 = np.asarray(x0, dtype=float).reshape(d)
         self.c0 = x0.copy()
         self.c1 = np.where(self.alpha > 1, 1.0, 0.0) * (np.zeros(d) if x1 is None else np.asarray(x1, float))
-        N = self.n_max + 1
+        # the starting data first: its transient (one FFT convolution over the horizon) then does not
+        # coexist with the state arrays
+        self._sdata = (
+            {a: self.bank.starting(a, self.gammas, self.n_max) for a in self.orders} if self.m else {}
+        )
+        if forcing is not None:
+            if forcing.shape != (self.n_max + 1, d):
+                raise SolverError(f"forcing must have shape {(self.n_max + 1, d)}, got {forcing.shape}")
+            self.cap = self.n_max
+        else:
+            self.cap = min(self.n_max, max(INITIAL_CAPACITY, 2 * self.leaf, m + 1))
+        N = self.cap + 1
+        self.wu = self.bank.stacked(tuple(self.orders), self.cap)  # one weight row per distinct order
+        self.wr = self._reversed_lead()
         self.x = np.zeros((N, d))
         self.x[0] = x0
-        self.src = np.zeros((N, d))
-        self.hist = np.zeros((N, d))
-        self.extra = np.zeros((N, d))
-        self.bu = np.zeros((N, d))
-        self.ind_off = np.zeros(N)
+        # per-state rows: the history sums run along contiguous memory
+        self.src = np.zeros((d, N))
+        self.hist = np.zeros((d, N))
+        # a given forcing is used as it is (a broadcast view of a constant input costs no memory)
+        self.bu = np.asarray(forcing, dtype=float) if forcing is not None else np.zeros((N, d))
+        self.ind_off = _NO_OFFSETS
         self.near = np.zeros((1, d))
         self.vsrc = np.zeros((1, d))
         self.use_near = False
@@ -243,13 +316,88 @@ class CQStepper:
         self.Minv = np.eye(d)
 
     # ------------------------------------------------------------------ set-up
+    def weight_rows(self, lags: Any) -> NDArray[np.float64]:
+        """``w_i[lags]`` for every state ``i``: shape ``(d, len(lags))``."""
+        lags = np.asarray(lags, dtype=np.int64)
+        return np.asarray(self.wu[self.wrow[:, None], lags[None, :]])
+
+    @property
+    def capacity(self) -> int:
+        """The last step index the arrays hold now (grows up to ``n_max``, see :meth:`reserve`)."""
+        return self.cap
+
+    def reserve(self, n: int) -> None:
+        """Make the arrays hold steps up to ``n`` (``<= n_max``); at least doubles when it grows.
+
+        The history sums of the new rows get what the finished blocks owe them (the blocks were
+        cut at the old capacity) and the start-up terms, so growing changes no result.
+        """
+        n = min(int(n), self.n_max)
+        if n <= self.cap:
+            return
+        old = self.cap
+        new = min(self.n_max, max(n, 2 * old))
+        extra = new - old
+
+        def grown(a: NDArray[np.float64]) -> NDArray[np.float64]:
+            out = np.zeros((new + 1, *a.shape[1:]))
+            out[: old + 1] = a
+            return out
+
+        def grown_rows(a: NDArray[np.float64]) -> NDArray[np.float64]:
+            out = np.zeros((a.shape[0], new + 1))
+            out[:, : old + 1] = a
+            return out
+
+        self.x, self.bu = grown(self.x), grown(self.bu)
+        self.src, self.hist = grown_rows(self.src), grown_rows(self.hist)
+        if self.ind_off is not _NO_OFFSETS:
+            self.ind_off = grown(self.ind_off)
+        if self.use_near:
+            self.near, self.vsrc = grown(self.near), grown(self.vsrc)
+        self.cap = new
+        self.wu = self.bank.stacked(tuple(self.orders), new)
+        self.wr = self._reversed_lead()
+        assert extra > 0
+        # blocks pushed so far were cut at the old capacity: add what they owe the new rows
+        for a, B in self._pushed_blocks():
+            lo, hi = max(a + B, old + 1), min(a + 2 * B, new + 1)
+            if lo < hi:
+                self._add_range(a, a + B, lo, hi)
+        if self._started:
+            self._add_startup(old + 1, new + 1)
+            self._release_start()
+
+    def _reversed_lead(self) -> NDArray[np.float64]:
+        """``wr[o, R - 1 - k] = w_o[k]`` for ``k < R``: the weights the leaf and the direct blocks use,
+        reversed so that their sums run forward through memory (``R = 2 max(leaf, √DIRECT_LIMIT) + 1``)."""
+        R = min(self.cap + 1, 2 * max(self.leaf, math.isqrt(DIRECT_LIMIT)) + 1)
+        return np.ascontiguousarray(self.wu[:, :R][:, ::-1])
+
+    def _pushed_blocks(self) -> list[tuple[int, int]]:
+        """``(first source, length)`` of every block pushed so far (the schedule of :meth:`_push`)."""
+        out = []
+        L = self.leaf
+        for c in range(1, self._pushed + 1):
+            level = 0
+            while c % (1 << level) == 0:
+                b = (c >> level) - 1
+                if b % 2 == 0:
+                    B = L << level
+                    out.append((1 + b * B, B))
+                level += 1
+        return out
+
     def set_dynamics(self, A: NDArray[np.float64]) -> None:
         """Use ``A`` from the next step on (a mode switch); precomputes the implicit step's inverse."""
         A = np.ascontiguousarray(A, dtype=float)
         self.A = A
-        self.Minv = np.ascontiguousarray(
-            np.linalg.inv(np.eye(self.d) - (self.ha * self.w[:, 0])[:, None] * A)
-        )
+        self.Minv = np.ascontiguousarray(np.linalg.inv(np.eye(self.d) - (self.ha * self.w0)[:, None] * A))
+
+    @property
+    def indicating(self) -> bool:
+        """Whether a linear indicator is set (then ``ind_off`` must be filled with the steps)."""
+        return self._indicator is not None
 
     def set_indicator(
         self, row: NDArray[np.float64] | None, state: NDArray[np.float64] | None = None
@@ -258,6 +406,8 @@ class CQStepper:
         if row is None:
             self._indicator = None
             return
+        if self.ind_off is _NO_OFFSETS:
+            self.ind_off = np.zeros(self.cap + 1)
         ind = _Indicator(np.ascontiguousarray(row, dtype=float))
         if state is not None:
             ind.state = state
@@ -268,25 +418,47 @@ class CQStepper:
         return self.t0 + np.asarray(n) * self.h
 
     # ------------------------------------------------------------------ stepping
-    def _startup(self, fill: Fill) -> None:
+    def _startup(self, fill: Fill | None) -> None:
         m = self.m
-        fill(self, 0, m + 1)
+        if fill is not None:
+            fill(self, 0, m + 1)
         self.f0 = self.A @ self.x[0] + self.bu[0]
         if m:
-            Wc = np.stack([self.bank.starting(float(a), self.gammas, self.n_max) for a in self.alpha])
+            data = self._sdata
+            Wc = np.stack([data[float(a)].weights(m + 1) for a in self.alpha])  # (d, m+1, m)
+            s_small = np.stack([self.bank.weights(float(a), m)[1] for a in self.alpha])
             T = self.c0[None, :] + self.c1[None, :] * self.time(np.arange(m + 1))[:, None]
-            sol = _startup_solve(self.A, self.bu, self.w, self.s, Wc, self.ha, T, self.f0, m)
+            w_small = self.weight_rows(np.arange(m + 1))
+            sol = _startup_solve(self.A, self.bu, w_small, s_small, Wc, self.ha, T, self.f0, m)
             self.x[1 : m + 1] = sol
-            self.src[1 : m + 1] = sol @ self.A.T + self.bu[1 : m + 1]
-            self.extra = np.ascontiguousarray(
-                (self.w + self.s).T * self.f0[None, :]
-                + np.einsum("inj,ji->ni", Wc, self.src[1 : m + 1], optimize=True)
-            )
+            self.src[:, 1 : m + 1] = (sol @ self.A.T + self.bu[1 : m + 1]).T
+            # Σ_j W[n, j] f_j = c · R[:, n] (factored form, see StartingData)
+            self._su = [data[float(a)].coefficients(self.src[i, 1 : m + 1]) for i, a in enumerate(self.alpha)]
+            self._su_R = [data[float(a)].R for a in self.alpha]
+        self._add_startup(0, self.cap + 1)
+        if m:
             self.n = m
             self.solved += m
-        else:
-            self.extra = np.ascontiguousarray((self.w + self.s).T * self.f0[None, :])
         self._started = True
+        self._release_start()
+
+    def _release_start(self) -> None:
+        """Once every row has its start-up terms, a private bank's starting data is dropped."""
+        if self.cap == self.n_max and self.bank.private:
+            self._sdata, self._su_R = {}, []
+            self.bank.release_starting()
+
+    def _add_startup(self, lo: int, hi: int) -> None:
+        """Add the start-up terms (``f_0`` with the first-point corrections, the starting weights) to
+        the history sums of rows ``lo..hi-1``."""
+        for i, a in enumerate(self.alpha):
+            w, s_first = self.bank.weights(float(a), hi - 1)
+            col = (w[lo:hi] + s_first[lo:hi]) * self.f0[i]
+            if self.m:
+                col += self._su[i] @ self._su_R[i][:, lo:hi]
+            if lo == 0 and self.m:
+                col[0] -= self._su[i] @ self._su_R[i][:, 0]  # no correction at n = 0
+            self.hist[i, lo:hi] += col
 
     def _push(self, leaf_index: int) -> None:
         """Add the contributions of the blocks completed by leaves ``< leaf_index`` (lazily, in order)."""
@@ -299,29 +471,62 @@ class CQStepper:
                 if b % 2 == 0:
                     B = L << level
                     a = 1 + b * B
-                    lo, hi = a + B, min(a + 2 * B, self.n_max + 1)
+                    lo, hi = a + B, min(a + 2 * B, self.cap + 1)
                     if lo < hi:
                         self._add_block(a, a + B, hi, B)
                 level += 1
             self._pushed += 1
 
+    def _add_range(self, a: int, b: int, lo: int, hi: int) -> None:
+        """``hist[r] += Σ_{a <= j < b} w_{r-j} src_j`` for ``lo <= r < hi`` (``lo >= b``), any lengths."""
+        if (b - a) * (hi - lo) <= DIRECT_LIMIT and hi - 1 - a < self.wr.shape[1]:
+            kernels.direct_block(a, b, lo, hi, self.wr, self.wrow, self.src, self.hist)
+            return
+        # targets r - a in [lo - a, hi - a) of a linear convolution whose last index is
+        # (b - 1 - a) + (hi - 1 - a): with S >= hi - a points the wrap-around lands below b - a <= lo - a
+        nfft = sp_fft.next_fast_len(hi - a, real=True)
+        workers = _workers(nfft)
+        fs = sp_fft.rfft(self.src[:, a:b], nfft, axis=1, workers=workers)
+        for k in range(len(self.orders)):
+            rows = self._rows[k]
+            fw = sp_fft.rfft(self.wu[k, : hi - a], nfft, workers=workers)
+            prod = fs * fw if rows is None else fs[rows] * fw
+            conv = sp_fft.irfft(prod, nfft, axis=1, workers=workers, overwrite_x=True)
+            if rows is None:
+                self.hist[:, lo:hi] += conv[:, lo - a : hi - a]
+            else:
+                self.hist[rows, lo:hi] += conv[:, lo - a : hi - a]
+
     def _add_block(self, a: int, b: int, c: int, B: int) -> None:
         if B * B <= DIRECT_LIMIT:
-            kernels.direct_block(a, b, c, self.w, self.src, self.hist)
+            kernels.direct_block(a, b, b, c, self.wr, self.wrow, self.src, self.hist)
             return
-        fs = sp_fft.rfft(self.src[a:b].T, 2 * B, axis=1)
-        for order in self.orders:
-            rows = np.nonzero(self.alpha == order)[0]
-            conv = sp_fft.irfft(fs[rows] * self.bank.spectrum(order, B)[None, :], 2 * B, axis=1)
-            self.hist[b:c, rows] += conv[:, B : B + (c - b)].T
+        if c < a + 2 * B:
+            # cut at the capacity: a shorter transform of the lags used (at most one per level)
+            self._add_range(a, b, b, c)
+            return
+        nfft = 2 * B
+        workers = _workers(nfft)
+        fs = sp_fft.rfft(self.src[:, a:b], nfft, axis=1, workers=workers)
+        for order, rows in zip(self.orders, self._rows, strict=True):
+            spec = self.bank.spectrum(order, B, self.n_max)
+            if rows is None:  # one order: every state, no gather
+                fs *= spec
+                conv = sp_fft.irfft(fs, nfft, axis=1, workers=workers, overwrite_x=True)
+                self.hist[:, b:c] += conv[:, B : B + (c - b)]
+            else:
+                conv = sp_fft.irfft(fs[rows] * spec, nfft, axis=1, workers=workers, overwrite_x=True)
+                self.hist[rows, b:c] += conv[:, B : B + (c - b)]
 
-    def advance(self, n_stop: int, fill: Fill) -> int:
+    def advance(self, n_stop: int, fill: Fill | None = None) -> int:
         """Compute steps up to ``n_stop`` (at most to the end of the current leaf); return the last index.
 
         With an indicator set, the kernel stops at the first step where it fires; that step is
         computed (``self.n`` points at it) and can be rolled back with :meth:`rollback`.
         """
         n_stop = min(int(n_stop), self.n_max)
+        if self.n + self.leaf > self.cap:
+            self.reserve(self.n + self.leaf)
         if not self._started:
             self._startup(fill)
             if self.n >= n_stop:
@@ -331,23 +536,22 @@ class CQStepper:
         n_next = self.n + 1
         L = self.leaf
         i = (n_next - 1) // L
-        self._push(i)
+        if i > self._pushed:
+            self._push(i)
         n_local = 1 + i * L
         end = min(n_local + L, n_stop + 1)
-        fill(self, n_next, end)
+        if fill is not None:
+            fill(self, n_next, end)
         ind = self._indicator
-        if ind is None:
-            row, state = _NO_ROW_CACHE.get(self.d), _NO_STATE
-        else:
-            row, state = ind.row, ind.state
+        row, state = (ind.row, ind.state) if ind is not None else (_no_row(self.d), _NO_STATE)
         k = kernels.cq_leaf(
             n_next,
             end,
             n_local,
-            self.w,
+            self.wr,
+            self.wrow,
             self.hist,
             self.src,
-            self.extra,
             self.c0,
             self.c1,
             self.t0,
@@ -382,12 +586,12 @@ class CQStepper:
         """``f_n = A x_n + b_n`` as stored (without virtual history samples)."""
         if n == 0:
             return self.f0.copy()
-        return self.src[n] - (self.vsrc[n] if self.use_near else 0.0)
+        return self.src[:, n] - (self.vsrc[n] if self.use_near else 0.0)
 
     def _ensure_near(self) -> None:
         if not self.use_near:
-            self.near = np.zeros((self.n_max + 1, self.d))
-            self.vsrc = np.zeros((self.n_max + 1, self.d))
+            self.near = np.zeros((self.cap + 1, self.d))
+            self.vsrc = np.zeros((self.cap + 1, self.d))
             self.use_near = True
 
     def _pieces_integral(
@@ -399,6 +603,8 @@ class CQStepper:
     ) -> NDArray[np.float64]:
         """``(1/Γ(α)) Σ_p ∫_{knots[p]}^{knots[p+1]} (t - s)^{α-1} L_p(s) ds`` for linear ``L_p`` from
         ``fl[p]`` to ``fr[p]``; ``t`` of shape (M,), result (M, d)."""
+        from scipy.special import gamma
+
         out = np.zeros((t.size, self.d))
         al = self.alpha[None, :]
         for p in range(len(knots) - 1):
@@ -433,6 +639,7 @@ class CQStepper:
             # first-order methods: the jump enters T, the step is solved again as usual
             self._solve_step(k, np.zeros(self.d), np.zeros(self.d))
             return
+        self.reserve(k + 2 * NEAR + 2)
         self._ensure_near()
         f_prev = self.physical_f(k - 1)
         knots = [float(self.time(k - 1))] + [ev.tau for ev in events] + [tk]
@@ -459,10 +666,9 @@ class CQStepper:
         v_k1 = np.zeros(self.d)
         if k + 2 * NEAR <= self.n_max:
             P = NEAR
+            wP = self.weight_rows([P, P - 1, 2 * P, 2 * P - 1])
             for i in range(self.d):
-                M2 = self.ha[i] * np.array(
-                    [[self.w[i, P], self.w[i, P - 1]], [self.w[i, 2 * P], self.w[i, 2 * P - 1]]]
-                )
+                M2 = self.ha[i] * np.array([[wP[i, 0], wP[i, 1]], [wP[i, 2], wP[i, 3]]])
                 # least squares: for α = 1 the kernel is constant and one sample suffices (singular M2)
                 sol = np.linalg.lstsq(M2, np.array([C[P - 1, i], C[2 * P - 1, i]]), rcond=1e-10)[0]
                 v_k[i], v_k1[i] = sol
@@ -471,12 +677,12 @@ class CQStepper:
             near_end = last + 1
         lags = m - k
         virtual = self.ha[None, :] * (
-            self.w[:, lags].T * v_k[None, :]
-            + np.where(lags[:, None] >= 2, self.w[:, np.maximum(lags - 1, 0)].T, 0.0) * v_k1[None, :]
+            self.weight_rows(lags).T * v_k[None, :]
+            + np.where(lags[:, None] >= 2, self.weight_rows(np.maximum(lags - 1, 0)).T, 0.0) * v_k1[None, :]
         )
         sel = m < near_end
         self.near[m[sel]] += C[sel] - virtual[sel]
-        self.src[k] += v_k
+        self.src[:, k] += v_k
         self.vsrc[k] += v_k
         if k + 1 <= self.n_max:
             self.vsrc[k + 1] += v_k1
@@ -487,34 +693,36 @@ class CQStepper:
         """Solve step ``k`` with an extra ``base + coef ⊙ f_k`` in the right-hand side; return ``f_k``."""
         i0 = ((k - 1) // self.leaf) * self.leaf + 1
         self._push((k - 1) // self.leaf)
-        local = np.einsum("ij,ji->i", self.w[:, k - np.arange(i0, k)], self.src[i0:k]) if k > i0 else 0.0
-        H = self.hist[k] + local
+        local = (
+            np.einsum("ij,ij->i", self.weight_rows(k - np.arange(i0, k)), self.src[:, i0:k])
+            if k > i0
+            else 0.0
+        )
+        H = self.hist[:, k] + local
         tk = float(self.time(k))
         near = self.near[k] if self.use_near else 0.0
-        rhs = self.c0 + self.c1 * tk + self.ha * (H + self.extra[k] + self.w[:, 0] * self.bu[k]) + near + base
+        rhs = self.c0 + self.c1 * tk + self.ha * (H + self.w0 * self.bu[k]) + near + base
         rhs = rhs + coef * self.bu[k]
-        G = self.ha * self.w[:, 0] + coef
+        G = self.ha * self.w0 + coef
         xk = np.linalg.solve(np.eye(self.d) - G[:, None] * self.A, rhs)
         self.x[k] = xk
         f_k = self.A @ xk + self.bu[k]
-        self.src[k] = f_k + (self.vsrc[k] if self.use_near else 0.0)
+        self.src[:, k] = f_k + (self.vsrc[k] if self.use_near else 0.0)
         self.n = k
         self.solved += 1
         return np.asarray(f_k)
 
 
-_NO_STATE = np.zeros(kernels.IND_SIZE)
+_NO_STATE = np.zeros(layout.IND_SIZE)
+_NO_OFFSETS = np.zeros(1)
+_NO_ROWS: dict[int, NDArray[np.float64]] = {}
 
 
-class _RowCache(dict[int, NDArray[np.float64]]):
-    def get(self, d: int) -> NDArray[np.float64]:  # type: ignore[override]
-        row = dict.get(self, d)
-        if row is None:
-            row = self[d] = np.zeros(d)
-        return row
-
-
-_NO_ROW_CACHE = _RowCache()
+def _no_row(d: int) -> NDArray[np.float64]:
+    row = _NO_ROWS.get(d)
+    if row is None:
+        row = _NO_ROWS[d] = np.zeros(d)
+    return row
 
 
 def _startup_solve(

@@ -7,17 +7,22 @@ the first step where it changes sign (the state machine of :func:`crossing`).
 
 from __future__ import annotations
 
+import math
+from typing import Any
+
 import numpy as np
 from numba import njit
 from numpy.typing import NDArray
 
-#: Layout of the indicator state vector shared by the kernels and ``frachybrid.hybrid.events``.
-IND_ACTIVE, IND_DIRECTION, IND_LAST_SIGN, IND_DWELL_UNTIL, IND_SUPPRESSED = 0, 1, 2, 3, 4
-IND_SIZE = 5
-
-
-#: Values within this fraction of the round-off scale of their terms count as zero.
-ZERO_BAND = 1e-12
+from frachybrid.timesim.indicator import (  # noqa: F401 - re-exported layout
+    IND_ACTIVE,
+    IND_DIRECTION,
+    IND_DWELL_UNTIL,
+    IND_LAST_SIGN,
+    IND_SIZE,
+    IND_SUPPRESSED,
+    ZERO_BAND,
+)
 
 
 @njit(cache=True)
@@ -53,15 +58,20 @@ def crossing(e: float, scale: float, t: float, state: NDArray[np.float64]) -> bo
     return True
 
 
-@njit(cache=True)
+#: Reassociation lets the compiler vectorise the history sums (rounding-level changes only; no
+#: assumptions about NaN or infinity, so divergence is still seen).
+_SUMS = {"reassoc", "contract"}
+
+
+@njit(cache=True, fastmath=_SUMS)
 def cq_leaf(
     n_from: int,
     n_to: int,
     n_local: int,
     w: NDArray[np.float64],
+    wrow: NDArray[np.int64],
     hist: NDArray[np.float64],
     src: NDArray[np.float64],
-    extra: NDArray[np.float64],
     c0: NDArray[np.float64],
     c1: NDArray[np.float64],
     t0: float,
@@ -80,21 +90,27 @@ def cq_leaf(
 ) -> int:  # pragma: no cover - compiled
     """Advance ``x_n`` for ``n_from <= n < n_to`` of a convolution-quadrature scheme; return where it stopped.
 
-    ``x_n = Minv (c0 + c1 t_n + h^α (H_n + extra_n + w_0 b_n) + near_n)``, the history ``H_n`` being
-    ``hist[n]`` (finished blocks) plus the local sum ``Σ_{n_local <= j < n} w_{n-j} src_j``; then
-    ``src_n = A x_n + b_n (+ vsrc_n)``.  With an active indicator the kernel returns ``n`` at the first
-    step whose value ``ind_row · x_n + ind_off[n]`` fires (see :func:`crossing`), else ``n_to``.
+    ``x_n = Minv (c0 + c1 t_n + h^α (H_n + w_0 b_n) + near_n)``, the history ``H_n`` being
+    ``hist[:, n]`` (finished blocks and the start-up terms) plus the local sum
+    ``Σ_{n_local <= j < n} w_{n-j} src[:, j]``; state ``i`` uses the reversed weight row
+    ``wr[wrow[i]]`` (one row per distinct order, ``wr[o, R-1-k] = w_o[k]``, ``R > n_to - n_local``);
+    then ``src[:, n] = A x_n + b_n (+ vsrc_n)``.  With an active indicator the kernel returns ``n``
+    at the first step whose value ``ind_row · x_n + ind_off[n]`` fires (see :func:`crossing`), else ``n_to``.
     """
     d = x.shape[1]
+    R = w.shape[1]
     rhs = np.empty(d)
     active = ind_state[IND_ACTIVE] != 0.0
     for n in range(n_from, n_to):
         tn = t0 + n * h
+        off = R - 1 - n
         for i in range(d):
-            acc = hist[n, i]
+            wi = w[wrow[i]]
+            si = src[i]
+            acc = 0.0
             for j in range(n_local, n):
-                acc += w[i, n - j] * src[j, i]
-            r = c0[i] + c1[i] * tn + ha[i] * (acc + extra[n, i] + w[i, 0] * bu[n, i])
+                acc += wi[off + j] * si[j]
+            r = c0[i] + c1[i] * tn + ha[i] * (hist[i, n] + acc + wi[R - 1] * bu[n, i])
             if use_near:
                 r += near[n, i]
             rhs[i] = r
@@ -109,7 +125,7 @@ def cq_leaf(
                 acc += vsrc[n, i]
             for k in range(d):
                 acc += A[i, k] * x[n, k]
-            src[n, i] = acc
+            src[i, n] = acc
         if active:
             e = ind_off[n]
             scale = abs(ind_off[n])
@@ -121,18 +137,31 @@ def cq_leaf(
     return n_to
 
 
-@njit(cache=True)
+@njit(cache=True, fastmath=_SUMS)
 def direct_block(
-    a: int, b: int, c: int, w: NDArray[np.float64], src: NDArray[np.float64], hist: NDArray[np.float64]
+    a: int,
+    b: int,
+    lo: int,
+    hi: int,
+    wr: NDArray[np.float64],
+    wrow: NDArray[np.int64],
+    src: NDArray[np.float64],
+    hist: NDArray[np.float64],
 ) -> None:  # pragma: no cover - compiled
-    """``hist[n] += Σ_{a <= j < b} w[n - j] src[j]`` for ``b <= n < c`` (small blocks)."""
-    d = src.shape[1]
-    for n in range(b, c):
-        for i in range(d):
+    """``hist[i, n] += Σ_{a <= j < b} w_{n-j} src[i, j]`` for ``lo <= n < hi`` (``lo >= b``), with the
+    reversed weight rows ``wr[wrow[i]]`` (``wr[o, R-1-k] = w_o[k]``, ``R > hi - 1 - a``)."""
+    d = src.shape[0]
+    R = wr.shape[1]
+    for i in range(d):
+        wi = wr[wrow[i]]
+        si = src[i]
+        hi_row = hist[i]
+        for n in range(lo, hi):
             acc = 0.0
+            off = R - 1 - n
             for j in range(a, b):
-                acc += w[i, n - j] * src[j, i]
-            hist[n, i] += acc
+                acc += wi[off + j] * si[j]
+            hi_row[n] += acc
 
 
 @njit(cache=True)
@@ -187,4 +216,117 @@ def crossing_scan(
     for k in range(first, last):
         if crossing(values[k], scales[k], t[k], state):
             return k
+    return -1
+
+
+@njit(cache=True)
+def trapezoid_weights(
+    p: float,
+    g: float,
+    even_binom: NDArray[np.float64],
+    all_binom: NDArray[np.float64],
+    series_from: int,
+    w: NDArray[np.float64],
+    s: NDArray[np.float64],
+) -> None:  # pragma: no cover - compiled
+    """Product-trapezoid weights ``w_k`` and first-point corrections ``s_k``.
+
+    ``p = α + 1`` and ``g = Γ(α + 2)``.
+
+    ``a_k = (k+1)^p - 2k^p + (k-1)^p`` and ``c_k = (k-1)^p - k^{p-1}(k - p)``; from ``series_from`` on
+    both are summed as series in ``1/k`` (``even_binom[i] = C(p, 2 + 2i)``, ``all_binom[i] = C(p, 2 + i)``).
+    """
+    n = w.shape[0] - 1
+    w[0] = 1.0 / g
+    s[0] = 0.0
+    for k in range(1, n + 1):
+        kf = float(k)
+        if k < series_from:
+            a = (kf + 1.0) ** p - 2.0 * kf**p + (kf - 1.0) ** p
+            c = (kf - 1.0) ** p - kf ** (p - 1.0) * (kf - p)
+        else:  # the series stop once a term falls below 1e-18 of the sum
+            term = math.exp((p - 2.0) * math.log(kf))
+            inv = 1.0 / kf
+            inv2 = inv * inv
+            a = 2.0 * even_binom[0] * term
+            t = term * inv2
+            for i in range(1, even_binom.shape[0]):
+                add = 2.0 * even_binom[i] * t
+                a += add
+                if abs(add) < 1e-18 * abs(a):
+                    break
+                t *= inv2
+            c = all_binom[0] * term
+            t = -term * inv
+            for i in range(1, all_binom.shape[0]):
+                add = all_binom[i] * t
+                c += add
+                if abs(add) < 1e-18 * abs(c):
+                    break
+                t *= -inv
+        w[k] = a / g
+        s[k] = (c - a) / g
+
+
+@njit(fastmath=_SUMS)
+def pece_leaf(
+    f: Any,
+    n1: int,
+    n2: int,
+    t: NDArray[np.float64],
+    x0: NDArray[np.float64],
+    c1: NDArray[np.float64],
+    ha: NDArray[np.float64],
+    wcr: NDArray[np.float64],
+    wpr: NDArray[np.float64],
+    wrow: NDArray[np.int64],
+    hc: NDArray[np.float64],
+    hp: NDArray[np.float64],
+    F: NDArray[np.float64],
+    x: NDArray[np.float64],
+    iterations: int,
+) -> int:  # pragma: no cover - compiled
+    """Steps ``n1 <= n < n2`` of the PECE scheme with a compiled ``f(t, x)``; ``-1``, or the first
+    step where ``f`` returned a non-finite value.
+
+    Predictor ``x_n^P = x0 + c1 t_n + h^α (hp[:, n] + Σ_{n1 <= j < n} wp_{n-j} F[:, j])``, corrector
+    ``x_n = x0 + c1 t_n + h^α (hc[:, n] + Σ_j wc_{n-j} F[:, j] + wc_0 f(t_n, x_n))`` iterated; the
+    weight rows are reversed (``wcr[o, R-1-k] = wc_o[k]``) so the sums run forward.  Not cached on
+    disk: it is compiled for each ``f``.
+    """
+    d = x0.shape[0]
+    R = wcr.shape[1]
+    xp = np.empty(d)
+    base = np.empty(d)
+    for n in range(n1, n2):
+        tn = t[n]
+        off = R - 1 - n
+        for i in range(d):
+            wc_i = wcr[wrow[i]]
+            wp_i = wpr[wrow[i]]
+            Fi = F[i]
+            sc = 0.0
+            sp = 0.0
+            for j in range(n1, n):
+                sc += wc_i[off + j] * Fi[j]
+                sp += wp_i[off + j] * Fi[j]
+            taylor = x0[i] + c1[i] * tn
+            xp[i] = taylor + ha[i] * (hp[i, n] + sp)
+            base[i] = taylor + ha[i] * (hc[i, n] + sc)
+        fn = f(tn, xp)
+        for i in range(d):
+            if not math.isfinite(fn[i]):
+                return n
+        xn = xp
+        for _ in range(iterations):
+            xn = np.empty(d)
+            for i in range(d):
+                xn[i] = base[i] + ha[i] * wcr[wrow[i], R - 1] * fn[i]
+            fn = f(tn, xn)
+            for i in range(d):
+                if not math.isfinite(fn[i]):
+                    return n
+        for i in range(d):
+            x[n, i] = xn[i]
+            F[i, n] = fn[i]
     return -1

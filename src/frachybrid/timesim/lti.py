@@ -16,12 +16,13 @@ from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import NDArray
-from scipy.linalg import expm
 
 __all__ = ["FOHStep", "foh_state", "foh_step"]
 
 
 def _augmented(A: NDArray[np.float64], B: NDArray[np.float64], h: float, tau: float) -> NDArray[np.float64]:
+    from scipy.linalg import expm
+
     d, p = A.shape[0], B.shape[1]
     M = np.zeros((d + 2 * p, d + 2 * p))
     M[:d, :d] = A

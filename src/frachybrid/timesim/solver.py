@@ -15,15 +15,15 @@ from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
-from scipy.signal import fftconvolve
 
+from frachybrid._lazy import lazy_module
 from frachybrid.errors import SolverError
-from frachybrid.timesim import kernels
+from frachybrid.timesim import indicator as layout
 from frachybrid.timesim.history import CQStepper
 from frachybrid.timesim.lti import foh_step
 from frachybrid.timesim.methods import Method, get_method
-from frachybrid.timesim.weights import rectangle_weights
 
+kernels = lazy_module("frachybrid.timesim.kernels")
 __all__ = ["LinearSolution", "solve_linear", "solve_lti_exact", "solve_nonlinear"]
 
 
@@ -90,7 +90,7 @@ def solve_linear(
     alpha = np.asarray(alpha, dtype=float)
     d = A.shape[0]
     _check_inputs(A, alpha, dt, n_steps)
-    b = np.ascontiguousarray(b, dtype=float)
+    b = np.asarray(b, dtype=float)  # not copied: a broadcast view of a constant input stays one
     if b.shape != (n_steps + 1, d):
         raise SolverError(f"forcing must have shape {(n_steps + 1, d)}, got {b.shape}")
     if not np.all(np.isfinite(b)):
@@ -103,19 +103,13 @@ def solve_linear(
         src = np.asarray(source, dtype=float)
         if src.shape != (n_steps + 1, d) or not np.all(np.isfinite(src)):
             raise SolverError(f"source must be finite with shape {(n_steps + 1, d)}")
-    st = CQStepper(alpha, meth, float(dt), n_steps, x0, x1=v0)
+    # a known additive term enters T: fold it into the forcing's Volterra image exactly by
+    # solving for z = x - g, with D^α z = A z + (b + A g) (g is given on the grid)
+    forcing = b if source is None else np.ascontiguousarray(b + src @ A.T)
+    st = CQStepper(alpha, meth, float(dt), n_steps, x0, x1=v0, forcing=forcing)
     st.set_dynamics(A)
-    st.bu = b
-    if source is not None:
-        # a known additive term enters T: fold it into the forcing's Volterra image exactly by
-        # solving for z = x - g, with D^α z = A z + (b + A g) (g is given on the grid)
-        st.bu = np.ascontiguousarray(b + src @ A.T)
-
-    def fill(_s: CQStepper, _a: int, _b: int) -> None:
-        return None
-
     while st.n < n_steps:
-        st.advance(n_steps, fill)
+        st.advance(n_steps)
     x = st.x if source is None else st.x + src
     return LinearSolution(st.time(np.arange(n_steps + 1)), x, type(meth).__name__, st.gammas)
 
@@ -132,15 +126,11 @@ def solve_lti_exact(
     return x
 
 
-_INACTIVE = np.zeros(kernels.IND_SIZE)
+_INACTIVE = np.zeros(layout.IND_SIZE)
 
 
 def _NO_ROW(d: int) -> NDArray[np.float64]:
     return np.zeros(d)
-
-
-#: Steps per leaf of the nonlinear solver (its leaf is a Python loop calling ``f``).
-NONLINEAR_LEAF = 64
 
 
 def solve_nonlinear(
@@ -153,16 +143,15 @@ def solve_nonlinear(
     *,
     x1: NDArray[np.float64] | None = None,
     corrector_iterations: int = 1,
+    jit: bool | None = None,
 ) -> LinearSolution:
     """Predictor–corrector solution of ``D^{α_i} x_i = f_i(t, x)`` (Diethelm–Ford–Freed PECE).
 
-    Predictor: explicit product rectangle rule; corrector: the method's weights
-    (trapezoid or GL), applied ``corrector_iterations`` times.  Both history sums
-    use the nested-block FFT splitting of :func:`solve_linear` (the two weight
-    sets are stacked and convolved together); only the leaf loop, which calls
-    the Python function ``f``, runs in Python.  Starting weights are not used:
-    the order is ``min(2, 1 + α)`` for smooth solutions with one corrector
-    iteration (Diethelm, Ford and Freed 2004) and the method's order with more.
+    Predictor: explicit product rectangle rule; corrector: the method's weights (trapezoid or GL),
+    applied ``corrector_iterations`` times.  Both history sums use the nested-block FFT splitting
+    (both weight sets convolved from one transform of each block).  Starting weights are not used:
+    the order is ``min(2, 1 + α)`` for smooth solutions with one corrector iteration (Diethelm, Ford
+    and Freed 2004) and the method's order with more.  See :mod:`frachybrid.timesim.nonlinear`.
 
     Parameters
     ----------
@@ -172,65 +161,24 @@ def solve_nonlinear(
         As in :func:`solve_linear`.
     corrector_iterations : int
         Corrector evaluations per step (>= 1).
+    jit : bool or None
+        Compile ``f`` with numba and run the leaf compiled: ``True`` tries it always, ``False``
+        never, ``None`` (default) for runs of at least
+        :data:`frachybrid.timesim.nonlinear.JIT_FROM` steps.  An ``f`` numba cannot compile (or
+        whose compiled values differ from Python's) runs in Python either way.
     """
+    from frachybrid.timesim.nonlinear import pece
+
     meth = get_method(method)
     alpha = np.asarray(alpha, dtype=float).reshape(-1)
     d = alpha.size
     _check_inputs(np.zeros((d, d)), alpha, dt, n_steps)
     if not isinstance(corrector_iterations, int) or corrector_iterations < 1:
         raise SolverError(f"corrector_iterations must be an integer >= 1, got {corrector_iterations!r}")
-    N = n_steps
-    t = np.arange(N + 1, dtype=float) * dt
+    if jit is not None and not isinstance(jit, bool):
+        raise SolverError(f"jit must be True, False or None, got {jit!r}")
     x0 = np.asarray(x0, dtype=float).reshape(d)
     v0 = np.zeros(d) if x1 is None else np.asarray(x1, dtype=float).reshape(d)
-    wc = np.empty((d, N + 1))
-    sc = np.empty((d, N + 1))
-    wp = np.empty((d, N + 1))
-    for i, a in enumerate(alpha):
-        wc[i], sc[i] = meth.weights(float(a), N)
-        wp[i] = rectangle_weights(float(a), N)
-    ha = np.asarray(dt**alpha, dtype=float)
-    taylor = x0[None, :] + np.where(alpha > 1, 1.0, 0.0)[None, :] * v0[None, :] * t[:, None]
-
-    def rhs(tn: float, xn: NDArray[np.float64]) -> NDArray[np.float64]:
-        val = np.asarray(f(tn, xn), dtype=float).reshape(d)
-        if not np.all(np.isfinite(val)):
-            raise SolverError(f"f returned non-finite values at t={tn!r}")
-        return val
-
-    x = np.zeros((N + 1, d))
-    F = np.zeros((N + 1, 2 * d))  # f duplicated: columns [corrector | predictor]
-    x[0] = x0
-    f0 = rhs(0.0, x0)
-    extra_c = (wc + sc).T * f0[None, :]
-    extra_p = wp.T * f0[None, :]
-    W = np.ascontiguousarray(np.vstack([wc, wp]))
-    hist = np.zeros((N + 1, 2 * d))
-
-    def leaf(n1: int, n2: int) -> None:
-        for n in range(max(n1, 1), n2):
-            lags = n - np.arange(n1, n)
-            local = (W[:, lags] * F[n1:n].T).sum(axis=1) if n > n1 else np.zeros(2 * d)
-            Hc = hist[n, :d] + local[:d]
-            Hp = hist[n, d:] + local[d:]
-            xn = taylor[n] + ha * (Hp + extra_p[n])
-            fn = rhs(t[n], xn)
-            for _ in range(corrector_iterations):
-                xn = taylor[n] + ha * (Hc + extra_c[n] + wc[:, 0] * fn)
-                fn = rhs(t[n], xn)
-            x[n] = xn
-            F[n, :d] = fn
-            F[n, d:] = fn
-
-    def split(n1: int, n2: int) -> None:
-        if n2 - n1 <= NONLINEAR_LEAF:
-            leaf(n1, n2)
-            return
-        mid = (n1 + n2) // 2
-        split(n1, mid)
-        conv = fftconvolve(F[n1:mid], W[:, : n2 - n1].T, axes=0)
-        hist[mid:n2] += conv[mid - n1 : n2 - n1]
-        split(mid, n2)
-
-    split(1, N + 1)
-    return LinearSolution(t, x, type(meth).__name__ + "-PECE", ())
+    t, x, compiled = pece(f, alpha, x0, v0, dt, n_steps, meth, corrector_iterations, jit)
+    name = type(meth).__name__ + "-PECE" + ("[compiled]" if compiled else "")
+    return LinearSolution(t, x, name, ())

@@ -12,31 +12,24 @@ with convolution weights ``w`` (the method), a first-point correction ``s``
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 from itertools import product
 
 import numpy as np
 from numpy.typing import NDArray
-from scipy.signal import fftconvolve
-from scipy.special import binom, gamma
+
+from frachybrid._lazy import lazy_module
 
 _SERIES_FROM = 40
 
 
-def _second_difference_power(k: NDArray[np.float64], p: float) -> NDArray[np.float64]:
-    """``(k+1)^p - 2 k^p + (k-1)^p`` for ``k >= 1`` without cancellation at large ``k``."""
-    out = np.empty_like(k)
-    small = k < _SERIES_FROM
-    ks = k[small]
-    out[small] = (ks + 1) ** p - 2 * ks**p + (ks - 1) ** p
-    kl = k[~small]
-    term = kl ** (p - 2)  # k^{p-m} from one power, then multiplications by k^-2
-    inv2 = 1.0 / (kl * kl)
-    acc = np.zeros_like(kl)
-    for m in range(2, 14, 2):
-        acc += 2 * binom(p, m) * term
-        term = term * inv2
-    out[~small] = acc
-    return out
+sp_fft = lazy_module("scipy.fft")
+
+
+def _binomials(p: float, ms: range) -> NDArray[np.float64]:
+    from scipy.special import binom
+
+    return np.array([binom(p, m) for m in ms], dtype=float)
 
 
 def trapezoid_weights(alpha: float, n: int) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
@@ -45,32 +38,20 @@ def trapezoid_weights(alpha: float, n: int) -> tuple[NDArray[np.float64], NDArra
     ``w_0 = 1/Γ(α+2)``, ``w_k = ((k+1)^{α+1} - 2k^{α+1} + (k-1)^{α+1})/Γ(α+2)``;
     the weight of ``f_0`` at step ``n`` is ``c_n/Γ(α+2)`` with
     ``c_n = (n-1)^{α+1} - n^α (n - α - 1)``, so ``s_n = (c_n - a_n)/Γ(α+2)``.
-    Large indices use series expansions (no cancellation).
+    Indices from ``_SERIES_FROM`` on use series expansions in ``1/k`` (no cancellation); one
+    compiled pass computes both (``frachybrid.timesim.kernels.trapezoid_weights``).
     """
+    from scipy.special import gamma
+
+    from frachybrid.timesim import kernels
+
     p = alpha + 1.0
-    g = gamma(alpha + 2.0)
-    k = np.arange(n + 1, dtype=float)
-    a = np.empty(n + 1)
-    a[0] = 1.0
-    if n >= 1:
-        a[1:] = _second_difference_power(k[1:], p)
-    c = np.zeros(n + 1)
-    if n >= 1:
-        kk = k[1:]
-        small = kk < _SERIES_FROM
-        ks = kk[small]
-        c_small = (ks - 1) ** p - ks**alpha * (ks - alpha - 1)
-        kl = kk[~small]
-        acc = np.zeros_like(kl)
-        term = kl ** (p - 2)
-        inv = 1.0 / kl
-        for m in range(2, 16):
-            acc += binom(p, m) * (-1.0) ** m * term
-            term = term * inv
-        c[1:] = np.concatenate((c_small, acc))
-    s = np.zeros(n + 1)
-    s[1:] = (c[1:] - a[1:]) / g
-    return a / g, s
+    w = np.empty(n + 1)
+    s = np.empty(n + 1)
+    kernels.trapezoid_weights(
+        p, gamma(alpha + 2.0), _binomials(p, range(2, 14, 2)), _binomials(p, range(2, 16)), _SERIES_FROM, w, s
+    )
+    return w, s
 
 
 def gl_weights(alpha: float, n: int) -> NDArray[np.float64]:
@@ -116,6 +97,8 @@ def starting_weights(
     exponents the base rule already integrates exactly (``exact_exponents``) the
     correction is set to vanish, so the corrected rule stays exact for them.
     """
+    from scipy.special import gamma
+
     if not gammas:
         return np.zeros((n + 1, 0))
     allg = sorted({0.0, *exact_exponents, *gammas})
@@ -130,11 +113,111 @@ def starting_weights(
         exact = gamma(gam + 1) / gamma(gam + alpha + 1) * idx ** (gam + alpha)
         g = idx**gam
         g[0] = 1.0 if gam == 0 else 0.0
-        conv = fftconvolve(g, w[: n + 1])[: n + 1] if n > 64 else np.convolve(g, w[: n + 1])[: n + 1]
+        conv = _convolve(g, w[: n + 1])
         R[r] = exact - conv - s[: n + 1] * g[0]
     W = (np.linalg.inv(V) @ R).T  # one small inverse, then a matrix product over all N
     W[0] = 0.0
     return W
+
+
+@dataclass(frozen=True)
+class StartingData:
+    """Lubich starting weights in factored form: ``W[n, j] = Σ_r Vinv[j, r] R[r, n]``.
+
+    ``R`` holds the base rule's quadrature errors only for the exponents it does not integrate
+    exactly (``rows`` says which rows of the full ``(m, N+1)`` matrix they are; the others are zero),
+    so it costs one array of length ``N`` per such exponent.
+    """
+
+    Vinv: NDArray[np.float64]  # (m, m): rows j = 1..m, columns r (exponents)
+    R: NDArray[np.float64]  # (len(rows), N + 1)
+    rows: tuple[int, ...]
+
+    @property
+    def m(self) -> int:
+        """Number of starting points."""
+        return int(self.Vinv.shape[0])
+
+    def weights(self, n_rows: int) -> NDArray[np.float64]:
+        """``W[0..n_rows-1, :]`` (small: the start-up block)."""
+        W = (
+            self.R[:, :n_rows].T @ self.Vinv[:, list(self.rows)].T
+            if self.rows
+            else np.zeros((n_rows, self.m))
+        )
+        W[0] = 0.0
+        return np.asarray(W)
+
+    def coefficients(self, f: NDArray[np.float64]) -> NDArray[np.float64]:
+        """``c`` with ``Σ_j W[k, j] f_j = c · R[:, k]`` for ``k >= 1`` (``f``: ``(m,)``)."""
+        return np.asarray(self.Vinv[:, list(self.rows)].T @ f) if self.rows else np.zeros(0)
+
+    def combine(self, f: NDArray[np.float64], n: int) -> NDArray[np.float64]:
+        """``Σ_j W[k, j] f_j`` for ``k = 0..n`` (``f``: ``(m,)``) without forming ``W``."""
+        if not self.rows:
+            return np.zeros(n + 1)
+        c = self.Vinv[:, list(self.rows)].T @ f  # (len(rows),)
+        out = c @ self.R[:, : n + 1]
+        out[0] = 0.0
+        return np.asarray(out)
+
+
+def starting_data(
+    alpha: float,
+    w: NDArray[np.float64],
+    s: NDArray[np.float64],
+    gammas: list[float],
+    exact_exponents: tuple[float, ...],
+    n: int,
+) -> StartingData:
+    """The factored starting weights of :func:`starting_weights` (same definition, less memory)."""
+    from scipy.special import gamma
+
+    allg = sorted({0.0, *exact_exponents, *gammas})
+    m = len(allg)
+    j = np.arange(1, m + 1, dtype=float)
+    V = j[None, :] ** np.asarray(allg)[:, None]  # V[g, j]
+    Vinv = np.linalg.inv(V)  # Vinv[j, g]
+    rows = [r for r, gam in enumerate(allg) if gam not in exact_exponents]
+    R = np.empty((len(rows), n + 1))
+    for q, r in enumerate(rows):
+        gam = allg[r]
+        # R = Γ(γ+1)/Γ(γ+α+1) n^{γ+α} - Σ_j w_{n-j} j^γ - s_n 0^γ, built in place (few length-N temporaries)
+        g = np.arange(n + 1, dtype=float)
+        np.power(g, gam, out=g)
+        g0 = 1.0 if gam == 0 else 0.0
+        g[0] = g0
+        out = R[q]
+        out[:] = _convolve(g, w[: n + 1])
+        del g
+        np.negative(out, out=out)
+        if g0:
+            out -= s[: n + 1] * g0
+        exact = np.arange(n + 1, dtype=float)
+        np.power(exact, gam + alpha, out=exact)
+        exact *= gamma(gam + 1) / gamma(gam + alpha + 1)
+        out += exact
+    return StartingData(Vinv, R, tuple(rows))
+
+
+def _convolve(a: NDArray[np.float64], b: NDArray[np.float64]) -> NDArray[np.float64]:
+    """The first ``len(a)`` terms of the linear convolution (FFT, two threads for long ones)."""
+    n = a.size
+    if n <= 64:
+        return np.convolve(a, b)[:n]
+    size = sp_fft.next_fast_len(2 * n - 1, real=True)
+    # zero-padding into our own buffer (scipy would pad a copy of its own) keeps at most three
+    # length-N complex or 2N real arrays alive at once
+    buf = np.zeros(size)
+    buf[:n] = a
+    fa = sp_fft.rfft(buf, overwrite_x=True)
+    buf[:n] = b[:n]
+    buf[n:] = 0.0
+    fb = sp_fft.rfft(buf, overwrite_x=True)
+    del buf
+    fa *= fb
+    del fb
+    return np.asarray(sp_fft.irfft(fa, size, overwrite_x=True)[:n])
 
 
 def rectangle_weights(alpha: float, n: int) -> NDArray[np.float64]:
@@ -143,6 +226,8 @@ def rectangle_weights(alpha: float, n: int) -> NDArray[np.float64]:
     ``p_0 = 0`` and ``p_k = (k^α - (k-1)^α)/Γ(α+1)`` for ``k >= 1``, so that the
     predictor ``Σ_{j=0}^{n-1} b_{n-1-j} f_j`` is ``Σ_{j=0}^{n} p_{n-j} f_j``.
     """
+    from scipy.special import gamma
+
     k = np.arange(n + 1, dtype=float)
     p = np.zeros(n + 1)
     p[1:] = (k[1:] ** alpha - (k[1:] - 1) ** alpha) / gamma(alpha + 1)
