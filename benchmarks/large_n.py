@@ -1,0 +1,95 @@
+"""Benchmark: ``fh.step`` at large N against the floor of one FFT convolution of length N.
+
+Run: ``python benchmarks/large_n.py [--quick]``. Prints, measured side by side in this process:
+
+1. ``fh.step("1/(s^0.8+1)")`` at N = 1e6 (median of 5, warm JIT and weight cache) against one
+   ``scipy.fft`` full linear convolution of two length-N float64 arrays (median of 5), and the
+   share of a first call (empty weight cache) spent making weights, starting weights and spectra;
+2. N = 1e7 in a child process: wall time and peak resident memory beyond the output arrays, in
+   bytes per step (``ru_maxrss`` after a warm-up at N = 1e3, minus the outputs ``t`` and ``y``).
+"""
+
+from __future__ import annotations
+
+import argparse
+import subprocess
+import sys
+import time
+
+import numpy as np
+from scipy import fft as sp_fft
+
+import frachybrid as fh
+
+G = "1/(s^0.8+1)"
+DT = 1e-4
+
+CHILD = """
+import resource, sys, time
+import frachybrid as fh
+n = int(sys.argv[1])
+fh.step({G!r}, 1000 * {DT!r}, {DT!r})
+base = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024
+t0 = time.perf_counter()
+r = fh.step({G!r}, n * {DT!r}, {DT!r})
+el = time.perf_counter() - t0
+peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024
+out = r.t.nbytes + r.y.nbytes
+print(el, (peak - base - out) / n, out / 1e6)
+"""
+
+
+def median(fn, repeat: int) -> float:
+    ts = []
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        fn()
+        ts.append(time.perf_counter() - t0)
+    return float(np.median(ts))
+
+
+def fft_convolution(x: np.ndarray) -> np.ndarray:
+    m = sp_fft.next_fast_len(2 * x.size, real=True)
+    return sp_fft.irfft(sp_fft.rfft(x, m) * sp_fft.rfft(x, m), m)[: 2 * x.size - 1]
+
+
+def setup_share(n: int) -> float:
+    """Time of one step with an empty weight cache (weights, starting weights and spectra made)."""
+    from frachybrid.timesim import history
+
+    history._BANKS.clear()
+    t0 = time.perf_counter()
+    fh.step(G, n * DT, DT)
+    return time.perf_counter() - t0
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--quick", action="store_true", help="N = 1e5 and 1e6 instead of 1e6 and 1e7")
+    args = ap.parse_args()
+    n1, n2 = (100_000, 1_000_000) if args.quick else (1_000_000, 10_000_000)
+    fh.step(G, 1000 * DT, DT)
+    t_step = median(lambda: fh.step(G, n1 * DT, DT), 5)
+    x = np.random.default_rng(0).random(n1)
+    t_conv = median(lambda: fft_convolution(x), 5)
+    print(
+        f"1. fh.step({G}), N = {n1:.0e}, warm: {t_step:.3f} s; one FFT convolution of length N: {t_conv:.3f} s"
+    )
+    print(f"   ratio step / convolution: {t_step / t_conv:.1f}x")
+    t_cold = setup_share(n1)
+    t_setup = max(t_cold - t_step, 0.0)
+    print(
+        f"   empty weight cache: step {t_cold:.3f} s, so weights + starting weights + spectra cost "
+        f"{t_setup:.3f} s ({100 * t_setup / t_cold:.0f} % of a first call)"
+    )
+    code = CHILD.format(G=G, DT=DT)
+    res = subprocess.run([sys.executable, "-c", code, str(n2)], capture_output=True, text=True, check=True)
+    el, per_step, out_mb = (float(v) for v in res.stdout.split())
+    print(
+        f"2. N = {n2:.0e} (child process): {el:.1f} s; outputs {out_mb:.0f} MB; "
+        f"peak RSS beyond outputs {per_step:.0f} bytes/step"
+    )
+
+
+if __name__ == "__main__":
+    main()
