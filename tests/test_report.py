@@ -56,8 +56,10 @@ def test_json_schema(report):
     assert pi["status"] == "match"  # 36.30 % computed and printed
     table = ex["tables"]["Table II"]
     assert len(table["rows"]) == 6
-    for png in ex["figures"]:
-        assert (report / png).exists()
+    for fig in ex["figures"]:
+        assert (report / fig["file"]).exists()
+        assert (report / fig["file"].replace(".svg", ".png")).exists()
+        assert len(fig["caption"]) > 20  # a caption, not a file name
 
 
 def test_html_embeds_every_figure(report):
@@ -72,3 +74,33 @@ def test_html_embeds_every_figure(report):
 def test_bad_options(tmp_path, capsys):
     assert main(["reproduce", "--only", "moon", "--out", str(tmp_path), "--quiet"]) == 2
     assert "unknown example" in capsys.readouterr().err
+
+
+def test_html_anchors_status_colours_and_no_external_url(report):
+    page = (report / "report.html").read_text()
+    links = re.findall(r"href='#([^']+)'", page)
+    ids = set(re.findall(r"id='([^']+)'", page))
+    assert "microactuator" in " ".join(links)  # the table of contents
+    assert [a for a in links if a.startswith("finding-")], "the summary links to the rows that differ"
+    assert all(a in ids for a in links)
+    assert not re.search(r"(src|href)=['\"]https?://", page)
+    assert "nth-child" not in page  # only the status column is coloured, by class
+    assert "class='status-differs'" in page
+    assert "<em>Hybrid" in page
+    assert "*Hybrid" not in page
+    assert "nan" not in re.sub(r"<img[^>]*>", "", page).split()
+    doc = json.loads((report / "results.json").read_text())
+    prov = doc["provenance"]
+    assert prov["packages"]["numpy"]
+    assert prov["packages"]["scipy"]
+    assert prov["date_utc"]
+    assert "git commit" in page
+
+
+def test_numerical_noise_prints_as_zero():
+    from frachybrid.report.build import _fmt
+
+    assert _fmt(6.66e-14) == "0"
+    assert _fmt(-2.93e-13) == "0"
+    assert _fmt(float("nan")) == "not reached"
+    assert _fmt(0.5) == "0.5"

@@ -229,6 +229,10 @@ def _bytes(n: float) -> str:
     return f"{n:.0f} B"
 
 
+#: Largest horizon (s) of a time grid: the quadrature forms t^(alpha+1) with alpha <= 2.
+MAX_TIME = 1e50
+
+
 def time_grid(
     t_final: Any, dt: Any, n_signals: int = 8, *, what: str = "time grid", whole: bool = True
 ) -> tuple[float, float, int]:
@@ -254,6 +258,11 @@ def time_grid(
     h = real(dt, "dt", SolverError, low=0.0, low_open=True)
     if h > tf_:
         raise SolverError(f"dt = {show(dt)} s is larger than t_final = {show(t_final)} s")
+    if tf_ > MAX_TIME:
+        raise SolverError(
+            f"t_final = {show(t_final)} s is beyond the supported time scale (at most {MAX_TIME:g} s, where "
+            "powers t^(alpha+1) of the quadrature stay finite); rescale time"
+        )
     ratio = tf_ / h
     check_samples(ratio + 1.0, n_signals, f"{what} t_final = {tf_:g} s, dt = {h:g} s")
     n = round(ratio)

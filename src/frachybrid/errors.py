@@ -17,6 +17,7 @@ __all__ = [
     "ModelError",
     "ParseError",
     "ReportError",
+    "ScenarioError",
     "SolverError",
     "TuningError",
     "ZenoError",
@@ -74,6 +75,29 @@ class AnalysisError(FrachybridError, ValueError):
 
 class ReportError(FrachybridError, ValueError):
     """A report or scenario request names something that does not exist (an example, a format)."""
+
+
+class ScenarioError(FrachybridError, ValueError):
+    """A scenario file could not be read or does not follow the schema.
+
+    The message starts with the file and the first problem on one line; every problem is in
+    :attr:`problems`, each naming its field path, the value and what was expected.
+
+    Attributes
+    ----------
+    source : str
+        The file or shipped scenario name.
+    problems : list of str
+        One line per problem, e.g. ``controller.alpha: 2.5 is outside (0, 2]``.
+    """
+
+    def __init__(self, source: str, problems: list[str]) -> None:
+        self.source = source
+        self.problems = list(problems)
+        more = (
+            f" (and {len(problems) - 1} more: " + "; ".join(problems[1:]) + ")" if len(problems) > 1 else ""
+        )
+        super().__init__(f"{source}: {problems[0]}{more}")
 
 
 class FrachybridWarning(UserWarning):

@@ -76,7 +76,9 @@ def test_bode_and_nyquist_data():
     b = fh.bode(tf("1/s^0.5"), [0.1, 1.0, 10.0])
     np.testing.assert_allclose(b.phase_deg, -45.0)
     np.testing.assert_allclose(b.magnitude_db, [10.0, 0.0, -10.0], atol=1e-12)
-    assert list(b.to_pandas().columns) == ["omega", "magnitude_db", "phase_deg"]
+    df = b.to_pandas()
+    assert df.index.name == "omega"
+    assert list(df.columns) == ["magnitude_db", "phase_deg"]
     fig = b.plot(label="x")
     assert len(fig.axes) == 2
     n = fh.nyquist(tf("1/(s+1)"))

@@ -99,6 +99,32 @@ class QuadraticStabilityReport:
     loop_stability: tuple[StabilityReport, ...]
     form: str
 
+    def to_pandas(self) -> Any:
+        """One row per pair of subsystems: its maximum phase difference (deg) and where (rad/s)."""
+        import pandas as pd
+
+        return pd.DataFrame(
+            [{"i": p.i, "j": p.j, "max_deg": p.max_deg, "omega_at_max": p.omega_at_max} for p in self.pairs]
+        )
+
+    def _repr_html_(self) -> str:
+        from frachybrid._repr import summary_html, table_html
+
+        pairs = table_html(
+            ["pair", "max |Δ arg| (deg)", "at ω (rad/s)"],
+            [(f"{p.i}-{p.j}", p.max_deg, p.omega_at_max) for p in self.pairs],
+        )
+        return summary_html(
+            "Quadratic stability: " + ("yes" if self.is_quadratically_stable else "no"),
+            [
+                ("max phase difference (deg)", self.max_phase_difference),
+                ("bound (deg)", 90.0),
+                ("every closed loop stable", all(r.is_stable for r in self.loop_stability)),
+                ("polynomial", self.form),
+            ],
+            pairs,
+        )
+
     def plot(self, **kwargs: Any) -> Any:
         """Phase-difference curves against frequency; returns the figure."""
         from frachybrid.plotting.design import phase_difference_plot

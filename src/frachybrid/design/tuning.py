@@ -115,6 +115,19 @@ class TuningResult:
             ]
         )
 
+    def _repr_html_(self) -> str:
+        from frachybrid._repr import summary_html, table_html
+
+        specs = table_html(
+            ["spec", "target", "achieved", "unit", "result"],
+            [(r.name, r.target, r.achieved, r.unit, "pass" if r.passed else "FAIL") for r in self.table],
+        )
+        return summary_html(
+            "TuningResult: " + ("feasible" if self.feasible else "unmet: " + ", ".join(self.unmet)),
+            [("controller", str(self.controller)), *self.parameters.items(), ("elapsed (s)", self.elapsed)],
+            specs,
+        )
+
     def __str__(self) -> str:
         lines = [
             f"controller: {self.controller}",

@@ -62,6 +62,29 @@ class Margins:
     gain_crossovers: tuple[tuple[float, float], ...]
     phase_crossovers: tuple[tuple[float, float], ...]
 
+    def to_pandas(self) -> Any:
+        """Every crossover as a row: kind, ``omega`` (rad/s, the index) and its margin."""
+        import pandas as pd
+
+        rows = [("gain crossover", w, pm, "deg") for w, pm in self.gain_crossovers]
+        rows += [("phase crossover", w, gm, "dB") for w, gm in self.phase_crossovers]
+        df = pd.DataFrame(rows, columns=["kind", "omega", "margin", "unit"])
+        return df.set_index("omega").sort_index()
+
+    def _repr_html_(self) -> str:
+        from frachybrid._repr import summary_html
+
+        return summary_html(
+            "Margins",
+            [
+                ("gain crossover (rad/s)", self.gain_crossover),
+                ("phase margin (deg)", self.phase_margin),
+                ("phase crossover (rad/s)", self.phase_crossover),
+                ("gain margin (dB)", self.gain_margin),
+                ("crossings (gain / phase)", f"{len(self.gain_crossovers)} / {len(self.phase_crossovers)}"),
+            ],
+        )
+
 
 def _grid(L: FractionalTransferFunction, omega: ArrayLike | None) -> NDArray[np.float64]:
     if omega is not None:

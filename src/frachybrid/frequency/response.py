@@ -82,11 +82,12 @@ class BodeData:
         return bode_plot(self, **kwargs)
 
     def to_pandas(self) -> Any:
-        """A DataFrame with columns ``omega``, ``magnitude_db``, ``phase_deg``."""
+        """A DataFrame indexed by ``omega`` (rad/s) with columns ``magnitude_db``, ``phase_deg``."""
         import pandas as pd
 
         return pd.DataFrame(
-            {"omega": self.omega, "magnitude_db": self.magnitude_db, "phase_deg": self.phase_deg}
+            {"magnitude_db": self.magnitude_db, "phase_deg": self.phase_deg},
+            index=pd.Index(self.omega, name="omega"),
         )
 
 
@@ -102,6 +103,16 @@ class NyquistData:
         from frachybrid.plotting.frequency import nyquist_plot
 
         return nyquist_plot(self, **kwargs)
+
+    def to_pandas(self) -> Any:
+        """A DataFrame indexed by ``omega`` (rad/s) with ``real``, ``imag``, ``magnitude``, ``phase_deg``."""
+        import pandas as pd
+
+        r = self.response
+        return pd.DataFrame(
+            {"real": r.real, "imag": r.imag, "magnitude": np.abs(r), "phase_deg": np.degrees(np.angle(r))},
+            index=pd.Index(self.omega, name="omega"),
+        )
 
 
 def bode(G: Any, omega: ArrayLike | None = None) -> BodeData:

@@ -83,6 +83,30 @@ class StabilityReport:
     def __bool__(self) -> bool:
         return self.is_stable
 
+    def to_pandas(self) -> Any:
+        """The poles found (principal sheet), with their real part and ``|arg|`` (rad)."""
+        import pandas as pd
+
+        p = np.asarray(self.poles, dtype=complex)
+        return pd.DataFrame({"pole": p, "real": p.real, "abs_arg": np.abs(np.angle(p))})
+
+    def _repr_html_(self) -> str:
+        from frachybrid._repr import summary_html
+
+        return summary_html(
+            f"Stability: {self.verdict}",
+            [
+                ("method", self.method),
+                ("reason", self.reason),
+                ("poles found", int(np.size(self.poles))),
+                ("unstable poles", self.unstable_count),
+                (
+                    "commensurate order",
+                    "none" if self.commensurate_order is None else self.commensurate_order,
+                ),
+            ],
+        )
+
 
 def stability(G: Any, *, method: str = "auto", tol: float = 1e-9) -> StabilityReport:
     """Stability of a transfer function's poles.

@@ -121,15 +121,25 @@ def _interpolate_crossing(
 ) -> tuple[float, NDArray[np.float64]]:
     """Root in ``(t[-2], t[-1]]`` of the polynomial through the samples (2 or 3) and the state there."""
     lo, hi = float(t[-2]), float(t[-1])
-    if t.size >= 3:
-        c = np.polyfit(t - lo, v, 2)
-        roots = np.roots(c) if abs(c[0]) > 1e-300 else np.roots(c[1:])
-        tol = 1e-12 * (hi - lo)
-        cands = [float(r.real) + lo for r in np.atleast_1d(roots) if abs(r.imag) <= 1e-9 * (hi - lo + 1e-300)]
-        cands = [r for r in cands if lo - tol <= r <= hi + tol]
-        tau = min(max(min(cands), lo), hi) if cands else lo + (hi - lo) * v[-2] / (v[-2] - v[-1])
+    h = hi - lo
+    if t.size >= 3 and h > 0:
+        # the quadratic through the three samples in x = (t - lo)/h, values scaled to O(1): no conditioning
+        # trouble at any time scale (Newton divided differences, then the roots in [0, 1])
+        x = (np.asarray(t[-3:], dtype=float) - lo) / h
+        scale = float(np.max(np.abs(v[-3:]))) or 1.0
+        y = np.asarray(v[-3:], dtype=float) / scale
+        d01 = (y[1] - y[0]) / (x[1] - x[0])
+        d12 = (y[2] - y[1]) / (x[2] - x[1])
+        a = (d12 - d01) / (x[2] - x[0])
+        b = d01 - a * (x[0] + x[1])
+        c = y[0] - d01 * x[0] + a * x[0] * x[1]
+        roots = np.roots([a, b, c]) if abs(a) > 1e-14 * (abs(b) + abs(c)) else np.roots([b, c])
+        cands = [float(r.real) for r in np.atleast_1d(roots) if abs(r.imag) <= 1e-9]
+        cands = [r for r in cands if -1e-12 <= r <= 1 + 1e-12]
+        frac = min(max(min(cands), 0.0), 1.0) if cands else float(v[-2] / (v[-2] - v[-1]))
+        tau = lo + h * frac
     else:
-        tau = lo + (hi - lo) * v[-2] / (v[-2] - v[-1]) if v[-2] != v[-1] else hi
+        tau = lo + h * v[-2] / (v[-2] - v[-1]) if v[-2] != v[-1] else hi
     tau = min(max(tau, lo), hi)
     weights = np.ones(t.size)
     for j in range(t.size):

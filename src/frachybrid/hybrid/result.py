@@ -135,6 +135,29 @@ class SimulationResult:
 
         return simulation_plot(self, **kwargs)
 
+    def _repr_html_(self) -> str:
+        from frachybrid._repr import summary_html
+
+        m = self.metrics()
+        st = self.settings
+        return summary_html(
+            "SimulationResult",
+            [
+                ("t (s)", f"0 .. {self.t[-1]:g}, {self.t.size} samples"),
+                ("memory / method", f"{st.get('memory', '?')} / {st.get('method', '?')}"),
+                ("overshoot (%)", m["overshoot_pct"]),
+                ("rise time (s)", m["rise_time"]),
+                ("settling time (s)", m["settling_time"]),
+                ("ISE (s)", m["ise"]),
+                ("max |u|", m["max_u"]),
+                ("limit cycle", bool(m["limit_cycle"]["detected"])),
+                ("resets / switches", f"{self.reset_times.size} / {self.switch_times.size}"),
+                ("events truncated", self.events_truncated),
+                ("Zeno", "no" if self.zeno is None else f"{self.zeno.kind} at {self.zeno.time:g} s"),
+                ("diverged at (s)", "no" if self.diverged is None else self.diverged),
+            ],
+        )
+
     def to_pandas(self) -> Any:
         """A DataFrame indexed by ``t`` (s) with columns r, y, u, e, mode and the states.
 

@@ -66,7 +66,7 @@ def two_axes(
     return fig
 
 
-def bode_plot(data: BodeData, *, label: str | None = None, fig: Any = None) -> Any:
+def bode_plot(data: BodeData, *, label: str | None = None, fig: Any = None, margins: Any = None) -> Any:
     """Magnitude (dB) and phase (degrees) against frequency (rad/s).
 
     Parameters
@@ -76,8 +76,12 @@ def bode_plot(data: BodeData, *, label: str | None = None, fig: Any = None) -> A
         Legend label.
     fig : matplotlib Figure, optional
         Draw into an existing Bode figure (two axes) to overlay curves.
+    margins : Margins, optional
+        Mark the gain crossover and the phase margin (and the phase crossover with the gain margin).
     """
-    return two_axes(
+    import math
+
+    fig = two_axes(
         fig,
         data.omega,
         data.magnitude_db,
@@ -86,15 +90,100 @@ def bode_plot(data: BodeData, *, label: str | None = None, fig: Any = None) -> A
         label,
         "semilogx",
     )
+    if margins is not None:
+        mag_ax, ph_ax = fig.axes[0], fig.axes[1]
+        wc, pm = margins.gain_crossover, margins.phase_margin
+        if math.isfinite(wc) and math.isfinite(pm):
+            mag_ax.axvline(wc, color="0.5", linewidth=0.7, linestyle=":")
+            ph_ax.vlines(wc, -180.0, pm - 180.0, color="tab:red", linewidth=1.5)
+            ph_ax.annotate(
+                f"PM {pm:.1f}° at {wc:.3g} rad/s",
+                (wc, pm - 180.0),
+                fontsize=7,
+                xytext=(4, 4),
+                textcoords="offset points",
+            )
+        wp, gm = margins.phase_crossover, margins.gain_margin
+        if math.isfinite(wp) and math.isfinite(gm):
+            mag_ax.vlines(wp, -gm, 0.0, color="tab:green", linewidth=1.5)
+            mag_ax.annotate(
+                f"GM {gm:.1f} dB", (wp, -gm), fontsize=7, xytext=(4, -10), textcoords="offset points"
+            )
+        ph_ax.axhline(-180.0, color="0.6", linewidth=0.6)
+    return fig
 
 
-def nyquist_plot(data: NyquistData, *, label: str | None = None) -> Any:
-    """Nyquist diagram (positive frequencies solid, mirror dashed), critical point marked."""
+def nyquist_plot(
+    data: NyquistData,
+    *,
+    label: str | None = None,
+    zoom: float | str | None = "auto",
+    unit_circle: bool = True,
+    markers: bool = True,
+) -> Any:
+    """Nyquist diagram: positive frequencies solid, mirror dashed, the critical point −1 marked.
+
+    Parameters
+    ----------
+    data : NyquistData
+    label : str, optional
+        Legend label.
+    zoom : float, "auto" or None
+        Half-width of the view around the origin: ``"auto"`` (default) shows ``|L| <= 3`` when the
+        curve goes farther (the region that decides stability margins), a number sets it, ``None``
+        autoscales to the whole curve.
+    unit_circle : bool
+        Draw ``|L| = 1``.
+    markers : bool
+        Mark the gain crossovers (``|L| = 1``, with the phase margin) and the phase crossovers on
+        the negative real axis (with the gain margin), located on the data's frequency grid.
+    """
+    import numpy as np
+
     fig, ax = _figure(1, figsize=(5, 5))
-    ax.plot(data.response.real, data.response.imag, label=label)
-    ax.plot(data.response.real, -data.response.imag, "--", alpha=0.5)
-    ax.plot([-1], [0], "r+", markersize=12)
-    ax.set_xlabel("Re")
-    ax.set_ylabel("Im")
+    L = data.response
+    (line,) = ax.plot(L.real, L.imag, label=label)
+    ax.plot(L.real, -L.imag, "--", alpha=0.5, color=line.get_color())
+    ax.plot([-1], [0], "r+", markersize=12, label="−1")
+    if unit_circle:
+        th = np.linspace(0, 2 * np.pi, 361)
+        ax.plot(np.cos(th), np.sin(th), color="0.6", linewidth=0.7)
+    if markers and L.size > 1:
+        mag = np.log(np.abs(L) + 1e-300)
+        for k in np.nonzero(np.sign(mag[1:]) != np.sign(mag[:-1]))[0]:
+            f = mag[k] / (mag[k] - mag[k + 1])
+            z = L[k] + f * (L[k + 1] - L[k])
+            pm = float(np.degrees(np.angle(z)) % 360.0 - 180.0)
+            ax.plot(z.real, z.imag, "o", color="tab:red", markersize=5)
+            ax.annotate(
+                f"PM {pm:.1f}°", (z.real, z.imag), fontsize=7, xytext=(5, 5), textcoords="offset points"
+            )
+        im = L.imag
+        for k in np.nonzero((np.sign(im[1:]) != np.sign(im[:-1])) & (L.real[:-1] < 0))[0]:
+            f = im[k] / (im[k] - im[k + 1])
+            x = float(L[k].real + f * (L[k + 1].real - L[k].real))
+            if x < 0:
+                ax.plot(x, 0.0, "s", color="tab:green", markersize=5)
+                ax.annotate(
+                    f"GM {-20 * np.log10(-x):.1f} dB",
+                    (x, 0.0),
+                    fontsize=7,
+                    xytext=(5, -12),
+                    textcoords="offset points",
+                )
+    half = None
+    if zoom == "auto":
+        half = 3.0 if np.max(np.abs(L)) > 3.0 else None
+    elif zoom is not None:
+        half = float(zoom)
+    if half is not None:
+        ax.set_xlim(-half, half)
+        ax.set_ylim(-half, half)
+        ax.set_title(f"view |Re|, |Im| <= {half:g} (zoom=None for the whole curve)", fontsize=8)
+    ax.set_aspect("equal", adjustable="datalim" if half is None else "box")
+    ax.set_xlabel("Re L(jω)")
+    ax.set_ylabel("Im L(jω)")
     ax.grid(True, alpha=0.3)
+    if label:
+        ax.legend(fontsize=8)
     return fig

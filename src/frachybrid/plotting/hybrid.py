@@ -17,8 +17,13 @@ def simulation_plot(
     fig: Any = None,
     time_scale: float = 1.0,
     time_unit: str = "s",
+    y_label: str = "output y",
+    u_label: str = "control u",
 ) -> Any:
-    """Output and reference (top), control (bottom); resets as dots, switches as vertical lines."""
+    """Output and reference (top), control (bottom); resets as dots, switches as vertical lines.
+
+    ``y_label`` and ``u_label`` name the quantities with their units (e.g. ``"speed (km/h)"``).
+    """
     if fig is None:
         fig, axes = _figure(2, figsize=(7, 5))
     else:
@@ -38,8 +43,8 @@ def simulation_plot(
     for ts in res.switch_times:
         for ax in axes:
             ax.axvline(ts * time_scale, color="0.7", linewidth=0.6)
-    axes[0].set_ylabel("y")
-    axes[1].set_ylabel("u")
+    axes[0].set_ylabel(y_label)
+    axes[1].set_ylabel(u_label)
     axes[1].set_xlabel(f"time ({time_unit})")
     for ax in axes:
         ax.grid(True, alpha=0.3)

@@ -24,34 +24,71 @@ FORMATS = ("html", "md", "json")
 SCHEMA_VERSION = 2
 
 
-class _Bar:
-    """A one-line text progress bar on stderr."""
+def _bar(name: str, enabled: bool) -> Any:
+    """A tqdm progress line for one example (counts steps; nothing to keep in sync)."""
+    from tqdm import tqdm
 
-    def __init__(self, name: str, steps: int) -> None:
-        self.name, self.steps, self.k = name, steps, 0
-
-    def __call__(self, what: str) -> None:
-        self.k += 1
-        done = min(self.k, self.steps)
-        bar = "#" * done + "." * (self.steps - done)
-        sys.stderr.write(f"\r[{self.name:<13}] [{bar}] {what[:50]:<50}")
-        sys.stderr.flush()
-
-    def close(self, elapsed: float) -> None:
-        sys.stderr.write(f"\r[{self.name:<13}] [{'#' * self.steps}] done in {elapsed:.1f} s{' ' * 40}\n")
+    return tqdm(
+        total=None, desc=f"{name:<13}", unit=" step", disable=not enabled, file=sys.stderr, leave=True
+    )
 
 
-_STEPS = {"vehicle": 4, "microactuator": 8, "servo": 5}
+#: Values this small are printed as 0 (numerical noise of exact cancellations, e.g. "6.66e-14 %").
+NOISE = 1e-12
 
 
 def _fmt(v: Any) -> str:
     if isinstance(v, bool):
         return "yes" if v else "no"
     if isinstance(v, float):
+        if math.isnan(v):
+            return "not reached"
         if not math.isfinite(v):
-            return str(v)
+            return "∞" if v > 0 else "−∞"
+        if abs(v) < NOISE:
+            return "0"
         return f"{v:.5g}"
     return str(v)
+
+
+def anchor(text: str) -> str:
+    """An HTML id from a heading."""
+    out = "".join(c if c.isalnum() else "-" for c in text.lower())
+    return "-".join(p for p in out.split("-") if p)
+
+
+def toc_html(entries: list[tuple[str, str]]) -> str:
+    """A table of contents: (anchor, title) pairs."""
+    items = "".join(f"<li><a href='#{a}'>{html.escape(t)}</a></li>" for a, t in entries)
+    return f"<nav><h2>Contents</h2><ul>{items}</ul></nav>"
+
+
+def figure_html(stem: str, caption: str, b64: str) -> str:
+    """An embedded PNG with its caption and a link to the SVG file next to the report."""
+    return (
+        f"<figure id='fig-{stem}'><img alt='{html.escape(caption)}' src='data:image/png;base64,{b64}'>"
+        f"<figcaption>{html.escape(caption)} (<a href='{stem}.svg'>SVG</a>)</figcaption></figure>"
+    )
+
+
+STYLE = (
+    "body{font-family:sans-serif;max-width:1100px;margin:2em auto;line-height:1.4}"
+    "table{border-collapse:collapse;margin:1em 0;font-size:0.85em}td,th{border:1px solid #ccc;"
+    "padding:3px 6px}th{background:#eee}img{max-width:100%}"
+    "td.status-match{background:#d8f0d8}td.status-close{background:#fff1c9}"
+    "td.status-differs{background:#f7d4d4}td.status-computed{background:#e4ecf7}"
+    "td.status-pass{background:#d8f0d8}td.status-FAIL{background:#f7d4d4}"
+    "figcaption{font-size:0.85em;color:#444}nav ul{columns:2}"
+    "pre{background:#f6f6f6;padding:0.6em;font-size:0.8em;overflow-x:auto}"
+)
+
+
+def page_html(title: str, body: str) -> str:
+    """A whole self-contained page (no external URL)."""
+    return (
+        f"<!DOCTYPE html><html lang='en'><head><meta charset='utf-8'><title>{html.escape(title)}</title>"
+        f"<style>{STYLE}</style></head><body>{body}</body></html>"
+    )
 
 
 def _md_cell(v: Any) -> str:
@@ -65,11 +102,19 @@ def _table_md(tab: dict[str, Any]) -> str:
     return "\n".join(lines)
 
 
-def _table_html(tab: dict[str, Any]) -> str:
+def _cell(c: str, v: Any) -> str:
+    if c == "status":
+        return f"<td class='status-{html.escape(str(v))}'>{html.escape(_fmt(v))}</td>"
+    return f"<td>{html.escape(_fmt(v))}</td>"
+
+
+def _table_html(tab: dict[str, Any], row_ids: list[str | None] | None = None) -> str:
     cols = tab["columns"]
     head = "".join(f"<th>{html.escape(c)}</th>" for c in cols)
+    ids = row_ids or [None] * len(tab["rows"])
     body = "".join(
-        "<tr>" + "".join(f"<td>{html.escape(_fmt(r[c]))}</td>" for c in cols) + "</tr>" for r in tab["rows"]
+        (f"<tr id='{rid}'>" if rid else "<tr>") + "".join(_cell(c, r[c]) for c in cols) + "</tr>"
+        for r, rid in zip(tab["rows"], ids, strict=True)
     )
     return f"<table><thead><tr>{head}</tr></thead><tbody>{body}</tbody></table>"
 
@@ -106,6 +151,7 @@ def reproduce(
     formats: Iterable[str] = FORMATS,
     fast: bool = False,
     progress: bool = True,
+    command: str | None = None,
 ) -> dict[str, Any]:
     """Run the paper's examples and write the report into ``out``.
 
@@ -118,7 +164,9 @@ def reproduce(
     fast : bool
         Coarser time steps (for tests); the settings in the report say which were used.
     progress : bool
-        Progress bars on stderr.
+        Progress bars on stderr (tqdm).
+    command : str, optional
+        The command line, recorded in the provenance.
 
     Returns
     -------
@@ -127,7 +175,8 @@ def reproduce(
     """
     from frachybrid import __version__
     from frachybrid.plotting.frequency import detached_figures
-    from frachybrid.report.figures import example_figures
+    from frachybrid.report.figures import CAPTIONS, example_figures
+    from frachybrid.report.provenance import provenance
 
     names = list(EXAMPLES) if only is None else list(only)
     for n in names:
@@ -143,8 +192,13 @@ def reproduce(
     results: list[ExampleResult] = []
     fig_files: dict[str, list[tuple[str, str, str]]] = {}
     for n in names:
-        bar = _Bar(n, _STEPS[n]) if progress else None
-        res = EXAMPLES[n](fast=fast, progress=bar if bar is not None else (lambda _s: None))
+        bar = _bar(n, progress)
+
+        def step(what: str, bar: Any = bar) -> None:
+            bar.set_postfix_str(what[:50])
+            bar.update(1)
+
+        res = EXAMPLES[n].run(fast=fast, progress=step)
         results.append(res)
         files = []
         with detached_figures():
@@ -155,14 +209,15 @@ def reproduce(
             fig.savefig(outdir / f"{stem}.svg")
             buf = io.BytesIO()
             fig.savefig(buf, format="png", dpi=110)
-            files.append((stem, png.name, base64.b64encode(buf.getvalue()).decode("ascii")))
+            files.append((stem, CAPTIONS.get(stem, stem), base64.b64encode(buf.getvalue()).decode("ascii")))
         fig_files[n] = files
-        if bar is not None:
-            bar.close(res.elapsed)
+        bar.set_postfix_str(f"done in {res.elapsed:.1f} s")
+        bar.close()
     doc = {
         "schema_version": SCHEMA_VERSION,
         "frachybrid_version": __version__,
         "python": platform.python_version(),
+        "provenance": provenance(command),
         "fast": fast,
         "elapsed_s": time.perf_counter() - t_start,
         "rule": RULE,
@@ -181,7 +236,7 @@ def reproduce(
                     }
                     for k, v in r.tables.items()
                 },
-                "figures": [png for _, png, _ in fig_files[r.name]],
+                "figures": [{"file": f"{stem}.svg", "caption": cap} for stem, cap, _ in fig_files[r.name]],
             }
             for r in results
         ],
@@ -203,20 +258,42 @@ def _json(v: Any) -> Any:
     return str(v)
 
 
-_INTRO = (
+_INTRO_HTML = (
+    "Every number below is computed from the models stated in HosseinNia, Tejado and Vinagre, <em>Hybrid "
+    "Systems and Control With Fractional Dynamics (II): Control</em>; nothing is tuned toward a printed value."
+)
+_INTRO_MD = (
     "Every number below is computed from the models stated in HosseinNia, Tejado and Vinagre, *Hybrid Systems "
     "and Control With Fractional Dynamics (II): Control*; nothing is tuned toward a printed value."
 )
 
 
-def _summary_counts(results: list[ExampleResult]) -> str:
+def _counts(results: list[ExampleResult]) -> dict[str, int]:
     n = {"match": 0, "close": 0, "differs": 0, "computed": 0}
     for r in results:
         for f in r.findings:
             n[f.status] = n.get(f.status, 0) + 1
+    return n
+
+
+def _summary_counts(results: list[ExampleResult]) -> str:
+    n = _counts(results)
     return (
         f"{n['match']} match, {n['close']} close, {n['differs']} differ, "
         f"{n['computed']} computed without a printed value"
+    )
+
+
+def _finding_id(key: str) -> str:
+    return "finding-" + anchor(key)
+
+
+def _provenance_text(doc: dict[str, Any]) -> str:
+    p = doc["provenance"]
+    pk = ", ".join(f"{k} {v}" for k, v in p["packages"].items() if v)
+    return (
+        f"frachybrid {p['frachybrid']}, Python {p['python']}; {pk}; {p['date_utc']} UTC; "
+        f"git commit {p['git_commit'] or 'unknown (not a git checkout)'}; command: {p['command'] or 'library call'}"
     )
 
 
@@ -226,21 +303,28 @@ def _markdown(
     parts = [
         f"# The paper reproduced (frachybrid {doc['frachybrid_version']})",
         "",
-        _INTRO,
+        _INTRO_MD,
         "",
         f"Rule: {RULE}",
         "",
         f"Summary: {_summary_counts(results)}. Total time {doc['elapsed_s']:.1f} s"
         + (" (fast settings)." if doc["fast"] else "."),
         "",
+        f"Provenance: {_provenance_text(doc)}",
+        "",
+        "## Contents",
+        "",
     ]
+    parts += [f"- [{r.title}](#{anchor(r.title)})" for r in results] + [""]
     for r in results:
         parts += [f"## {r.title}", "", "### Findings", "", _table_md(_findings_rows(r)), ""]
         for k, t in r.tables.items():
             parts += [f"### {k}", "", _table_md(t), ""]
         if r.notes:
             parts += ["### Notes", ""] + [f"- {n}" for n in r.notes] + [""]
-        parts += ["### Figures", ""] + [f"![{stem}]({png})" for stem, png, _ in figs[r.name]] + [""]
+        parts += ["### Figures", ""]
+        for stem, caption, _ in figs[r.name]:
+            parts += [f"![{caption}]({stem}.png)", "", f"*{caption}* ([SVG]({stem}.svg))", ""]
         parts += ["### Settings", "", "```", json.dumps(r.settings, indent=2, ensure_ascii=False), "```", ""]
     return "\n".join(parts)
 
@@ -248,36 +332,36 @@ def _markdown(
 def _html(
     results: list[ExampleResult], figs: dict[str, list[tuple[str, str, str]]], doc: dict[str, Any]
 ) -> str:
-    style = (
-        "body{font-family:sans-serif;max-width:1100px;margin:2em auto;line-height:1.4}"
-        "table{border-collapse:collapse;margin:1em 0;font-size:0.85em}td,th{border:1px solid #ccc;"
-        "padding:3px 6px}th{background:#eee}td:nth-child(5){font-weight:bold}img{max-width:100%}"
-        "pre{background:#f6f6f6;padding:0.6em;font-size:0.8em}"
-    )
+    n = _counts(results)
+    differs = [(f.key, f.quantity) for r in results for f in r.findings if f.status == "differs"]
+    links = "".join(f"<li><a href='#{_finding_id(k)}'>{html.escape(q)}</a></li>" for k, q in differs)
     parts = [
-        f"<!DOCTYPE html><html><head><meta charset='utf-8'><title>frachybrid report</title><style>{style}</style>"
-        "</head><body>",
         f"<h1>The paper reproduced (frachybrid {html.escape(doc['frachybrid_version'])})</h1>",
-        f"<p>{html.escape(_INTRO)}</p>",
+        f"<p>{_INTRO_HTML}</p>",
         f"<p><b>Rule:</b> {html.escape(RULE)}</p>",
-        f"<p><b>Summary:</b> {html.escape(_summary_counts(results))}. Total time {doc['elapsed_s']:.1f} s.</p>",
+        f"<p id='summary'><b>Summary:</b> {n['match']} match, {n['close']} close, "
+        f"<a href='#differs-list'>{n['differs']} differ</a>, {n['computed']} computed without a printed value. "
+        f"Total time {doc['elapsed_s']:.1f} s{' (fast settings)' if doc['fast'] else ''}.</p>",
+        f"<details id='differs-list'><summary>the {n['differs']} rows that differ</summary><ul>{links}</ul></details>",
+        f"<p><b>Provenance:</b> {html.escape(_provenance_text(doc))}</p>",
+        toc_html([(anchor(r.title), r.title) for r in results]),
     ]
     for r in results:
-        parts.append(f"<h2>{html.escape(r.title)}</h2><h3>Findings</h3>{_table_html(_findings_rows(r))}")
+        rows = _findings_rows(r)
+        ids: list[str | None] = [_finding_id(f.key) for f in r.findings]
+        parts.append(
+            f"<h2 id='{anchor(r.title)}'>{html.escape(r.title)}</h2><h3>Findings</h3>{_table_html(rows, ids)}"
+        )
         for k, t in r.tables.items():
             parts.append(f"<h3>{html.escape(k)}</h3>{_table_html(t)}")
         if r.notes:
             parts.append(
-                "<h3>Notes</h3><ul>" + "".join(f"<li>{html.escape(n)}</li>" for n in r.notes) + "</ul>"
+                "<h3>Notes</h3><ul>" + "".join(f"<li>{html.escape(x)}</li>" for x in r.notes) + "</ul>"
             )
         parts.append("<h3>Figures</h3>")
-        for stem, _png, b64 in figs[r.name]:
-            parts.append(
-                f"<figure><img alt='{stem}' src='data:image/png;base64,{b64}'><figcaption>{stem}"
-                "</figcaption></figure>"
-            )
+        for stem, caption, b64 in figs[r.name]:
+            parts.append(figure_html(stem, caption, b64))
         parts.append(
             f"<h3>Settings</h3><pre>{html.escape(json.dumps(r.settings, indent=2, ensure_ascii=False))}</pre>"
         )
-    parts.append("</body></html>")
-    return "".join(parts)
+    return page_html("frachybrid report", "".join(parts))

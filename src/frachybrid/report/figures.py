@@ -7,12 +7,30 @@ from typing import Any
 import numpy as np
 
 from frachybrid.plotting.frequency import _figure
-from frachybrid.report.examples import ExampleResult
+from frachybrid.report.examples.common import ExampleResult
 
-__all__ = ["example_figures"]
+__all__ = ["CAPTIONS", "example_figures", "phase_difference_figure", "responses_figure", "sweep_figure"]
+
+#: Figure captions by file stem.
+CAPTIONS = {
+    "vehicle_fig2_phase_difference": "Fig. 2 — phase difference |arg c1(jω) − arg c2(jω)| of the two closed-loop "
+    "characteristic polynomials for the paper's FPI and PID; the switched loop is quadratically stable while it "
+    "stays below the 90° line.",
+    "vehicle_fig3_manoeuvre": "Fig. 3 — the vehicle under random throttle/brake switching: speed and reference "
+    "(top), control (middle), active subsystem per controller (bottom).",
+    "microactuator_fig5_zero_crossing": "Fig. 5 — PZT micro-actuator with the zero-crossing strategies of Table II: "
+    "position and control voltage.",
+    "microactuator_fig6_alpha": "Fig. 6 — general reset for several integrator orders α.",
+    "microactuator_fig7_periodic": "Fig. 7 — periodic (fixed-instant) reset strategies of Table II.",
+    "microactuator_pci_limit_cycle": "The PCI over 100 ms: the sustained oscillation (limit cycle) of the "
+    "Clegg-type reset PI.",
+    "servo_base": "Servomotor step responses with the base PI, PID and FPI.",
+    "servo_reset": "Servomotor step responses with the reset controllers PCI, FPCI and PCID.",
+    "servo_fpci_sweep": "FPCI α sweep: rise time against α; red crosses where a limit cycle is detected.",
+}
 
 
-def _phase_difference(qs: dict[str, Any]) -> Any:
+def phase_difference_figure(qs: dict[str, Any]) -> Any:
     fig, axes = _figure(len(qs), figsize=(6.5, 2.6 * len(qs)))
     axes = np.atleast_1d(axes)
     for ax, (name, q) in zip(axes, qs.items(), strict=True):
@@ -30,37 +48,50 @@ def _phase_difference(qs: dict[str, Any]) -> Any:
     return fig
 
 
-def _responses(
+def responses_figure(
     sims: dict[Any, Any],
     title: str,
     time_scale: float = 1.0,
     unit: str = "s",
     label_fmt: str = "{}",
     show_mode: bool = False,
+    y_label: str = "output y",
+    u_label: str = "control u",
 ) -> Any:
     fig, axes = _figure(3 if show_mode else 2, figsize=(7, 6.5 if show_mode else 5))
     first = True
-    for key, r in sims.items():
+    n_sims = len(sims)
+    for k_sim, (key, r) in enumerate(sims.items()):
         t = r.t * time_scale
         (line,) = axes[0].plot(t, r.y, label=label_fmt.format(key), linewidth=1)
         if first:
             axes[0].plot(t, r.r, "k--", linewidth=0.8, label="reference")
             first = False
         axes[1].plot(t, r.u, color=line.get_color(), linewidth=1)
-        if show_mode:
-            axes[2].step(t, r.mode, where="post", color=line.get_color(), linewidth=1)
-    axes[0].set_ylabel("y")
+        if show_mode:  # offset each controller's mode trace so that none hides another
+            off = 0.12 * (k_sim - (n_sims - 1) / 2)
+            axes[2].step(
+                t,
+                r.mode + off,
+                where="post",
+                color=line.get_color(),
+                linewidth=1.2,
+                label=label_fmt.format(key),
+            )
+    axes[0].set_ylabel(y_label)
     u_all = np.concatenate([r.u for r in sims.values()])
     lo, hi = np.percentile(u_all, [0.5, 99.5])
     if np.max(u_all) > hi + 2 * (hi - lo) or np.min(u_all) < lo - 2 * (hi - lo):
         pad = 0.15 * (hi - lo or 1.0)
         axes[1].set_ylim(lo - pad, hi + pad)
-        axes[1].set_ylabel("u (initial spike clipped)")
+        axes[1].set_ylabel(f"{u_label}\n(initial spike clipped)")
     else:
-        axes[1].set_ylabel("u")
+        axes[1].set_ylabel(u_label)
     if show_mode:
-        axes[2].set_ylabel("mode (0 throttle, 1 brake)")
-        axes[2].set_yticks([0, 1])
+        axes[2].set_ylabel("active subsystem")
+        axes[2].set_yticks([0, 1], ["throttle", "brake"])
+        axes[2].set_ylim(-0.4, 1.4)
+        axes[2].legend(fontsize=7, loc="upper right")
     axes[-1].set_xlabel(f"time ({unit})")
     for ax in axes:
         ax.grid(True, alpha=0.3)
@@ -70,7 +101,7 @@ def _responses(
     return fig
 
 
-def _sweep(rows: list[dict[str, Any]]) -> Any:
+def sweep_figure(rows: list[dict[str, Any]]) -> Any:
     fig, ax = _figure(1, figsize=(6, 3.2))
     a = [r["alpha"] for r in rows]
     ax.plot(a, [r["rise s"] for r in rows], "o-", label="10–90 % rise time (s)")
@@ -86,30 +117,12 @@ def _sweep(rows: list[dict[str, Any]]) -> Any:
     return fig
 
 
+PZT_UNITS: dict[str, Any] = {"y_label": "position (µm)", "u_label": "voltage (V)"}
+SERVO_UNITS: dict[str, Any] = {"y_label": "speed (rad/s)", "u_label": "voltage (V)"}
+
+
 def example_figures(res: ExampleResult) -> dict[str, Any]:
-    """Matplotlib figures for one example, by file stem."""
-    f = res.figures
-    figs: dict[str, Any] = {}
-    if res.name == "vehicle":
-        figs["vehicle_fig2_phase_difference"] = _phase_difference(f["fig2_phase_difference"])
-        figs["vehicle_fig3_manoeuvre"] = _responses(
-            f["fig3_manoeuvre"], "Fig. 3 — random switching manoeuvre (velocity, km/h)", show_mode=True
-        )
-    elif res.name == "microactuator":
-        figs["microactuator_fig5_zero_crossing"] = _responses(
-            f["fig5_zero_crossing"], "Fig. 5 — zero-crossing strategies", 1e3, "ms"
-        )
-        figs["microactuator_fig6_alpha"] = _responses(
-            f["fig6_alpha"], "Fig. 6 — general reset for several α", 1e3, "ms", "α = {}"
-        )
-        figs["microactuator_fig7_periodic"] = _responses(
-            f["fig7_periodic"], "Fig. 7 — periodic reset strategies", 1e3, "ms"
-        )
-        figs["microactuator_pci_limit_cycle"] = _responses(
-            {"PCI": f["pci_limit_cycle"]}, "PCI over 100 ms: limit cycle", 1e3, "ms"
-        )
-    elif res.name == "servo":
-        figs["servo_base"] = _responses(f["servo_base"], "Servomotor — base controllers")
-        figs["servo_reset"] = _responses(f["servo_reset"], "Servomotor — reset controllers")
-        figs["servo_fpci_sweep"] = _sweep(f["fpci_sweep"])
-    return figs
+    """Matplotlib figures for one example, by file stem (each example draws its own)."""
+    from frachybrid.report.examples import EXAMPLES
+
+    return EXAMPLES[res.name].figures(res)

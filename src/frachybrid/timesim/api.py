@@ -57,6 +57,22 @@ class TimeResponse:
 
         return time_response_plot(self, **kwargs)
 
+    def _repr_html_(self) -> str:
+        from frachybrid._repr import summary_html
+
+        n = int(self.t.size)
+        return summary_html(
+            "TimeResponse",
+            [
+                ("method", self.method),
+                ("samples", n),
+                ("t (s)", f"{self.t[0]:g} .. {self.t[-1]:g}" if n else "—"),
+                ("y(t_final)", float(self.y[-1]) if n else math.nan),
+                ("max |y|", float(np.max(np.abs(self.y))) if n else math.nan),
+                ("diverged at (s)", "no" if self.diverged is None else self.diverged),
+            ],
+        )
+
     def to_pandas(self) -> Any:
         """A DataFrame indexed by ``t`` with columns ``y``, ``u`` and ``x0..``."""
         import pandas as pd

@@ -3,11 +3,12 @@
 from __future__ import annotations
 
 import argparse
+import json
 import os
 import sys
 from collections.abc import Sequence
 from pathlib import Path
-from typing import NoReturn
+from typing import Any, NoReturn
 
 from frachybrid.errors import FrachybridError, ParseError
 
@@ -17,6 +18,21 @@ EXAMPLE = 'frachybrid tf "0.15 + 0.07/s^0.71" --times "4.39/(s+0.1746)" --margin
 def _cmd_info(args: argparse.Namespace) -> int:
     import frachybrid
 
+    if args.json:
+        from frachybrid.scenario import shipped
+
+        print(
+            json.dumps(
+                {
+                    "version": frachybrid.__version__,
+                    "description": "fractional-order hybrid control: switching plants, reset controllers",
+                    "example": EXAMPLE,
+                    "scenarios": list(shipped()),
+                },
+                indent=2,
+            )
+        )
+        return 0
     print(f"frachybrid {frachybrid.__version__}")
     print("fractional-order hybrid control: switching plants, reset controllers")
     print(f"example: {EXAMPLE}")
@@ -29,6 +45,8 @@ def _cmd_tf(args: argparse.Namespace) -> int:
     G = fh.tf(args.model)
     if args.times:
         G = G * fh.tf(args.times)
+    if args.json:
+        return _tf_json(G, args)
     print(f"model:        {G}")
     print(f"integer order: {G.is_integer_order}")
     q = G.commensurate_order()
@@ -61,6 +79,35 @@ def _cmd_tf(args: argparse.Namespace) -> int:
     return 0
 
 
+def _tf_json(G: Any, args: argparse.Namespace) -> int:
+    import frachybrid as fh
+    from frachybrid.scenario.run import clean
+
+    rep = G.is_stable()
+    q = G.commensurate_order()
+    out: dict[str, Any] = {
+        "model": str(G),
+        "integer_order": G.is_integer_order,
+        "commensurate_order": q,
+        "dc_gain": G.dcgain(),
+        "stability": {"verdict": rep.verdict, "reason": rep.reason},
+    }
+    if args.margins:
+        m = fh.margins(G)
+        out["margins"] = {
+            "gain_crossover": m.gain_crossover,
+            "phase_margin_deg": m.phase_margin,
+            "phase_crossover": m.phase_crossover,
+            "gain_margin_db": m.gain_margin,
+        }
+    if args.step:
+        sys_ = G.feedback() if args.closed_loop else G
+        r = fh.step(sys_, args.t_final, args.t_final / 2000)
+        out["step"] = {"t_final": args.t_final, "y_final": r.y[-1]}
+    print(json.dumps(clean(out), indent=2, allow_nan=False))
+    return 0
+
+
 class UsageError(Exception):
     """A command line that cannot be carried out as given (exit code 2)."""
 
@@ -86,12 +133,22 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
     formats = [s.strip() for s in args.format.split(",")]
     out = output_dir(args.out)
     try:
-        doc = reproduce(out, only=only, formats=formats, fast=args.fast, progress=not args.quiet)
+        doc = reproduce(
+            out,
+            only=only,
+            formats=formats,
+            fast=args.fast,
+            progress=not args.quiet and sys.stderr.isatty(),
+            command=" ".join(["frachybrid", *sys.argv[1:]]),
+        )
     except FrachybridError:
         raise
     except Exception as exc:  # an example could not run: say which error, exit 1
         print(f"frachybrid: reproduce failed: {type(exc).__name__}: {_one_line(str(exc))}", file=sys.stderr)
         return 1
+    if args.json:
+        print(json.dumps(doc, indent=2, ensure_ascii=False))
+        return 0
     print(f"\n{'example':<15}{'match':>7}{'close':>7}{'differs':>9}{'computed':>10}{'time s':>9}")
     for ex in doc["examples"]:
         st = [f["status"] for f in ex["findings"]]
@@ -118,8 +175,13 @@ def build_parser() -> argparse.ArgumentParser:
         description="Fractional-order hybrid control: analysis, simulation and the paper reproduced.",
         epilog=f"example: {EXAMPLE}",
     )
+    from frachybrid import __version__
+    from frachybrid.cli.scenario_commands import add_commands
+
+    p.add_argument("--version", action="version", version=f"frachybrid {__version__}")
     sub = p.add_subparsers(dest="command", required=True)
     sp = sub.add_parser("info", help="version and a one-line example")
+    sp.add_argument("--json", action="store_true", help="JSON output")
     sp.set_defaults(func=_cmd_info)
     sp = sub.add_parser("reproduce", help="run the paper's examples and write the report")
     sp.add_argument("--out", default="frachybrid-report", help="output folder (default %(default)s)")
@@ -127,6 +189,7 @@ def build_parser() -> argparse.ArgumentParser:
     sp.add_argument("--format", default="html,md,json", help="comma-separated formats (default %(default)s)")
     sp.add_argument("--fast", action="store_true", help="coarser time steps (the report states them)")
     sp.add_argument("--quiet", action="store_true", help="no progress bars")
+    sp.add_argument("--json", action="store_true", help="print the results document (results.json) on stdout")
     sp.set_defaults(func=_cmd_reproduce)
     sp = sub.add_parser("tf", help="quick analysis of a transfer function given as a string")
     sp.add_argument("model", help='e.g. "4.39/(s+0.1746)"')
@@ -137,7 +200,9 @@ def build_parser() -> argparse.ArgumentParser:
     sp.add_argument("--closed-loop", action="store_true", help="with --step: the unity-feedback closed loop")
     sp.add_argument("--t-final", type=float, default=10.0, help="with --step: horizon in seconds")
     sp.add_argument("--out", default="frachybrid-out", help="output folder (default %(default)s)")
+    sp.add_argument("--json", action="store_true", help="JSON output (no figures)")
     sp.set_defaults(func=_cmd_tf)
+    add_commands(sub)
     return p
 
 

@@ -1,0 +1,267 @@
+"""The scenario commands: ``simulate``, ``tune``, ``analyze``, ``report``, ``scenarios``, ``schema``.
+
+Each takes a scenario file (``.toml`` or ``.json``) or a shipped scenario's name.  ``--json``
+prints one JSON object on stdout; errors are one line on stderr (see :func:`frachybrid.cli.main`).
+Exit codes: 0 ok, 1 ran but a spec is unmet or the run failed (diverged), 2 usage or bad input.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+from typing import Any
+
+__all__ = ["add_commands"]
+
+
+def _print_json(obj: Any) -> None:
+    print(json.dumps(obj, indent=2, ensure_ascii=False, allow_nan=False))
+
+
+def _num(v: Any, digits: int = 5) -> str:
+    if v is None:
+        return "—"
+    if isinstance(v, bool):
+        return "yes" if v else "no"
+    if isinstance(v, float):
+        if abs(v) < 1e-12:
+            v = 0.0
+        return f"{v:.{digits}g}"
+    return str(v)
+
+
+def _load(name: str) -> Any:
+    from frachybrid.scenario import load
+
+    return load(name)
+
+
+def _progress(args: argparse.Namespace, desc: str) -> Any:
+    """A tqdm spinner on stderr, only when stderr is a terminal and not ``--quiet``."""
+    from tqdm import tqdm
+
+    return tqdm(
+        total=None, desc=desc, disable=args.quiet or not sys.stderr.isatty(), leave=False, file=sys.stderr
+    )
+
+
+# ----------------------------------------------------------------------------- simulate
+METRIC_LABELS = {
+    "ise": ("ISE", "s"),
+    "iae": ("IAE", "s"),
+    "itae": ("ITAE", "s²"),
+    "max_u": ("max |u|", ""),
+    "overshoot_pct": ("overshoot", "%"),
+    "rise_time": ("rise time", "s"),
+    "first_reach_time": ("first reach", "s"),
+    "max_deviation_pct": ("max deviation", "%"),
+    "settling_time": ("settling time (2 %)", "s"),
+    "steady_state_error": ("steady-state error", ""),
+}
+
+
+def _cmd_simulate(args: argparse.Namespace) -> int:
+    from frachybrid.scenario import run
+
+    s = _load(args.scenario)
+    with _progress(args, f"simulating {s.name}"):
+        result, summary = run.simulate(s)
+    if args.csv:
+        result.to_pandas().to_csv(args.csv)
+    if args.plot:
+        _save_plot(result, args.plot, s)
+    if args.json:
+        _print_json(summary)
+    else:
+        st = summary["settings"]
+        print(
+            f"scenario {s.name}: {st['steps']} steps of {st['dt']:g} s, "
+            f"memory {st['memory']}, method {st['method']}"
+        )
+        for key, (label, unit) in METRIC_LABELS.items():
+            v = summary["metrics"][key]
+            text = ("not reached" if key.endswith("_time") else "—") if v is None else _num(v)
+            print(f"  {label:<22} {text:>12} {unit if v is not None else ''}".rstrip())
+        lc = summary["metrics"]["limit_cycle"]
+        print(f"  {'limit cycle':<22} {'yes' if lc.get('detected') else 'no':>12}")
+        print(f"  {'resets':<22} {len(summary['reset_times']):>12}")
+        print(f"  {'switches':<22} {len(summary['switch_times']):>12}")
+        if summary["events_truncated"]:
+            print("  events truncated at max_events")
+        if summary["zeno"]:
+            z = summary["zeno"]
+            print(f"  Zeno behaviour ({z['kind']}) at t = {z['time']:g} s: {z['action']}")
+        if summary["diverged"] is not None:
+            print(f"  diverged at t = {summary['diverged']:g} s")
+        if args.csv:
+            print(f"wrote {args.csv}")
+        if args.plot:
+            print(f"wrote {args.plot}")
+    return 1 if summary["diverged"] is not None else 0
+
+
+def _save_plot(result: Any, path: str, s: Any) -> None:
+    from frachybrid.cli import UsageError
+    from frachybrid.plotting.frequency import detached_figures
+
+    if Path(path).suffix.lower() not in (".png", ".svg", ".pdf"):
+        raise UsageError(f"--plot {path!r}: use a .png, .svg or .pdf file name")
+    with detached_figures():
+        fig = result.plot(
+            label=s.name, y_label=s.units.output or "output y", u_label=s.units.control or "control u"
+        )
+        fig.suptitle(s.description or s.name, fontsize=9)
+        fig.savefig(path, dpi=120)
+
+
+# ----------------------------------------------------------------------------- tune
+def _cmd_tune(args: argparse.Namespace) -> int:
+    from frachybrid.scenario import dump, run
+
+    s = _load(args.scenario)
+    with _progress(args, f"tuning {s.name}"):
+        result, summary = run.tune(s)
+    if args.write:
+        tuned = run.tuned_scenario(s, result, summary["family"])
+        fmt = "json" if args.write.lower().endswith(".json") else "toml"
+        Path(args.write).write_text(dump(tuned, fmt), encoding="utf-8")
+        summary["written"] = args.write
+    if args.json:
+        _print_json(summary)
+    else:
+        print(f"scenario {s.name}: {summary['family']} tuned for {len(s.plant.models)} subsystem(s)")
+        print("parameters: " + ", ".join(f"{k} = {v:.6g}" for k, v in summary["parameters"].items()))
+        print(f"controller: {summary['controller']}")
+        print(f"  {'spec':<22}{'target':>12}{'achieved':>12} {'unit':<5} result")
+        for r in summary["specs"]:
+            print(
+                f"  {r['spec']:<22}{_num(r['target']):>12}{_num(r['achieved']):>12} {r['unit']:<5} "
+                f"{'pass' if r['passed'] else 'FAIL'}"
+            )
+        print(
+            f"max phase difference {_num(summary['max_phase_difference_deg'])} deg (bound 90): "
+            f"{'quadratically stable' if summary['quadratically_stable'] else 'NOT quadratically stable'}"
+        )
+        if args.write:
+            print(f"wrote {args.write}")
+    return 0 if summary["feasible"] else 1
+
+
+# ----------------------------------------------------------------------------- analyze
+def _cmd_analyze(args: argparse.Namespace) -> int:
+    from frachybrid.scenario import run
+
+    s = _load(args.scenario)
+    with _progress(args, f"analysing {s.name}"):
+        out = run.analyze(s)
+    if args.json:
+        _print_json(out)
+        return 0
+    print(f"scenario {s.name}: controller {out['controller']}")
+    for i, g in enumerate(out["plants"]):
+        print(f"  subsystem {i}: {g}")
+    for key, val in out.items():
+        if key in ("scenario", "controller", "plants"):
+            continue
+        print(f"{key.replace('_', ' ')}:")
+        if isinstance(val, dict) and "skipped" in val:
+            print(f"  skipped: {val['skipped']}")
+        elif isinstance(val, dict):
+            for k, v in val.items():
+                print(f"  {k:<26} {_num(v)}")
+        else:
+            for row in val:
+                print("  " + ", ".join(f"{k} {_flat(v)}" for k, v in row.items()))
+    return 0
+
+
+def _flat(v: Any) -> str:
+    if isinstance(v, dict):
+        return "(" + ", ".join(f"{k} {_flat(x)}" for k, x in v.items()) + ")"
+    return _num(v)
+
+
+# ----------------------------------------------------------------------------- report
+def _cmd_report(args: argparse.Namespace) -> int:
+    from frachybrid.cli import output_dir
+    from frachybrid.report.scenario_report import scenario_report
+
+    s = _load(args.scenario)
+    formats = [f.strip() for f in args.format.split(",")]
+    out = output_dir(args.out)
+    with _progress(args, f"report for {s.name}"):
+        doc = scenario_report(s, out, formats=formats, command=" ".join(sys.argv))
+    if args.json:
+        _print_json(doc)
+    else:
+        print(f"report for {s.name} written to {args.out}/ ({', '.join(formats)})")
+    return 0
+
+
+# ----------------------------------------------------------------------------- scenarios, schema
+def _cmd_scenarios(args: argparse.Namespace) -> int:
+    from frachybrid.scenario import shipped, shipped_text
+
+    if args.name:
+        text = shipped_text(args.name)
+        if args.json:
+            from frachybrid.scenario import load
+
+            _print_json(load(args.name).model_dump(mode="json", exclude_none=True))
+        else:
+            print(text, end="")
+        return 0
+    names = shipped()
+    if args.json:
+        _print_json([{"name": k, "description": v} for k, v in names.items()])
+    else:
+        width = max(map(len, names))
+        for k, v in names.items():
+            print(f"{k:<{width}}  {v}")
+    return 0
+
+
+def _cmd_schema(args: argparse.Namespace) -> int:
+    from frachybrid.scenario import json_schema
+
+    print(json.dumps(json_schema(), indent=2, ensure_ascii=False))
+    return 0
+
+
+def add_commands(sub: Any) -> None:
+    """Register the scenario commands on the ``frachybrid`` sub-parsers."""
+
+    def common(sp: argparse.ArgumentParser, scenario: bool = True) -> None:
+        if scenario:
+            sp.add_argument("scenario", help="a .toml/.json scenario file or a shipped scenario's name")
+        sp.add_argument("--json", action="store_true", help="one JSON object on stdout")
+        sp.add_argument("--quiet", action="store_true", help="no progress indicator")
+
+    sp = sub.add_parser("simulate", help="simulate a scenario's loop and print its metrics")
+    common(sp)
+    sp.add_argument("--csv", help="write the time series (t as the index) to this CSV file")
+    sp.add_argument("--plot", help="write the figure to this .png/.svg/.pdf file")
+    sp.set_defaults(func=_cmd_simulate)
+    sp = sub.add_parser(
+        "tune", help="tune the controller to the scenario's specs (exit 1 if a spec is unmet)"
+    )
+    common(sp)
+    sp.add_argument("--write", help="write the scenario with the tuned parameters to this .toml/.json file")
+    sp.set_defaults(func=_cmd_tune)
+    sp = sub.add_parser("analyze", help="margins, stability, quadratic stability, DF margins, limit cycles")
+    common(sp)
+    sp.set_defaults(func=_cmd_analyze)
+    sp = sub.add_parser("report", help="an HTML/Markdown/JSON report of a scenario")
+    common(sp)
+    sp.add_argument("--out", default="frachybrid-scenario-report", help="output folder (default %(default)s)")
+    sp.add_argument("--format", default="html,md,json", help="comma-separated formats (default %(default)s)")
+    sp.set_defaults(func=_cmd_report)
+    sp = sub.add_parser("scenarios", help="list the shipped scenarios, or print one")
+    sp.add_argument("name", nargs="?", help="print this shipped scenario (TOML; JSON with --json)")
+    sp.add_argument("--json", action="store_true", help="JSON output")
+    sp.set_defaults(func=_cmd_scenarios)
+    sp = sub.add_parser("schema", help="print the JSON Schema of scenario files")
+    sp.add_argument("--json", action="store_true", help="(the schema is JSON already)")
+    sp.set_defaults(func=_cmd_schema)

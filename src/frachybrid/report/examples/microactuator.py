@@ -1,0 +1,380 @@
+"""Example 2: reset strategies of Table II for the PZT micro-actuator."""
+
+from __future__ import annotations
+
+import itertools
+import math
+import time
+from typing import Any
+
+import numpy as np
+
+import frachybrid as fh
+from frachybrid.report.compare import claim, compare
+from frachybrid.report.examples.common import (
+    PRINTED,
+    Example,
+    ExampleResult,
+    Progress,
+    _noop,
+    scenario,
+)
+from frachybrid.scenario import build_controller
+
+#: Table II's strategies and the shipped scenarios that define them (plant, parameters, reset logic).
+STRATEGIES = {
+    "PCI": "microactuator-pci",
+    "PI": "microactuator-pi",
+    "PCI+Feedforward": "microactuator-pci-feedforward",
+    "General reset": "microactuator-general-reset",
+    "Zheng et al.": "microactuator-zheng",
+    "General reset (periodic)": "microactuator-general-periodic",
+}
+_GENERAL = scenario(STRATEGIES["General reset"])
+_ZHENG = scenario(STRATEGIES["Zheng et al."])
+PZT = str(_GENERAL.plant.model)
+KP, TI = float(_GENERAL.controller.kp), float(_GENERAL.controller.ti)
+K_FF = float(_GENERAL.controller.reset.gain)
+ZHENG_E = tuple(_ZHENG.controller.reset.E)
+ZHENG_G = float(_ZHENG.controller.reset.G)
+
+
+def microactuator_controllers() -> dict[str, Any]:
+    """The six strategies of Table II, built from their shipped scenarios."""
+    return {name: build_controller(scenario(file).controller) for name, file in STRATEGIES.items()}
+
+
+ZERO_CROSSING = ("PCI", "PI", "PCI+Feedforward", "General reset")
+
+
+def _late_reset_overshoot(name: str, dt: float) -> float:
+    """Overshoot (%) when the zero crossing is only detected at the first sample of period ``dt`` after it."""
+    cr = KP / TI
+    reset_map: Any = fh.ToValue(K_FF, 1, cr) if name == "General reset" else fh.ToZero()
+    ff = K_FF if name == "PCI+Feedforward" else 0.0
+    C = fh.ResetController(
+        0.0, 1.0, cr, KP, 1.0, fh.PredicateReset(lambda t, sig: sig["e"] <= 0), reset_map, feedforward=ff
+    )
+    return float(fh.simulate(fh.Loop(PZT, C), 0.02, dt).metrics()["overshoot_pct"])
+
+
+def run(fast: bool = False, progress: Progress = _noop) -> ExampleResult:
+    """Example 2: reset strategies for the PZT micro-actuator (Table II, Figs. 5-7).
+
+    Every simulated metric is computed at ``dt`` and at ``2 dt``; the difference is the stated
+    numerical uncertainty of the finding.
+    """
+    t0 = time.perf_counter()
+    out = ExampleResult("microactuator", "Example 2 — reset control of a PZT micro-actuator")
+    P = PRINTED["microactuator"]
+    t_final = 0.02
+    dt = 1e-6 if fast else 2e-7
+    sims: dict[str, Any] = {}
+    rows = []
+    ratios: dict[str, dict[str, float]] = {"ISE": {}, "t_s": {}}
+    max_u_info: dict[str, tuple[float, float, float]] = {}
+    metrics: dict[str, tuple[Any, Any]] = {}
+    for k, (name, C) in enumerate(microactuator_controllers().items()):
+        progress(f"Table II strategy {k + 1}/6: {name}")
+        r = fh.simulate(fh.Loop(PZT, C), t_final, dt)
+        coarse = fh.simulate(fh.Loop(PZT, C), t_final, 2 * dt).metrics()
+        sims[name] = r
+        m = r.metrics()
+        metrics[name] = (m, coarse)
+        i_max = int(np.argmax(np.abs(r.u)))
+        first_reset = float(r.reset_times[0]) if r.reset_times.size else math.inf
+        max_u_info[name] = (m["max_u"], float(r.t[i_max]), first_reset)
+        ts_ms = 1e3 * m["first_reach_time"]
+        rows.append(
+            {
+                "strategy": name,
+                "ISE": m["ise"],
+                "ISE (paper)": P[f"{name}.ise"].text,
+                "max(u)": m["max_u"],
+                "max(u) (paper)": P[f"{name}.max_u"].text,
+                "Mp %": m["overshoot_pct"],
+                "max |y-r| % after reach": m["max_deviation_pct"],
+                "Mp % (paper)": P[f"{name}.overshoot"].text,
+                "t_s ms": ts_ms,
+                "t_s ms (paper)": P[f"{name}.ts"].text,
+                "resets": int(r.reset_times.size),
+            }
+        )
+        ratios["ISE"][name] = P[f"{name}.ise"].value / m["ise"]
+        ratios["t_s"][name] = P[f"{name}.ts"].value / ts_ms
+    shared = [n for n in ZERO_CROSSING if max_u_info[n][1] < max_u_info[n][2]]
+    for name in microactuator_controllers():
+        m, coarse = metrics[name]
+        u_max, t_umax, t_reset = max_u_info[name]
+        if name in shared:
+            why_u = (
+                f"max |u| = {u_max:.6f} is reached at t = {1e3 * t_umax:.4f} ms, before the first reset at "
+                f"{1e3 * t_reset:.4f} ms, so {', '.join(shared)} (same PI base) all have this value; the printed "
+                + " / ".join(P[f"{n}.max_u"].text for n in shared)
+                + " cannot all follow from the model"
+            )
+        else:
+            why_u = (
+                f"max |u| = {u_max:.6f} at t = {1e3 * t_umax:.4f} ms (the printed value is not reproduced)"
+            )
+        out.findings.append(
+            compare(
+                f"microactuator.{name}.max_u",
+                f"{name}: max |u|",
+                m["max_u"],
+                P[f"{name}.max_u"],
+                uncertainty=abs(m["max_u"] - coarse["max_u"]),
+                reason=why_u,
+            )
+        )
+        unc_mp = abs(m["overshoot_pct"] - coarse["overshoot_pct"])
+        if name == "PCI":
+            why_mp = (
+                f"the overshoot is {m['overshoot_pct']:.2f} %; hypothesis: the printed 55.81 % is the largest "
+                f"deviation max |y − r|/r after the first reach, {m['max_deviation_pct']:.2f} % here (the limit "
+                "cycle's undershoot; see the next row)"
+            )
+        elif name in ZERO_CROSSING:
+            late = {d: _late_reset_overshoot(name, d) for d in (1e-5, 2e-5, 5e-5)} if name != "PI" else {}
+            why_mp = (
+                f"{m['overshoot_pct']:.2f} % with the crossing located exactly; the overshoot is sensitive to the "
+                "reset instant: detected at the first sample after the crossing it is "
+                + ", ".join(f"{v:.2f} % (sampling {1e6 * d:g} µs)" for d, v in late.items())
+                if late
+                else f"{m['overshoot_pct']:.2f} % computed"
+            )
+        else:
+            why_mp = (
+                f"{m['overshoot_pct']:.2f} % with resets exactly every 1 ms from t = 0; the printed value is not "
+                "reproduced"
+            )
+        out.findings.append(
+            compare(
+                f"microactuator.{name}.overshoot",
+                f"{name}: overshoot M_p",
+                m["overshoot_pct"],
+                P[f"{name}.overshoot"],
+                uncertainty=unc_mp,
+                close_rel=0.02,
+                reason=why_mp,
+            )
+        )
+        if name == "PCI":
+            out.findings.append(
+                compare(
+                    "microactuator.PCI.max_deviation",
+                    "PCI: max |y − r|/r after the first reach (hypothesis for the printed M_p)",
+                    m["max_deviation_pct"],
+                    P["PCI.overshoot"],
+                    uncertainty=abs(m["max_deviation_pct"] - coarse["max_deviation_pct"]),
+                    close_rel=0.005,
+                    reason=f"{m['max_deviation_pct']:.2f} % against the printed 55.81 % "
+                    f"({abs(m['max_deviation_pct'] / 55.81 - 1):.2%} apart): a number that supports reading the "
+                    "paper's M_p for the PCI as the largest deviation, not a definition the paper states",
+                )
+            )
+        ratio = ratios["t_s"][name]
+        slip = name in ZERO_CROSSING and all(0.095 <= ratios["t_s"][n] <= 0.105 for n in ZERO_CROSSING)
+        ts_ms = 1e3 * m["first_reach_time"]
+        out.findings.append(
+            compare(
+                f"microactuator.{name}.ts",
+                f"{name}: t_s (first time y reaches r)",
+                ts_ms,
+                P[f"{name}.ts"],
+                uncertainty=abs(ts_ms - 1e3 * coarse["first_reach_time"]),
+                reason=f"printed/computed = {ratio:.3f}"
+                + (
+                    "; interpretation: for all four zero-crossing strategies the ratio is 0.100 ± 0.005, as if the "
+                    "printed times were in units of 10 ms (a unit slip)"
+                    if slip
+                    else "; no common factor explains this row"
+                ),
+            )
+        )
+        out.findings.append(
+            compare(
+                f"microactuator.{name}.ise",
+                f"{name}: ISE = ∫e² dt over 20 ms",
+                m["ise"],
+                P[f"{name}.ise"],
+                uncertainty=abs(m["ise"] - coarse["ise"]),
+                reason=f"printed/computed = {ratios['ISE'][name]:.4g}; over the six strategies the ratio ranges "
+                f"{min(ratios['ISE'].values()):.3g}–{max(ratios['ISE'].values()):.3g}: no single unit maps ∫e²dt "
+                "onto the printed column",
+            )
+        )
+    out.tables["Table II"] = {"columns": list(rows[0]), "rows": rows}
+    out.notes.append(
+        "Uncertainty of every simulated metric: its change when the time step is doubled (shown as the tolerance "
+        "minus the printed precision in results.json)."
+    )
+    out.figures["fig5_zero_crossing"] = {k: sims[k] for k in ZERO_CROSSING}
+    out.figures["fig7_periodic"] = {k: sims[k] for k in ("PI", "Zheng et al.", "General reset (periodic)")}
+    progress("general reset for several α")
+    alphas = (0.8, 0.9, 1.0, 1.1, 1.2)
+    gsims = {}
+    arow = []
+    for a in alphas:
+        r = fh.simulate(fh.Loop(PZT, fh.paper.general_reset(KP, TI, K_FF, alpha=a)), t_final, dt)
+        gsims[a] = r
+        m = r.metrics()
+        arow.append(
+            {"alpha": a, "Mp %": m["overshoot_pct"], "t_s ms": 1e3 * m["first_reach_time"], "ISE": m["ise"]}
+        )
+    out.figures["fig6_alpha"] = gsims
+    out.tables["general reset vs alpha"] = {"columns": list(arow[0]), "rows": arow}
+    mps = [r["Mp %"] for r in arow]
+    tss = [r["t_s ms"] for r in arow]
+    trend = all(b < a for a, b in itertools.pairwise(mps)) and all(b > a for a, b in itertools.pairwise(tss))
+    out.findings.append(
+        claim(
+            "microactuator.claim.alpha_trend",
+            "paper: higher α → lower overshoot but slower response (general reset)",
+            trend,
+            True,
+            "α = "
+            + ", ".join(f"{a:g}" for a in alphas)
+            + ": Mp "
+            + ", ".join(f"{v:.2f}" for v in mps)
+            + " %; t_s "
+            + ", ".join(f"{v:.3f}" for v in tss)
+            + " ms",
+        )
+    )
+    progress("α sweep under each memory policy")
+    sem = []
+    for mem in ("restart", "keep", "oustaloup"):
+        mp_m, ts_m = [], []
+        for a in alphas:
+            m = fh.simulate(
+                fh.Loop(PZT, fh.paper.general_reset(KP, TI, K_FF, alpha=a)), t_final, dt, memory=mem
+            ).metrics()
+            mp_m.append(m["overshoot_pct"])
+            ts_m.append(1e3 * m["first_reach_time"])
+        ok = all(b < a_ for a_, b in itertools.pairwise(mp_m)) and all(
+            b > a_ for a_, b in itertools.pairwise(ts_m)
+        )
+        sem.append(
+            {
+                "memory": mem,
+                "higher α: less overshoot, slower": ok,
+                "Mp % per α": ", ".join(f"{v:.2f}" for v in mp_m),
+                "t_s ms per α": ", ".join(f"{v:.3f}" for v in ts_m),
+            }
+        )
+    out.tables["general reset α sweep (α = 0.8 … 1.2) under each memory policy"] = {
+        "columns": list(sem[0]),
+        "rows": sem,
+    }
+    keep_sem = next(r for r in sem if r["memory"] == "keep")
+    out.findings.append(
+        claim(
+            "microactuator.claim.alpha_trend_keep",
+            "paper: higher α → lower overshoot, slower (general reset) — with the CI^α keeping its memory",
+            bool(keep_sem["higher α: less overshoot, slower"]),
+            True,
+            f"Mp per α = 0.8 … 1.2: {keep_sem['Mp % per α']} %; t_s {keep_sem['t_s ms per α']} ms",
+        )
+    )
+    progress("Zheng controller: periodic steady state")
+
+    def zheng_steady(step: float) -> tuple[float, float, float, float]:
+        """After 100 ms: u just after the last reset, u's range over the last period, and y at the end."""
+        r = fh.simulate(fh.Loop(PZT, microactuator_controllers()["Zheng et al."]), 0.1, step)
+        k = int(np.searchsorted(r.t, r.reset_times[-1], side="right"))
+        last = r.t >= r.reset_times[-1]
+        return float(r.u[k]), float(np.min(r.u[last])), float(np.max(r.u[last])), float(r.y[-1])
+
+    u_after, u_lo, u_hi, y_inf = zheng_steady(dt)
+    u_after_coarse = zheng_steady(2 * dt)[0]
+    u_limit = KP / TI * (ZHENG_E[0] + ZHENG_G)
+    out.findings.append(
+        compare(
+            "microactuator.zheng_u_limit",
+            "Zheng controller: simulated u just after a reset in the periodic steady state (paper: u → 0.336)",
+            u_after,
+            P["Zheng.u_limit"],
+            uncertainty=abs(u_after - u_after_coarse),
+            reason=f"the loop settles with y → {y_inf:.5f} r, not r (a steady offset of {100 * (y_inf - 1):.2f} %, "
+            f"which is the whole 'overshoot' of this strategy), so u jumps to {u_after:.5f} at each reset and drifts "
+            f"to {u_lo:.5f} before the next ({u_lo:.4f}–{u_hi:.4f}); the paper's (k_p/τ_i)(E_1 + G) r = "
+            f"{u_limit:.4f} assumes x_p → (r, 0)",
+        )
+    )
+    progress("PCI limit cycle (Poincaré map)")
+    lc = fh.poincare_limit_cycle(fh.Loop(PZT, fh.pi_ci(KP, TI, 1.0)), t_final=0.1, dt=1e-6)
+    out.findings.append(
+        claim(
+            "microactuator.PCI.limit_cycle",
+            "PCI: limit cycle (paper: yes)",
+            lc.found,
+            True,
+            f"period {1e3 * lc.period:.4f} ms, {lc.resets_per_period} resets per period, amplitude "
+            f"{lc.amplitude:.4f}, Floquet multipliers |μ| ≤ {np.max(np.abs(lc.multipliers)):.3g}"
+            if lc.found
+            else "no periodic orbit found",
+        )
+    )
+    lsim = fh.simulate(fh.Loop(PZT, fh.pi_ci(KP, TI, 1.0)), 0.1, 1e-6)
+    out.figures["pci_limit_cycle"] = lsim
+    lm = lsim.metrics()
+    lm2 = fh.simulate(fh.Loop(PZT, fh.pi_ci(KP, TI, 1.0)), 0.1, 2e-6).metrics()
+    out.findings.append(
+        compare(
+            "microactuator.PCI.overshoot_100ms",
+            "PCI: max overshoot over 100 ms (limit cycle)",
+            lm["overshoot_pct"],
+            P["PCI.overshoot"],
+            uncertainty=abs(lm["overshoot_pct"] - lm2["overshoot_pct"]),
+            reason=f"over 100 ms the overshoot stays {lm['overshoot_pct']:.2f} %: the limit cycle does not reach "
+            f"55.81 % above r either (its largest deviation is {lm['max_deviation_pct']:.2f} %, below r)",
+        )
+    )
+    out.settings = {
+        "plant": PZT,
+        "kp": KP,
+        "tau_i s": TI,
+        "K (feedforward)": K_FF,
+        "t_final s": t_final,
+        "dt s": dt,
+        "uncertainty": "change of each metric when dt is doubled",
+        "metrics window": "[0, 20 ms]",
+        "t_s": "first time y reaches r",
+        "memory": "restart",
+        "fractional method": "product trapezoid with starting weights",
+        "Zheng": "E1=-2.8e-4, E2=-6.8e-7, G=0.0014, period 1 ms; plant states y, y'",
+        "periodic general reset": "period 1 ms",
+    }
+    out.elapsed = time.perf_counter() - t0
+    return out
+
+
+def figures(res: ExampleResult) -> dict[str, Any]:
+    """Figs. 5-7 and the PCI limit cycle."""
+    from frachybrid.report.figures import PZT_UNITS, responses_figure
+
+    f = res.figures
+    return {
+        "microactuator_fig5_zero_crossing": responses_figure(
+            f["fig5_zero_crossing"], "Fig. 5 — zero-crossing strategies", 1e3, "ms", **PZT_UNITS
+        ),
+        "microactuator_fig6_alpha": responses_figure(
+            f["fig6_alpha"], "Fig. 6 — general reset for several α", 1e3, "ms", "α = {}", **PZT_UNITS
+        ),
+        "microactuator_fig7_periodic": responses_figure(
+            f["fig7_periodic"], "Fig. 7 — periodic reset strategies", 1e3, "ms", **PZT_UNITS
+        ),
+        "microactuator_pci_limit_cycle": responses_figure(
+            {"PCI": f["pci_limit_cycle"]}, "PCI over 100 ms: limit cycle", 1e3, "ms", **PZT_UNITS
+        ),
+    }
+
+
+EXAMPLE = Example(
+    "microactuator",
+    "Example 2 — reset control of a PZT micro-actuator",
+    tuple(STRATEGIES.values()),
+    run,
+    figures,
+)

@@ -1,0 +1,233 @@
+"""The report of one scenario (``frachybrid report S.toml``): analyses, specs, simulation, figures.
+
+Same style as the paper report of ``frachybrid reproduce``: a self-contained ``report.html``
+(figures embedded, no external URL), ``report.md`` with the figures as files, ``results.json``.
+"""
+
+from __future__ import annotations
+
+import base64
+import html
+import io
+import json
+from pathlib import Path
+from typing import Any
+
+from frachybrid.errors import ReportError
+from frachybrid.report import build as rb
+from frachybrid.report.provenance import provenance
+
+__all__ = ["scenario_report"]
+
+
+def _rows(value: Any) -> dict[str, Any] | None:
+    """An analysis result as a table (list of flat dicts), or None when skipped."""
+    if isinstance(value, dict):
+        if "skipped" in value:
+            return None
+        value = [value]
+    rows = []
+    for r in value:
+        flat: dict[str, Any] = {}
+        for k, v in r.items():
+            if isinstance(v, dict):
+                for k2, v2 in v.items():
+                    flat[f"{k} {k2}"] = v2
+            else:
+                flat[k] = v
+        rows.append(flat)
+    cols: list[str] = []
+    for r in rows:
+        cols += [c for c in r if c not in cols]
+    return {"columns": cols, "rows": [{c: r.get(c, "—") for c in cols} for r in rows]}
+
+
+def _figures(s: Any, sim_result: Any) -> list[tuple[str, str, Any]]:
+    from frachybrid.frequency.margins import margins
+    from frachybrid.frequency.response import bode
+    from frachybrid.scenario import build
+    from frachybrid.scenario.schema import RESET_KINDS
+
+    figs: list[tuple[str, str, Any]] = []
+    if s.controller.kind not in RESET_KINDS:
+        K = build.build_controller(s.controller)
+        fig: Any = None
+        for i, g in enumerate(build.build_plants(s.plant)):
+            L = K * g
+            fig = bode(L).plot(label=f"K·G{i + 1}", fig=fig, margins=margins(L))
+        fig.suptitle(f"{s.name}: open loop per subsystem", fontsize=9)
+        figs.append(("bode", "Open-loop Bode diagram of K·G_i for every subsystem, margins marked.", fig))
+    if sim_result is not None:
+        y = s.units.output or "output y"
+        u = s.units.control or "control u"
+        fig = sim_result.plot(y_label=y, u_label=u, label=s.name)
+        fig.suptitle(f"{s.name}: closed-loop response", fontsize=9)
+        figs.append(
+            (
+                "response",
+                "Closed-loop response: output and reference (top), control with reset instants as dots "
+                "(bottom); switches as grey vertical lines.",
+                fig,
+            )
+        )
+    return figs
+
+
+def scenario_report(
+    s: Any, out: str | Path, formats: list[str] | None = None, command: str | None = None
+) -> dict[str, Any]:
+    """Analyse (and simulate, when the scenario has a ``[simulation]``) and write the report.
+
+    Parameters
+    ----------
+    s : Scenario
+    out : path
+        Output folder (created).
+    formats : list of {"html", "md", "json"}
+    command : str, optional
+        Recorded in the provenance.
+
+    Returns
+    -------
+    dict
+        The JSON document.
+    """
+    from frachybrid.plotting.frequency import detached_figures
+    from frachybrid.scenario import dump, run
+    from frachybrid.scenario.schema import RESET_KINDS
+
+    fmts = list(rb.FORMATS) if formats is None else formats
+    for f in fmts:
+        if f not in rb.FORMATS:
+            raise ReportError(f"unknown format {f!r}; valid: {', '.join(rb.FORMATS)}")
+    outdir = Path(out)
+    outdir.mkdir(parents=True, exist_ok=True)
+    analyses = run.analyze(s)
+    tables: dict[str, dict[str, Any]] = {}
+    skipped: dict[str, str] = {}
+    for key, val in analyses.items():
+        if key in ("scenario", "controller", "plants"):
+            continue
+        t = _rows(val)
+        if t is None:
+            skipped[key] = val["skipped"]
+        else:
+            tables[key.replace("_", " ")] = t
+    if s.specs and s.controller.kind not in RESET_KINDS:
+        from frachybrid.scenario import build
+
+        K = build.build_controller(s.controller)
+        plants = build.build_plants(s.plant)
+        rows = []
+        for spec in build.build_specs(s.specs):
+            v = spec.evaluate(K, plants)
+            rows.append(
+                {
+                    "spec": v.name,
+                    "target": v.target,
+                    "achieved": v.achieved,
+                    "unit": v.unit,
+                    "status": "pass" if v.passed else "FAIL",
+                }
+            )
+        tables["specs (this controller)"] = {"columns": list(rows[0]), "rows": rows}
+    sim = None
+    summary = None
+    if s.simulation is not None:
+        sim, summary = run.simulate(s)
+        m = summary["metrics"]
+        tables["simulation metrics"] = {
+            "columns": ["metric", "value"],
+            "rows": [
+                {"metric": k, "value": "not reached" if v is None else v}
+                for k, v in m.items()
+                if k != "limit_cycle"
+            ]
+            + [
+                {"metric": "limit cycle", "value": bool(m["limit_cycle"].get("detected"))},
+                {"metric": "resets", "value": len(summary["reset_times"])},
+                {"metric": "switches", "value": len(summary["switch_times"])},
+            ],
+        }
+    figs = []
+    with detached_figures():
+        for stem, caption, fig in _figures(s, sim):
+            png = outdir / f"{stem}.png"
+            fig.savefig(png, dpi=110)
+            fig.savefig(outdir / f"{stem}.svg")
+            buf = io.BytesIO()
+            fig.savefig(buf, format="png", dpi=110)
+            figs.append((stem, caption, base64.b64encode(buf.getvalue()).decode("ascii")))
+    doc = {
+        "schema_version": rb.SCHEMA_VERSION,
+        "scenario": s.name,
+        "description": s.description,
+        "provenance": provenance(command),
+        "analyses": analyses,
+        "simulation": summary,
+        "tables": {
+            k: {
+                "columns": v["columns"],
+                "rows": [{c: rb._json(r[c]) for c in v["columns"]} for r in v["rows"]],
+            }
+            for k, v in tables.items()
+        },
+        "skipped": skipped,
+        "figures": [f"{stem}.svg" for stem, _, _ in figs],
+    }
+    toml_text = dump(s)
+    if "json" in fmts:
+        (outdir / "results.json").write_text(json.dumps(doc, indent=2, ensure_ascii=False), encoding="utf-8")
+    if "md" in fmts:
+        parts = [f"# Scenario {s.name}", "", s.description, ""]
+        for k, t in tables.items():
+            parts += [f"## {k}", "", rb._table_md(t), ""]
+        for k, why in skipped.items():
+            parts += [f"- {k.replace('_', ' ')} skipped: {why}"]
+        parts += ["", "## Figures", ""]
+        for stem, caption, _ in figs:
+            parts += [f"![{caption}]({stem}.png)", "", f"*{caption}* ([SVG]({stem}.svg))", ""]
+        parts += [
+            "## Scenario",
+            "",
+            "```toml",
+            toml_text,
+            "```",
+            "",
+            "## Provenance",
+            "",
+            "```json",
+            json.dumps(doc["provenance"], indent=2),
+            "```",
+            "",
+        ]
+        (outdir / "report.md").write_text("\n".join(parts), encoding="utf-8")
+    if "html" in fmts:
+        sections = list(tables) + (["figures"] if figs else []) + ["scenario", "provenance"]
+        body = [
+            f"<h1>Scenario {html.escape(s.name)}</h1><p>{html.escape(s.description)}</p>",
+            rb.toc_html([(rb.anchor(k), k) for k in sections]),
+        ]
+        for k, t in tables.items():
+            body.append(f"<h2 id='{rb.anchor(k)}'>{html.escape(k)}</h2>{rb._table_html(t)}")
+        if skipped:
+            body.append(
+                "<ul>"
+                + "".join(
+                    f"<li>{html.escape(k.replace('_', ' '))} skipped: {html.escape(w)}</li>"
+                    for k, w in skipped.items()
+                )
+                + "</ul>"
+            )
+        if figs:
+            body.append("<h2 id='figures'>figures</h2>")
+            for stem, caption, b64 in figs:
+                body.append(rb.figure_html(stem, caption, b64))
+        body.append(f"<h2 id='scenario'>scenario</h2><pre>{html.escape(toml_text)}</pre>")
+        body.append(
+            f"<h2 id='provenance'>provenance</h2><pre>{html.escape(json.dumps(doc['provenance'], indent=2))}</pre>"
+        )
+        (outdir / "report.html").write_text(
+            rb.page_html(f"frachybrid scenario {s.name}", "".join(body)), encoding="utf-8"
+        )
+    return doc

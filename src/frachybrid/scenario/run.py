@@ -1,0 +1,240 @@
+"""What the commands do with a scenario: simulate, tune, analyse.  Each returns a result object
+and a JSON-ready summary (numbers as floats, ``None`` for undefined values, never NaN)."""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+from frachybrid.errors import ScenarioError
+from frachybrid.scenario import build
+from frachybrid.scenario import schema as sc
+
+__all__ = ["analyze", "clean", "simulate", "tune", "tuned_scenario"]
+
+
+def clean(v: Any) -> Any:
+    """JSON-ready: NaN → None, ±inf → ±1e308 strings avoided (as None with the sign kept in text),
+    numpy scalars → Python numbers, |x| < 1e-12 relative noise kept as is."""
+    import numpy as np
+
+    if isinstance(v, dict):
+        return {str(k): clean(x) for k, x in v.items()}
+    if isinstance(v, (list, tuple)):
+        return [clean(x) for x in v]
+    if isinstance(v, np.ndarray):
+        return [clean(x) for x in v.tolist()]
+    if isinstance(v, (bool, np.bool_)):
+        return bool(v)
+    if isinstance(v, (int, np.integer)):
+        return int(v)
+    if isinstance(v, (float, np.floating)):
+        f = float(v)
+        return f if math.isfinite(f) else None
+    if v is None or isinstance(v, str):
+        return v
+    if hasattr(v, "keys"):
+        return {str(k): clean(v[k]) for k in v}
+    return str(v)
+
+
+def _need_sim(s: sc.Scenario) -> sc.SimulationSpec:
+    if s.simulation is None:
+        raise ScenarioError(s.name, ["simulation: missing (required to simulate: t_final and dt)"])
+    return s.simulation
+
+
+def simulate(s: sc.Scenario) -> tuple[Any, dict[str, Any]]:
+    """Run :func:`frachybrid.simulate` on the scenario's loop."""
+    from frachybrid.hybrid.simulate import simulate as run
+
+    sim = _need_sim(s)
+    kw = build.simulate_kwargs(sim)
+    r = run(build.build_loop(s), **kw)
+    m = r.metrics()
+    metrics = {k: m[k] for k in m if k != "limit_cycle"}
+    metrics["limit_cycle"] = dict(m["limit_cycle"])
+    summary = {
+        "scenario": s.name,
+        "metrics": metrics,
+        "reset_times": r.reset_times,
+        "switch_times": r.switch_times,
+        "events_truncated": r.events_truncated,
+        "zeno": None
+        if r.zeno is None
+        else {"time": r.zeno.time, "kind": r.zeno.kind, "action": r.zeno.action, "count": r.zeno.count},
+        "diverged": r.diverged,
+        "settings": {
+            **kw,
+            "derivative_filter": sim.derivative_filter,
+            "steps": round(sim.t_final / sim.dt),
+        },
+    }
+    return r, clean(summary)
+
+
+def _family(s: sc.Scenario) -> str:
+    fam = s.tuning.family if s.tuning is not None and s.tuning.family is not None else s.controller.kind
+    if fam not in sc.FAMILY_KINDS:
+        raise ScenarioError(
+            s.name,
+            [
+                f"tuning.family: the controller kind {s.controller.kind!r} is not tunable; "
+                "give tuning.family "
+                f"(one of {', '.join(sc.FAMILY_KINDS)})"
+            ],
+        )
+    return fam
+
+
+def tune(s: sc.Scenario, progress: Any = None) -> tuple[Any, dict[str, Any]]:
+    """Run :func:`frachybrid.tune_switching` with the scenario's specs and tuning settings."""
+    from frachybrid.design.tuning import FAMILIES, tune_switching
+
+    if not s.specs:
+        raise ScenarioError(s.name, ["specs: missing (tuning needs at least one [[specs]] entry)"])
+    fam = _family(s)
+    t = s.tuning or sc.TuningSpec()
+    bounds = None
+    if t.bounds is not None:
+        names = FAMILIES[fam].parameters
+        unknown = sorted(set(t.bounds) - set(names))
+        if unknown:
+            raise ScenarioError(
+                s.name, [f"tuning.bounds: {', '.join(unknown)} not a parameter of {fam} ({', '.join(names)})"]
+            )
+        default = dict(zip(names, FAMILIES[fam].bounds, strict=True))
+        bounds = [t.bounds.get(n, default[n]) for n in names]
+    x0 = list(build.family_parameters(s.controller).values()) if s.controller.kind == fam else None
+    r = tune_switching(
+        build.build_plants(s.plant),
+        fam,
+        build.build_specs(s.specs),
+        bounds=bounds,
+        x0=x0,
+        objective=t.objective,
+        seed=t.seed,
+        n_starts=t.n_starts,
+    )
+    summary = {
+        "scenario": s.name,
+        "family": fam,
+        "parameters": r.parameters,
+        "controller": str(r.controller),
+        "feasible": r.feasible,
+        "unmet": list(r.unmet),
+        "specs": [
+            {"spec": v.name, "target": v.target, "achieved": v.achieved, "unit": v.unit, "passed": v.passed}
+            for v in r.table
+        ],
+        "max_phase_difference_deg": r.quadratic.max_phase_difference,
+        "quadratically_stable": r.quadratic.is_quadratically_stable,
+        "function_evaluations": r.diagnostics.get("function_evaluations"),
+        "elapsed_s": r.elapsed,
+    }
+    return r, clean(summary)
+
+
+def tuned_scenario(s: sc.Scenario, result: Any, family: str) -> sc.Scenario:
+    """The scenario with its controller replaced by the tuned one."""
+    data = s.model_dump(mode="json", exclude_none=True)
+    data["controller"] = {"kind": family, **{k: float(v) for k, v in result.parameters.items()}}
+    data["tuning"] = {**data.get("tuning", {}), "family": family}
+    return sc.Scenario.model_validate(data)
+
+
+def analyze(s: sc.Scenario) -> dict[str, Any]:
+    """Margins per subsystem, stability, quadratic stability, DF margins, predicted limit cycles."""
+    from frachybrid.frequency.margins import margins
+    from frachybrid.frequency.stability import stability
+
+    plants = build.build_plants(s.plant)
+    K = build.build_controller(s.controller)
+    is_reset = s.controller.kind in sc.RESET_KINDS
+    out: dict[str, Any] = {
+        "scenario": s.name,
+        "controller": str(getattr(K, "name", K)),
+        "plants": [str(g) for g in plants],
+    }
+    rows: list[dict[str, Any]]
+    for a in s.analyses:
+        if a == "margins":
+            if is_reset:
+                out["margins"] = {"skipped": "a reset controller has no transfer function; see df_margins"}
+                continue
+            rows = []
+            for i, g in enumerate(plants):
+                m = margins(K * g)
+                rows.append(
+                    {
+                        "subsystem": i,
+                        "gain_crossover": m.gain_crossover,
+                        "phase_margin_deg": m.phase_margin,
+                        "phase_crossover": m.phase_crossover,
+                        "gain_margin_db": m.gain_margin,
+                    }
+                )
+            out["margins"] = rows
+        elif a == "stability":
+            if is_reset:
+                out["stability"] = {
+                    "skipped": "closed-loop stability of a reset loop: see limit_cycle and H_beta"
+                }
+                continue
+            rows = []
+            for i, g in enumerate(plants):
+                rep = stability((K * g).feedback())
+                rows.append(
+                    {"subsystem": i, "stable": rep.is_stable, "verdict": rep.verdict, "reason": rep.reason}
+                )
+            out["stability"] = rows
+        elif a == "quadratic_stability":
+            if is_reset:
+                out["quadratic_stability"] = {"skipped": "defined for linear controllers"}
+                continue
+            from frachybrid.design.quadratic import quadratic_stability
+
+            if len(plants) < 2:
+                out["quadratic_stability"] = {"skipped": "needs at least two subsystems"}
+                continue
+            q = quadratic_stability(plants, K)
+            worst = max(q.pairs, key=lambda p: p.max_deg)
+            out["quadratic_stability"] = {
+                "max_phase_difference_deg": q.max_phase_difference,
+                "at_omega": worst.omega_at_max,
+                "pair": [worst.i, worst.j],
+                "bound_deg": 90.0,
+                "quadratically_stable": q.is_quadratically_stable,
+            }
+        elif a == "df_margins":
+            if not is_reset:
+                out["df_margins"] = {"skipped": "describing functions are for reset controllers"}
+                continue
+            from frachybrid.reset.analysis import describing_function_margins
+
+            rows = []
+            for i, g in enumerate(plants):
+                row: dict[str, Any] = {"subsystem": i}
+                for mem in ("restart", "keep"):
+                    try:
+                        wc, pm = describing_function_margins(K, g, memory=mem)
+                        row[mem] = {"gain_crossover": wc, "phase_margin_deg": pm}
+                    except Exception as exc:  # not defined for this controller: say why
+                        row[mem] = {"skipped": " ".join(str(exc).split())}
+                rows.append(row)
+            out["df_margins"] = rows
+        elif a == "limit_cycle":
+            if not is_reset:
+                out["limit_cycle"] = {"skipped": "limit-cycle prediction is for reset controllers"}
+                continue
+            from frachybrid.reset.limitcycle import harmonic_balance
+
+            rows = []
+            for i, g in enumerate(plants):
+                try:
+                    hb = harmonic_balance(K, g)
+                    rows.append({"subsystem": i, **hb})
+                except Exception as exc:
+                    rows.append({"subsystem": i, "skipped": " ".join(str(exc).split())})
+            out["limit_cycle"] = rows
+    return clean(out)
