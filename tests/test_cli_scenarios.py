@@ -156,3 +156,34 @@ def test_scenario_report_html_has_anchors_and_no_external_url(tmp_path):
     assert "<figcaption>" in page
     assert (tmp_path / "rep" / "bode.svg").exists()
     assert "speed (km/h)" in (tmp_path / "rep" / "response.svg").read_text()
+
+
+def test_export_c_from_a_scenario_compiles_and_runs(tmp_path):
+    import shutil
+
+    p = run("export", "microactuator-general-reset", "--c", str(tmp_path / "c"), "--json")
+    assert p.returncode == 0, p.stderr
+    doc = json.loads(p.stdout)
+    assert doc["files"] == ["main.c", "microactuator_general_reset.c", "microactuator_general_reset.h"]
+    cc = shutil.which("cc")
+    if cc is None:
+        pytest.skip("no C compiler")
+    exe = tmp_path / "c" / "m"
+    subprocess.run(
+        [cc, "-std=c99", "-Wall", "-Werror", "-pedantic", "-o", str(exe),
+         str(tmp_path / "c" / "main.c"), str(tmp_path / "c" / "microactuator_general_reset.c")],
+        check=True,
+    )  # fmt: skip
+    out = subprocess.run([str(exe)], input="1 1\n0.5 1\n-0.1 1\n", capture_output=True, text=True, check=True)
+    assert len(out.stdout.split()) == 3
+    p = run("export", "servo-pi", "--c", str(tmp_path / "d"))
+    assert p.returncode == 2
+    assert "discrete: missing" in p.stderr
+
+
+def test_simulate_sampled_uses_the_discrete_controller():
+    doc = json.loads(run("simulate", "microactuator-general-reset", "--sampled", "--json").stdout)
+    cont = json.loads(run("simulate", "microactuator-general-reset", "--json").stdout)
+    assert doc["settings"]["sampled"]["Ts"] == 1e-5
+    assert len(doc["reset_times"]) == len(cont["reset_times"])
+    assert abs(doc["metrics"]["overshoot_pct"] - cont["metrics"]["overshoot_pct"]) < 0.5

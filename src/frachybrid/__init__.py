@@ -25,6 +25,8 @@ from frachybrid.design.specs import (
     SteadyStateError,
 )
 from frachybrid.design.tuning import TuningResult, tune_switching
+from frachybrid.discrete.controller import DiscreteController, discretize
+from frachybrid.discrete.reset import DiscreteResetController
 from frachybrid.errors import (
     AnalysisError,
     DivergenceWarning,
@@ -92,6 +94,8 @@ __all__ = [
     "CallableValue",
     "ClosedLoopStable",
     "Crossing",
+    "DiscreteController",
+    "DiscreteResetController",
     "DivergenceWarning",
     "Event",
     "EventContext",
@@ -163,6 +167,7 @@ __all__ = [
     "clegg_df",
     "complementary_sensitivity",
     "describing_function",
+    "discretize",
     "fpd",
     "fpi",
     "fpid",

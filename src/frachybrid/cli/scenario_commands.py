@@ -67,7 +67,7 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
 
     s = _load(args.scenario)
     with _progress(args, f"simulating {s.name}"):
-        result, summary = run.simulate(s)
+        result, summary = run.simulate(s, sampled=args.sampled)
     if args.csv:
         result.to_pandas().to_csv(args.csv)
     if args.plot:
@@ -200,6 +200,43 @@ def _cmd_report(args: argparse.Namespace) -> int:
     return 0
 
 
+# ----------------------------------------------------------------------------- export
+def _cmd_export(args: argparse.Namespace) -> int:
+    import re
+
+    from frachybrid.cli import output_dir
+    from frachybrid.scenario.build import build_discrete
+
+    s = _load(args.scenario)
+    ctrl = build_discrete(s)
+    name = args.name or re.sub(r"\W", "_", s.name)
+    if name[:1].isdigit():
+        name = "c_" + name
+    out = output_dir(args.c)
+    files = ctrl.to_c(name, args.dtype, out)
+    doc: dict[str, Any] = {
+        "scenario": s.name,
+        "controller": repr(ctrl),
+        "files": sorted(files),
+        "directory": str(out),
+    }
+    if hasattr(ctrl, "error_report"):
+        rep = ctrl.error_report()
+        doc["error_report"] = {
+            "band": list(rep.band),
+            "gain_db": rep.gain_db,
+            "phase_deg": rep.phase_deg,
+        }
+    if args.json:
+        _print_json(doc)
+    else:
+        print(f"{ctrl!r}")
+        if "error_report" in doc:
+            print(f"against the exact K(jω) {ctrl.error_report()}")
+        print(f"wrote {', '.join(sorted(files))} to {out}/ (compile: cc -std=c99 main.c {name}.c)")
+    return 0
+
+
 # ----------------------------------------------------------------------------- scenarios, schema
 def _cmd_scenarios(args: argparse.Namespace) -> int:
     from frachybrid.scenario import shipped, shipped_text
@@ -243,7 +280,20 @@ def add_commands(sub: Any) -> None:
     common(sp)
     sp.add_argument("--csv", help="write the time series (t as the index) to this CSV file")
     sp.add_argument("--plot", help="write the figure to this .png/.svg/.pdf file")
+    sp.add_argument(
+        "--sampled",
+        action="store_true",
+        help="the discrete implementation ([discrete]) behind a zero-order hold",
+    )
     sp.set_defaults(func=_cmd_simulate)
+    sp = sub.add_parser("export", help="the discrete controller ([discrete] section) as portable C99")
+    common(sp)
+    sp.add_argument("--c", required=True, metavar="DIR", help="write NAME.h, NAME.c and main.c here")
+    sp.add_argument(
+        "--dtype", default="double", choices=("double", "float"), help="arithmetic (default %(default)s)"
+    )
+    sp.add_argument("--name", default=None, help="C identifier prefix (default: the scenario name)")
+    sp.set_defaults(func=_cmd_export)
     sp = sub.add_parser(
         "tune", help="tune the controller to the scenario's specs (exit 1 if a spec is unmet)"
     )

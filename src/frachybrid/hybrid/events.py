@@ -163,6 +163,9 @@ class Outcome:
 
     state: NDArray[np.float64]
     mode: int
+    #: What the event is recorded as, when not the source's ``kind`` (a sample at which a sampled
+    #: reset controller reset is recorded as ``"reset"``); ``""`` records nothing.
+    kind: str | None = None
 
 
 class EventSource:

@@ -76,6 +76,12 @@ class ControllerRealization:
 
 
 def _controller(K: Any, derivative_filter: float | None) -> ControllerRealization:
+    from frachybrid.discrete.controller import DiscreteController
+    from frachybrid.discrete.reset import DiscreteResetController
+
+    if isinstance(K, (DiscreteController, DiscreteResetController)):
+        # sampled-data loop: one state, the zero-order-held output, updated by the sampler's events
+        return ControllerRealization(np.zeros((1, 1)), np.zeros(1), np.ones(1), 0.0, np.ones(1), None, 0.0, K)
     if isinstance(K, ResetController):
         return ControllerRealization(
             np.asarray(K.A_r),
@@ -165,6 +171,14 @@ class Loop:
         object.__setattr__(self, "feedforward", ff + ctrl.feedforward)
 
     @property
+    def sampled(self) -> bool:
+        """True for a sampled-data loop (a discrete controller behind a zero-order hold)."""
+        from frachybrid.discrete.controller import DiscreteController
+        from frachybrid.discrete.reset import DiscreteResetController
+
+        return isinstance(self.controller.model, (DiscreteController, DiscreteResetController))
+
+    @property
     def n_plant(self) -> int:
         """Plant states."""
         return self.plant.subsystems[0].nstates
@@ -222,6 +236,10 @@ class Loop:
         """Everything that can interrupt this loop's flow: the reset condition, the switching rule,
         the jumps of the exogenous signals."""
         out: list[EventSource] = []
+        if self.sampled:
+            from frachybrid.hybrid.sampling import Sampler
+
+            out.append(Sampler(self.controller.model.Ts, self.controller.model.runner()))
         if self.controller.reset is not None:
             out.append(self.controller.reset.condition)
         out.append(self.plant.rule)

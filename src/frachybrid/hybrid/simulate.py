@@ -164,7 +164,7 @@ def simulate(
     t_final: float,
     dt: float,
     method: str | Method = "trapezoidal",
-    memory: str | MemoryPolicy = "restart",
+    memory: str | MemoryPolicy | None = None,
     *,
     min_dwell: float = 0.0,
     max_events: int = 10_000,
@@ -184,7 +184,10 @@ def simulate(
         on the next scheduled instant (``"restart"``) or one global grid (``"keep"``).
     method : str or Method
         Fractional solver method (ignored for integer-order flows, which are exact).
-    memory : str or MemoryPolicy
+    memory : str or MemoryPolicy, optional
+        Default ``"restart"``, except for a sampled-data loop (a discrete controller) whose plant has
+        fractional states: ``"keep"`` there, since samples are not events of the plant and must not
+        cut its memory.
         :class:`~frachybrid.hybrid.memory.Restart` (``"restart"``), ``Keep`` (``"keep"``),
         ``Oustaloup`` (``"oustaloup"``) or ``ResetRestart`` (``"reset-restart"``); see
         :mod:`frachybrid.hybrid.memory`.
@@ -216,6 +219,8 @@ def simulate(
     if not isinstance(loop, Loop):
         raise ModelError(f"loop must be a frachybrid.Loop, got {type(loop).__name__}")
     t_final, dt, _ = _checks.time_grid(t_final, dt, 17 * loop.alpha.size + 12, what="simulate", whole=False)
+    if memory is None:
+        memory = "keep" if loop.sampled and np.any(loop.plant.alpha != 1.0) else "restart"
     policy = as_memory(memory, oustaloup)
     meth = get_method(method)
     min_dwell = _checks.real(min_dwell, "min_dwell (s)", SolverError, low=0.0)
@@ -243,9 +248,17 @@ def simulate(
         raise ModelError(f"initial mode {mode} out of range for {loop.plant.n_modes} subsystems")
     coords = problem.coords
     Z = np.zeros(coords.L.shape[1])
+    W0 = loop.exogenous(np.array([0.0]))
+    for src in sources:  # events that also act at t = 0 (the first sample of a sampled-data loop)
+        if getattr(src, "fires_at_start", False):
+            X0 = coords.L @ Z
+            out0 = src.apply(
+                EventContext(0.0, X0, mode, _signals(problem.systems[mode], Z, W0[0]), loop), None
+            )
+            X1 = np.asarray(out0.state, dtype=float)
+            Z = coords.state(Z, X1, X1 != X0)
     flow.start(0.0, Z, mode)
     watcher.arm(mode)
-    W0 = loop.exogenous(np.array([0.0]))
     sig0 = problem.systems[mode].signals(Z[None, :], W0)
     sc0 = problem.systems[mode].scales(Z[None, :], W0)
     for w in watcher.watches:  # the sign at t = 0 is the first one known
@@ -327,9 +340,9 @@ def simulate(
         applied: list[tuple[int, str]] = []
         for i_src, payload in todo:
             src = sources[i_src]
-            if src.kind == "break" or not events_on:
+            if src.kind == "break" or (not events_on and src.kind != "sample"):
                 continue
-            if len(rec.events) >= max_events:
+            if src.kind != "sample" and len(rec.events) >= max_events:
                 truncated = True
                 continue
             wch = watcher.watches[i_src]
@@ -343,7 +356,9 @@ def simulate(
             X_prev, X_new = X_new, coords.L @ Z_new
             mode_prev, mode = mode, int(out.mode)
             applied.append((i_src, src.kind))
-            rec.events.append(Event(tau, src.kind, X_prev, X_new.copy(), mode_prev, mode))  # type: ignore[arg-type]
+            kind = src.kind if out.kind is None else out.kind
+            if kind and kind != "sample":
+                rec.events.append(Event(tau, kind, X_prev, X_new.copy(), mode_prev, mode))  # type: ignore[arg-type]
         # ---------------------------------------------------------------- record
         rec.point(tau, Zm, w_minus, chunk.mode)
         rec.point(tau, Z_new, w_plus, mode)
@@ -357,6 +372,8 @@ def simulate(
         t_now = tau
         max_steps = SMALL_CHUNK
         for i_src, kind in applied:
+            if kind == "sample":  # regular by construction
+                continue
             found = zeno_mon.observe(i_src, tau)
             if found is None:
                 continue

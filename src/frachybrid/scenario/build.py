@@ -15,6 +15,7 @@ from frachybrid.scenario import schema as sc
 
 __all__ = [
     "build_controller",
+    "build_discrete",
     "build_loop",
     "build_plants",
     "build_specs",
@@ -152,6 +153,20 @@ def build_loop(s: sc.Scenario, controller: Any | None = None) -> Any:
         noise=_signal(s.signals.noise, t_final),
         derivative_filter=s.simulation.derivative_filter if s.simulation is not None else None,
     )
+
+
+def build_discrete(s: sc.Scenario) -> Any:
+    """The scenario's controller discretised as its ``[discrete]`` section says."""
+    from frachybrid.discrete.controller import discretize
+    from frachybrid.errors import ScenarioError
+
+    d = s.discrete
+    if d is None:
+        raise ScenarioError(s.name, ["discrete: missing (a [discrete] section with Ts, the sampling period)"])
+    K = build_controller(s.controller)
+    if s.controller.kind in sc.RESET_KINDS:
+        return discretize(K, d.Ts, d.method, d.order, memory=d.memory)
+    return discretize(K, d.Ts, d.method, d.order)
 
 
 def simulate_kwargs(sim: sc.SimulationSpec) -> dict[str, Any]:

@@ -44,16 +44,24 @@ def _need_sim(s: sc.Scenario) -> sc.SimulationSpec:
     return s.simulation
 
 
-def simulate(s: sc.Scenario) -> tuple[Any, dict[str, Any]]:
-    """Run :func:`frachybrid.simulate` on the scenario's loop."""
+def simulate(s: sc.Scenario, sampled: bool = False) -> tuple[Any, dict[str, Any]]:
+    """Run :func:`frachybrid.simulate` on the scenario's loop (``sampled``: with the controller's
+    discrete implementation behind a zero-order hold, from the ``[discrete]`` section)."""
     from frachybrid.hybrid.simulate import simulate as run
 
     sim = _need_sim(s)
     kw = build.simulate_kwargs(sim)
-    r = run(build.build_loop(s), **kw)
+    if sampled and kw.get("memory") is None:
+        kw.pop("memory")
+    r = run(build.build_loop(s, build.build_discrete(s) if sampled else None), **kw)
     m = r.metrics()
     metrics = {k: m[k] for k in m if k != "limit_cycle"}
     metrics["limit_cycle"] = dict(m["limit_cycle"])
+    settings: dict[str, Any] = dict(kw)
+    settings.update({k: r.settings[k] for k in ("memory", "method") if k in r.settings})
+    settings.update({"derivative_filter": sim.derivative_filter, "steps": round(sim.t_final / sim.dt)})
+    if sampled and s.discrete is not None:
+        settings["sampled"] = s.discrete.model_dump()
     summary = {
         "scenario": s.name,
         "metrics": metrics,
@@ -64,11 +72,7 @@ def simulate(s: sc.Scenario) -> tuple[Any, dict[str, Any]]:
         if r.zeno is None
         else {"time": r.zeno.time, "kind": r.zeno.kind, "action": r.zeno.action, "count": r.zeno.count},
         "diverged": r.diverged,
-        "settings": {
-            **kw,
-            "derivative_filter": sim.derivative_filter,
-            "steps": round(sim.t_final / sim.dt),
-        },
+        "settings": settings,
     }
     return r, clean(summary)
 

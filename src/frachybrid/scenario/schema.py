@@ -435,7 +435,7 @@ class SimulationSpec(_Base):
     t_final: Positive
     dt: Positive
     method: Literal["trapezoidal", "trapezoidal-plain", "gl", "gl-plain"] = "trapezoidal"
-    memory: Literal["restart", "keep", "oustaloup", "reset-restart"] = "restart"
+    memory: Literal["restart", "keep", "oustaloup", "reset-restart"] | None = None
     oustaloup: OustaloupSpec | None = None
     min_dwell: NonNegative = 0.0
     max_events: Annotated[int, Field(ge=0)] = 10_000
@@ -528,6 +528,15 @@ class TuningSpec(_Base):
     objective: Annotated[int, Field(ge=0)] = 0
 
 
+class DiscreteSpec(_Base):
+    """A discrete-time implementation of the controller (``frachybrid export``, ``simulate --sampled``)."""
+
+    Ts: Positive
+    method: Literal["tustin-cfe", "al-alaoui-cfe", "oustaloup-tustin", "gl"] = "tustin-cfe"
+    order: Annotated[int, Field(ge=1, le=100000)] | None = None
+    memory: Literal["restart", "keep"] = "restart"
+
+
 class UnitsSpec(_Base):
     """Units of the loop signals, for tables and axis labels (text only; nothing is converted)."""
 
@@ -561,6 +570,7 @@ class Scenario(_Base):
     controller: ControllerSpec
     signals: SignalsSpec = SignalsSpec()
     simulation: SimulationSpec | None = None
+    discrete: DiscreteSpec | None = None
     specs: list[SpecItem] = Field(default_factory=list)
     tuning: TuningSpec | None = None
     analyses: list[Analysis] = Field(default_factory=lambda: list(DEFAULT_ANALYSES))

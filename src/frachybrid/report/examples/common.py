@@ -105,3 +105,73 @@ def forced_pi(plant: Any, w_c: float, pm: float, lam: float) -> tuple[float, flo
     b = (1j * w_c) ** -lam
     ki = k_target.imag / b.imag
     return k_target.real - ki * b.real, ki
+
+
+def discrete_comparison(
+    loop: Callable[[Any], Any],
+    controllers: dict[str, Any],
+    Ts: float,
+    t_final: float,
+    dt: float,
+    method: Any = "tustin-cfe",
+    window: tuple[float, float] | None = None,
+) -> dict[str, Any]:
+    """Continuous design vs its sampled implementation (zero-order hold, period ``Ts``) side by side:
+    overshoot, max |u| and reset instants; ``loop(controller)`` builds the closed loop."""
+    rows = []
+    for name, C in controllers.items():
+        cont = fh.simulate(loop(C), t_final, dt)
+        samp = fh.simulate(loop(fh.discretize(C, Ts, method)), t_final, min(dt, Ts))
+        mc, ms = cont.metrics(window), samp.metrics(window)
+        rc, rs = cont.reset_times, samp.reset_times
+        rows.append(
+            {
+                "controller": name,
+                "overshoot % (continuous)": mc["overshoot_pct"],
+                f"overshoot % (Ts = {Ts:g} s)": ms["overshoot_pct"],
+                "max |u| (continuous)": mc["max_u"],
+                f"max |u| (Ts = {Ts:g} s)": ms["max_u"],
+                "resets": f"{rc.size} / {rs.size}",
+                "first reset s (continuous / sampled)": "—"
+                if rc.size == 0
+                else f"{rc[0]:.6g} / {rs[0]:.6g}"
+                if rs.size
+                else f"{rc[0]:.6g} / none",
+            }
+        )
+    return {"columns": list(rows[0]), "rows": rows}
+
+
+def overshoot_shift_ts(
+    loop: Callable[[Any], Any],
+    C: Any,
+    t_final: float,
+    dt: float,
+    ts_grid: Any,
+    method: Any = "tustin-cfe",
+    shift: float = 1.0,
+) -> tuple[float, float, list[tuple[float, float]]]:
+    """The sampling period at which the overshoot moves by ``shift`` points, the observed rate of
+    the change as ``Ts → 0`` (log-log slope of the two smallest ``Ts``), and the scan."""
+    base = float(fh.simulate(loop(C), t_final, dt).metrics()["overshoot_pct"])
+    scan = []
+    for Ts in ts_grid:
+        os_ = float(
+            fh.simulate(loop(fh.discretize(C, Ts, method)), t_final, min(dt, Ts)).metrics()["overshoot_pct"]
+        )
+        scan.append((float(Ts), abs(os_ - base)))
+    ts = np.array([s[0] for s in scan])
+    d = np.array([s[1] for s in scan])
+    order = np.argsort(ts)
+    ts, d = ts[order], d[order]
+    rate = float(np.log(d[1] / d[0]) / np.log(ts[1] / ts[0])) if d[0] > 0 and d[1] > 0 else math.nan
+    above = np.nonzero(d >= shift)[0]
+    if above.size == 0:
+        at = math.inf
+    elif above[0] == 0:
+        at = float(ts[0])
+    else:
+        i = int(above[0])  # log-log interpolation between the last Ts below and the first above
+        f = (math.log(shift) - math.log(d[i - 1])) / (math.log(d[i]) - math.log(d[i - 1]))
+        at = float(math.exp(math.log(ts[i - 1]) + f * (math.log(ts[i]) - math.log(ts[i - 1]))))
+    return at, rate, scan

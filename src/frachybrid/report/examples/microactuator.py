@@ -10,13 +10,15 @@ from typing import Any
 import numpy as np
 
 import frachybrid as fh
-from frachybrid.report.compare import claim, compare
+from frachybrid.report.compare import claim, compare, computed
 from frachybrid.report.examples.common import (
     PRINTED,
     Example,
     ExampleResult,
     Progress,
     _noop,
+    discrete_comparison,
+    overshoot_shift_ts,
     scenario,
 )
 from frachybrid.scenario import build_controller
@@ -329,6 +331,25 @@ def run(fast: bool = False, progress: Progress = _noop) -> ExampleResult:
             uncertainty=abs(lm["overshoot_pct"] - lm2["overshoot_pct"]),
             reason=f"over 100 ms the overshoot stays {lm['overshoot_pct']:.2f} %: the limit cycle does not reach "
             f"55.81 % above r either (its largest deviation is {lm['max_deviation_pct']:.2f} %, below r)",
+        )
+    )
+    progress("continuous vs sampled implementations")
+    ts_d = 1e-5
+    out.tables["continuous vs sampled at Ts = 10 µs (tustin-cfe, zero-order hold)"] = discrete_comparison(
+        lambda C: fh.Loop(PZT, C), microactuator_controllers(), ts_d, t_final, 1e-6
+    )
+    at, rate, scan = overshoot_shift_ts(
+        lambda C: fh.Loop(PZT, C), microactuator_controllers()["General reset"], t_final, 1e-6,
+        [2.5e-6, 5e-6, 1e-5, 2e-5, 4e-5, 8e-5],
+    )  # fmt: skip
+    out.findings.append(
+        computed(
+            "microactuator.sampled.ts_1pt",
+            "General reset sampled (tustin-cfe): Ts at which the overshoot moves by 1 point",
+            at * 1e6 if math.isfinite(at) else f"not reached up to Ts = {scan[-1][0] * 1e6:g}",
+            "µs",
+            f"overshoot change {', '.join(f'{d:.3g}' for _, d in scan)} points at Ts = "
+            f"{', '.join(f'{t * 1e6:g}' for t, _ in scan)} µs; rate as Ts → 0: {rate:.2f}",
         )
     )
     out.settings = {

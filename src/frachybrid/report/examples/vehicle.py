@@ -18,6 +18,8 @@ from frachybrid.report.examples.common import (
     ExampleResult,
     Progress,
     _noop,
+    discrete_comparison,
+    overshoot_shift_ts,
     scenario,
 )
 from frachybrid.report.examples.common import forced_pi as _forced_pi
@@ -283,6 +285,36 @@ def run(fast: bool = False, progress: Progress = _noop) -> ExampleResult:
             f"PID {pid_os:.2f} %. Holding {v_ref:g} km/h needs the steady-state input {u_ss[0]:.3f} on G1 and "
             f"{u_ss[1]:.3f} on G2, so each of the {len(switches_at_speed)} switches at constant speed "
             "(at " + ", ".join(f"{t:.1f}" for t in switches_at_speed) + " s) starts a transient of its own",
+        )
+    )
+    progress("continuous vs sampled implementations")
+    filtered = {
+        "FPI": printed["FPI"],
+        "PID (derivative filtered)": printed["PID"] * fh.tf(f"1/(s/{nf:g}+1)"),
+    }
+
+    def throttle(C: Any) -> Any:
+        return fh.Loop(G[0], C, reference=20.0)
+
+    out.tables[
+        "continuous vs sampled at Ts = 10 ms (throttle subsystem, oustaloup-tustin, zero-order hold)"
+    ] = discrete_comparison(throttle, filtered, 1e-2, 60.0, 1e-2, "oustaloup-tustin")
+    at, rate, scan = overshoot_shift_ts(
+        throttle,
+        filtered["FPI"],
+        60.0,
+        1e-2,
+        [2.5e-3, 5e-3, 1e-2, 2e-2, 4e-2, 8e-2, 0.16],
+        "oustaloup-tustin",
+    )
+    out.findings.append(
+        computed(
+            "vehicle.sampled.ts_1pt",
+            "FPI sampled (oustaloup-tustin), throttle subsystem: Ts at which the overshoot moves by 1 point",
+            at * 1e3 if math.isfinite(at) else f"not reached up to Ts = {scan[-1][0] * 1e3:g}",
+            "ms",
+            f"overshoot change {', '.join(f'{d:.3g}' for _, d in scan)} points at Ts = "
+            f"{', '.join(f'{t * 1e3:g}' for t, _ in scan)} ms; rate as Ts → 0: {rate:.2f}",
         )
     )
     out.settings = {

@@ -1,0 +1,291 @@
+"""Portable C99 for discrete controllers: a header, a source file and a tiny ``main.c``.
+
+The generated code keeps all state in a caller-owned struct, allocates nothing, uses no libm
+(only ``<stddef.h>``; ``main.c`` adds ``<stdio.h>`` and ``<stdlib.h>``), fixes the sampling period
+as a constant, and includes the reset logic of a sampled reset controller: the zero-crossing test
+against the last non-zero error sign, fixed-instant resets at the nearest samples, the reset map
+and the memory policy, exactly as :class:`~frachybrid.discrete.reset.DiscreteResetController` runs
+them (the tests compile the code with ``cc`` and compare it sample by sample).
+
+API of the generated ``NAME.h``::
+
+    void NAME_init(NAME_state *s);
+    NAME_real NAME_step(NAME_state *s, NAME_real e, NAME_real r, const NAME_real *xp);
+
+``r`` is the reference (used by feedforward and reset values) and ``xp`` the plant states in output
+coordinates (used by state-feedback reset values; may be ``NULL`` otherwise).
+"""
+
+from __future__ import annotations
+
+import math
+import re
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from frachybrid.errors import ModelError
+
+__all__ = ["generate"]
+
+
+def _num(v: float, ctype: str) -> str:
+    text = repr(float(v))
+    if "e" not in text and "." not in text and "inf" not in text and "nan" not in text:
+        text += ".0"
+    return text + ("f" if ctype == "float" else "")
+
+
+def _array(values: Any, ctype: str) -> str:
+    return "{" + ", ".join(_num(v, ctype) for v in np.ravel(values)) + "}"
+
+
+def _filter_code(prefix: str, f: Any, ctype: str, real: str) -> tuple[str, str, str]:
+    """(struct members, static data, step function) of one filter."""
+    if f.sos is not None:
+        ns = f.sos.shape[0]
+        rows = ",\n    ".join(_array(s, ctype) for s in f.sos)
+        data = f"static const {real} {prefix}_SOS[{ns}][6] = {{\n    {rows}\n}};\n"
+        members = f"    {real} {prefix}_z[{ns}][2];\n"
+        step = (
+            f"static {real} {prefix}_step({real} (*z)[2], {real} x)\n{{\n"
+            f"    int i;\n    for (i = 0; i < {ns}; ++i) {{\n"
+            f"        const {real} *c = {prefix}_SOS[i];\n"
+            f"        {real} y = c[0] * x + z[i][0];\n"
+            f"        z[i][0] = c[1] * x - c[4] * y + z[i][1];\n"
+            f"        z[i][1] = c[2] * x - c[5] * y;\n"
+            f"        x = y;\n    }}\n    return x;\n}}\n"
+        )
+        return members, data, step
+    nb, na = len(f.b) - 1, len(f.a) - 1
+    data = f"static const {real} {prefix}_B[{nb + 1}] = {_array(f.b, ctype)};\n"
+    data += f"static const {real} {prefix}_A[{na + 1}] = {_array(f.a, ctype)};\n"
+    members = f"    {real} {prefix}_eh[{max(nb, 1)}];\n    {real} {prefix}_uh[{max(na, 1)}];\n"
+    step = (
+        f"static {real} {prefix}_step({real} *eh, {real} *uh, {real} x)\n{{\n"
+        f"    int j;\n    {real} acc = {prefix}_B[0] * x;\n"
+        f"    for (j = 1; j <= {nb}; ++j) acc += {prefix}_B[j] * eh[j - 1];\n"
+        f"    for (j = 1; j <= {na}; ++j) acc -= {prefix}_A[j] * uh[j - 1];\n"
+        f"    for (j = {nb} - 1; j > 0; --j) eh[j] = eh[j - 1];\n"
+        f"    if ({nb} > 0) eh[0] = x;\n"
+        f"    for (j = {na} - 1; j > 0; --j) uh[j] = uh[j - 1];\n"
+        f"    if ({na} > 0) uh[0] = acc;\n"
+        f"    return acc;\n}}\n"
+    )
+    return members, data, step
+
+
+def _call(prefix: str, f: Any, state: str, x: str) -> str:
+    if f.sos is not None:
+        return f"{prefix}_step({state}->{prefix}_z, {x})"
+    return f"{prefix}_step({state}->{prefix}_eh, {state}->{prefix}_uh, {x})"
+
+
+def _clear(prefix: str, f: Any, state: str) -> str:
+    if f.sos is not None:
+        z = f"{state}->{prefix}_z"
+        return f"for (j = 0; j < {f.sos.shape[0]}; ++j) {{ {z}[j][0] = 0; {z}[j][1] = 0; }}"
+    return (
+        f"for (j = 0; j < {max(len(f.b) - 1, 1)}; ++j) {state}->{prefix}_eh[j] = 0; "
+        f"for (j = 0; j < {max(len(f.a) - 1, 1)}; ++j) {state}->{prefix}_uh[j] = 0;"
+    )
+
+
+def _reset_value(rm: Any, real: str, ctype: str, n_p: int | None) -> str:
+    from frachybrid.hybrid.reset_controllers import StateFeedbackValue, ToValue, ToZero, VariableValue
+
+    if isinstance(rm, ToZero):
+        return "0"
+    if isinstance(rm, ToValue):
+        return f"{_num(rm.K, ctype)} * r / {_num(rm.n_reset * rm.c_r, ctype)}"
+    if isinstance(rm, VariableValue):
+        return f"({_num(rm.K, ctype)} * r - {_num(rm.D_r, ctype)} * e) / {_num(rm.n_reset * rm.c_r, ctype)}"
+    if isinstance(rm, StateFeedbackValue):
+        terms = " + ".join(f"{_num(E, ctype)} * xp[{j}]" for j, E in enumerate(rm.E))
+        return f"({terms} + {_num(rm.G, ctype)} * r)"
+    raise ModelError(
+        f"C export supports ToZero, ToValue, VariableValue and StateFeedbackValue, got {type(rm).__name__}"
+    )
+
+
+def _instants(cond: Any, Ts: float) -> tuple[list[int], tuple[float, float] | None]:
+    """Explicit reset sample indices, and (period, offset) in samples for a periodic condition."""
+    times = sorted({math.floor(t / Ts + 0.5) for t in getattr(cond, "times", ()) if t > 0})
+    period = None if getattr(cond, "period", None) is None else (cond.period / Ts, cond.offset / Ts)
+    return times, period
+
+
+def generate(ctrl: Any, name: str, dtype: str = "double", directory: Any = None) -> dict[str, str]:
+    """C sources for a :class:`DiscreteController` or :class:`DiscreteResetController`.
+
+    Parameters
+    ----------
+    name : str
+        A C identifier; prefixes every symbol and names the files ``name.h``, ``name.c``.
+    dtype : {"double", "float"}
+    directory : path, optional
+        Also write the files there (created).
+
+    Returns
+    -------
+    dict
+        ``{"name.h": ..., "name.c": ..., "main.c": ...}``.
+    """
+    from frachybrid.discrete.controller import DiscreteController
+    from frachybrid.discrete.reset import DiscreteResetController
+    from frachybrid.hybrid.reset_controllers import FixedInstants, ZeroCrossing
+
+    if not isinstance(name, str) or not re.fullmatch(r"[A-Za-z_][A-Za-z0-9_]{0,40}", name):
+        raise ModelError(f"name must be a C identifier, got {name!r}")
+    if dtype not in ("double", "float"):
+        raise ModelError(f"dtype must be 'double' or 'float', got {dtype!r}")
+    real = f"{name}_real"
+    up = name.upper()
+    if isinstance(ctrl, DiscreteController):
+        filters = [ctrl]
+        reset = None
+    elif isinstance(ctrl, DiscreteResetController):
+        filters = list(ctrl.filters)
+        reset = ctrl
+    else:
+        raise ModelError(
+            f"C export needs a DiscreteController or DiscreteResetController, got {type(ctrl).__name__}"
+        )
+    members, data, steps = "", "", ""
+    for i, f in enumerate(filters):
+        m, d, st = _filter_code(f"{name}_f{i}", f, dtype, real)
+        members, data, steps = members + m, data + d, steps + st
+    n = len(filters)
+    body = ["    int j;", "    (void)j;", "    (void)r;", "    (void)xp;"]
+    init = [f"    static const {name}_state zero;  /* static storage: all zero */", "    *s = zero;"]
+    if reset is None:
+        body.append(f"    return {_call(name + '_f0', filters[0], 's', 'e')};")
+        extra_members = ""
+    else:
+        K = reset.model
+        extra_members = f"    {real} x[{n}];\n    {real} offset[{n}];\n    int last_sign;\n    long k;\n"
+        cond = K.condition
+        for i, f in enumerate(filters):
+            call = _call(f"{name}_f{i}", f, "s", f"{_num(K.B_r[i], dtype)} * e")
+            body.append(f"    s->x[{i}] = {call} + s->offset[{i}];")
+        body.append("    {\n        int fired = 0;")
+        if isinstance(cond, ZeroCrossing):
+            want = {
+                "either": "sg != s->last_sign",
+                "rising": "sg > 0 && s->last_sign < 0",
+                "falling": "sg < 0 && s->last_sign > 0",
+            }[cond.direction]
+            body += [
+                "        int sg = (e > 0) - (e < 0);",
+                f"        if (sg != 0 && s->last_sign != 0 && {want}) fired = 1;",
+                "        if (sg != 0) s->last_sign = sg;",
+            ]
+        elif isinstance(cond, FixedInstants):
+            times, period = _instants(cond, reset.Ts)
+            if times:
+                table = f"{name}_RESET_SAMPLES"
+                data += f"static const long {table}[{len(times)}] = {{{', '.join(map(str, times))}}};\n"
+                body += [f"        for (j = 0; j < {len(times)}; ++j) if ({table}[j] == s->k) fired = 1;"]
+            if period is not None:
+                P, off = period
+                body += [
+                    "        if (s->k > 0) {",
+                    f"            double m_real = ((double)s->k - {off!r}) / {P!r};",
+                    "            long m = (long)(m_real + 0.5);",
+                    f"            long kk = (long)({off!r} + (double)m * {P!r} + 0.5);",
+                    "            if (m >= 1 && kk == s->k) fired = 1;",
+                    "        }",
+                ]
+        else:
+            raise ModelError(
+                f"C export supports ZeroCrossing and FixedInstants conditions, got {type(cond).__name__}"
+            )
+        v = _reset_value(K.reset_map, real, dtype, None)
+        mask = np.asarray(K.reset_mask)
+        body += ["        if (fired) {", f"            {real} v = {v};", f"            {real} target[{n}];"]
+        for i in range(n):
+            row = " + ".join(f"{_num(K.A_R[i, j], dtype)} * s->x[{j}]" for j in range(n) if K.A_R[i, j] != 0)
+            body.append(f"            target[{i}] = {row or '0'} + {_num(K.B_R[i], dtype)} * v;")
+        for i in np.nonzero(mask)[0].tolist():
+            if reset.memory == "restart":
+                body.append(f"            {_clear(f'{name}_f{i}', filters[i], 's')}")
+                body.append(f"            s->offset[{i}] = target[{i}];")
+            else:
+                body.append(f"            s->offset[{i}] += target[{i}] - s->x[{i}];")
+            body.append(f"            s->x[{i}] = target[{i}];")
+        body += ["        }", "    }", "    s->k += 1;"]
+        u = " + ".join(f"{_num(K.C_r[i], dtype)} * s->x[{i}]" for i in range(n))
+        body.append(f"    return {u} + {_num(K.D_r, dtype)} * e + {_num(K.feedforward, dtype)} * r;")
+    header = f"""/* {name}.h: generated by frachybrid from {ctrl!r}.
+ * Sampling period {ctrl.Ts!r} s; call {name}_step once per sample. Portable C99, no allocation. */
+#ifndef {up}_H
+#define {up}_H
+
+typedef {dtype} {real};
+
+#define {up}_TS {ctrl.Ts!r}
+
+typedef struct {{
+{members}{extra_members}    int unused;
+}} {name}_state;
+
+/* Zero state (filters cleared, no reset yet). */
+void {name}_init({name}_state *s);
+/* One sample: u_k from e_k (error), r (reference) and xp (plant states, output coordinates; may be NULL
+   unless the reset value is a state feedback). */
+{real} {name}_step({name}_state *s, {real} e, {real} r, const {real} *xp);
+
+#endif
+"""
+    source = f"""/* {name}.c: generated by frachybrid. */
+#include <stddef.h>
+#include "{name}.h"
+
+{data}
+{steps}
+void {name}_init({name}_state *s)
+{{
+{chr(10).join(init)}
+}}
+
+{real} {name}_step({name}_state *s, {real} e, {real} r, const {real} *xp)
+{{
+{chr(10).join(body)}
+}}
+"""
+    main = f"""/* main.c: reads lines "e r [xp0 xp1 ...]" from stdin, prints u per line (%.17g). */
+#include <stdio.h>
+#include <stdlib.h>
+#include "{name}.h"
+
+int main(void)
+{{
+    char line[4096];
+    {name}_state s;
+    {name}_init(&s);
+    while (fgets(line, sizeof line, stdin)) {{
+        char *p = line, *end;
+        double v[34];
+        {real} xp[32];
+        int n = 0, j;
+        while (n < 34) {{
+            double x = strtod(p, &end);
+            if (end == p) break;
+            v[n++] = x;
+            p = end;
+        }}
+        if (n == 0) continue;
+        for (j = 2; j < n; ++j) xp[j - 2] = ({real})v[j];
+        printf("%.17g\\n", (double){name}_step(&s, ({real})v[0], ({real})(n > 1 ? v[1] : 0.0), xp));
+    }}
+    return 0;
+}}
+"""
+    files = {f"{name}.h": header, f"{name}.c": source, "main.c": main}
+    if directory is not None:
+        out = Path(directory)
+        out.mkdir(parents=True, exist_ok=True)
+        for fname, text in files.items():
+            (out / fname).write_text(text, encoding="ascii", errors="replace")
+    return files

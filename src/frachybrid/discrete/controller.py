@@ -1,0 +1,519 @@
+"""Discrete-time linear controllers: :func:`discretize` and :class:`DiscreteController`.
+
+A :class:`DiscreteController` is stored as a cascade of second-order sections (``sos``, the
+``scipy.signal`` layout ``[b0, b1, b2, 1, a1, a2]`` per row, overall gain folded into the first
+section), or — for Grünwald–Letnikov — as two tap vectors ``b``, ``a`` (an ARX filter whose length
+is the memory).  It never stores an expanded high-order polynomial.  Arithmetic runs in float64 or
+float32 (``dtype=``), the precision of the exported C.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from frachybrid import _checks
+from frachybrid.discrete.methods import (
+    _CFE,
+    DiscretizationMethod,
+    GrunwaldLetnikov,
+    OustaloupTustin,
+    get_method,
+)
+from frachybrid.errors import ModelError
+
+__all__ = ["DiscreteController", "ErrorReport", "discretize"]
+
+SS = tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]
+
+
+# ----------------------------------------------------------------------------- state-space algebra
+def _tf2ss(b: NDArray[np.float64], a: NDArray[np.float64]) -> SS:
+    """Discrete ``b(z⁻¹)/a(z⁻¹)`` (ascending, ``a[0] = 1``) as state space (observable form)."""
+    n = max(len(a), len(b)) - 1
+    bb = np.zeros(n + 1)
+    bb[: len(b)] = b
+    aa = np.zeros(n + 1)
+    aa[: len(a)] = a
+    bb, aa = bb / aa[0], aa / aa[0]
+    d = bb[0]
+    if n == 0:
+        return np.zeros((0, 0)), np.zeros((0, 1)), np.zeros((1, 0)), np.array([[d]])
+    A = np.zeros((n, n))
+    A[:, 0] = -aa[1:]
+    A[: n - 1, 1:] = np.eye(n - 1)
+    B = (bb[1:] - aa[1:] * d)[:, None]
+    C = np.zeros((1, n))
+    C[0, 0] = 1.0
+    return A, B, C, np.array([[d]])
+
+
+def _parallel(x: SS, y: SS) -> SS:
+    A = np.block(
+        [[x[0], np.zeros((x[0].shape[0], y[0].shape[0]))], [np.zeros((y[0].shape[0], x[0].shape[0])), y[0]]]
+    )
+    return A, np.vstack([x[1], y[1]]), np.hstack([x[2], y[2]]), x[3] + y[3]
+
+
+def _series(first: SS, second: SS) -> SS:
+    """``second ∘ first`` (the output of ``first`` feeds ``second``)."""
+    A1, B1, C1, D1 = first
+    A2, B2, C2, D2 = second
+    A = np.block([[A1, np.zeros((A1.shape[0], A2.shape[0]))], [B2 @ C1, A2]])
+    return A, np.vstack([B1, B2 @ D1]), np.hstack([D2 @ C1, C2]), D2 @ D1
+
+
+def _inverse(x: SS) -> SS:
+    A, B, C, D = x
+    if abs(D[0, 0]) < 1e-300:
+        raise ModelError("cannot invert a strictly proper discrete realisation")
+    Di = 1.0 / D[0, 0]
+    return A - B @ C * Di, B * Di, -C * Di, np.array([[Di]])
+
+
+def _scaled(x: SS, c: float) -> SS:
+    return x[0], x[1], x[2] * c, x[3] * c
+
+
+def _cancel(z: NDArray[np.complex128], p: NDArray[np.complex128], tol: float = 1e-7) -> tuple[Any, Any]:
+    """Drop zero/pole pairs closer than ``tol`` (relative): the non-minimal parts of the realisation."""
+    zs, ps = list(z), list(p)
+    for zi in list(zs):
+        if not ps:
+            break
+        d = [abs(zi - pj) for pj in ps]
+        j = int(np.argmin(d))
+        if d[j] <= tol * max(1.0, abs(ps[j])):
+            zs.remove(zi)
+            ps.pop(j)
+    return np.array(zs, dtype=complex), np.array(ps, dtype=complex)
+
+
+def _zpk(x: SS) -> tuple[NDArray[np.complex128], NDArray[np.complex128], float]:
+    """Zeros, poles and gain of a SISO state space, without forming polynomials (well-conditioned):
+    poles = eig(A), zeros = finite generalised eigenvalues of the system pencil, gain at a test point."""
+    from scipy.linalg import eigvals
+
+    A, B, C, D = x
+    n = A.shape[0]
+    p = np.linalg.eigvals(A)
+    M = np.block([[A, B], [C, D]])
+    N = np.zeros_like(M)
+    N[:n, :n] = np.eye(n)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        z = eigvals(M, N)
+    z = z[np.isfinite(z) & (np.abs(z) < 1e10)]
+    z, p = _cancel(np.asarray(z, dtype=complex), np.asarray(p, dtype=complex))
+    z0 = 1.7 + 0.3j
+    h = complex((C @ np.linalg.solve(z0 * np.eye(n) - A, B) + D)[0, 0])
+    k = h * np.prod(z0 - p) / np.prod(z0 - z)
+    return z, p, float(k.real)
+
+
+def _sos_from_ss(x: SS) -> NDArray[np.float64]:
+    from scipy.signal import zpk2sos
+
+    A, _, _, D = x
+    if A.shape[0] == 0:
+        return np.array([[float(D[0, 0]), 0.0, 0.0, 1.0, 0.0, 0.0]])
+    z, p, k = _zpk(x)
+    # zeros at z = 0 to make the filter causal in z⁻¹ (as many zeros as poles)
+    if z.size < p.size:
+        z = np.concatenate([z, np.zeros(p.size - z.size)])
+    real_p = np.abs(p.imag) <= 1e-12 * np.maximum(1.0, np.abs(p))
+    real_z = np.abs(z.imag) <= 1e-12 * np.maximum(1.0, np.abs(z))
+    if not (np.all(real_p) and np.all(real_z)):
+        return np.asarray(zpk2sos(z, p, k), dtype=float)
+    return _first_order_sections(np.sort(z.real), np.sort(p.real), k)
+
+
+def _first_order_sections(z: NDArray[np.float64], p: NDArray[np.float64], k: float) -> NDArray[np.float64]:
+    """Real poles and zeros as first-order sections (each pole with its nearest free zero).
+
+    Two real poles near ``z = 1`` in one second-order section move by ``sqrt(eps)`` when the
+    coefficients are rounded (a double-root sensitivity); one pole per section moves by ``eps``.
+    The Oustaloup and CFE filters have only real poles and zeros, many of them close to 1, so this
+    keeps float32 implementations accurate.
+    """
+    free = list(z)
+    rows = []
+    for pole in sorted(p, key=lambda v: -abs(v)):  # the poles closest to the unit circle first
+        j = int(np.argmin([abs(pole - zz) for zz in free]))
+        zero = free.pop(j)
+        rows.append([1.0, -zero, 0.0, 1.0, -pole, 0.0])
+    sos = np.array(rows, dtype=float)
+    sos[0, :3] *= k
+    return sos
+
+
+# ----------------------------------------------------------------------------- the controller
+@dataclass(frozen=True)
+class ErrorReport:
+    """Worst deviation of a discrete controller from the exact ``K(jω)`` over a band.
+
+    Attributes
+    ----------
+    band : (float, float)
+        Frequencies (rad/s) checked, ``band[1]`` at most ``fraction`` of Nyquist.
+    gain_db, phase_deg : float
+        Largest ``|20 log10 |K_d/K||`` (dB) and ``|arg(K_d/K)|`` (degrees).
+    omega_gain, omega_phase : float
+        Where they occur (rad/s).
+    """
+
+    band: tuple[float, float]
+    gain_db: float
+    phase_deg: float
+    omega_gain: float
+    omega_phase: float
+
+    def __str__(self) -> str:
+        return (
+            f"on [{self.band[0]:.4g}, {self.band[1]:.4g}] rad/s: gain error <= {self.gain_db:.3g} dB "
+            f"(at {self.omega_gain:.4g}), phase error <= {self.phase_deg:.3g} deg (at {self.omega_phase:.4g})"
+        )
+
+
+@dataclass(frozen=True, eq=False)
+class DiscreteController:
+    """A discrete-time implementation of a linear (fractional) controller, sampling period ``Ts``.
+
+    Build one with :func:`discretize`.  ``u_k`` is computed from ``e_k`` and the past (the output
+    is held between samples in a sampled-data loop).
+
+    Attributes
+    ----------
+    model : FractionalTransferFunction
+        The continuous controller.
+    Ts : float
+        Sampling period (s).
+    method : DiscretizationMethod
+    sos : ndarray of shape (n_sections, 6) or None
+        Second-order sections (``"sos"`` form).
+    b, a : ndarray or None
+        Taps (``"taps"`` form, Grünwald–Letnikov), ascending in ``z⁻¹``, ``a[0] = 1``.
+    """
+
+    model: Any
+    Ts: float
+    method: DiscretizationMethod
+    sos: NDArray[np.float64] | None = None
+    b: NDArray[np.float64] | None = None
+    a: NDArray[np.float64] | None = None
+
+    @property
+    def form(self) -> str:
+        """``"sos"`` or ``"taps"``."""
+        return "sos" if self.sos is not None else "taps"
+
+    @property
+    def n_states(self) -> int:
+        """Numbers stored between samples (2 per section, or the two tap histories)."""
+        if self.sos is not None:
+            return 2 * self.sos.shape[0]
+        assert self.b is not None
+        assert self.a is not None
+        return len(self.b) - 1 + len(self.a) - 1
+
+    # ------------------------------------------------------------ frequency domain
+    def freqresp(self, omega: ArrayLike) -> NDArray[np.complex128]:
+        """``K_d(e^{jωTs})`` at ``omega`` (rad/s)."""
+        w = _checks.real_array(omega, "omega", ndim=1)
+        zi = np.exp(-1j * w * self.Ts)  # z⁻¹
+        if self.sos is not None:
+            out = np.ones(w.shape, dtype=complex)
+            for s in self.sos:
+                out *= (s[0] + s[1] * zi + s[2] * zi**2) / (s[3] + s[4] * zi + s[5] * zi**2)
+            return out
+        assert self.b is not None
+        assert self.a is not None
+        return np.asarray(np.polyval(self.b[::-1], zi) / np.polyval(self.a[::-1], zi), dtype=complex)
+
+    def error_report(
+        self, band: tuple[float, float] | None = None, fraction: float = 0.5, n: int = 400
+    ) -> ErrorReport:
+        """Worst gain (dB) and phase (deg) error against the exact ``K(jω)`` over ``band`` (rad/s).
+
+        ``band`` defaults to ``(ω_N·1e-3, fraction·ω_N)``; its upper edge is clipped to
+        ``fraction·ω_N`` (``ω_N = π/Ts``) and the clipping is visible in ``report.band``.
+        """
+        wn = math.pi / self.Ts
+        fraction = _checks.real(fraction, "fraction", low=0.0, high=1.0, low_open=True)
+        lo, hi = band if band is not None else (wn * 1e-3, fraction * wn)
+        lo = _checks.positive(lo, "band[0] (rad/s)")
+        hi = min(_checks.positive(hi, "band[1] (rad/s)"), fraction * wn)
+        if lo >= hi:
+            raise ModelError(
+                f"band ({lo:g}, {hi:g}) rad/s is empty below {fraction:g} of Nyquist ({wn:g} rad/s)"
+            )
+        w = np.geomspace(lo, hi, _checks.integer(n, "n", low=2))
+        ratio = self.freqresp(w) / self.model.freqresp(w)
+        g = np.abs(20 * np.log10(np.abs(ratio)))
+        ph = np.abs(np.degrees(np.angle(ratio)))
+        return ErrorReport(
+            (lo, hi), float(g.max()), float(ph.max()), float(w[g.argmax()]), float(w[ph.argmax()])
+        )
+
+    # ------------------------------------------------------------ time domain
+    def initial_state(self, dtype: Any = np.float64) -> NDArray[Any]:
+        """The zero state (a flat array) for :meth:`step`."""
+        return np.zeros(self.n_states, dtype=dtype)
+
+    def step(
+        self, e_k: float, state: NDArray[Any] | None = None, dtype: Any = np.float64
+    ) -> tuple[float, NDArray[Any]]:
+        """One sample: ``(u_k, next state)`` from the error ``e_k`` and the state (zero when omitted).
+
+        Pure: the given state is not modified.  For streaming, :meth:`stream` keeps it for you.
+        """
+        dt_ = np.dtype(dtype)
+        s = self.initial_state(dt_) if state is None else np.array(state, dtype=dt_)
+        x = dt_.type(e_k)
+        if self.sos is not None:
+            sos = self.sos.astype(dt_)
+            z = s.reshape(-1, 2)
+            for i in range(sos.shape[0]):
+                b0, b1, b2, _, a1, a2 = sos[i]
+                y = b0 * x + z[i, 0]
+                z[i, 0] = b1 * x - a1 * y + z[i, 1]
+                z[i, 1] = b2 * x - a2 * y
+                x = y
+            return float(x), z.ravel()
+        assert self.b is not None
+        assert self.a is not None
+        nb, na = len(self.b) - 1, len(self.a) - 1
+        eh, uh = s[:nb], s[nb:]  # most recent first
+        b, a = self.b.astype(dt_), self.a.astype(dt_)
+        u = b[0] * x + np.dot(b[1:], eh) - np.dot(a[1:], uh)
+        if nb:
+            eh = np.concatenate([[x], eh[:-1]])
+        if na:
+            uh = np.concatenate([[u], uh[:-1]])
+        return float(u), np.concatenate([eh, uh]).astype(dt_)
+
+    def stream(self, dtype: Any = np.float64) -> ControllerStream:
+        """A streaming evaluator: ``st.step(e_k) -> u_k`` one sample at a time."""
+        return ControllerStream(self, np.dtype(dtype))
+
+    def simulate(self, e: ArrayLike, dtype: Any = np.float64) -> NDArray[np.float64]:
+        """``u`` for the error sequence ``e`` (zero initial state), in float64 or float32 arithmetic."""
+        from scipy.signal import lfilter, sosfilt
+
+        dt_ = np.dtype(dtype)
+        x = _checks.real_array(e, "e", ndim=1).astype(dt_)
+        if self.sos is not None:
+            return np.asarray(sosfilt(self.sos.astype(dt_), x), dtype=float)
+        assert self.b is not None
+        assert self.a is not None
+        return np.asarray(lfilter(self.b.astype(dt_), self.a.astype(dt_), x), dtype=float)
+
+    # ------------------------------------------------------------ export
+    def to_sos(self) -> NDArray[np.float64]:
+        """The sections for ``scipy.signal.sosfilt`` (a copy)."""
+        if self.sos is None:
+            raise ModelError(
+                "a Grünwald–Letnikov controller is a tap filter (its memory), not second-order sections; "
+                "use .b and .a with scipy.signal.lfilter, or discretize with 'tustin-cfe'/'oustaloup-tustin'"
+            )
+        return self.sos.copy()
+
+    def to_control(self, form: str = "tf") -> Any:
+        """A python-control system with ``dt = Ts``.
+
+        ``form="tf"`` (default) gives a ``TransferFunction``: expanded polynomials, for
+        interoperability; where poles cluster near ``z = 1`` (fractional integrators, low
+        frequencies) their evaluation loses accuracy.  ``form="ss"`` gives a ``StateSpace`` cascade
+        of the sections, as well-conditioned as the controller itself.
+        """
+        import control
+        from scipy.signal import sos2tf
+
+        if form not in ("tf", "ss"):
+            raise ModelError(f"form must be 'tf' or 'ss', got {form!r}")
+        if form == "ss":
+            if self.sos is not None:
+                x: SS | None = None
+                for sec in self.sos:
+                    t = _tf2ss(sec[:3], sec[3:])
+                    x = t if x is None else _series(x, t)
+                assert x is not None
+            else:
+                assert self.b is not None
+                assert self.a is not None
+                x = _tf2ss(self.b, self.a)
+            return control.ss(*x, self.Ts)
+        if self.sos is not None:
+            b, a = sos2tf(self.sos)
+        else:
+            b, a = self.b, self.a
+        n = max(len(b), len(a))
+        bz = np.concatenate([b, np.zeros(n - len(b))])  # ascending z⁻¹ -> descending z, same length
+        az = np.concatenate([a, np.zeros(n - len(a))])
+        return control.TransferFunction(bz, az, self.Ts)
+
+    def to_c(self, name: str, dtype: str = "double", directory: Any = None) -> dict[str, str]:
+        """Portable C99 for this controller (see :mod:`frachybrid.discrete.codegen`)."""
+        from frachybrid.discrete.codegen import generate
+
+        return generate(self, name, dtype, directory)
+
+    # ------------------------------------------------------------ sampled-data loops
+    def runner(self) -> Any:
+        """A fresh per-simulation evaluator for :func:`frachybrid.simulate` (``update(t, e, r, xp)``)."""
+        return _LinearRunner(self)
+
+    def __repr__(self) -> str:
+        n_taps = 0 if self.b is None else self.b.size
+        size = f"{self.sos.shape[0]} sections" if self.sos is not None else f"{n_taps} taps"
+        return f"DiscreteController({self.model}, Ts={self.Ts:g}, {self.method.name}, {size})"
+
+
+class ControllerStream:
+    """Streaming evaluation of a :class:`DiscreteController` (the one mutable object of the module)."""
+
+    def __init__(self, ctrl: DiscreteController, dtype: np.dtype[Any]) -> None:
+        self.ctrl, self.dtype = ctrl, dtype
+        self.state = ctrl.initial_state(dtype)
+
+    def step(self, e_k: float) -> float:
+        """``u_k`` for ``e_k``; the state advances."""
+        u, self.state = self.ctrl.step(e_k, self.state, self.dtype)
+        return u
+
+    def reset(self) -> None:
+        """Back to the zero state."""
+        self.state = self.ctrl.initial_state(self.dtype)
+
+
+class _LinearRunner:
+    def __init__(self, ctrl: DiscreteController) -> None:
+        self.ctrl = ctrl
+        self.state = ctrl.initial_state()
+
+    def update(self, t: float, e: float, r: float, xp: NDArray[np.float64]) -> tuple[float, bool]:
+        u, self.state = self.ctrl.step(e, self.state)
+        return u, False
+
+
+# ----------------------------------------------------------------------------- discretize
+def _split(beta: float) -> tuple[int, float]:
+    """``β = m + φ`` with ``m`` rounded toward zero and ``|φ| < 1`` (so ``s^{0.3}`` is one fractional
+    filter, not a differentiator times ``s^{-0.7}``)."""
+    m = math.trunc(beta + math.copysign(1e-12, beta))
+    phi = beta - m
+    return m, 0.0 if abs(phi) < 1e-12 else phi
+
+
+def _oustaloup_term(meth: OustaloupTustin, beta: float, Ts: float) -> SS:
+    """``s^{-β}``: exact integer part by the prewarped Tustin operator, fractional part by an
+    Oustaloup filter mapped with the same prewarped bilinear transform."""
+    import control
+
+    from frachybrid.approximation.oustaloup import oustaloup
+
+    lo, hi, pw = meth.resolved(Ts)
+    m, phi = _split(beta)
+    c = pw / math.tan(pw * Ts / 2)  # s ≈ c (1 - z⁻¹)/(1 + z⁻¹), exact at the prewarp frequency
+    b, a = np.array([1.0]), np.array([1.0])
+    top, bot = (
+        (np.array([1.0, 1.0]) / c, np.array([1.0, -1.0]))
+        if m > 0
+        else (np.array([c, -c]), np.array([1.0, 1.0]))
+    )
+    for _ in range(abs(m)):
+        b, a = np.convolve(b, top), np.convolve(a, bot)
+    out = _tf2ss(b, a)
+    if abs(phi) > 1e-12:
+        sys = oustaloup(-phi, lo, hi, meth.order).to_control()
+        d = control.sample_system(control.ss(sys), Ts, method="tustin", prewarp_frequency=pw)
+        frac: SS = tuple(np.asarray(x, dtype=float) for x in (d.A, d.B, d.C, d.D))  # type: ignore[assignment]
+        out = _series(out, frac)
+    return out
+
+
+def _cfe_term(meth: _CFE, beta: float, Ts: float) -> SS:
+    """``s^{-β}`` with the method's generating function (integer part exact, fractional by CFE)."""
+    m, phi = _split(beta)
+    b, a = np.array([1.0]), np.array([1.0])
+    if m:
+        bi, ai = meth.integer(-m, Ts)
+        b, a = np.convolve(b, bi), np.convolve(a, ai)
+    if abs(phi) > 1e-12:
+        bf, af = meth.fractional(-phi, Ts)
+        b, a = np.convolve(b, bf), np.convolve(a, af)
+    return _tf2ss(b, a)
+
+
+def _structured_ss(K: Any, meth: Any, Ts: float) -> SS:
+    """``K = N'(z)/D'(z)`` with every term ``c s^{q - q_D}`` discretised by the method (the structure of
+    :func:`frachybrid.approximate`): parallel sums, and the exact inverse of the biproper ``D'``."""
+    qd = K.den[0][1]
+    make = _oustaloup_term if isinstance(meth, OustaloupTustin) else _cfe_term
+
+    def total(terms: Any) -> SS:
+        out: SS | None = None
+        for c, q in terms:
+            t = _scaled(make(meth, qd - q, Ts), c)
+            out = t if out is None else _parallel(out, t)
+        assert out is not None
+        return out
+
+    return _series(_inverse(total(K.den)), total(K.num))
+
+
+def discretize(
+    K: Any,
+    Ts: float,
+    method: str | DiscretizationMethod = "tustin-cfe",
+    order: int | None = None,
+    **kwargs: Any,
+) -> Any:
+    """A discrete-time implementation of ``K`` with sampling period ``Ts`` (s).
+
+    Parameters
+    ----------
+    K : FractionalTransferFunction, str, or ResetController
+        A linear controller (every Table I family; improper ones such as ``s^0.5`` or a PID become
+        proper discrete filters through the generating function), or a reset controller (then a
+        :class:`~frachybrid.discrete.reset.DiscreteResetController`).
+    Ts : float
+        Sampling period (s).
+    method : {"tustin-cfe", "al-alaoui-cfe", "oustaloup-tustin", "gl"} or DiscretizationMethod
+        See :mod:`frachybrid.discrete.methods` for each one's accuracy.
+    order : int, optional
+        CFE degree / Oustaloup order (default 5) or GL memory in samples (default 1000).
+    **kwargs
+        For reset controllers: ``memory`` ("restart" or "keep"); see :func:`discretize_reset`.
+
+    Examples
+    --------
+    >>> import frachybrid as fh
+    >>> Kd = fh.discretize(fh.fpi(0.15, 0.07, 0.71), 0.01, "oustaloup-tustin")
+    >>> Kd.sos.shape[1]
+    6
+    """
+    from frachybrid.hybrid.reset_controllers import ResetController
+
+    Ts = _checks.positive(Ts, "Ts (s)")
+    meth = get_method(method, order)
+    if isinstance(K, ResetController):
+        from frachybrid.discrete.reset import discretize_reset
+
+        return discretize_reset(K, Ts, meth, **kwargs)
+    if kwargs:
+        raise ModelError(f"unknown keyword argument(s) for a linear controller: {', '.join(sorted(kwargs))}")
+    from frachybrid.frequency.response import as_ftf
+
+    g = as_ftf(K, "K")
+    if g.delay:
+        raise ModelError("K has a delay: discretise the delay-free part and add the delay as samples")
+    if isinstance(meth, GrunwaldLetnikov):
+        b = sum(c * meth.weights(q, Ts) for c, q in g.num)
+        a = sum(c * meth.weights(q, Ts) for c, q in g.den)
+        b, a = np.asarray(b, dtype=float), np.asarray(a, dtype=float)
+        return DiscreteController(g, Ts, meth, b=b / a[0], a=a / a[0])
+    return DiscreteController(g, Ts, meth, sos=_sos_from_ss(_structured_ss(g, meth, Ts)))

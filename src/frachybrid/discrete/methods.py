@@ -1,0 +1,210 @@
+"""Discretisation methods for fractional operators: each turns ``s^q`` into a discrete filter.
+
+Every method is a small frozen dataclass, chosen by instance or by its registered name
+(:func:`get_method`).  The accuracy each one claims for ``s^{±α}``, measured by
+:meth:`DiscreteController.error_report` for α ∈ {0.3, 0.5, 0.71, 1.5} at the default order and
+asserted by ``tests/discrete`` (``ω_N = π/T``; the errors grow in proportion to α):
+
+================== =========================== ============== ===============
+method             band                        gain error     phase error
+================== =========================== ============== ===============
+``tustin-cfe``     ``[ω_N/20, ω_N/4]``          ≤ 0.5 α dB     ≤ 4.2 α deg
+``al-alaoui-cfe``  ``[ω_N/20, ω_N/4]``          ≤ 0.15 α dB    ≤ 17.5 α deg
+``oustaloup-tustin`` ``[ω_N·1e-3, ω_N/4]``      ≤ 0.5 α dB     ≤ 3.6 α deg
+``gl``             ``[ω_N·1e-3, ω_N/4]``        ≤ 0.9 α dB     ≤ 22.6 α deg
+================== =========================== ============== ===============
+
+``"tustin-cfe"`` (:class:`TustinCFE`)
+    ``s ≈ (2/T)(1 - z⁻¹)/(1 + z⁻¹)``; the fractional power ``((1 - x)/(1 + x))^φ`` (``x = z⁻¹``) by its
+    continued-fraction expansion truncated to a rational of degree ``order`` (the convergent equals
+    the ``[order/order]`` Padé approximant, computed from the exact Taylor series).  Poles and zeros
+    interlace on the real axis inside the unit circle (stable, minimum phase).  Accurate near
+    Nyquist; below ``ω_N/20`` the error grows (the expansion converges slowly near the branch
+    point at ``z = 1``): use ``oustaloup-tustin`` for loops whose crossover is far below Nyquist.
+``"al-alaoui-cfe"`` (:class:`AlAlaouiCFE`)
+    The same with Al-Alaoui's operator ``s ≈ (8/(7T))(1 - z⁻¹)/(1 + z⁻¹/7)``: a better gain near
+    Nyquist, a worse phase, a real pole at ``z = -1/7`` for the differentiators.
+``"oustaloup-tustin"`` (:class:`OustaloupTustin`)
+    The Oustaloup filter of each fractional power over a band (default ``(ω_N·1e-5, 10 ω_N)``),
+    mapped with the bilinear transform prewarped at ``prewarp`` rad/s; integer powers by the same
+    prewarped operator.  Accurate from the band's lower edge up to about ``ω_N/4``, where Tustin's
+    frequency warping (a gain error, no phase error for a pure power) takes over.
+``"gl"`` (:class:`GrunwaldLetnikov`)
+    Grünwald–Letnikov: ``D^q e(t_k) ≈ T^{-q} Σ_{j=0}^{L} w_j^{(q)} e_{k-j}`` with a memory of
+    ``L = memory`` samples (short-memory principle).  First order in ``T`` (a phase lag of
+    ``α ωT/2``); for ``q > 0`` and ``|e| <= M`` the truncation error is at most
+    ``M (L T)^{-q} / |Γ(1 - q)|`` (:meth:`GrunwaldLetnikov.memory_bound`).  Stored as two tap vectors
+    (an ARX filter with ``L + 1`` taps), not as second-order sections.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any, ClassVar
+
+import numpy as np
+from numpy.typing import NDArray
+
+from frachybrid import _checks
+from frachybrid.errors import ModelError
+
+__all__ = [
+    "METHODS",
+    "AlAlaouiCFE",
+    "DiscretizationMethod",
+    "GrunwaldLetnikov",
+    "OustaloupTustin",
+    "TustinCFE",
+    "get_method",
+]
+
+
+class DiscretizationMethod:
+    """Base class: ``name`` is the registered name; ``form`` is ``"sos"`` or ``"taps"``."""
+
+    name: ClassVar[str] = "method"
+    form: ClassVar[str] = "sos"
+
+
+def _power_series(p: float, c: float, n: int) -> NDArray[np.float64]:
+    """Taylor coefficients (ascending) of ``((1 - x)/(1 + c x))^p`` up to ``x^n``."""
+    from scipy.special import binom
+
+    k = np.arange(n + 1)
+    a = binom(p, k) * (-1.0) ** k
+    b = binom(-p, k) * c**k
+    return np.convolve(a, b)[: n + 1]
+
+
+@dataclass(frozen=True)
+class _CFE(DiscretizationMethod):
+    order: int = 5
+    c: ClassVar[float] = 1.0
+    scale: ClassVar[float] = 2.0
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "order", _checks.integer(self.order, "order", low=1, high=12))
+
+    def operator(self, Ts: float) -> tuple[float, NDArray[np.float64], NDArray[np.float64]]:
+        """``s ≈ g (num(z⁻¹)/den(z⁻¹))``: gain and coefficient arrays (ascending in ``z⁻¹``)."""
+        return self.scale / Ts, np.array([1.0, -1.0]), np.array([1.0, self.c])
+
+    def fractional(self, phi: float, Ts: float) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """``s^phi`` (``|phi| < 1``) as ``(b, a)`` ascending in ``z⁻¹``: the CFE/Padé convergent."""
+        from scipy.interpolate import pade
+
+        n = self.order
+        p, q = pade(_power_series(phi, self.c, 2 * n), n, n)
+        b = p.coeffs[::-1] * (self.scale / Ts) ** phi
+        a = q.coeffs[::-1]
+        return b / a[0], a / a[0]
+
+    def integer(self, m: int, Ts: float) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """``s^m`` (``m`` a non-zero integer) as ``(b, a)``: the operator to the power ``m``."""
+        g, num, den = self.operator(Ts)
+        b, a = np.array([1.0]), np.array([1.0])
+        top, bot = (num, den) if m > 0 else (den, num)
+        for _ in range(abs(m)):
+            b, a = np.convolve(b, top), np.convolve(a, bot)
+        return b * g**m, a
+
+
+@dataclass(frozen=True)
+class TustinCFE(_CFE):
+    """Tustin generating function with a CFE of the fractional power, to degree ``order``."""
+
+    name: ClassVar[str] = "tustin-cfe"
+
+
+@dataclass(frozen=True)
+class AlAlaouiCFE(_CFE):
+    """Al-Alaoui generating function with a CFE of the fractional power, to degree ``order``."""
+
+    name: ClassVar[str] = "al-alaoui-cfe"
+    c: ClassVar[float] = 1.0 / 7.0
+    scale: ClassVar[float] = 8.0 / 7.0
+
+
+@dataclass(frozen=True)
+class OustaloupTustin(DiscretizationMethod):
+    """Oustaloup filters of order ``order`` on ``band`` (rad/s), then Tustin prewarped at ``prewarp``.
+
+    ``band`` defaults to ``(ω_N·1e-5, 10 ω_N)`` (``ω_N = π/T``: the filter's edge effects stay above
+    Nyquist, where the bilinear map compresses them) and ``prewarp`` to the band's geometric centre
+    or ``ω_N/10``, whichever is lower; a prewarp frequency at or past Nyquist is an error.
+    """
+
+    order: int = 5
+    band: tuple[float, float] | None = None
+    prewarp: float | None = None
+    name: ClassVar[str] = "oustaloup-tustin"
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "order", _checks.integer(self.order, "order", low=1, high=40))
+        if self.band is not None:
+            lo = _checks.positive(self.band[0], "band[0] (rad/s)")
+            hi = _checks.positive(self.band[1], "band[1] (rad/s)")
+            if lo >= hi:
+                raise ModelError(f"band must be (low, high) with low < high, got {self.band}")
+            object.__setattr__(self, "band", (lo, hi))
+        if self.prewarp is not None:
+            object.__setattr__(self, "prewarp", _checks.positive(self.prewarp, "prewarp (rad/s)"))
+
+    def resolved(self, Ts: float) -> tuple[float, float, float]:
+        """``(w_b, w_h, prewarp)`` for this sampling period."""
+        wn = math.pi / Ts
+        lo, hi = self.band if self.band is not None else (wn * 1e-5, wn * 10)
+        pw = self.prewarp if self.prewarp is not None else min(math.sqrt(lo * hi), wn / 10)
+        if pw >= wn:
+            raise ModelError(f"prewarp {pw:g} rad/s is at or past Nyquist π/Ts = {wn:g} rad/s")
+        return lo, hi, pw
+
+
+@dataclass(frozen=True)
+class GrunwaldLetnikov(DiscretizationMethod):
+    """Grünwald–Letnikov with a memory of ``memory`` samples (the short-memory principle)."""
+
+    memory: int = 1000
+    name: ClassVar[str] = "gl"
+    form: ClassVar[str] = "taps"
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "memory", _checks.integer(self.memory, "memory", low=1, high=10**6))
+
+    def weights(self, q: float, Ts: float) -> NDArray[np.float64]:
+        """``T^{-q} w_j^{(q)}``, ``j = 0..memory``: ``w_j = (-1)^j binom(q, j)`` by the recurrence."""
+        w = np.empty(self.memory + 1)
+        w[0] = 1.0
+        for j in range(1, self.memory + 1):
+            w[j] = w[j - 1] * (1.0 - (q + 1.0) / j)
+        return w * Ts ** (-q)
+
+    def memory_bound(self, q: float, Ts: float, bound: float = 1.0) -> float:
+        """Truncation error bound of ``D^q`` (``q > 0``) for ``|e| <= bound``: ``M (L T)^{-q}/|Γ(1-q)|``."""
+        if q <= 0:
+            return math.inf
+        g = math.gamma(1.0 - q) if (1.0 - q) % 1 != 0 else math.inf
+        return bound * (self.memory * Ts) ** (-q) / abs(g)
+
+
+METHODS: dict[str, type[DiscretizationMethod]] = {
+    m.name: m for m in (TustinCFE, AlAlaouiCFE, OustaloupTustin, GrunwaldLetnikov)
+}
+
+
+def get_method(method: Any, order: int | None = None) -> DiscretizationMethod:
+    """A method from an instance or a registered name (``order`` sets the CFE/Oustaloup order or the
+    GL memory)."""
+    if isinstance(method, DiscretizationMethod):
+        return method
+    if not isinstance(method, str) or method not in METHODS:
+        raise ModelError(
+            f"unknown discretisation method {_checks.show(method)}; valid names: {', '.join(METHODS)}"
+        )
+    cls = METHODS[method]
+    if order is None:
+        return cls()
+    if cls is GrunwaldLetnikov:
+        return GrunwaldLetnikov(memory=order)
+    return cls(order=order)  # type: ignore[call-arg]

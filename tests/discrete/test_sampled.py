@@ -1,0 +1,79 @@
+"""Sampled-data loops: a discrete controller behind a zero-order hold on a continuous plant."""
+
+from __future__ import annotations
+
+import itertools
+
+import numpy as np
+import pytest
+
+import frachybrid as fh
+from frachybrid.discrete import GrunwaldLetnikov
+
+SERVO = "0.93/(0.61*s+1)"
+PZT = "3e6/(s^2+1810*s+1e6)"
+
+
+def _order(errors: list[float]) -> list[float]:
+    return [float(np.log2(a / b)) for a, b in itertools.pairwise(errors)]
+
+
+@pytest.mark.parametrize(
+    ("K", "method"),
+    [
+        (fh.pid(1.6, 18.5), lambda Ts: "tustin-cfe"),
+        (fh.fpi(0.067, 13.4, 0.75), lambda Ts: GrunwaldLetnikov(memory=round(4 / Ts) + 1)),
+    ],
+    ids=["PI tustin", "FPI gl full memory"],
+)
+def test_metrics_converge_to_the_continuous_design_at_first_order(K, method):
+    ref = fh.simulate(fh.Loop(SERVO, K), 4.0, 1e-4).metrics()
+    errs_os, errs_ise = [], []
+    for Ts in (8e-3, 4e-3, 2e-3, 1e-3):
+        m = fh.simulate(fh.Loop(SERVO, fh.discretize(K, Ts, method(Ts))), 4.0, 1e-4).metrics()
+        errs_os.append(abs(m["overshoot_pct"] - ref["overshoot_pct"]))
+        errs_ise.append(abs(m["ise"] - ref["ise"]))
+    for p in _order(errs_os) + _order(errs_ise):
+        assert 0.95 < p < 1.1  # the zero-order hold's half-sample delay: first order in Ts
+
+
+def test_first_sample_at_zero_and_the_output_is_held():
+    Kd = fh.discretize(fh.pid(2.0, 1.0), 0.1, "tustin-cfe")
+    r = fh.simulate(fh.Loop("1/(s+1)", Kd), 1.0, 0.01)
+    u0 = Kd.step(1.0)[0]
+    assert r.u[0] == pytest.approx(u0)  # u(0) from e(0) = 1, before the plant moves
+    inside = (r.t > 0.001) & (r.t < 0.0999)
+    assert np.ptp(r.u[inside]) == 0.0  # held between samples
+    assert r.events == () or all(ev.kind != "sample" for ev in r.events)
+
+
+def test_sampled_reset_controllers_on_the_microactuator():
+    from frachybrid.report.examples.microactuator import microactuator_controllers
+
+    for name, C in microactuator_controllers().items():
+        cont = fh.simulate(fh.Loop(PZT, C), 0.02, 1e-7)
+        samp = fh.simulate(fh.Loop(PZT, fh.discretize(C, 2e-6, "tustin-cfe")), 0.02, 1e-6)
+        mc, ms = cont.metrics(), samp.metrics()
+        assert abs(ms["overshoot_pct"] - mc["overshoot_pct"]) < 0.1, name
+        assert ms["max_u"] == pytest.approx(mc["max_u"], rel=2e-3), name
+        assert len(samp.reset_times) == len(cont.reset_times), name
+        shift = np.abs(samp.reset_times - cont.reset_times)
+        assert np.all(shift[:2] <= 2e-6 + 1e-12), name  # the first resets: at the sample after the crossing
+        assert np.all(shift <= 5 * 2e-6), name  # later ones drift with the hold's delay
+
+
+def test_switched_plant_with_a_discrete_controller():
+    plant = fh.SwitchedPlant(["4.39/(s+0.1746)", "4.45/(s+0.445)"], fh.Schedule((20.0,), (1,)))
+    Kd = fh.discretize(fh.fpi(0.15, 0.07, 0.71), 0.01, "oustaloup-tustin")
+    r = fh.simulate(fh.Loop(plant, Kd, reference=20.0), 40.0, 0.01)
+    assert r.switch_times.tolist() == [20.0]
+    cont = fh.simulate(fh.Loop(plant, fh.fpi(0.15, 0.07, 0.71), reference=20.0), 40.0, 0.01, memory="keep")
+    assert np.max(np.abs(np.interp(cont.t, r.t, r.y) - cont.y)) < 0.2  # km/h, of 20
+
+
+def test_fractional_plant_keeps_its_memory_through_samples_by_default():
+    Kd = fh.discretize(fh.pid(1.0, 1.0), 0.05, "tustin-cfe")
+    r = fh.simulate(fh.Loop("1/(s^0.6+1)", Kd), 2.0, 0.01)
+    assert r.settings["memory"] == "keep"
+    cont = fh.simulate(fh.Loop("1/(s^0.6+1)", fh.pid(1.0, 1.0)), 2.0, 0.01, memory="keep")
+    assert np.max(np.abs(np.interp(cont.t, r.t, r.y) - cont.y)) < 0.05
