@@ -82,6 +82,7 @@ from frachybrid.models.transfer import FractionalTransferFunction, tf
 from frachybrid.reset.describing import cialpha_df, clegg_df, describing_function
 from frachybrid.reset.hbeta import HBetaResult, hbeta_condition
 from frachybrid.reset.limitcycle import PoincareCycle, harmonic_balance, poincare_limit_cycle
+from frachybrid.sweeps.core import SweepResult, sweep
 from frachybrid.timesim.api import TimeResponse, impulse, lsim, solve_fde, step
 from frachybrid.timesim.methods import GrunwaldLetnikov, ProductTrapezoidal
 
@@ -145,6 +146,7 @@ __all__ = [
     "StateFeedbackValue",
     "SteadyStateError",
     "StepMetrics",
+    "SweepResult",
     "SwitchedPlant",
     "SwitchingRule",
     "TimeResponse",
@@ -194,6 +196,7 @@ __all__ = [
     "stability",
     "step",
     "step_metrics",
+    "sweep",
     "tf",
     "tune_switching",
 ]

@@ -200,6 +200,97 @@ def _cmd_report(args: argparse.Namespace) -> int:
     return 0
 
 
+# ----------------------------------------------------------------------------- sweep
+def _cmd_sweep(args: argparse.Namespace) -> int:
+    from frachybrid.cli import UsageError, output_dir
+    from frachybrid.plotting.frequency import detached_figures
+    from frachybrid.plotting.sweep import probability_plot
+    from frachybrid.sweeps import parse_values, sweep
+
+    s = _load(args.scenario)
+    grid: dict[str, Any] = {}
+    for item in args.param or []:
+        path, eq, values = item.partition("=")
+        if not eq:
+            raise UsageError(f"--param {item!r}: expected PATH=start:stop:count or PATH=v1,v2,...")
+        grid[path.strip()] = parse_values(values)
+    vary: dict[str, Any] = {}
+    for item in args.vary or []:
+        path, eq, dist = item.partition("=")
+        if not eq:
+            raise UsageError(f"--vary {item!r}: expected PATH=DISTRIBUTION (e.g. plant.model@0=±20%)")
+        vary[path.strip()] = dist.strip()
+    if bool(grid) == bool(args.samples):
+        raise UsageError("give either --param (a grid) or --samples N with --vary")
+    evaluate = [e.strip() for e in args.evaluate.split(",")]
+    executor = "dask" if args.scheduler else args.executor
+    out = output_dir(args.out)
+    r = sweep(
+        s,
+        grid=grid or None,
+        samples=args.samples,
+        seed=args.seed,
+        evaluate=evaluate,
+        executor=executor,
+        workers=args.workers,
+        address=args.scheduler,
+        vary=vary or None,
+        out=out / "data",
+        progress=None if not args.quiet else False,
+    )
+    files = []
+    if r.kind == "grid":
+        path = out / "sweep.nc"
+        r.data.to_netcdf(path, engine="scipy")
+        files.append(path.name)
+    else:
+        path = out / "samples.parquet"
+        r.data.to_parquet(path)
+        files.append(path.name)
+    df = r.to_pandas()
+    numeric = [c for c in df.columns if c not in r.parameters and c != "case" and df[c].dtype.kind in "fi"]
+    flags = [c for c in df.columns if df[c].dtype.kind == "b"]
+    with detached_figures():
+        for var in numeric[:6]:
+            fig = r.plot(var)
+            fig.savefig(out / f"{_stem(var)}.png", dpi=110)
+            files.append(f"{_stem(var)}.png")
+        for var in [f for f in flags if "limit_cycle" in f and r.kind == "grid"]:
+            fig = r.plot(var)
+            fig.savefig(out / "limit_cycle_region.png", dpi=110)
+            files.append("limit_cycle_region.png")
+        if flags:
+            fig = probability_plot(r, flags)
+            fig.savefig(out / "probabilities.png", dpi=110)
+            files.append("probabilities.png")
+    summary = {
+        "scenario": s.name,
+        "kind": r.kind,
+        "cases": len(df),
+        "parameters": list(r.parameters),
+        "seed": r.seed,
+        "executor": r.executor,
+        "elapsed_s": r.elapsed,
+        "probabilities": {f: r.probability(f) for f in flags},
+        "files": files,
+        "versions": r.versions,
+    }
+    if args.json:
+        from frachybrid.scenario.run import clean
+
+        _print_json(clean(summary))
+    else:
+        print(f"{summary['cases']} cases of {s.name} ({r.kind}, {r.executor}) in {r.elapsed:.1f} s")
+        for f, p in summary["probabilities"].items():
+            print(f"  P({f}) = {p:.3f}")
+        print(f"wrote {', '.join(files)} to {out}/")
+    return 0
+
+
+def _stem(name: str) -> str:
+    return "".join(c if c.isalnum() else "_" for c in name)
+
+
 # ----------------------------------------------------------------------------- export
 def _cmd_export(args: argparse.Namespace) -> int:
     import re
@@ -286,6 +377,24 @@ def add_commands(sub: Any) -> None:
         help="the discrete implementation ([discrete]) behind a zero-order hold",
     )
     sp.set_defaults(func=_cmd_simulate)
+    sp = sub.add_parser("sweep", help="a parameter grid or Monte Carlo study (serial, processes or Dask)")
+    common(sp)
+    sp.add_argument(
+        "--param", action="append", help="PATH=start:stop:count or PATH=v1,v2 (repeat for a grid)"
+    )
+    sp.add_argument("--samples", type=int, help="Monte Carlo draws of the --vary distributions")
+    sp.add_argument("--vary", action="append", help="PATH=DISTRIBUTION, e.g. plant.subsystems[0]@0=±20%%")
+    sp.add_argument("--seed", type=int, default=0, help="seed of the draws (default %(default)s)")
+    sp.add_argument(
+        "--evaluate", default="metrics", help="comma-separated: metrics,limit_cycle,margins,quadratic,specs"
+    )
+    sp.add_argument("--executor", default="processes", choices=("serial", "processes", "dask"))
+    sp.add_argument("--workers", type=int, default=None, help="local processes or LocalCluster workers")
+    sp.add_argument("--scheduler", default=None, help="tcp://host:port of a running Dask scheduler")
+    sp.add_argument(
+        "--out", default="frachybrid-sweep", help="output folder; rerun to resume (default %(default)s)"
+    )
+    sp.set_defaults(func=_cmd_sweep)
     sp = sub.add_parser("export", help="the discrete controller ([discrete] section) as portable C99")
     common(sp)
     sp.add_argument("--c", required=True, metavar="DIR", help="write NAME.h, NAME.c and main.c here")

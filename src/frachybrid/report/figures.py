@@ -27,6 +27,14 @@ CAPTIONS = {
     "servo_base": "Servomotor step responses with the base PI, PID and FPI.",
     "servo_reset": "Servomotor step responses with the reset controllers PCI, FPCI and PCID.",
     "servo_fpci_sweep": "FPCI α sweep: rise time against α; red crosses where a limit cycle is detected.",
+    "servo_fpci_alpha_preset_overshoot": "PI^α + CI^α on the servomotor: overshoot (%) over α × P_reset "
+    "(frachybrid.sweep).",
+    "servo_fpci_alpha_preset_limit_cycle": "PI^α + CI^α on the servomotor: limit-cycle region over α × P_reset "
+    "(1 = a limit cycle is detected in the second half of the run).",
+    "microactuator_general_reset_alpha_gain": "General reset on the PZT micro-actuator: overshoot (%) over the "
+    "integrator order α × the reset value gain K.",
+    "vehicle_robustness_pm": "Vehicle under ±20 % uncertainty in both subsystems' gains and poles: CDF of the "
+    "worst phase margin for the paper's FPI and PID; the dashed line is 75°.",
 }
 
 

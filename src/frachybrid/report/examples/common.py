@@ -107,6 +107,16 @@ def forced_pi(plant: Any, w_c: float, pm: float, lam: float) -> tuple[float, flo
     return k_target.real - ki * b.real, ki
 
 
+def grid_table(result: Any, variables: list[str]) -> dict[str, Any]:
+    """A sweep's grid as a table: one row per case, its parameters and ``variables``."""
+    df = result.to_pandas()
+    cols = [*result.parameters, *variables]
+    rows = [
+        {c: (bool(r[c]) if df[c].dtype.kind == "b" else float(r[c])) for c in cols} for _, r in df.iterrows()
+    ]
+    return {"columns": cols, "rows": rows}
+
+
 def discrete_comparison(
     loop: Callable[[Any], Any],
     controllers: dict[str, Any],

@@ -18,6 +18,7 @@ from frachybrid.report.examples.common import (
     Progress,
     _noop,
     discrete_comparison,
+    grid_table,
     overshoot_shift_ts,
     scenario,
 )
@@ -333,6 +334,22 @@ def run(fast: bool = False, progress: Progress = _noop) -> ExampleResult:
             f"55.81 % above r either (its largest deviation is {lm['max_deviation_pct']:.2f} %, below r)",
         )
     )
+    progress("general reset over α × reset value (sweep)")
+    base_m = scenario(STRATEGIES["General reset"]).model_dump(mode="json", exclude_none=True)
+    base_m["simulation"] = {"t_final": t_final, "dt": 1e-6}
+    alphas_m = [0.8, 1.0, 1.2] if fast else [0.8, 0.9, 1.0, 1.1, 1.2]
+    gains = [0.0, K_FF / 2, K_FF, 1.5 * K_FF] if not fast else [0.0, K_FF, 1.5 * K_FF]
+    swm = fh.sweep(
+        fh.scenario.parse(base_m),
+        grid={"controller.alpha": alphas_m, "controller.reset.gain": gains},
+        evaluate=["metrics"],
+        executor="serial",
+        progress=False,
+    )
+    out.figures["general_reset_alpha_gain"] = swm
+    out.tables["general reset over α × reset value K (dt = 1 µs)"] = grid_table(
+        swm, ["overshoot_pct", "settling_time", "ise", "max_u"]
+    )
     progress("continuous vs sampled implementations")
     ts_d = 1e-5
     out.tables["continuous vs sampled at Ts = 10 µs (tustin-cfe, zero-order hold)"] = discrete_comparison(
@@ -386,6 +403,7 @@ def figures(res: ExampleResult) -> dict[str, Any]:
         "microactuator_fig7_periodic": responses_figure(
             f["fig7_periodic"], "Fig. 7 — periodic reset strategies", 1e3, "ms", **PZT_UNITS
         ),
+        "microactuator_general_reset_alpha_gain": f["general_reset_alpha_gain"].plot("overshoot_pct"),
         "microactuator_pci_limit_cycle": responses_figure(
             {"PCI": f["pci_limit_cycle"]}, "PCI over 100 ms: limit cycle", 1e3, "ms", **PZT_UNITS
         ),

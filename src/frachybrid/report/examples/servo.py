@@ -20,6 +20,7 @@ from frachybrid.report.examples.common import (
     Progress,
     _noop,
     discrete_comparison,
+    grid_table,
     overshoot_shift_ts,
     scenario,
 )
@@ -399,6 +400,36 @@ def run(fast: bool = False, progress: Progress = _noop) -> ExampleResult:
             f"{next(r for r in sem_rows if r['memory'] == 'restart')['α without limit cycle']}",
         )
     )
+    progress("FPCI over α × P_reset (sweep)")
+    base_s = scenario(RESETS["FPCI"]).model_dump(mode="json", exclude_none=True)
+    base_s["controller"] = {
+        "kind": "pi_ci", "kp": FPCI_KP, "ti": FPCI_KP / FPCI_KI, "p_reset": 1.0, "alpha": 0.75,
+    }  # fmt: skip
+    base_s["simulation"] = {"t_final": t_final, "dt": dt}
+    alphas2 = [0.55, 0.7, 0.85, 1.0] if fast else [0.5, 0.6, 0.7, 0.75, 0.8, 0.9, 1.0]
+    presets = [0.25, 0.5, 0.75, 1.0] if fast else [0.2, 0.4, 0.6, 0.8, 1.0]
+    sw = fh.sweep(
+        fh.scenario.parse(base_s),
+        grid={"controller.alpha": alphas2, "controller.p_reset": presets},
+        evaluate=["metrics", "limit_cycle"],
+        executor="serial",
+        progress=False,
+    )
+    out.figures["fpci_alpha_preset"] = sw
+    out.tables["FPCI (PI^α + CI^α) over α × P_reset: overshoot, rise time, limit cycle"] = grid_table(
+        sw, ["overshoot_pct", "rise_time", "limit_cycle"]
+    )
+    lc = sw.data["limit_cycle"].values
+    out.findings.append(
+        computed(
+            "servo.sweep.limit_cycle_share",
+            "PI^α + CI^α: share of the α × P_reset grid with a limit cycle",
+            float(lc.mean()),
+            "",
+            f"{int(lc.sum())} of {lc.size} cases; limit cycles at α = "
+            + ", ".join(f"{a:g}" for a, row in zip(alphas2, lc, strict=True) if row.any()),
+        )
+    )
     progress("continuous vs sampled implementations")
     sampled = {"PI": base["PI"], "FPI": base["FPI"], **resets}
     out.tables["continuous vs sampled at Ts = 5 ms (oustaloup-tustin, zero-order hold)"] = (
@@ -441,6 +472,8 @@ def figures(res: ExampleResult) -> dict[str, Any]:
         "servo_base": responses_figure(f["servo_base"], "Servomotor — base controllers", **SERVO_UNITS),
         "servo_reset": responses_figure(f["servo_reset"], "Servomotor — reset controllers", **SERVO_UNITS),
         "servo_fpci_sweep": sweep_figure(f["fpci_sweep"]),
+        "servo_fpci_alpha_preset_overshoot": f["fpci_alpha_preset"].plot("overshoot_pct"),
+        "servo_fpci_alpha_preset_limit_cycle": f["fpci_alpha_preset"].plot("limit_cycle"),
     }
 
 

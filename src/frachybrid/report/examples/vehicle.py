@@ -287,6 +287,51 @@ def run(fast: bool = False, progress: Progress = _noop) -> ExampleResult:
             "(at " + ", ".join(f"{t:.1f}" for t in switches_at_speed) + " s) starts a transient of its own",
         )
     )
+    progress("robustness: ±20 % gains and poles (Monte Carlo)")
+    n_mc = 60 if fast else 400
+    vary = {f"plant.subsystems[{i}]@{j}": "±20%" for i in (0, 1) for j in (0, 1)}
+    rob: dict[str, Any] = {}
+    rows_r: list[dict[str, Any]] = []
+    for name, sc in scen.items():
+        mc = fh.sweep(
+            sc,
+            samples=n_mc,
+            vary=vary,
+            seed=2024,
+            evaluate=["quadratic", "margins"],
+            executor="serial",
+            progress=False,
+        )
+        df = mc.data
+        ok = df["quadratically_stable"].astype(bool) & (df["pm_min_deg"] >= 75.0)
+        rob[name] = mc
+        rows_r.append(
+            {
+                "controller": name,
+                "cases": n_mc,
+                "P(quadratically stable)": float(df["quadratically_stable"].mean()),
+                "P(PM ≥ 75° on both)": float((df["pm_min_deg"] >= 75.0).mean()),
+                "P(both)": float(ok.mean()),
+                "PM min over cases (deg)": float(df["pm_min_deg"].min()),
+                "max phase difference over cases (deg)": float(df["max_phase_difference_deg"].max()),
+            }
+        )
+    out.figures["robustness"] = rob
+    out.tables["robustness under ±20 % plant gains and poles (uniform, seed 2024)"] = {
+        "columns": list(rows_r[0]),
+        "rows": rows_r,
+    }
+    p_fpi, p_pid = float(rows_r[0]["P(both)"]), float(rows_r[1]["P(both)"])
+    out.findings.append(
+        claim(
+            "vehicle.robustness.fpi_vs_pid",
+            "FPI more robust than PID to plant gain/pole changes (P(QS and PM ≥ 75°) under ±20 %)",
+            p_fpi > p_pid,
+            True,
+            f"P = {p_fpi:.3f} (FPI) vs {p_pid:.3f} (PID) over {n_mc} draws each of the four gains and poles, "
+            f"uniform ±20 %; PM ≥ 75° fails for the printed PID already on the nominal G1 (68.4°)",
+        )
+    )
     progress("continuous vs sampled implementations")
     filtered = {
         "FPI": printed["FPI"],
@@ -339,6 +384,23 @@ def run(fast: bool = False, progress: Progress = _noop) -> ExampleResult:
     return out
 
 
+def _robustness_figure(rob: dict[str, Any]) -> Any:
+    from frachybrid.plotting.frequency import _figure
+
+    fig, ax = _figure(1, figsize=(6, 3.4))
+    for name, mc in rob.items():
+        v = np.sort(mc.data["pm_min_deg"].to_numpy())
+        ax.step(v, np.arange(1, v.size + 1) / v.size, where="post", label=name)
+    ax.axvline(75.0, color="r", linestyle="--", linewidth=0.8)
+    ax.set_xlabel("worst phase margin over G1, G2 (deg)")
+    ax.set_ylabel("fraction of cases")
+    ax.set_title("±20 % gains and poles: CDF of the worst phase margin", fontsize=9)
+    ax.grid(True, alpha=0.3)
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    return fig
+
+
 def figures(res: ExampleResult) -> dict[str, Any]:
     """Fig. 2 (phase differences) and Fig. 3 (the manoeuvre)."""
     from frachybrid.report.figures import phase_difference_figure, responses_figure
@@ -346,6 +408,7 @@ def figures(res: ExampleResult) -> dict[str, Any]:
     f = res.figures
     return {
         "vehicle_fig2_phase_difference": phase_difference_figure(f["fig2_phase_difference"]),
+        "vehicle_robustness_pm": _robustness_figure(f["robustness"]),
         "vehicle_fig3_manoeuvre": responses_figure(
             f["fig3_manoeuvre"],
             "Fig. 3 — random switching manoeuvre",

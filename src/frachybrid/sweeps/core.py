@@ -1,0 +1,520 @@
+"""Sweeps and Monte Carlo studies over scenarios: serial, local processes, or a Dask cluster.
+
+Each case is a pure function of the sweep's specification, the seed and the case's index: its
+parameters are set in a copy of the base scenario (grid values, or draws from
+``numpy.random.default_rng([seed, index])``), the scenario is validated, and the chosen
+evaluations run.  Cases are grouped into chunks (one task each); results are placed by case
+index, so they are bit-identical whatever the executor, the number of workers or the order of
+completion.  With ``out=DIR`` every chunk is written as ``DIR/chunks/chunk-NNNNNN.parquet`` as it
+completes, and a sweep started again with the same specification skips the chunks on disk.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import math
+import os
+import sys
+import time
+from collections.abc import Callable, Iterable, Iterator, Mapping, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from frachybrid.errors import ModelError, ScenarioError
+from frachybrid.sweeps.params import Distribution, get_path, parse_distribution, set_path
+
+__all__ = ["EVALUATIONS", "EXECUTORS", "SweepResult", "sweep"]
+
+EVALUATIONS = ("metrics", "margins", "quadratic", "limit_cycle", "specs")
+EXECUTORS = ("serial", "processes", "dask")
+
+
+# ----------------------------------------------------------------------------- evaluations
+def _eval_metrics(s: Any, r: Any) -> dict[str, Any]:
+    m = r.metrics()
+    out = {k: float(m[k]) for k in m if k not in ("window", "limit_cycle")}
+    out["resets"] = int(r.reset_times.size)
+    out["switches"] = int(r.switch_times.size)
+    out["diverged"] = r.diverged is not None
+    return out
+
+
+def _eval_limit_cycle(s: Any, r: Any) -> dict[str, Any]:
+    lc = r.metrics()["limit_cycle"]
+    return {"limit_cycle": bool(lc["detected"]), "limit_cycle_period": float(lc["period"])}
+
+
+def _eval_margins(s: Any) -> dict[str, Any]:
+    from frachybrid.frequency.margins import margins
+    from frachybrid.scenario import build
+
+    K = build.build_controller(s.controller)
+    out: dict[str, Any] = {}
+    pms = []
+    for i, g in enumerate(build.build_plants(s.plant)):
+        m = margins(K * g)
+        out[f"pm_deg_{i}"] = float(m.phase_margin)
+        out[f"wc_{i}"] = float(m.gain_crossover)
+        pms.append(float(m.phase_margin))
+    out["pm_min_deg"] = float(min(pms))
+    return out
+
+
+def _eval_quadratic(s: Any) -> dict[str, Any]:
+    from frachybrid.design.quadratic import quadratic_stability
+    from frachybrid.scenario import build
+
+    q = quadratic_stability(build.build_plants(s.plant), build.build_controller(s.controller))
+    return {
+        "max_phase_difference_deg": float(q.max_phase_difference),
+        "quadratically_stable": bool(q.is_quadratically_stable),
+    }
+
+
+def _eval_specs(s: Any) -> dict[str, Any]:
+    from frachybrid.scenario import build
+
+    K = build.build_controller(s.controller)
+    plants = build.build_plants(s.plant)
+    out: dict[str, Any] = {}
+    ok = True
+    for k, spec in enumerate(build.build_specs(s.specs)):
+        v = spec.evaluate(K, plants)
+        out[f"spec{k}_{v.name}"] = bool(v.passed)
+        ok = ok and v.passed
+    out["all_specs"] = ok
+    return out
+
+
+def _evaluate_case(spec: _Spec, index: int) -> dict[str, Any]:
+    params = spec.case_parameters(index)
+    if spec.base_fn is not None:
+        from frachybrid.hybrid.simulate import simulate
+
+        loop = spec.base_fn(**params)
+        r = simulate(loop, **spec.sim)
+        out: dict[str, Any] = {}
+        for name in spec.evaluate:
+            if name == "metrics":
+                out.update(_eval_metrics(None, r))
+            elif name == "limit_cycle":
+                out.update(_eval_limit_cycle(None, r))
+            else:
+                raise ModelError(
+                    f"evaluate={name!r} needs a scenario as the base (a function gives loops only)"
+                )
+        return {**params, **out}
+    from frachybrid.scenario import parse
+
+    data = spec.base
+    for path, value in params.items():
+        data = set_path(data, path, value)
+    if spec.sim:
+        data = {**data, "simulation": {**data.get("simulation", {}), **spec.sim}}
+    s = parse(data, f"case {index}")
+    out = {}
+    result = None
+    if callable(spec.evaluate_fn):
+        out.update(spec.evaluate_fn(s))
+    for name in spec.evaluate:
+        if name in ("metrics", "limit_cycle"):
+            if result is None:
+                from frachybrid.scenario.run import simulate as run_scenario
+
+                result, _ = run_scenario(s)
+            out.update(_eval_metrics(s, result) if name == "metrics" else _eval_limit_cycle(s, result))
+        elif name == "margins":
+            out.update(_eval_margins(s))
+        elif name == "quadratic":
+            out.update(_eval_quadratic(s))
+        elif name == "specs":
+            out.update(_eval_specs(s))
+    return {**params, **out}
+
+
+def run_chunk(spec: _Spec, indices: Sequence[int]) -> list[dict[str, Any]]:
+    """Evaluate a chunk of cases (the unit of work of every executor; picklable)."""
+    return [{"case": int(i), **_evaluate_case(spec, int(i))} for i in indices]
+
+
+def run_chunk_single_threaded(spec: _Spec, indices: Sequence[int]) -> list[dict[str, Any]]:
+    """:func:`run_chunk` with the BLAS thread pools limited to one thread while it runs.
+
+    Parallel workers are one per core: BLAS threads of their own would oversubscribe the cores
+    (OpenBLAS threads spin while they wait; measured 3-5x slower cases on 2 cores).  The limit is
+    lifted when the chunk is done, so a worker of a user's cluster is left as it was.
+    """
+    from threadpoolctl import threadpool_limits
+
+    with threadpool_limits(limits=1, user_api="blas"):
+        return run_chunk(spec, indices)
+
+
+# ----------------------------------------------------------------------------- the specification
+@dataclass(frozen=True)
+class _Spec:
+    base: dict[str, Any]
+    grid: tuple[tuple[str, tuple[float, ...]], ...]
+    samples: int | None
+    dists: tuple[tuple[str, Distribution], ...]
+    seed: int
+    evaluate: tuple[str, ...]
+    sim: dict[str, Any] = field(default_factory=dict)
+    base_fn: Callable[..., Any] | None = None
+    evaluate_fn: Callable[[Any], dict[str, Any]] | None = None
+
+    @property
+    def n_cases(self) -> int:
+        if self.samples is not None:
+            return self.samples
+        return int(np.prod([len(v) for _, v in self.grid])) if self.grid else 1
+
+    def case_parameters(self, index: int) -> dict[str, float]:
+        if self.samples is not None:
+            rng = np.random.default_rng([self.seed, index])
+            return {path: d.draw(rng, self._base_value(path)) for path, d in self.dists}
+        shape = [len(v) for _, v in self.grid]
+        idx = np.unravel_index(index, shape) if shape else ()
+        return {path: float(values[i]) for (path, values), i in zip(self.grid, idx, strict=True)}
+
+    def _base_value(self, path: str) -> float:
+        if self.base_fn is not None:
+            return 1.0
+        return get_path(self.base, path)
+
+    def fingerprint(self) -> str:
+        text = json.dumps(
+            {
+                "base": self.base,
+                "grid": self.grid,
+                "samples": self.samples,
+                "dists": [(p, repr(d)) for p, d in self.dists],
+                "seed": self.seed,
+                "evaluate": self.evaluate,
+                "sim": self.sim,
+                "fn": getattr(self.base_fn, "__qualname__", None),
+                "efn": getattr(self.evaluate_fn, "__qualname__", None),
+            },
+            sort_keys=True,
+            default=str,
+        )
+        return hashlib.sha256(text.encode()).hexdigest()[:16]
+
+
+# ----------------------------------------------------------------------------- the result
+@dataclass(frozen=True)
+class SweepResult:
+    """Result of :func:`sweep`.
+
+    Attributes
+    ----------
+    data : xarray.Dataset or pandas.DataFrame
+        A grid gives a ``Dataset`` with one dimension per grid parameter (named by its path);
+        samples give a ``DataFrame`` with one row per case: the drawn parameters, then the
+        evaluated quantities.
+    kind : {"grid", "samples"}
+    seed : int
+    versions : dict
+        frachybrid and the numerical packages.
+    parameters : tuple of str
+        The swept paths.
+    elapsed : float
+        Seconds.
+    """
+
+    data: Any
+    kind: str
+    seed: int
+    versions: dict[str, Any]
+    parameters: tuple[str, ...]
+    elapsed: float = 0.0
+    executor: str = "serial"
+
+    def to_pandas(self) -> Any:
+        """One row per case (a grid's dimensions become columns)."""
+        if self.kind == "samples":
+            return self.data
+        return self.data.to_dataframe().reset_index()
+
+    def probability(self, column: str) -> float:
+        """Fraction of the cases where the boolean ``column`` holds."""
+        df = self.to_pandas()
+        if column not in df:
+            raise ModelError(f"no column {column!r}; have {', '.join(map(str, df.columns))}")
+        return float(np.mean(df[column].astype(bool)))
+
+    def plot(self, variable: str, **kwargs: Any) -> Any:
+        """A heat map over two grid parameters, a line over one, or a histogram of samples."""
+        from frachybrid.plotting.sweep import sweep_plot
+
+        return sweep_plot(self, variable, **kwargs)
+
+
+def _versions() -> dict[str, Any]:
+    from frachybrid.report.provenance import provenance
+
+    p = provenance()
+    return {"frachybrid": p["frachybrid"], "python": p["python"], **p["packages"]}
+
+
+def _assemble(spec: _Spec, rows: list[dict[str, Any]]) -> Any:
+    import pandas as pd
+
+    df = pd.DataFrame(rows).sort_values("case").reset_index(drop=True)
+    if spec.samples is not None:
+        return df.set_index("case")
+    import xarray as xr
+
+    dims = [p for p, _ in spec.grid]
+    values = {p: list(v) for p, v in spec.grid}
+    shape = [len(values[p]) for p in dims]
+    data_vars = {}
+    for col in df.columns:
+        if col in dims or col == "case":
+            continue
+        data_vars[col] = (dims, df[col].to_numpy().reshape(shape))
+    return xr.Dataset(data_vars, coords={p: values[p] for p in dims})
+
+
+# ----------------------------------------------------------------------------- executors
+def _chunks(n: int, size: int) -> list[list[int]]:
+    """Strided chunks (chunk ``k`` holds cases ``k, k + m, k + 2m, ...``): neighbouring grid cases
+    often cost alike (α = 1 is an exact LTI run, α < 1 a fractional one), so striding balances
+    the chunks across workers."""
+    m = math.ceil(n / size)
+    return [list(range(k, n, m)) for k in range(m)]
+
+
+def _serial(spec: _Spec, todo: list[tuple[int, list[int]]]) -> Iterator[tuple[int, list[dict[str, Any]]]]:
+    for k, idx in todo:
+        yield k, run_chunk(spec, idx)
+
+
+def _processes(spec: _Spec, todo: list[tuple[int, list[int]]], workers: int) -> Iterator[tuple[int, Any]]:
+    import multiprocessing as mp
+    from concurrent.futures import ProcessPoolExecutor, as_completed
+
+    # fork where it exists (Linux): workers start with frachybrid and its compiled kernels loaded
+    method = "fork" if "fork" in mp.get_all_start_methods() else "spawn"
+    with ProcessPoolExecutor(max_workers=workers, mp_context=mp.get_context(method)) as pool:
+        futs = {pool.submit(run_chunk_single_threaded, spec, idx): k for k, idx in todo}
+        for f in as_completed(futs):
+            yield futs[f], f.result()
+
+
+def _dask(
+    spec: _Spec, todo: list[tuple[int, list[int]]], workers: int, address: str | None, processes: bool
+) -> Iterator[tuple[int, Any]]:
+    from distributed import Client, LocalCluster, as_completed
+
+    cluster = None
+    if address is None:
+        cluster = LocalCluster(
+            n_workers=workers, threads_per_worker=1, processes=processes, dashboard_address=None
+        )
+        client = Client(cluster)
+    else:
+        client = Client(address)
+    try:
+        spec_f = client.scatter(spec, broadcast=True)
+        key = spec.fingerprint()
+        futs = {
+            client.submit(
+                run_chunk_single_threaded, spec_f, idx, pure=False, key=f"frachybrid-chunk-{k}-{key}"
+            ): k
+            for k, idx in todo
+        }
+        for f in as_completed(list(futs)):
+            yield futs[f], f.result()
+    finally:
+        client.close()
+        if cluster is not None:
+            cluster.close()
+
+
+# ----------------------------------------------------------------------------- sweep
+def sweep(
+    base: Any,
+    grid: Mapping[str, Iterable[float]] | None = None,
+    samples: int | None = None,
+    seed: int = 0,
+    evaluate: str | Sequence[str] | Callable[[Any], dict[str, Any]] = "metrics",
+    executor: str = "processes",
+    *,
+    workers: int | None = None,
+    address: str | None = None,
+    vary: Mapping[str, Distribution | str] | None = None,
+    chunk_size: int | None = None,
+    out: str | Path | None = None,
+    progress: bool | None = None,
+    dask_processes: bool = True,
+    **settings: Any,
+) -> SweepResult:
+    """Evaluate a scenario over a grid of parameters or over Monte Carlo draws.
+
+    Parameters
+    ----------
+    base : Scenario, str or callable
+        A scenario (object, file or shipped name), or ``callable(**params) -> Loop`` (then the
+        simulation settings come from ``settings``).
+    grid : dict, optional
+        Parameter path -> values, e.g. ``{"controller.alpha": np.linspace(0.5, 1, 11)}`` (paths:
+        :mod:`frachybrid.sweeps.params`).  The result is a ``Dataset`` with one dimension each.
+    samples : int, optional
+        Number of Monte Carlo draws of the ``vary`` distributions (a ``DataFrame`` results).
+    seed : int
+        Seed of the draws; case ``i`` draws from ``default_rng([seed, i])``.
+    evaluate : str, sequence of str, or callable
+        Any of ``"metrics"`` (the ``metrics()`` keys, resets, switches), ``"limit_cycle"``,
+        ``"margins"`` (per subsystem and the worst), ``"quadratic"`` (max phase difference, flag),
+        ``"specs"`` (pass/fail per spec and ``all_specs``), or ``callable(scenario) -> dict``.
+    executor : {"serial", "processes", "dask"}
+        ``"processes"`` uses ``workers`` local processes; ``"dask"`` joins ``address`` or starts a
+        ``distributed.LocalCluster`` with ``workers`` workers (``dask_processes=False``: threads in
+        this process) and closes it afterwards.
+    vary : dict, optional
+        Path -> :class:`~frachybrid.sweeps.params.Distribution` or text (``"±20%"``, ...).
+    chunk_size : int, optional
+        Cases per task (default: about 8 chunks per worker, at most 64 cases).
+    out : path, optional
+        Stream chunks to ``out/chunks/*.parquet``; a rerun with the same specification resumes.
+    progress : bool, optional
+        A tqdm bar (cases, rate, time left); default: when stderr is a terminal.
+    **settings
+        Simulation settings (``t_final``, ``dt``, ``memory``, ...), overriding the scenario's.
+
+    Examples
+    --------
+    >>> import numpy as np, frachybrid as fh
+    >>> r = fh.sweep("servo-fpi", grid={"controller.lam": [0.7, 0.8]}, evaluate="margins", executor="serial")
+    >>> list(r.data.dims)
+    ['controller.lam']
+    """
+    t0 = time.perf_counter()
+    if executor not in EXECUTORS:
+        raise ModelError(f"executor must be one of {EXECUTORS}, got {executor!r}")
+    if (grid is None) == (samples is None):
+        raise ModelError("give exactly one of grid (a parameter grid) and samples (Monte Carlo draws)")
+    names: tuple[str, ...]
+    evaluate_fn = None
+    if callable(evaluate):
+        names, evaluate_fn = (), evaluate
+    else:
+        names = (evaluate,) if isinstance(evaluate, str) else tuple(evaluate)
+        for name in names:
+            if name not in EVALUATIONS:
+                raise ModelError(f"unknown evaluation {name!r}; valid: {', '.join(EVALUATIONS)}")
+    base_fn = None
+    base_data: dict[str, Any] = {}
+    if callable(base) and not hasattr(base, "model_dump"):
+        base_fn = base
+        if not settings.get("t_final") or not settings.get("dt"):
+            raise ModelError(
+                "a function base needs t_final and dt (simulation settings) as keyword arguments"
+            )
+    else:
+        from frachybrid.scenario import load
+        from frachybrid.scenario.schema import Scenario
+
+        s = base if isinstance(base, Scenario) else load(base)
+        base_data = s.model_dump(mode="json", exclude_none=True)
+    grid_t: tuple[tuple[str, tuple[float, ...]], ...] = ()
+    dists: tuple[tuple[str, Distribution], ...] = ()
+    if grid is not None:
+        if not grid:
+            raise ModelError("grid is empty")
+        grid_t = tuple((str(p), tuple(float(x) for x in v)) for p, v in grid.items())
+        for p, v in grid_t:
+            if not v:
+                raise ModelError(f"grid[{p!r}] has no values")
+            if base_fn is None:
+                get_path(base_data, p)  # the path exists (or a clear error now, not in a worker)
+    else:
+        if not isinstance(samples, int) or samples < 1:
+            raise ModelError(f"samples must be a positive integer, got {samples!r}")
+        if not vary:
+            raise ModelError("samples need vary={path: distribution}")
+        dists = tuple(
+            (str(p), d if isinstance(d, Distribution) else parse_distribution(d)) for p, d in vary.items()
+        )
+        if base_fn is None:
+            for p, _ in dists:
+                get_path(base_data, p)
+    spec = _Spec(base_data, grid_t, samples, dists, int(seed), names, dict(settings), base_fn, evaluate_fn)
+    n = spec.n_cases
+    w = max(1, int(workers if workers is not None else (os.cpu_count() or 1)))
+    size = chunk_size or max(1, min(64, math.ceil(n / (8 * w))))
+    chunks = _chunks(n, size)
+    rows: dict[int, list[dict[str, Any]]] = {}
+    outdir = None if out is None else Path(out)
+    if outdir is not None:
+        rows.update(_resume(outdir, spec, n, size))
+    todo = [(k, idx) for k, idx in enumerate(chunks) if k not in rows]
+    show = sys.stderr.isatty() if progress is None else bool(progress)
+    from tqdm import tqdm
+
+    bar = tqdm(
+        total=n, initial=sum(len(v) for v in rows.values()), unit="case", disable=not show, file=sys.stderr
+    )
+    if executor == "serial":
+        stream = _serial(spec, todo)
+    elif executor == "processes":
+        stream = _processes(spec, todo, w)
+    else:
+        stream = _dask(spec, todo, w, address, dask_processes)
+    try:
+        for k, chunk_rows in stream:
+            rows[k] = chunk_rows
+            if outdir is not None:
+                _write_chunk(outdir, k, chunk_rows)
+            bar.update(len(chunk_rows))
+    finally:
+        bar.close()
+    all_rows = [r for k in sorted(rows) for r in rows[k]]
+    data = _assemble(spec, all_rows)
+    kind = "samples" if samples is not None else "grid"
+    result = SweepResult(
+        data,
+        kind,
+        int(seed),
+        _versions(),
+        tuple(p for p, _ in grid_t) or tuple(p for p, _ in dists),
+        time.perf_counter() - t0,
+        executor,
+    )
+    if hasattr(data, "attrs"):
+        data.attrs.update({"seed": int(seed), "frachybrid": result.versions["frachybrid"], "kind": kind})
+    return result
+
+
+def _resume(outdir: Path, spec: _Spec, n: int, size: int) -> dict[int, list[dict[str, Any]]]:
+    import pandas as pd
+
+    meta = {"fingerprint": spec.fingerprint(), "n_cases": n, "chunk_size": size, "seed": spec.seed}
+    (outdir / "chunks").mkdir(parents=True, exist_ok=True)
+    mfile = outdir / "sweep.json"
+    if mfile.exists():
+        old = json.loads(mfile.read_text())
+        if old != meta:
+            raise ScenarioError(
+                str(outdir),
+                ["holds a different sweep (its sweep.json differs): choose another --out or delete it"],
+            )
+    mfile.write_text(json.dumps(meta, indent=2))
+    done: dict[int, list[dict[str, Any]]] = {}
+    for f in sorted((outdir / "chunks").glob("chunk-*.parquet")):
+        k = int(f.stem.split("-")[1])
+        done[k] = pd.read_parquet(f).to_dict("records")
+    return done
+
+
+def _write_chunk(outdir: Path, k: int, rows: list[dict[str, Any]]) -> None:
+    import pandas as pd
+
+    tmp = outdir / "chunks" / f".chunk-{k:06d}.parquet.tmp"
+    pd.DataFrame(rows).to_parquet(tmp, index=False)
+    tmp.replace(outdir / "chunks" / f"chunk-{k:06d}.parquet")  # atomic: a chunk on disk is complete
