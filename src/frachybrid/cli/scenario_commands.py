@@ -291,6 +291,18 @@ def _stem(name: str) -> str:
     return "".join(c if c.isalnum() else "_" for c in name)
 
 
+# ----------------------------------------------------------------------------- app
+def _cmd_app(args: argparse.Namespace) -> int:
+    from frachybrid.app import serve
+
+    s = _load(args.scenario)
+    print(
+        f"serving the design page for {s.name} on http://localhost:{args.port}/ (Ctrl-C to stop)", flush=True
+    )
+    serve(s, port=args.port, show=not args.no_browser)
+    return 0
+
+
 # ----------------------------------------------------------------------------- export
 def _cmd_export(args: argparse.Namespace) -> int:
     import re
@@ -395,6 +407,11 @@ def add_commands(sub: Any) -> None:
         "--out", default="frachybrid-sweep", help="output folder; rerun to resume (default %(default)s)"
     )
     sp.set_defaults(func=_cmd_sweep)
+    sp = sub.add_parser("app", help="interactive design in the browser (served locally)")
+    sp.add_argument("scenario", nargs="?", default="vehicle-fpi", help="scenario file or shipped name")
+    sp.add_argument("--port", type=int, default=5006, help="port on localhost (default %(default)s)")
+    sp.add_argument("--no-browser", action="store_true", help="do not open a browser")
+    sp.set_defaults(func=_cmd_app)
     sp = sub.add_parser("export", help="the discrete controller ([discrete] section) as portable C99")
     common(sp)
     sp.add_argument("--c", required=True, metavar="DIR", help="write NAME.h, NAME.c and main.c here")

@@ -1,0 +1,561 @@
+"""The interactive design page (Panel): sliders for the controller, live margins, quadratic
+stability, the (hybrid) closed-loop response, the describing function and the spec table.
+
+Numerics come from the library; this module only wires widgets to them and draws with
+matplotlib (rendered on the server, so the page needs no plotting assets from the internet).
+Frequency-domain views are recomputed on every slider move; the time simulation runs in a
+worker thread with a busy indicator, and a newer request supersedes an older one.
+"""
+
+from __future__ import annotations
+
+import io
+import math
+import threading
+import time
+import zipfile
+from typing import Any
+
+import numpy as np
+
+from frachybrid.errors import FrachybridError
+
+__all__ = ["DesignApp", "build_app", "shutdown"]
+
+#: Sliders per parameter name: (start, end, step).
+RANGES = {
+    "kp": (0.0, 10.0, 0.001),
+    "ki": (0.0, 50.0, 0.001),
+    "kd": (0.0, 5.0, 0.001),
+    "lam": (0.05, 1.95, 0.01),
+    "mu": (0.05, 1.95, 0.01),
+    "n": (0.1, 1000.0, 0.1),
+    "alpha": (0.05, 2.0, 0.01),
+    "p_reset": (0.0, 1.0, 0.01),
+    "ti": (1e-6, 10.0, 1e-6),
+    "gain": (0.0, 5.0, 0.001),
+    "Ts": (1e-6, 1.0, 1e-6),
+}
+
+
+def _fmt(v: float, digits: int = 4) -> str:
+    if v is None or (isinstance(v, float) and not math.isfinite(v)):
+        return "—"
+    return f"{v:.{digits}g}"
+
+
+class DesignApp:
+    """The page for one scenario; ``.layout`` is the Panel object to serve."""
+
+    def __init__(self, scenario: Any) -> None:
+        import panel as pn
+
+        from frachybrid.scenario import shipped
+
+        self.pn = pn
+        self.scenario = scenario
+        self._lock = threading.Lock()
+        self._sim_token = 0
+        self.choose = pn.widgets.Select(name="Scenario", options=["(current)", *shipped()], value="(current)")
+        self.upload = pn.widgets.FileInput(name="Load scenario", accept=".toml,.json")
+        self.plant_text = pn.widgets.TextInput(name="Plant (model string; switched: separate with ';')")
+        self.ctrl_text = pn.widgets.TextInput(name="Controller (model string, for kind 'model')")
+        self.error = pn.pane.Alert("", alert_type="danger", visible=False, css_classes=["fh-error"])
+        self.sliders: dict[str, Any] = {}
+        self.slider_box = pn.Column()
+        self.pm_text = pn.pane.Markdown("", css_classes=["fh-pm"])
+        self.q_text = pn.pane.Markdown("", css_classes=["fh-quadratic"])
+        self.status = pn.pane.Markdown("", css_classes=["fh-status"])
+        self.bode_views = _BodeViews()
+        self.phase_view = _PhaseView()
+        self.bode = pn.pane.Bokeh(self.bode_views.layout, sizing_mode="stretch_width")
+        self.phase = pn.pane.Bokeh(self.phase_view.figure, sizing_mode="stretch_width")
+        self.df = pn.pane.Matplotlib(None, dpi=90, tight=True, format="svg", sizing_mode="stretch_width")
+        self.response = pn.pane.PNG(None, sizing_mode="stretch_width")
+        self.specs = pn.pane.HTML("", css_classes=["fh-specs"])
+        self.busy = pn.indicators.LoadingSpinner(value=False, size=24, name="simulating")
+        self.tune_button = pn.widgets.Button(name="tune", button_type="primary")
+        self.save = pn.widgets.FileDownload(
+            callback=self._save_scenario, filename="scenario.toml", label="save scenario"
+        )
+        self.export = pn.widgets.FileDownload(
+            callback=self._export_c, filename="controller_c.zip", label="export C"
+        )
+        self.choose.param.watch(self._on_choose, "value")
+        self.upload.param.watch(self._on_upload, "value")
+        self.plant_text.param.watch(self._on_text, "value")
+        self.ctrl_text.param.watch(self._on_text, "value")
+        self.tune_button.on_click(self._on_tune)
+        self._load(scenario)
+        self.layout = pn.Row(
+            pn.Column(
+                "## frachybrid design",
+                self.choose,
+                self.upload,
+                self.plant_text,
+                self.ctrl_text,
+                self.error,
+                self.slider_box,
+                pn.Row(self.tune_button, self.save, self.export),
+                self.status,
+                width=360,
+            ),
+            pn.Column(
+                pn.Row(self.pm_text, self.q_text),
+                pn.Tabs(
+                    ("Bode", self.bode),
+                    ("Quadratic stability", self.phase),
+                    ("Describing function", self.df),
+                    dynamic=False,
+                ),
+                pn.Row("### Closed-loop response", self.busy),
+                self.response,
+                "### Specifications",
+                self.specs,
+                sizing_mode="stretch_width",
+            ),
+            sizing_mode="stretch_width",
+        )
+
+    # ------------------------------------------------------------ scenario <-> widgets
+    def _data(self) -> dict[str, Any]:
+        return dict(self.scenario.model_dump(mode="json", exclude_none=True))
+
+    def _load(self, scenario: Any) -> None:
+        self.scenario = scenario
+        p = scenario.plant
+        self.plant_text.value = "; ".join(p.models)
+        c = scenario.controller
+        self.ctrl_text.value = getattr(c, "model", "") or ""
+        self.ctrl_text.disabled = c.kind != "model"
+        params = self._controller_params()
+        self.sliders = {}
+        for name, value in params.items():
+            start, end, step = RANGES.get(name, (0.0, max(10.0, 2 * abs(value)), 0.001))
+            end = max(end, 2 * abs(value))
+            digits = max(0, -math.floor(math.log10(step) + 1e-9))
+            s = self.pn.widgets.FloatSlider(
+                name=name,
+                start=start,
+                end=end,
+                step=step,
+                value=float(value),
+                format="0." + "0" * digits if digits else "0",
+                css_classes=[f"fh-slider-{name}"],
+            )
+            s.param.watch(self._on_slider, "value")
+            self.sliders[name] = s
+        if scenario.discrete is not None:
+            d = scenario.discrete
+            s = self.pn.widgets.FloatSlider(
+                name="Ts", start=d.Ts / 10, end=d.Ts * 10, step=d.Ts / 10, value=d.Ts, format="0.000000",
+                css_classes=["fh-slider-Ts"],
+            )  # fmt: skip
+            s.param.watch(self._on_slider, "value")
+            self.sliders["Ts"] = s
+        self.slider_box.objects = list(self.sliders.values())
+        self.refresh()
+
+    def _controller_params(self) -> dict[str, float]:
+        c = self.scenario.controller.model_dump()
+        keys = ["kp", "ki", "kd", "lam", "mu", "n", "alpha", "p_reset", "ti"]
+        out = {
+            k: float(c[k])
+            for k in keys
+            if isinstance(c.get(k), (int, float)) and not isinstance(c.get(k), bool)
+        }
+        reset = c.get("reset") or {}
+        if isinstance(reset.get("gain"), (int, float)):
+            out["gain"] = float(reset["gain"])
+        return out
+
+    def _with_widgets(self) -> Any:
+        """The scenario with the sliders' and text fields' values (validated; raises ScenarioError)."""
+        from frachybrid.scenario import parse
+
+        data = self._data()
+        ctrl = dict(data["controller"])
+        for name, s in self.sliders.items():
+            if name == "Ts":
+                data["discrete"] = {**data.get("discrete", {}), "Ts": float(s.value)}
+            elif name == "gain":
+                ctrl["reset"] = {**ctrl.get("reset", {}), "gain": float(s.value)}
+            else:
+                ctrl[name] = float(s.value)
+        if ctrl.get("kind") == "model":
+            ctrl["model"] = self.ctrl_text.value
+        data["controller"] = ctrl
+        models = [m.strip() for m in (self.plant_text.value or "").split(";") if m.strip()]
+        plant = dict(data["plant"])
+        if len(models) == 1 and "subsystems" not in plant:
+            plant = {"model": models[0]}
+        else:
+            plant = {
+                **{k: v for k, v in plant.items() if k not in ("model", "num", "den")},
+                "subsystems": models,
+            }
+        data["plant"] = plant
+        return parse(data, "page")
+
+    # ------------------------------------------------------------ callbacks
+    def _on_choose(self, event: Any) -> None:
+        from frachybrid.scenario import load
+
+        if event.new != "(current)":
+            self._load(load(event.new))
+
+    def _on_upload(self, event: Any) -> None:
+        from frachybrid.scenario import files
+
+        try:
+            text = event.new.decode("utf-8")
+            name = self.upload.filename or "upload.toml"
+            data = files._read(text, name.lower().endswith(".json"), name)
+            self._load(files.parse(data, name))
+        except (FrachybridError, UnicodeDecodeError) as exc:
+            self._show_error(exc)
+
+    def _on_text(self, event: Any) -> None:
+        self.refresh()
+
+    def _on_slider(self, event: Any) -> None:
+        self.refresh()
+
+    def _on_tune(self, event: Any) -> None:
+        from frachybrid.scenario import run
+
+        try:
+            s = self._with_widgets()
+            self.status.object = "tuning..."
+            _, summary = run.tune(s)
+        except FrachybridError as exc:
+            self._show_error(exc)
+            return
+        for k, v in summary["parameters"].items():
+            if k in self.sliders:
+                sl = self.sliders[k]
+                sl.end = max(sl.end, 2 * abs(v))
+                sl.value = float(v)
+        self.status.object = (
+            f"tuned: {'all specs met' if summary['feasible'] else 'unmet: ' + ', '.join(summary['unmet'])}"
+        )
+
+    def _save_scenario(self) -> io.BytesIO:
+        from frachybrid.scenario import dump
+
+        return io.BytesIO(dump(self._with_widgets()).encode("utf-8"))
+
+    def _export_c(self) -> io.BytesIO:
+        from frachybrid.scenario.build import build_discrete
+
+        s = self._with_widgets()
+        files = build_discrete(s).to_c("controller", "double")
+        buf = io.BytesIO()
+        with zipfile.ZipFile(buf, "w") as z:
+            for name, text in files.items():
+                z.writestr(name, text)
+        buf.seek(0)
+        return buf
+
+    def _show_error(self, exc: BaseException) -> None:
+        self.error.object = " ".join(str(exc).split())
+        self.error.visible = True
+
+    # ------------------------------------------------------------ views
+    def refresh(self) -> None:
+        """Recompute the frequency-domain views now and start the simulation in a thread."""
+        try:
+            s = self._with_widgets()
+        except FrachybridError as exc:
+            self._show_error(exc)
+            return
+        self.error.visible = False
+        self.error.object = ""
+        t0 = time.perf_counter()
+        self._frequency_views(s)
+        self.status.object = f"frequency views in {1e3 * (time.perf_counter() - t0):.0f} ms"
+        self._start_simulation(s)
+
+    def _frequency_views(self, s: Any) -> None:
+        from frachybrid.frequency.margins import margins
+        from frachybrid.frequency.response import bode
+        from frachybrid.plotting.frequency import detached_figures
+        from frachybrid.scenario import build
+        from frachybrid.scenario.schema import RESET_KINDS
+
+        plants = build.build_plants(s.plant)
+        K = build.build_controller(s.controller)
+        is_reset = s.controller.kind in RESET_KINDS
+        with detached_figures():
+            if not is_reset:
+                pms = []
+                curves = []
+                for g in plants:
+                    m = margins(K * g)
+                    pms.append((m.phase_margin, m.gain_crossover))
+                    curves.append((bode(K * g), m))
+                self.bode_views.update(curves)
+                worst = min(pms, key=lambda x: x[0])
+                self.pm_text.object = (
+                    f"**Phase margin (worst subsystem): {_fmt(worst[0], 5)}°** at {_fmt(worst[1])} rad/s"
+                )
+                if len(plants) > 1:
+                    from frachybrid.design.quadratic import quadratic_stability
+
+                    q = quadratic_stability(plants, K)
+                    self.phase_view.update(q)
+                    verdict = (
+                        "quadratically stable" if q.is_quadratically_stable else "NOT quadratically stable"
+                    )
+                    self.q_text.object = f"max phase difference {_fmt(q.max_phase_difference)}° ({verdict})"
+                else:
+                    self.phase_view.update(None)
+                    self.q_text.object = "one subsystem: no switching"
+                self.df.object = None
+            else:
+                from frachybrid.reset.analysis import describing_function_margins
+
+                self.bode_views.update([])
+                self.phase_view.update(None)
+                try:
+                    wc, pm = describing_function_margins(K, plants[0])
+                    self.pm_text.object = f"**DF phase margin: {_fmt(pm, 5)}°** at {_fmt(wc)} rad/s"
+                    self.df.object = self._df_figure(K, plants[0])
+                except FrachybridError as exc:
+                    self.pm_text.object = f"DF margins: {exc}"
+                    self.df.object = None
+                self.q_text.object = ""
+            self.specs.object = self._spec_table(s, K, plants, is_reset)
+
+    def _df_figure(self, K: Any, G: Any) -> Any:
+        from frachybrid.plotting.frequency import _figure
+        from frachybrid.reset.describing import describing_function
+        from frachybrid.reset.limitcycle import harmonic_balance
+
+        w = np.geomspace(1e-2, 1e5, 800)
+        N = describing_function(K, w)
+        inv = -1.0 / G.freqresp(w)
+        fig, ax = _figure(1, figsize=(5, 4))
+        ax.plot(N.real, N.imag, label="N(ω) (describing function)")
+        ax.plot(inv.real, inv.imag, label="−1/G(jω)")
+        hb = harmonic_balance(K, G)
+        if hb.get("predicted"):
+            ax.set_title(f"limit cycle predicted near ω = {hb['omega_pi']:.4g} rad/s", fontsize=8)
+        ax.set_xlabel("Re")
+        ax.set_ylabel("Im")
+        ax.grid(True, alpha=0.3)
+        ax.legend(fontsize=7)
+        lim = 3 * float(np.median(np.abs(N)))
+        ax.set_xlim(-lim, lim)
+        ax.set_ylim(-lim, lim)
+        return fig
+
+    def _spec_table(self, s: Any, K: Any, plants: list[Any], is_reset: bool) -> str:
+        import html
+
+        from frachybrid.scenario import build
+
+        if not s.specs:
+            return "<p>no specs in this scenario</p>"
+        if is_reset:
+            return "<p>specs apply to linear controllers (the base design)</p>"
+        rows = []
+        for spec in build.build_specs(s.specs):
+            v = spec.evaluate(K, plants)
+            rows.append(
+                f"<tr><td>{html.escape(v.name)}</td><td>{_fmt(v.target)}</td><td>{_fmt(v.achieved)}</td>"
+                f"<td>{html.escape(v.unit)}</td><td class='{'pass' if v.passed else 'fail'}'>"
+                f"{'pass' if v.passed else 'FAIL'}</td></tr>"
+            )
+        return (
+            "<table class='fh-spec-table'><tr><th>spec</th><th>target</th><th>achieved</th><th>unit</th>"
+            "<th>result</th></tr>" + "".join(rows) + "</table>"
+        )
+
+    def _start_simulation(self, s: Any) -> None:
+        if s.simulation is None:
+            self.response.object = None
+            return
+        with self._lock:
+            self._sim_token += 1
+            token = self._sim_token
+        self.busy.value = True
+        doc = self.pn.state.curdoc
+
+        def work() -> None:
+            png, message = (
+                _simulator().submit(_simulate, s, s.discrete is not None and "Ts" in self.sliders).result()
+            )
+            with self._lock:
+                if token != self._sim_token:
+                    return  # superseded by a newer slider position
+
+            def show() -> None:
+                self.response.object = png
+                self.busy.value = False
+                if message:
+                    self.error.object = message
+                    self.error.visible = True
+
+            if doc is not None and doc.session_context is not None:
+                doc.add_next_tick_callback(show)
+            else:
+                show()
+
+        threading.Thread(target=work, daemon=True).start()
+
+
+COLORS = ("#1f77b4", "#ff7f0e", "#2ca02c", "#d62728", "#9467bd", "#8c564b")
+
+
+class _BodeViews:
+    """Bokeh magnitude and phase plots of the open loop per subsystem, margins marked; updating
+    sends only the new arrays to the browser (it draws)."""
+
+    def __init__(self) -> None:
+        from bokeh.layouts import column
+        from bokeh.models import ColumnDataSource
+        from bokeh.models.annotations import Span
+        from bokeh.plotting import figure
+
+        self.mag = figure(
+            x_axis_type="log", height=230, sizing_mode="stretch_width", y_axis_label="magnitude (dB)"
+        )
+        self.ph = figure(
+            x_axis_type="log",
+            height=230,
+            sizing_mode="stretch_width",
+            x_range=self.mag.x_range,
+            x_axis_label="frequency (rad/s)",
+            y_axis_label="phase (deg)",
+        )
+        self.lines = []
+        for k, c in enumerate(COLORS):
+            src = ColumnDataSource({"w": [], "db": [], "deg": []})
+            self.mag.line("w", "db", source=src, color=c, legend_label=f"K·G{k + 1}", visible=False)
+            self.ph.line("w", "deg", source=src, color=c, visible=False)
+            self.lines.append(src)
+        self.marks = ColumnDataSource({"w": [], "y0": [], "y1": [], "text": []})
+        self.ph.segment("w", "y0", "w", "y1", source=self.marks, color="red", line_width=2)
+        self.ph.text("w", "y1", text="text", source=self.marks, text_font_size="8pt", x_offset=4)
+        self.mag.add_layout(Span(location=0, dimension="width", line_color="gray", line_dash="dotted"))
+        self.ph.add_layout(Span(location=-180, dimension="width", line_color="gray", line_dash="dotted"))
+        self.mag.legend.location = "top_right"
+        self.layout = column(self.mag, self.ph, sizing_mode="stretch_width")
+
+    def update(self, curves: list[tuple[Any, Any]]) -> None:
+        marks: dict[str, list[Any]] = {"w": [], "y0": [], "y1": [], "text": []}
+        for k, src in enumerate(self.lines):
+            renderers = [
+                r
+                for fig in (self.mag, self.ph)
+                for r in fig.renderers
+                if getattr(r, "data_source", None) is src
+            ]
+            if k < len(curves):
+                b, m = curves[k]
+                src.data = {"w": b.omega, "db": b.magnitude_db, "deg": b.phase_deg}
+                for r in renderers:
+                    r.visible = True
+                if math.isfinite(m.gain_crossover) and math.isfinite(m.phase_margin):
+                    marks["w"].append(m.gain_crossover)
+                    marks["y0"].append(-180.0)
+                    marks["y1"].append(m.phase_margin - 180.0)
+                    marks["text"].append(f"PM {m.phase_margin:.1f}°")
+            else:
+                for r in renderers:
+                    r.visible = False
+        self.marks.data = marks
+
+
+class _PhaseView:
+    """Bokeh plot of |arg c_i - arg c_j| per pair against the 90° bound."""
+
+    def __init__(self) -> None:
+        from bokeh.models import ColumnDataSource
+        from bokeh.models.annotations import Span
+        from bokeh.plotting import figure
+
+        self.figure = figure(
+            x_axis_type="log",
+            height=300,
+            sizing_mode="stretch_width",
+            x_axis_label="frequency (rad/s)",
+            y_axis_label="|arg c_i - arg c_j| (deg)",
+        )
+        self.sources = []
+        for c in COLORS:
+            src = ColumnDataSource({"w": [], "d": []})
+            self.figure.line("w", "d", source=src, color=c)
+            self.sources.append(src)
+        self.figure.add_layout(Span(location=90, dimension="width", line_color="red", line_dash="dashed"))
+
+    def update(self, q: Any) -> None:
+        pairs = [] if q is None else list(q.pairs)
+        for k, src in enumerate(self.sources):
+            if k < len(pairs):
+                src.data = {"w": pairs[k].omega, "d": pairs[k].difference_deg}
+            else:
+                src.data = {"w": [], "d": []}
+
+
+_POOL: Any = None
+_POOL_LOCK = threading.Lock()
+
+
+def _simulator() -> Any:
+    """One worker process for the time simulations: the server's event loop (and its frequency
+    views) never waits for the GIL held by a compiled simulation kernel."""
+    global _POOL  # noqa: PLW0603 - one pool per server process, created on first use
+    with _POOL_LOCK:
+        if _POOL is None:
+            import multiprocessing as mp
+            from concurrent.futures import ProcessPoolExecutor
+
+            method = "fork" if "fork" in mp.get_all_start_methods() else "spawn"
+            # niced: the server's own work (the frequency views, within 300 ms) goes first
+            _POOL = ProcessPoolExecutor(
+                max_workers=1, mp_context=mp.get_context(method), initializer=_lower_priority
+            )
+        return _POOL
+
+
+def shutdown() -> None:
+    """Stop the simulation worker process (when the server stops)."""
+    global _POOL
+    with _POOL_LOCK:
+        pool, _POOL = _POOL, None
+    if pool is not None:
+        for proc in list(getattr(pool, "_processes", {}).values()):
+            proc.terminate()
+        pool.shutdown(wait=False, cancel_futures=True)
+
+
+def _lower_priority() -> None:
+    import os
+
+    if hasattr(os, "nice"):
+        os.nice(10)
+
+
+def _simulate(s: Any, sampled: bool) -> tuple[bytes | None, str]:
+    """In the worker process: simulate and render the figure (PNG bytes), or the error's message."""
+    from frachybrid.plotting.frequency import detached_figures
+    from frachybrid.scenario import run
+
+    try:
+        r = run.simulate(s, sampled=sampled)[0]
+    except FrachybridError as exc:
+        return None, " ".join(str(exc).split())
+    buf = io.BytesIO()
+    with detached_figures():
+        fig = r.plot(
+            label=s.name, y_label=s.units.output or "output y", u_label=s.units.control or "control u"
+        )
+        fig.savefig(buf, format="png", dpi=80)
+    return buf.getvalue(), ""
+
+
+def build_app(scenario: Any) -> Any:
+    """The Panel layout for a scenario (a new :class:`DesignApp` per browser session)."""
+    return DesignApp(scenario).layout
