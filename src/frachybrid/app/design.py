@@ -63,6 +63,8 @@ class DesignApp:
         self.error = pn.pane.Alert("", alert_type="danger", visible=False, css_classes=["fh-error"])
         self.sliders: dict[str, Any] = {}
         self.slider_box = pn.Column()
+        self.sampled = pn.widgets.Checkbox(name="simulate the discrete implementation (Ts, zero-order hold)")
+        self.sampled.param.watch(self._on_slider, "value")
         self.pm_text = pn.pane.Markdown("", css_classes=["fh-pm"])
         self.q_text = pn.pane.Markdown("", css_classes=["fh-quadratic"])
         self.status = pn.pane.Markdown("", css_classes=["fh-status"])
@@ -96,6 +98,7 @@ class DesignApp:
                 self.ctrl_text,
                 self.error,
                 self.slider_box,
+                self.sampled,
                 pn.Row(self.tune_button, self.save, self.export),
                 self.status,
                 width=360,
@@ -383,9 +386,8 @@ class DesignApp:
         doc = self.pn.state.curdoc
 
         def work() -> None:
-            png, message = (
-                _simulator().submit(_simulate, s, s.discrete is not None and "Ts" in self.sliders).result()
-            )
+            sampled = bool(self.sampled.value) and s.discrete is not None
+            png, message = _simulator().submit(_simulate, s, sampled).result()
             with self._lock:
                 if token != self._sim_token:
                     return  # superseded by a newer slider position
