@@ -41,7 +41,7 @@ def run(
     executor: str,
     evaluate: object,
     grid: dict[str, list[float]] = GRID,
-    address: str | None = None,
+    address: object = None,
     chunk_size: int = 4,
 ) -> float:
     from frachybrid.scenario import parse
@@ -77,7 +77,9 @@ def main() -> None:
             t0 = time.perf_counter()
             cluster = LocalCluster(n_workers=2, threads_per_worker=1, dashboard_address=None)
             startup_cluster = time.perf_counter() - t0
-            addr = cluster.scheduler_address
+            from distributed import Client
+
+            addr = Client(cluster)  # one client for all the sweeps, as a user keeps one
         run(
             ex, ["metrics", "limit_cycle"], warm, addr, 1
         )  # imports and compiled kernels loaded in every worker

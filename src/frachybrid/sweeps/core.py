@@ -307,12 +307,15 @@ def _processes(spec: _Spec, todo: list[tuple[int, list[int]]], workers: int) -> 
 
 
 def _dask(
-    spec: _Spec, todo: list[tuple[int, list[int]]], workers: int, address: str | None, processes: bool
+    spec: _Spec, todo: list[tuple[int, list[int]]], workers: int, address: Any, processes: bool
 ) -> Iterator[tuple[int, Any]]:
     from distributed import Client, LocalCluster, as_completed
 
     cluster = None
-    if address is None:
+    own = True
+    if isinstance(address, Client):  # the caller's client: used as it is, left open
+        client, own = address, False
+    elif address is None:
         cluster = LocalCluster(
             n_workers=workers, threads_per_worker=1, processes=processes, dashboard_address=None
         )
@@ -320,7 +323,7 @@ def _dask(
     else:
         client = Client(address)
     try:
-        spec_f = client.scatter(spec, broadcast=True)
+        spec_f = spec  # small: sent with each task (scatter measured no faster)
         key = spec.fingerprint()
         futs = {
             client.submit(
@@ -331,7 +334,8 @@ def _dask(
         for f in as_completed(list(futs)):
             yield futs[f], f.result()
     finally:
-        client.close()
+        if own:
+            client.close()
         if cluster is not None:
             cluster.close()
 
@@ -346,7 +350,7 @@ def sweep(
     executor: str = "processes",
     *,
     workers: int | None = None,
-    address: str | None = None,
+    address: Any = None,
     vary: Mapping[str, Distribution | str] | None = None,
     chunk_size: int | None = None,
     out: str | Path | None = None,
@@ -373,7 +377,8 @@ def sweep(
         ``"margins"`` (per subsystem and the worst), ``"quadratic"`` (max phase difference, flag),
         ``"specs"`` (pass/fail per spec and ``all_specs``), or ``callable(scenario) -> dict``.
     executor : {"serial", "processes", "dask"}
-        ``"processes"`` uses ``workers`` local processes; ``"dask"`` joins ``address`` or starts a
+        ``"processes"`` uses ``workers`` local processes; ``"dask"`` joins ``address`` (a
+        ``"tcp://host:port"`` string, or a ``distributed.Client`` that is used and left open) or starts a
         ``distributed.LocalCluster`` with ``workers`` workers (``dask_processes=False``: threads in
         this process) and closes it afterwards.
     vary : dict, optional
