@@ -135,3 +135,21 @@ def test_sweep_cli_writes_dataset_and_figures(tmp_path):
 
     ds = xr.open_dataset(tmp_path / "sweep.nc", engine="scipy")
     assert ds["overshoot_pct"].shape == (2, 2)
+
+
+def test_a_callers_dask_client_is_used_and_left_open():
+    from distributed import Client, LocalCluster
+
+    with (
+        LocalCluster(n_workers=1, processes=False, dashboard_address=None) as cluster,
+        Client(cluster) as client,
+    ):
+        r = fh.sweep(
+            "servo-pi",
+            grid={"controller.kp": [1.0, 1.6]},
+            evaluate="margins",
+            executor="dask",
+            address=client,
+        )
+        assert r.data["pm_min_deg"].shape == (2,)
+        assert client.status == "running"
