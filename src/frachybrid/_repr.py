@@ -8,7 +8,10 @@ import math
 from collections.abc import Iterable, Sequence
 from typing import Any
 
-__all__ = ["fmt", "summary_html", "table_html"]
+__all__ = ["NOISE", "fmt", "summary_html", "table_html"]
+
+#: Values this small are printed as 0 (numerical noise of exact cancellations, e.g. "6.66e-14 %").
+NOISE = 1e-12
 
 _STYLE = "border-collapse:collapse;font-size:0.9em"
 _CELL = "border:1px solid #ccc;padding:2px 6px;text-align:left"
@@ -25,7 +28,7 @@ def fmt(v: Any, digits: int = 6) -> str:
             return "not reached"
         if math.isinf(v):
             return "∞" if v > 0 else "−∞"
-        if abs(v) < 1e-12:
+        if abs(v) < NOISE:
             return "0"
         return f"{v:.{digits}g}"
     return str(v)

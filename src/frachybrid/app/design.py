@@ -64,7 +64,7 @@ class DesignApp:
         self.sliders: dict[str, Any] = {}
         self.slider_box = pn.Column()
         self.sampled = pn.widgets.Checkbox(name="simulate the discrete implementation (Ts, zero-order hold)")
-        self.sampled.param.watch(self._on_slider, "value")
+        self.sampled.param.watch(self._on_change, "value")
         self.pm_text = pn.pane.Markdown("", css_classes=["fh-pm"])
         self.q_text = pn.pane.Markdown("", css_classes=["fh-quadratic"])
         self.status = pn.pane.Markdown("", css_classes=["fh-status"])
@@ -85,8 +85,8 @@ class DesignApp:
         )
         self.choose.param.watch(self._on_choose, "value")
         self.upload.param.watch(self._on_upload, "value")
-        self.plant_text.param.watch(self._on_text, "value")
-        self.ctrl_text.param.watch(self._on_text, "value")
+        self.plant_text.param.watch(self._on_change, "value")
+        self.ctrl_text.param.watch(self._on_change, "value")
         self.tune_button.on_click(self._on_tune)
         self._load(scenario)
         self.layout = pn.Row(
@@ -146,7 +146,7 @@ class DesignApp:
                 format="0." + "0" * digits if digits else "0",
                 css_classes=[f"fh-slider-{name}"],
             )
-            s.param.watch(self._on_slider, "value")
+            s.param.watch(self._on_change, "value")
             self.sliders[name] = s
         if scenario.discrete is not None:
             d = scenario.discrete
@@ -154,7 +154,7 @@ class DesignApp:
                 name="Ts", start=d.Ts / 10, end=d.Ts * 10, step=d.Ts / 10, value=d.Ts, format="0.000000",
                 css_classes=["fh-slider-Ts"],
             )  # fmt: skip
-            s.param.watch(self._on_slider, "value")
+            s.param.watch(self._on_change, "value")
             self.sliders["Ts"] = s
         self.slider_box.objects = list(self.sliders.values())
         self.refresh()
@@ -218,10 +218,7 @@ class DesignApp:
         except (FrachybridError, UnicodeDecodeError) as exc:
             self._show_error(exc)
 
-    def _on_text(self, event: Any) -> None:
-        self.refresh()
-
-    def _on_slider(self, event: Any) -> None:
+    def _on_change(self, event: Any) -> None:
         self.refresh()
 
     def _on_tune(self, event: Any) -> None:

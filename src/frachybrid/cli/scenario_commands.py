@@ -21,15 +21,9 @@ def _print_json(obj: Any) -> None:
 
 
 def _num(v: Any, digits: int = 5) -> str:
-    if v is None:
-        return "—"
-    if isinstance(v, bool):
-        return "yes" if v else "no"
-    if isinstance(v, float):
-        if abs(v) < 1e-12:
-            v = 0.0
-        return f"{v:.{digits}g}"
-    return str(v)
+    from frachybrid._repr import fmt
+
+    return "—" if v is None else fmt(v, digits)
 
 
 def _load(name: str) -> Any:

@@ -92,7 +92,7 @@ def _clear(prefix: str, f: Any, state: str) -> str:
     )
 
 
-def _reset_value(rm: Any, real: str, ctype: str, n_p: int | None) -> str:
+def _reset_value(rm: Any, ctype: str) -> str:
     from frachybrid.hybrid.reset_controllers import StateFeedbackValue, ToValue, ToZero, VariableValue
 
     if isinstance(rm, ToZero):
@@ -201,7 +201,7 @@ def generate(ctrl: Any, name: str, dtype: str = "double", directory: Any = None)
             raise ModelError(
                 f"C export supports ZeroCrossing and FixedInstants conditions, got {type(cond).__name__}"
             )
-        v = _reset_value(K.reset_map, real, dtype, None)
+        v = _reset_value(K.reset_map, dtype)
         mask = np.asarray(K.reset_mask)
         body += ["        if (fired) {", f"            {real} v = {v};", f"            {real} target[{n}];"]
         for i in range(n):

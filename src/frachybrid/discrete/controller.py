@@ -23,6 +23,7 @@ from frachybrid.discrete.methods import (
     GrunwaldLetnikov,
     OustaloupTustin,
     get_method,
+    operator_power,
 )
 from frachybrid.errors import ModelError
 
@@ -418,14 +419,7 @@ def _oustaloup_term(meth: OustaloupTustin, beta: float, Ts: float) -> SS:
     lo, hi, pw = meth.resolved(Ts)
     m, phi = _split(beta)
     c = pw / math.tan(pw * Ts / 2)  # s ≈ c (1 - z⁻¹)/(1 + z⁻¹), exact at the prewarp frequency
-    b, a = np.array([1.0]), np.array([1.0])
-    top, bot = (
-        (np.array([1.0, 1.0]) / c, np.array([1.0, -1.0]))
-        if m > 0
-        else (np.array([c, -c]), np.array([1.0, 1.0]))
-    )
-    for _ in range(abs(m)):
-        b, a = np.convolve(b, top), np.convolve(a, bot)
+    b, a = operator_power(c, np.array([1.0, -1.0]), np.array([1.0, 1.0]), -m)
     out = _tf2ss(b, a)
     if abs(phi) > 1e-12:
         sys = oustaloup(-phi, lo, hi, meth.order).to_control()

@@ -77,6 +77,17 @@ def _power_series(p: float, c: float, n: int) -> NDArray[np.float64]:
     return np.convolve(a, b)[: n + 1]
 
 
+def operator_power(
+    g: float, num: NDArray[np.float64], den: NDArray[np.float64], m: int
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """``(g num(z⁻¹)/den(z⁻¹))^m`` as ``(b, a)`` ascending in ``z⁻¹`` (``m`` any integer)."""
+    b, a = np.array([1.0]), np.array([1.0])
+    top, bot = (num, den) if m > 0 else (den, num)
+    for _ in range(abs(m)):
+        b, a = np.convolve(b, top), np.convolve(a, bot)
+    return b * g**m, a
+
+
 @dataclass(frozen=True)
 class _CFE(DiscretizationMethod):
     order: int = 5
@@ -102,12 +113,7 @@ class _CFE(DiscretizationMethod):
 
     def integer(self, m: int, Ts: float) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         """``s^m`` (``m`` a non-zero integer) as ``(b, a)``: the operator to the power ``m``."""
-        g, num, den = self.operator(Ts)
-        b, a = np.array([1.0]), np.array([1.0])
-        top, bot = (num, den) if m > 0 else (den, num)
-        for _ in range(abs(m)):
-            b, a = np.convolve(b, top), np.convolve(a, bot)
-        return b * g**m, a
+        return operator_power(*self.operator(Ts), m)
 
 
 @dataclass(frozen=True)

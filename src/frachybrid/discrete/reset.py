@@ -38,6 +38,7 @@ from numpy.typing import ArrayLike, NDArray
 from frachybrid.discrete.controller import DiscreteController, discretize
 from frachybrid.discrete.methods import DiscretizationMethod
 from frachybrid.errors import ModelError
+from frachybrid.hybrid.reset_controllers import FixedInstants, ResetContext, ZeroCrossing
 
 __all__ = ["DISCRETE_MEMORY", "DiscreteResetController", "discretize_reset"]
 
@@ -70,7 +71,7 @@ class DiscreteResetController:
         """The states a reset changes."""
         return np.asarray(self.model.reset_mask)
 
-    def runner(self, n_samples_hint: int = 0) -> _ResetRunner:
+    def runner(self) -> _ResetRunner:
         """A fresh evaluator with ``update(t, e, r, xp) -> (u, reset fired)``."""
         return _ResetRunner(self)
 
@@ -120,8 +121,6 @@ class _ResetRunner:
         self.k = 0
 
     def _fires(self, e: float) -> bool:
-        from frachybrid.hybrid.reset_controllers import FixedInstants, ZeroCrossing
-
         cond = self.c.model.condition
         k = self.k
         if isinstance(cond, ZeroCrossing):
@@ -147,8 +146,6 @@ class _ResetRunner:
         )
 
     def update(self, t: float, e: float, r: float, xp: NDArray[np.float64]) -> tuple[float, bool]:
-        from frachybrid.hybrid.reset_controllers import ResetContext
-
         K = self.c.model
         x = np.empty(len(self.c.filters))
         for i, f in enumerate(self.c.filters):

@@ -33,22 +33,10 @@ def _bar(name: str, enabled: bool) -> Any:
     )
 
 
-#: Values this small are printed as 0 (numerical noise of exact cancellations, e.g. "6.66e-14 %").
-NOISE = 1e-12
-
-
 def _fmt(v: Any) -> str:
-    if isinstance(v, bool):
-        return "yes" if v else "no"
-    if isinstance(v, float):
-        if math.isnan(v):
-            return "not reached"
-        if not math.isfinite(v):
-            return "∞" if v > 0 else "−∞"
-        if abs(v) < NOISE:
-            return "0"
-        return f"{v:.5g}"
-    return str(v)
+    from frachybrid._repr import fmt
+
+    return fmt(v, 5)
 
 
 def anchor(text: str) -> str:

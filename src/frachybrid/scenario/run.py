@@ -51,8 +51,6 @@ def simulate(s: sc.Scenario, sampled: bool = False) -> tuple[Any, dict[str, Any]
 
     sim = _need_sim(s)
     kw = build.simulate_kwargs(sim)
-    if sampled and kw.get("memory") is None:
-        kw.pop("memory")
     r = run(build.build_loop(s, build.build_discrete(s) if sampled else None), **kw)
     m = r.metrics()
     metrics = {k: m[k] for k in m if k != "limit_cycle"}

@@ -185,3 +185,32 @@ def overshoot_shift_ts(
         f = (math.log(shift) - math.log(d[i - 1])) / (math.log(d[i]) - math.log(d[i - 1]))
         at = float(math.exp(math.log(ts[i - 1]) + f * (math.log(ts[i]) - math.log(ts[i - 1]))))
     return at, rate, scan
+
+
+def overshoot_shift_finding(
+    key: str,
+    quantity: str,
+    loop: Callable[[Any], Any],
+    C: Any,
+    t_final: float,
+    dt: float,
+    ts_grid: Any,
+    method: Any,
+    unit: str,
+) -> Finding:
+    """:func:`overshoot_shift_ts` as a computed finding, ``Ts`` shown in ``unit`` ("ms" or "µs")."""
+    from frachybrid.report.compare import computed
+
+    scale = {"ms": 1e3, "µs": 1e6}[unit]
+    at, rate, scan = overshoot_shift_ts(loop, C, t_final, dt, ts_grid, method)
+    value: float | str = (
+        at * scale if math.isfinite(at) else f"not reached up to Ts = {scan[-1][0] * scale:g}"
+    )
+    return computed(
+        key,
+        quantity,
+        value,
+        unit,
+        f"overshoot change {', '.join(f'{d:.3g}' for _, d in scan)} points at Ts = "
+        f"{', '.join(f'{t * scale:g}' for t, _ in scan)} {unit}; rate as Ts → 0: {rate:.2f}",
+    )

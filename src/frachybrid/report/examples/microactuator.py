@@ -10,7 +10,7 @@ from typing import Any
 import numpy as np
 
 import frachybrid as fh
-from frachybrid.report.compare import claim, compare, computed
+from frachybrid.report.compare import claim, compare
 from frachybrid.report.examples.common import (
     PRINTED,
     Example,
@@ -19,7 +19,7 @@ from frachybrid.report.examples.common import (
     _noop,
     discrete_comparison,
     grid_table,
-    overshoot_shift_ts,
+    overshoot_shift_finding,
     scenario,
 )
 from frachybrid.scenario import build_controller
@@ -355,20 +355,15 @@ def run(fast: bool = False, progress: Progress = _noop) -> ExampleResult:
     out.tables["continuous vs sampled at Ts = 10 µs (tustin-cfe, zero-order hold)"] = discrete_comparison(
         lambda C: fh.Loop(PZT, C), microactuator_controllers(), ts_d, t_final, 1e-6
     )
-    at, rate, scan = overshoot_shift_ts(
-        lambda C: fh.Loop(PZT, C), microactuator_controllers()["General reset"], t_final, 1e-6,
-        [2.5e-6, 5e-6, 1e-5, 2e-5, 4e-5, 8e-5],
-    )  # fmt: skip
     out.findings.append(
-        computed(
+        overshoot_shift_finding(
             "microactuator.sampled.ts_1pt",
             "General reset sampled (tustin-cfe): Ts at which the overshoot moves by 1 point",
-            at * 1e6 if math.isfinite(at) else f"not reached up to Ts = {scan[-1][0] * 1e6:g}",
+            lambda C: fh.Loop(PZT, C), microactuator_controllers()["General reset"], t_final, 1e-6,
+        [2.5e-6, 5e-6, 1e-5, 2e-5, 4e-5, 8e-5], "tustin-cfe",
             "µs",
-            f"overshoot change {', '.join(f'{d:.3g}' for _, d in scan)} points at Ts = "
-            f"{', '.join(f'{t * 1e6:g}' for t, _ in scan)} µs; rate as Ts → 0: {rate:.2f}",
         )
-    )
+    )  # fmt: skip
     out.settings = {
         "plant": PZT,
         "kp": KP,

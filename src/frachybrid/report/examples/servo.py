@@ -21,7 +21,7 @@ from frachybrid.report.examples.common import (
     _noop,
     discrete_comparison,
     grid_table,
-    overshoot_shift_ts,
+    overshoot_shift_finding,
     scenario,
 )
 from frachybrid.report.examples.common import forced_pi as _forced_pi
@@ -435,20 +435,15 @@ def run(fast: bool = False, progress: Progress = _noop) -> ExampleResult:
     out.tables["continuous vs sampled at Ts = 5 ms (oustaloup-tustin, zero-order hold)"] = (
         discrete_comparison(lambda C: fh.Loop(SERVO, C), sampled, 5e-3, t_final, 1e-3, "oustaloup-tustin")
     )
-    at, rate, scan = overshoot_shift_ts(
-        lambda C: fh.Loop(SERVO, C), base["FPI"], t_final, 1e-3, [1.25e-3, 2.5e-3, 5e-3, 1e-2, 2e-2, 4e-2],
-        "oustaloup-tustin",
-    )  # fmt: skip
     out.findings.append(
-        computed(
+        overshoot_shift_finding(
             "servo.sampled.ts_1pt",
             "FPI sampled (oustaloup-tustin): Ts at which the overshoot moves by 1 point",
-            at * 1e3 if math.isfinite(at) else f"not reached up to Ts = {scan[-1][0] * 1e3:g}",
+            lambda C: fh.Loop(SERVO, C), base["FPI"], t_final, 1e-3, [1.25e-3, 2.5e-3, 5e-3, 1e-2, 2e-2, 4e-2],
+        "oustaloup-tustin",
             "ms",
-            f"overshoot change {', '.join(f'{d:.3g}' for _, d in scan)} points at Ts = "
-            f"{', '.join(f'{t * 1e3:g}' for t, _ in scan)} ms; rate as Ts → 0: {rate:.2f}",
         )
-    )
+    )  # fmt: skip
     out.settings = {
         "plant": SERVO,
         "t_final s": t_final,

@@ -19,7 +19,7 @@ from frachybrid.report.examples.common import (
     Progress,
     _noop,
     discrete_comparison,
-    overshoot_shift_ts,
+    overshoot_shift_finding,
     scenario,
 )
 from frachybrid.report.examples.common import forced_pi as _forced_pi
@@ -344,24 +344,19 @@ def run(fast: bool = False, progress: Progress = _noop) -> ExampleResult:
     out.tables[
         "continuous vs sampled at Ts = 10 ms (throttle subsystem, oustaloup-tustin, zero-order hold)"
     ] = discrete_comparison(throttle, filtered, 1e-2, 60.0, 1e-2, "oustaloup-tustin")
-    at, rate, scan = overshoot_shift_ts(
-        throttle,
+    out.findings.append(
+        overshoot_shift_finding(
+            "vehicle.sampled.ts_1pt",
+            "FPI sampled (oustaloup-tustin), throttle subsystem: Ts at which the overshoot moves by 1 point",
+            throttle,
         filtered["FPI"],
         60.0,
         1e-2,
         [2.5e-3, 5e-3, 1e-2, 2e-2, 4e-2, 8e-2, 0.16],
         "oustaloup-tustin",
-    )
-    out.findings.append(
-        computed(
-            "vehicle.sampled.ts_1pt",
-            "FPI sampled (oustaloup-tustin), throttle subsystem: Ts at which the overshoot moves by 1 point",
-            at * 1e3 if math.isfinite(at) else f"not reached up to Ts = {scan[-1][0] * 1e3:g}",
             "ms",
-            f"overshoot change {', '.join(f'{d:.3g}' for _, d in scan)} points at Ts = "
-            f"{', '.join(f'{t * 1e3:g}' for t, _ in scan)} ms; rate as Ts → 0: {rate:.2f}",
         )
-    )
+    )  # fmt: skip
     out.settings = {
         "subsystems": ["4.39/(s+0.1746)", "4.45/(s+0.445)"],
         "specs": "PM 80° at ω_cp = 0.8 rad/s on the worst subsystem",
