@@ -323,3 +323,20 @@ def test_detached_figures_need_no_pyplot():
 
     assert fig.number not in plt.get_fignums() if hasattr(fig, "number") else True
     assert fig.canvas is not None
+
+
+def test_every_error_class_survives_pickling():
+    """Errors cross process boundaries (sweep workers, the app's simulation worker)."""
+    import pickle
+
+    import frachybrid as fh
+    from frachybrid import errors
+
+    samples = [fh.ParseError("expected ')'", "1/(s+", 5), fh.ScenarioError("S.toml", ["a: b", "c: d"])]
+    samples += [
+        getattr(errors, n)("message") for n in errors.__all__ if n not in ("ParseError", "ScenarioError")
+    ]
+    for exc in samples:
+        back = pickle.loads(pickle.dumps(exc))
+        assert type(back) is type(exc)
+        assert str(back) == str(exc)

@@ -9,6 +9,8 @@ same domain classes, with ``expected a real number, got str '1.5'``.
 
 from __future__ import annotations
 
+from typing import Any
+
 __all__ = [
     "AnalysisError",
     "DivergenceWarning",
@@ -44,6 +46,7 @@ class ParseError(FrachybridError, ValueError):
     """
 
     def __init__(self, message: str, text: str, column: int) -> None:
+        self._message = message
         self.text = text
         self.column = column
         start = 0 if len(text) <= 80 else max(0, column - 20)
@@ -51,6 +54,10 @@ class ParseError(FrachybridError, ValueError):
         shown = prefix + text[start : start + 76] if len(text) > 80 else text
         marker = " " * (column - start + len(prefix) + 4) + "^"
         super().__init__(f"{message} (column {column + 1})\n    {shown}\n{marker}")
+
+    def __reduce__(self) -> tuple[Any, ...]:
+        # picklable (errors cross process boundaries in sweeps and the app's worker)
+        return (type(self), (self._message, self.text, self.column))
 
 
 class ModelError(FrachybridError, ValueError):
@@ -98,6 +105,9 @@ class ScenarioError(FrachybridError, ValueError):
             f" (and {len(problems) - 1} more: " + "; ".join(problems[1:]) + ")" if len(problems) > 1 else ""
         )
         super().__init__(f"{source}: {problems[0]}{more}")
+
+    def __reduce__(self) -> tuple[Any, ...]:
+        return (type(self), (self.source, self.problems))
 
 
 class FrachybridWarning(UserWarning):

@@ -153,3 +153,10 @@ def test_a_callers_dask_client_is_used_and_left_open():
         )
         assert r.data["pm_min_deg"].shape == (2,)
         assert client.status == "running"
+
+
+def test_a_bad_case_raises_the_typed_error_from_a_worker_process():
+    with pytest.raises(fh.ScenarioError, match="alpha: nan is not finite"):
+        fh.sweep(
+            "servo-fpci", grid={"controller.alpha": [0.8, float("nan")]}, executor="processes", workers=2
+        )

@@ -31,6 +31,8 @@ __all__ = ["EVALUATIONS", "EXECUTORS", "SweepResult", "sweep"]
 
 EVALUATIONS = ("metrics", "margins", "quadratic", "limit_cycle", "specs")
 EXECUTORS = ("serial", "processes", "dask")
+#: Cases per sweep (the assembled result holds them all; larger studies are split).
+MAX_CASES = 10**7
 
 
 # ----------------------------------------------------------------------------- evaluations
@@ -281,20 +283,20 @@ def _assemble(spec: _Spec, rows: list[dict[str, Any]]) -> Any:
 
 
 # ----------------------------------------------------------------------------- executors
-def _chunks(n: int, size: int) -> list[list[int]]:
+def _chunks(n: int, size: int) -> list[range]:
     """Strided chunks (chunk ``k`` holds cases ``k, k + m, k + 2m, ...``): neighbouring grid cases
     often cost alike (α = 1 is an exact LTI run, α < 1 a fractional one), so striding balances
     the chunks across workers."""
     m = math.ceil(n / size)
-    return [list(range(k, n, m)) for k in range(m)]
+    return [range(k, n, m) for k in range(m)]
 
 
-def _serial(spec: _Spec, todo: list[tuple[int, list[int]]]) -> Iterator[tuple[int, list[dict[str, Any]]]]:
+def _serial(spec: _Spec, todo: list[tuple[int, Sequence[int]]]) -> Iterator[tuple[int, list[dict[str, Any]]]]:
     for k, idx in todo:
         yield k, run_chunk(spec, idx)
 
 
-def _processes(spec: _Spec, todo: list[tuple[int, list[int]]], workers: int) -> Iterator[tuple[int, Any]]:
+def _processes(spec: _Spec, todo: list[tuple[int, Sequence[int]]], workers: int) -> Iterator[tuple[int, Any]]:
     import multiprocessing as mp
     from concurrent.futures import ProcessPoolExecutor, as_completed
 
@@ -307,7 +309,7 @@ def _processes(spec: _Spec, todo: list[tuple[int, list[int]]], workers: int) -> 
 
 
 def _dask(
-    spec: _Spec, todo: list[tuple[int, list[int]]], workers: int, address: Any, processes: bool
+    spec: _Spec, todo: list[tuple[int, Sequence[int]]], workers: int, address: Any, processes: bool
 ) -> Iterator[tuple[int, Any]]:
     from distributed import Client, LocalCluster, as_completed
 
@@ -451,6 +453,8 @@ def sweep(
                 get_path(base_data, p)
     spec = _Spec(base_data, grid_t, samples, dists, int(seed), names, dict(settings), base_fn, evaluate_fn)
     n = spec.n_cases
+    if n > MAX_CASES:
+        raise ModelError(f"{n} cases: a sweep holds at most {MAX_CASES:.0e} cases; split it into several")
     w = max(1, int(workers if workers is not None else (os.cpu_count() or 1)))
     size = chunk_size or max(1, min(64, math.ceil(n / (8 * w))))
     chunks = _chunks(n, size)
@@ -458,7 +462,7 @@ def sweep(
     outdir = None if out is None else Path(out)
     if outdir is not None:
         rows.update(_resume(outdir, spec, n, size))
-    todo = [(k, idx) for k, idx in enumerate(chunks) if k not in rows]
+    todo: list[tuple[int, Sequence[int]]] = [(k, idx) for k, idx in enumerate(chunks) if k not in rows]
     show = sys.stderr.isatty() if progress is None else bool(progress)
     from tqdm import tqdm
 
