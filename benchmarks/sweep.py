@@ -5,7 +5,8 @@ in this run: cases per second for each executor, the speed-up against serial, th
 of the executor, and its per-case overhead: the marginal cost per case of a trivial evaluation (a
 callable returning a constant; 64 and 256 cases, the difference divided by 192), as a percentage
 of a typical case.  The LocalCluster is started once (its start-up is printed) and joined by
-address, as a user keeps a cluster between sweeps.  Goals (issue 16): speed-up at least 1.7× with
+address, as a user keeps a cluster between sweeps; it is started by
+:func:`frachybrid.sweeps.local_cluster`, as ``fh.sweep`` starts its own.  Times are medians of 3.  Goals (issue 16): speed-up at least 1.7× with
 2 workers, per-case overhead at most 5 % of a typical case.
 """
 
@@ -61,7 +62,7 @@ def run(
 
 
 def main() -> None:
-    from distributed import LocalCluster
+    from frachybrid.sweeps import local_cluster
 
     n = 64
     warm = {"controller.alpha": [0.6, 0.7, 0.8, 0.9], "controller.p_reset": [0.3, 0.6]}
@@ -75,7 +76,7 @@ def main() -> None:
         addr = None
         if ex == "dask":  # started after the local runs, so that its processes do not share their cores
             t0 = time.perf_counter()
-            cluster = LocalCluster(n_workers=2, threads_per_worker=1, dashboard_address=None)
+            cluster = local_cluster(2)  # fh.sweep's own LocalCluster: see frachybrid.sweeps.cluster
             startup_cluster = time.perf_counter() - t0
             from distributed import Client
 
@@ -83,7 +84,7 @@ def main() -> None:
         run(
             ex, ["metrics", "limit_cycle"], warm, addr, 1
         )  # imports and compiled kernels loaded in every worker
-        el = run(ex, ["metrics", "limit_cycle"], address=addr)
+        el = float(np.median([run(ex, ["metrics", "limit_cycle"], address=addr) for _ in range(3)]))
         t_small = run(ex, trivial, address=addr)
         t_big = run(ex, trivial, BIG, address=addr)
         per_case = (t_big - t_small) / (256 - 64)

@@ -160,3 +160,29 @@ def test_a_bad_case_raises_the_typed_error_from_a_worker_process():
         fh.sweep(
             "servo-fpci", grid={"controller.alpha": [0.8, float("nan")]}, executor="processes", workers=2
         )
+
+
+def test_local_cluster_workers_keep_the_dynamic_mmap_threshold_and_the_callers_environ_is_untouched():
+    import os
+
+    from distributed import Client
+
+    from frachybrid.sweeps import WORKER_ENV, local_cluster
+
+    before = dict(os.environ)
+    with local_cluster(1) as cluster, Client(cluster) as client:
+        assert dict(os.environ) == before  # the nanny's variables did not leak into this process
+        (env,) = client.run(lambda: dict(os.environ)).values()
+        assert "MALLOC_TRIM_THRESHOLD_" not in env
+        assert all(env[k] == v for k, v in WORKER_ENV.items())
+        r = fh.sweep(
+            "servo-pi",
+            grid={"controller.kp": [1.0, 1.6]},
+            evaluate="margins",
+            executor="dask",
+            address=cluster.scheduler_address,
+        )
+        assert r.data["pm_min_deg"].shape == (2,)
+    assert dict(os.environ) == before
+    with pytest.raises(fh.ModelError, match="workers must be a positive integer, got 0"):
+        local_cluster(0)

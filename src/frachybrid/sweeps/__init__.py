@@ -7,6 +7,7 @@
 4
 """
 
+from frachybrid.sweeps.cluster import WORKER_ENV, local_cluster
 from frachybrid.sweeps.core import EVALUATIONS, EXECUTORS, SweepResult, run_chunk, sweep
 from frachybrid.sweeps.params import (
     Distribution,
@@ -22,12 +23,14 @@ from frachybrid.sweeps.params import (
 __all__ = [
     "EVALUATIONS",
     "EXECUTORS",
+    "WORKER_ENV",
     "Distribution",
     "LogNormal",
     "Normal",
     "SweepResult",
     "Uniform",
     "get_path",
+    "local_cluster",
     "parse_distribution",
     "parse_values",
     "run_chunk",

@@ -311,16 +311,16 @@ def _processes(spec: _Spec, todo: list[tuple[int, Sequence[int]]], workers: int)
 def _dask(
     spec: _Spec, todo: list[tuple[int, Sequence[int]]], workers: int, address: Any, processes: bool
 ) -> Iterator[tuple[int, Any]]:
-    from distributed import Client, LocalCluster, as_completed
+    from distributed import Client, as_completed
 
     cluster = None
     own = True
     if isinstance(address, Client):  # the caller's client: used as it is, left open
         client, own = address, False
     elif address is None:
-        cluster = LocalCluster(
-            n_workers=workers, threads_per_worker=1, processes=processes, dashboard_address=None
-        )
+        from frachybrid.sweeps.cluster import local_cluster
+
+        cluster = local_cluster(workers, processes=processes)
         client = Client(cluster)
     else:
         client = Client(address)
@@ -382,7 +382,8 @@ def sweep(
         ``"processes"`` uses ``workers`` local processes; ``"dask"`` joins ``address`` (a
         ``"tcp://host:port"`` string, or a ``distributed.Client`` that is used and left open) or starts a
         ``distributed.LocalCluster`` with ``workers`` workers (``dask_processes=False``: threads in
-        this process) and closes it afterwards.
+        this process) and closes it afterwards.  To keep a cluster between sweeps, start it with
+        :func:`~frachybrid.sweeps.cluster.local_cluster` (the same settings) and pass its address.
     vary : dict, optional
         Path -> :class:`~frachybrid.sweeps.params.Distribution` or text (``"±20%"``, ...).
     chunk_size : int, optional
