@@ -1,10 +1,13 @@
 """Benchmark: ``fh.step`` at large N against the floor of one FFT convolution of length N.
 
-Run: ``python benchmarks/large_n.py [--quick]``. Prints, measured side by side in this process:
+Run: ``python benchmarks/large_n.py [--quick]`` (FFTW needs the ``fftw`` or ``bench`` extra).
+Prints, measured side by side in this process, for each FFT back-end (``scipy`` and, when pyFFTW is
+installed, ``fftw``; see :mod:`frachybrid.timesim.fft`):
 
 1. ``fh.step("1/(s^0.8+1)")`` at N = 1e6 (median of 5, warm JIT and weight cache) against one
-   ``scipy.fft`` full linear convolution of two length-N float64 arrays (median of 5), and the
-   share of a first call (empty weight cache) spent making weights, starting weights and spectra;
+   full linear convolution of two length-N float64 arrays (median of 5) made with ``scipy.fft``
+   (the floor named in issue 13) and with FFTW (the same library as the step), and the share of
+   a first call (empty weight cache) spent making weights, starting weights and spectra;
 2. N = 1e7 in a child process: wall time and peak resident memory beyond the output arrays, in
    bytes per step (``ru_maxrss`` after a warm-up at N = 1e3, minus the outputs ``t`` and ``y``).
 """
@@ -12,9 +15,11 @@ Run: ``python benchmarks/large_n.py [--quick]``. Prints, measured side by side i
 from __future__ import annotations
 
 import argparse
+import os
 import subprocess
 import sys
 import time
+from typing import Any
 
 import numpy as np
 from scipy import fft as sp_fft
@@ -25,7 +30,7 @@ G = "1/(s^0.8+1)"
 DT = 1e-4
 
 CHILD = """
-import resource, sys, time
+import os, resource, sys, time
 import frachybrid as fh
 n = int(sys.argv[1])
 fh.step({G!r}, 1000 * {DT!r}, {DT!r})
@@ -53,6 +58,24 @@ def fft_convolution(x: np.ndarray) -> np.ndarray:
     return sp_fft.irfft(sp_fft.rfft(x, m) * sp_fft.rfft(x, m), m)[: 2 * x.size - 1]
 
 
+def fftw_convolution(x: np.ndarray) -> Any:
+    """The same convolution with FFTW (planned once, like the step's cached plans; estimate flags)."""
+    import pyfftw
+
+    m = sp_fft.next_fast_len(2 * x.size, real=True)
+    a = pyfftw.zeros_aligned(m)
+    fa = pyfftw.builders.rfft(a, planner_effort="FFTW_ESTIMATE", threads=1)
+    fb = pyfftw.builders.rfft(a, planner_effort="FFTW_ESTIMATE", threads=1)
+    inv = pyfftw.builders.irfft(fa.output_array, m, planner_effort="FFTW_ESTIMATE", threads=1)
+
+    def run() -> np.ndarray:
+        a[: x.size] = x
+        s = fa() * fb()
+        return np.asarray(inv(s)[: 2 * x.size - 1])
+
+    return run
+
+
 def setup_share(n: int) -> float:
     """Time of one step with an empty weight cache (weights, starting weights and spectra made)."""
     from frachybrid.timesim import history
@@ -64,31 +87,52 @@ def setup_share(n: int) -> float:
 
 
 def main() -> None:
+    from frachybrid.timesim import fft
+
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="N = 1e5 and 1e6 instead of 1e6 and 1e7")
     args = ap.parse_args()
     n1, n2 = (100_000, 1_000_000) if args.quick else (1_000_000, 10_000_000)
-    fh.step(G, 1000 * DT, DT)
-    t_step = median(lambda: fh.step(G, n1 * DT, DT), 5)
     x = np.random.default_rng(0).random(n1)
     t_conv = median(lambda: fft_convolution(x), 5)
+    try:
+        run = fftw_convolution(x)
+        np.testing.assert_allclose(run(), fft_convolution(x), atol=1e-6)
+        t_fftw: float | None = median(run, 5)
+    except ImportError:
+        t_fftw = None
+    names = ["scipy", "fftw"] if t_fftw is not None else ["scipy"]
+    fftw_text = f"{t_fftw:.3f} s" if t_fftw is not None else "pyFFTW not installed"
     print(
-        f"1. fh.step({G}), N = {n1:.0e}, warm: {t_step:.3f} s; one FFT convolution of length N: {t_conv:.3f} s"
+        f"1. fh.step({G}), N = {n1:.0e}; one convolution of length N: scipy.fft {t_conv:.3f} s, "
+        f"FFTW {fftw_text}"
     )
-    print(f"   ratio step / convolution: {t_step / t_conv:.1f}x")
-    t_cold = setup_share(n1)
-    t_setup = max(t_cold - t_step, 0.0)
     print(
-        f"   empty weight cache: step {t_cold:.3f} s, so weights + starting weights + spectra cost "
-        f"{t_setup:.3f} s ({100 * t_setup / t_cold:.0f} % of a first call)"
+        f"   {'back-end':>8} {'step s':>7} {'/ scipy conv':>12} {'/ FFTW conv':>11} {'first call s':>12} {'setup %':>8}"
     )
+    for name in names:
+        with fft.use(name):
+            fh.step(G, 1000 * DT, DT)
+            t_step = median(lambda: fh.step(G, n1 * DT, DT), 5)
+            t_cold = setup_share(n1)
+            fh.step(G, n1 * DT, DT)  # leave the cache warm
+        t_setup = max(t_cold - t_step, 0.0)
+        vs_fftw = f"{t_step / t_fftw:11.1f}" if t_fftw is not None else f"{'-':>11}"
+        print(
+            f"   {name:>8} {t_step:7.3f} {t_step / t_conv:12.1f} {vs_fftw} {t_cold:12.3f} "
+            f"{100 * t_setup / t_cold:8.0f}"
+        )
     code = CHILD.format(G=G, DT=DT)
-    res = subprocess.run([sys.executable, "-c", code, str(n2)], capture_output=True, text=True, check=True)
-    el, per_step, out_mb = (float(v) for v in res.stdout.split())
-    print(
-        f"2. N = {n2:.0e} (child process): {el:.1f} s; outputs {out_mb:.0f} MB; "
-        f"peak RSS beyond outputs {per_step:.0f} bytes/step"
-    )
+    print(f"2. N = {n2:.0e} (child process)")
+    for name in names:
+        env = {**os.environ, "FRACHYBRID_FFT": name}
+        res = subprocess.run(
+            [sys.executable, "-c", code, str(n2)], capture_output=True, text=True, check=True, env=env
+        )
+        el, per_step, out_mb = (float(v) for v in res.stdout.split())
+        print(
+            f"   {name:>8}: {el:.1f} s; outputs {out_mb:.0f} MB; peak RSS beyond outputs {per_step:.0f} bytes/step"
+        )
 
 
 if __name__ == "__main__":

@@ -8,7 +8,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
 import frachybrid as fh
@@ -180,6 +180,7 @@ def test_json_schema_covers_every_section():
         st.sampled_from(["lam", "kp", "foo", "ki"]), st.one_of(st.floats(), st.text(max_size=3))
     ),
 )
+@example(kp=0.0, ki=0.0, lam=1.0, extra={"lam": 6.064676482600342e-304})  # below the order resolution
 def test_parse_never_crashes(kp, ki, lam, extra):
     data = with_("controller", {"kind": "fpi", "kp": kp, "ki": ki, "lam": lam, **extra})
     try:

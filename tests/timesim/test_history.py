@@ -80,3 +80,31 @@ def test_compiled_trapezoid_weights_match_the_closed_form_below_the_series():
     # the series part joins smoothly: second differences of log w stay small across k = 40
     lw = np.log(w[30:50])
     assert np.max(np.abs(np.diff(lw, 2))) < 1e-3
+
+
+@pytest.mark.parametrize("fft_name", ["scipy", "fftw"])
+def test_early_steps_do_not_inherit_the_ffts_rounding_of_the_starting_residuals(fft_name, monkeypatch):
+    """Orders 1.3 and 0.6 (many correction exponents): the residuals behind the starting weights
+    are differences of sums growing like n^(γ+α).  Summed by FFT alone, step 1 was 2-5 % off
+    (0.007555 with scipy, 0.007733 with FFTW, against 0.007941); the direct sum of the early
+    rows makes every back-end agree with an exact (direct) summation of all rows."""
+    from frachybrid.timesim import fft, weights
+
+    if fft_name == "fftw":
+        pytest.importorskip("pyfftw")
+    G = "(s^0.5+2)/(s^1.3+0.4*s^0.6+1)"
+    history._BANKS.clear()
+    with fft.use(fft_name):
+        y = step_response(G)
+    history._BANKS.clear()
+    monkeypatch.setattr(weights, "_convolve", lambda a, b: np.convolve(a, b[: a.size])[: a.size])
+    exact = step_response(G)
+    history._BANKS.clear()
+    np.testing.assert_allclose(y, exact, rtol=0, atol=1e-11)
+    assert abs(y[1] - 0.0079422) < 2e-6  # dt = 1e-4 gives 0.00794222 at t = 2 ms
+
+
+def step_response(G: str) -> np.ndarray:
+    import frachybrid as fh
+
+    return np.asarray(fh.step(G, 20.0, 2e-3).y)

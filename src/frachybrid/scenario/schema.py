@@ -61,9 +61,15 @@ def _nonnegative(v: float) -> float:
 
 
 def _order(v: float) -> float:
+    from frachybrid._checks import ORDER_RESOLUTION
+
     _finite(v)
     if not 0 < v <= 2:
         raise _bad(f"{_show(v)} is outside (0, 2]")
+    if v < ORDER_RESOLUTION:
+        raise _bad(
+            f"{_show(v)} is below the exponent resolution {ORDER_RESOLUTION:g} (it would be rounded to 0)"
+        )
     return v
 
 

@@ -258,7 +258,8 @@ def step(
     t *= h
     if sys.nstates:
         get_method(method)  # a clear error before any work
-    return _lsim(sys, np.ones(n + 1), t, np.zeros(sys.nstates), h, method, constant_input=True)
+    u = np.broadcast_to(1.0, (n + 1,))  # read-only, no memory: a unit step is one number
+    return _lsim(sys, u, t, np.zeros(sys.nstates), h, method, constant_input=True)
 
 
 def impulse(

@@ -39,6 +39,7 @@ from numpy.typing import NDArray
 
 from frachybrid._lazy import lazy_module
 from frachybrid.errors import SolverError
+from frachybrid.timesim import fft
 from frachybrid.timesim import indicator as layout
 from frachybrid.timesim.methods import Method, get_method
 from frachybrid.timesim.weights import StartingData, correction_exponents, starting_data
@@ -56,8 +57,6 @@ DIRECT_LIMIT = 128 * 128
 NEAR = 16
 #: Most bytes the shared weight banks may hold before they are cleared.
 BANK_BYTES = 512 * 2**20
-#: FFTs of at least this many points run on two threads.
-FFT_THREADS_FROM = 1 << 20
 #: Rows a stepper allocates at first when its forcing is filled leaf by leaf (it doubles as needed,
 #: so a segment that ends early at an event costs what it used, not its whole horizon).
 INITIAL_CAPACITY = 4096
@@ -78,6 +77,7 @@ class WeightBank:
         self._w: dict[float, tuple[NDArray[np.float64], NDArray[np.float64]]] = {}
         self._start: dict[tuple[float, tuple[float, ...]], StartingData] = {}
         self._spec: dict[tuple[float, int], NDArray[np.complex128]] = {}
+        self._cut: dict[tuple[float, int], tuple[int, NDArray[np.complex128]]] = {}
         self._stacked: dict[tuple[float, ...], NDArray[np.float64]] = {}
 
     @property
@@ -87,20 +87,29 @@ class WeightBank:
             sum(a.nbytes + b.nbytes for a, b in self._w.values())
             + sum(a.R.nbytes for a in self._start.values())
             + sum(a.nbytes for a in self._spec.values())
+            + sum(a.nbytes for _, a in self._cut.values())
             + sum(a.nbytes for a in self._stacked.values())
         )
 
     def weights(self, alpha: float, n: int) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         """``w_0..w_n`` and first-point corrections ``s_0..s_n`` of order ``alpha``."""
         have = self._w.get(alpha)
-        if have is None or have[0].size < n + 1:
+        if have is None or have[0].size < n + 1 or have[1].size < n + 1:
             size = max(n, 2 * (have[0].size - 1) if have is not None and have[0].size < 1 << 22 else 0)
             have = self.method.weights(alpha, size)
             self._w[alpha] = have
             self._spec = {k: v for k, v in self._spec.items() if k[0] != alpha}
+            self._cut = {k: v for k, v in self._cut.items() if k[0] != alpha}
             self._start = {k: v for k, v in self._start.items() if k[0] != alpha}
             self._stacked = {k: v for k, v in self._stacked.items() if alpha not in k}
         return have[0][: n + 1], have[1][: n + 1]
+
+    def lags(self, alpha: float, n: int) -> NDArray[np.float64]:
+        """``w_0..w_n`` of order ``alpha`` (what the history sums need; no first-point corrections)."""
+        have = self._w.get(alpha)
+        if have is not None and have[0].size >= n + 1:
+            return have[0][: n + 1]
+        return self.weights(alpha, n)[0]
 
     def release_starting(self) -> None:
         """Drop the starting data (a private bank's, once its stepper no longer needs it)."""
@@ -109,11 +118,11 @@ class WeightBank:
     def stacked(self, orders: tuple[float, ...], n: int) -> NDArray[np.float64]:
         """``w_0..w_n`` of each order as the rows of one array (a view: nothing is copied per call)."""
         if len(orders) == 1:
-            return self.weights(orders[0], n)[0][None, :]
+            return self.lags(orders[0], n)[None, :]
         have = self._stacked.get(orders)
         if have is None or have.shape[1] < n + 1:
             for a in orders:
-                self.weights(a, n)
+                self.lags(a, n)
             size = min(self._w[a][0].size for a in orders)
             have = np.stack([self._w[a][0][:size] for a in orders])
             self._stacked[orders] = have
@@ -129,27 +138,39 @@ class WeightBank:
             self._start[key] = have
         return have
 
-    def spectrum(self, alpha: float, block: int, n_max: int) -> NDArray[np.complex128]:
+    def spectrum(
+        self, alpha: float, block: int, n_max: int, backend: fft.Backend | None = None
+    ) -> NDArray[np.complex128]:
         """``rfft(w[:2 block], 2 block)``: the weights of one block length, transformed once.
 
         A block longer than half the horizon ``n_max`` never uses lags beyond ``n_max``: its weights are
-        cut there (not cached; at most one such block per run), so no weights past the horizon are made.
+        cut there, so no weights past the horizon are made (at most one such block per run; the
+        spectrum of the latest horizon is kept, except in a private bank).  A private bank does not
+        keep the spectrum of a length that only the first block of the run uses either.
         """
-        if 2 * block - 1 > n_max:
-            w, _ = self.weights(alpha, n_max)
-            return np.asarray(sp_fft.rfft(w, 2 * block, workers=_workers(2 * block)))
+        be = backend if backend is not None else fft.backend()
         key = (alpha, block)
-        spec = self._spec.get(key)
-        if spec is None:
-            w, _ = self.weights(alpha, 2 * block - 1)
-            spec = sp_fft.rfft(w[: 2 * block], 2 * block, workers=_workers(2 * block))
-            self._spec[key] = spec
-        return spec
+        if 2 * block - 1 > n_max:
+            cut = self._cut.get(key)
+            if cut is not None and cut[0] == n_max:
+                return cut[1]
+            w = self.lags(alpha, n_max)
+            spec = be.spectrum(w, 2 * block)
+            if not self.private:  # the latest horizon's, for repeated runs of one length
+                self._cut[key] = (n_max, spec)
+            return spec
+        have = self._spec.get(key)
+        if have is None:
+            w = self.lags(alpha, 2 * block - 1)
+            have = be.spectrum(w, 2 * block)
+            if not self.private or 1 + 3 * block <= n_max:  # a second block of this length comes
+                self._spec[key] = have
+        return have
 
-
-def _workers(size: int) -> int:
-    """Threads for one transform: two for the long ones (measured 2x at 2^21 points on 2 cores)."""
-    return 2 if size >= FFT_THREADS_FROM else 1
+    def release_first_point(self) -> None:
+        """Drop the first-point corrections (a private bank's, once every row has its start-up terms;
+        a later stepper on the bank that needs them makes them again)."""
+        self._w = {a: (w, s[:1]) for a, (w, s) in self._w.items()}
 
 
 _BANKS: dict[Method, WeightBank] = {}
@@ -251,6 +272,7 @@ class CQStepper:
         leaf: int | None = None,
     ) -> None:
         self.method = get_method(method)
+        self.fft = fft.backend()  # one FFT back-end for the whole run
         self.alpha = np.asarray(alpha, dtype=float).reshape(-1)
         d = self.alpha.size
         if not (math.isfinite(h) and h > 0):
@@ -267,7 +289,7 @@ class CQStepper:
             if len(self.orders) == 1
             else [np.nonzero(self.wrow == k)[0] for k in range(len(self.orders))]
         )
-        self.w0 = np.array([self.bank.weights(float(a), 0)[0][0] for a in self.alpha])
+        self.w0 = np.array([self.bank.lags(float(a), 0)[0] for a in self.alpha])
         gammas: list[float] = (
             correction_exponents(self.alpha, self.method.correction_limit, self.method.max_terms)
             if starting and self.method.uses_starting_weights
@@ -369,10 +391,15 @@ class CQStepper:
             self._release_start()
 
     def _reversed_lead(self) -> NDArray[np.float64]:
-        """``wr[o, R - 1 - k] = w_o[k]`` for ``k < R``: the weights the leaf and the direct blocks use,
-        reversed so that their sums run forward through memory (``R = 2 max(leaf, √DIRECT_LIMIT) + 1``)."""
+        """``wr[o, P - 1 - k] = w_o[k]`` for ``k < R``: the weights the leaf and the direct blocks use,
+        reversed so that their sums run forward through memory (``R = 2 max(leaf, √DIRECT_LIMIT) + 1``,
+        at most the capacity + 1, in :attr:`wr_lags`).  ``P = R + 3``: three zero lags beyond ``R``,
+        which the leaf kernel's sums for its next steps may touch but never use."""
         R = min(self.cap + 1, 2 * max(self.leaf, math.isqrt(DIRECT_LIMIT)) + 1)
-        return np.ascontiguousarray(self.wu[:, :R][:, ::-1])
+        self.wr_lags = R
+        out = np.zeros((self.wu.shape[0], R + 3))
+        out[:, 3:] = self.wu[:, :R][:, ::-1]
+        return out
 
     def _pushed_blocks(self) -> list[tuple[int, int]]:
         """``(first source, length)`` of every block pushed so far (the schedule of :meth:`_push`)."""
@@ -447,6 +474,7 @@ class CQStepper:
         if self.cap == self.n_max and self.bank.private:
             self._sdata, self._su_R = {}, []
             self.bank.release_starting()
+            self.bank.release_first_point()
 
     def _add_startup(self, lo: int, hi: int) -> None:
         """Add the start-up terms (``f_0`` with the first-point corrections, the starting weights) to
@@ -479,44 +507,32 @@ class CQStepper:
 
     def _add_range(self, a: int, b: int, lo: int, hi: int) -> None:
         """``hist[r] += Σ_{a <= j < b} w_{r-j} src_j`` for ``lo <= r < hi`` (``lo >= b``), any lengths."""
-        if (b - a) * (hi - lo) <= DIRECT_LIMIT and hi - 1 - a < self.wr.shape[1]:
+        if (b - a) * (hi - lo) <= DIRECT_LIMIT and hi - 1 - a < self.wr_lags:
             kernels.direct_block(a, b, lo, hi, self.wr, self.wrow, self.src, self.hist)
             return
         # targets r - a in [lo - a, hi - a) of a linear convolution whose last index is
         # (b - 1 - a) + (hi - 1 - a): with S >= hi - a points the wrap-around lands below b - a <= lo - a
-        nfft = sp_fft.next_fast_len(hi - a, real=True)
-        workers = _workers(nfft)
-        fs = sp_fft.rfft(self.src[:, a:b], nfft, axis=1, workers=workers)
-        for k in range(len(self.orders)):
-            rows = self._rows[k]
-            fw = sp_fft.rfft(self.wu[k, : hi - a], nfft, workers=workers)
-            prod = fs * fw if rows is None else fs[rows] * fw
-            conv = sp_fft.irfft(prod, nfft, axis=1, workers=workers, overwrite_x=True)
-            if rows is None:
-                self.hist[:, lo:hi] += conv[:, lo - a : hi - a]
-            else:
-                self.hist[rows, lo:hi] += conv[:, lo - a : hi - a]
+        nfft = int(sp_fft.next_fast_len(hi - a, real=True))
+        be = self.fft
+        convs = [
+            (rows, be.spectrum(self.wu[k, : hi - a], nfft), self.hist) for k, rows in enumerate(self._rows)
+        ]
+        be.add_convolutions(self.src[:, a:b], nfft, convs, lo, hi, lo - a)
 
     def _add_block(self, a: int, b: int, c: int, B: int) -> None:
         if B * B <= DIRECT_LIMIT:
             kernels.direct_block(a, b, b, c, self.wr, self.wrow, self.src, self.hist)
             return
-        if c < a + 2 * B:
-            # cut at the capacity: a shorter transform of the lags used (at most one per level)
+        if c < a + 2 * B and (self.cap < self.n_max or self.bank.private):
+            # cut at a capacity that will grow, or at the end of a long run (a private bank keeps
+            # no spectrum of it): a shorter transform of the lags used, with smaller buffers
             self._add_range(a, b, b, c)
             return
-        nfft = 2 * B
-        workers = _workers(nfft)
-        fs = sp_fft.rfft(self.src[:, a:b], nfft, axis=1, workers=workers)
-        for order, rows in zip(self.orders, self._rows, strict=True):
-            spec = self.bank.spectrum(order, B, self.n_max)
-            if rows is None:  # one order: every state, no gather
-                fs *= spec
-                conv = sp_fft.irfft(fs, nfft, axis=1, workers=workers, overwrite_x=True)
-                self.hist[:, b:c] += conv[:, B : B + (c - b)]
-            else:
-                conv = sp_fft.irfft(fs[rows] * spec, nfft, axis=1, workers=workers, overwrite_x=True)
-                self.hist[rows, b:c] += conv[:, B : B + (c - b)]
+        convs = [
+            (rows, self.bank.spectrum(order, B, self.n_max, self.fft), self.hist)
+            for order, rows in zip(self.orders, self._rows, strict=True)
+        ]
+        self.fft.add_convolutions(self.src[:, a:b], 2 * B, convs, b, c, B)
 
     def advance(self, n_stop: int, fill: Fill | None = None) -> int:
         """Compute steps up to ``n_stop`` (at most to the end of the current leaf); return the last index.

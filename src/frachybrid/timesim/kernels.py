@@ -63,6 +63,11 @@ def crossing(e: float, scale: float, t: float, state: NDArray[np.float64]) -> bo
 _SUMS = {"reassoc", "contract"}
 
 
+#: Steps whose history sums :func:`cq_leaf` makes in one pass (unroll-and-jam: measured 1.5x on the
+#: leaf sums at 256 steps per leaf).  The weight rows need ``R > leaf + _JAM``.
+_JAM = 4
+
+
 @njit(cache=True, fastmath=_SUMS)
 def cq_leaf(
     n_from: int,
@@ -93,47 +98,71 @@ def cq_leaf(
     ``x_n = Minv (c0 + c1 t_n + h^α (H_n + w_0 b_n) + near_n)``, the history ``H_n`` being
     ``hist[:, n]`` (finished blocks and the start-up terms) plus the local sum
     ``Σ_{n_local <= j < n} w_{n-j} src[:, j]``; state ``i`` uses the reversed weight row
-    ``wr[wrow[i]]`` (one row per distinct order, ``wr[o, R-1-k] = w_o[k]``, ``R > n_to - n_local``);
+    ``wr[wrow[i]]`` (one row per distinct order, ``wr[o, R-1-k] = w_o[k]``, ``R > n_to - n_local + 3``);
     then ``src[:, n] = A x_n + b_n (+ vsrc_n)``.  With an active indicator the kernel returns ``n``
     at the first step whose value ``ind_row · x_n + ind_off[n]`` fires (see :func:`crossing`), else ``n_to``.
     """
     d = x.shape[1]
     R = w.shape[1]
     rhs = np.empty(d)
+    part = np.empty((d, _JAM))
     active = ind_state[IND_ACTIVE] != 0.0
-    for n in range(n_from, n_to):
-        tn = t0 + n * h
-        off = R - 1 - n
+    n0 = n_from
+    while n0 < n_to:
+        # the sums over the steps already done, for the next _JAM steps in one pass over src (the loads
+        # of src are shared); the steps of the group itself are added one by one below
+        off = R - 1 - n0
         for i in range(d):
             wi = w[wrow[i]]
             si = src[i]
-            acc = 0.0
-            for j in range(n_local, n):
-                acc += wi[off + j] * si[j]
-            r = c0[i] + c1[i] * tn + ha[i] * (hist[i, n] + acc + wi[R - 1] * bu[n, i])
-            if use_near:
-                r += near[n, i]
-            rhs[i] = r
-        for i in range(d):
-            acc = 0.0
-            for k in range(d):
-                acc += Minv[i, k] * rhs[k]
-            x[n, i] = acc
-        for i in range(d):
-            acc = bu[n, i]
-            if use_near:
-                acc += vsrc[n, i]
-            for k in range(d):
-                acc += A[i, k] * x[n, k]
-            src[i, n] = acc
-        if active:
-            e = ind_off[n]
-            scale = abs(ind_off[n])
-            for k in range(d):
-                e += ind_row[k] * x[n, k]
-                scale += abs(ind_row[k] * x[n, k])
-            if crossing(e, scale, tn, ind_state):
-                return n
+            a0 = 0.0
+            a1 = 0.0
+            a2 = 0.0
+            a3 = 0.0
+            for j in range(n_local, n0):
+                sj = si[j]
+                a0 += wi[off + j] * sj
+                a1 += wi[off - 1 + j] * sj
+                a2 += wi[off - 2 + j] * sj
+                a3 += wi[off - 3 + j] * sj
+            part[i, 0] = a0
+            part[i, 1] = a1
+            part[i, 2] = a2
+            part[i, 3] = a3
+        for q in range(min(_JAM, n_to - n0)):
+            n = n0 + q
+            tn = t0 + n * h
+            for i in range(d):
+                wi = w[wrow[i]]
+                si = src[i]
+                acc = part[i, q]
+                for p in range(q):
+                    acc += wi[R - 1 - (q - p)] * si[n0 + p]
+                r = c0[i] + c1[i] * tn + ha[i] * (hist[i, n] + acc + wi[R - 1] * bu[n, i])
+                if use_near:
+                    r += near[n, i]
+                rhs[i] = r
+            for i in range(d):
+                acc = 0.0
+                for k in range(d):
+                    acc += Minv[i, k] * rhs[k]
+                x[n, i] = acc
+            for i in range(d):
+                acc = bu[n, i]
+                if use_near:
+                    acc += vsrc[n, i]
+                for k in range(d):
+                    acc += A[i, k] * x[n, k]
+                src[i, n] = acc
+            if active:
+                e = ind_off[n]
+                scale = abs(ind_off[n])
+                for k in range(d):
+                    e += ind_row[k] * x[n, k]
+                    scale += abs(ind_row[k] * x[n, k])
+                if crossing(e, scale, tn, ind_state):
+                    return n
+        n0 += _JAM
     return n_to
 
 

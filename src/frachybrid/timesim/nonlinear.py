@@ -26,6 +26,7 @@ from numpy.typing import NDArray
 
 from frachybrid._lazy import lazy_module
 from frachybrid.errors import SolverError
+from frachybrid.timesim import fft
 from frachybrid.timesim.history import bank_for
 from frachybrid.timesim.methods import Method, get_method
 from frachybrid.timesim.weights import rectangle_weights
@@ -105,7 +106,7 @@ def pece(
     orders = sorted({float(a) for a in alpha})
     wrow = np.array([orders.index(float(a)) for a in alpha], dtype=np.int64)
     bank = bank_for(meth, N)
-    wc = np.stack([bank.weights(a, N)[0] for a in orders])
+    wc = np.stack([bank.lags(a, N) for a in orders])
     wp = np.stack([rectangle_weights(a, N) for a in orders])
     R = min(N + 1, LEAF + 1)
     wcr = np.ascontiguousarray(wc[:, :R][:, ::-1])  # reversed: the leaf's sums run forward
@@ -143,47 +144,43 @@ def pece(
         def leaf(n1: int, n2: int) -> int:
             return _python_leaf(f, n1, n2, t, x0, c1, ha, wcr, wpr, wrow, hc, hp, F, x, corrector_iterations)
 
-    spectra: dict[tuple[int, int], NDArray[np.complex128]] = {}
-    groups = [np.nonzero(wrow == k)[0] for k in range(len(orders))]
-    one_order = len(orders) == 1
+    spectra: dict[tuple[int, int], tuple[NDArray[np.complex128], NDArray[np.complex128]]] = {}
+    groups: list[NDArray[np.int64] | None] = (
+        [None] if len(orders) == 1 else [np.nonzero(wrow == k)[0] for k in range(len(orders))]
+    )
+    be = fft.backend()
 
     def add_block(a: int, B: int) -> None:
         lo, hi = a + B, min(a + 2 * B, N + 1)
         if lo >= hi:
             return
-        nfft = 2 * B if hi == a + 2 * B else sp_fft.next_fast_len(hi - a, real=True)
-        fs = sp_fft.rfft(F[:, a : a + B], nfft, axis=1)
+        nfft = 2 * B if hi == a + 2 * B else int(sp_fft.next_fast_len(hi - a, real=True))
+        kernels: list[fft.Kernel] = []
         for k, rows in enumerate(groups):
             spec = spectra.get((k, nfft))
-            if spec is None:  # both weight sets, transformed together: (2, nfft // 2 + 1)
-                spec = sp_fft.rfft(
-                    np.stack([wc[k, : min(nfft, N + 1)], wp[k, : min(nfft, N + 1)]]), nfft, axis=1
-                )
+            if spec is None:  # the corrector's and the predictor's weights
+                m = min(nfft, N + 1)
+                spec = (be.spectrum(wc[k, :m], nfft), be.spectrum(wp[k, :m], nfft))
                 if nfft == 2 * B:
                     spectra[(k, nfft)] = spec
-            src = fs if one_order else fs[rows]
-            conv = sp_fft.irfft(src[None, :, :] * spec[:, None, :], nfft, axis=2, overwrite_x=True)
-            if one_order:
-                hc[:, lo:hi] += conv[0, :, B : B + (hi - lo)]
-                hp[:, lo:hi] += conv[1, :, B : B + (hi - lo)]
-            else:
-                hc[rows, lo:hi] += conv[0, :, B : B + (hi - lo)]
-                hp[rows, lo:hi] += conv[1, :, B : B + (hi - lo)]
+            kernels += [(rows, spec[0], hc), (rows, spec[1], hp)]
+        be.add_convolutions(F[:, a : a + B], nfft, kernels, lo, hi, B)
 
     n_leaves = math.ceil(N / LEAF)
-    for i in range(n_leaves):
-        n1, n2 = 1 + i * LEAF, min(1 + (i + 1) * LEAF, N + 1)
-        bad = leaf(n1, n2)
-        if bad >= 0:
-            raise SolverError(f"f returned non-finite values at t={float(t[bad])!r}")
-        c = i + 1  # leaves completed: push the blocks they complete
-        level = 0
-        while c % (1 << level) == 0:
-            b = (c >> level) - 1
-            if b % 2 == 0:
-                B = LEAF << level
-                add_block(1 + b * B, B)
-            level += 1
+    with fft.scope():
+        for i in range(n_leaves):
+            n1, n2 = 1 + i * LEAF, min(1 + (i + 1) * LEAF, N + 1)
+            bad = leaf(n1, n2)
+            if bad >= 0:
+                raise SolverError(f"f returned non-finite values at t={float(t[bad])!r}")
+            c = i + 1  # leaves completed: push the blocks they complete
+            level = 0
+            while c % (1 << level) == 0:
+                b = (c >> level) - 1
+                if b % 2 == 0:
+                    B = LEAF << level
+                    add_block(1 + b * B, B)
+                level += 1
     return t, x, jf is not None
 
 

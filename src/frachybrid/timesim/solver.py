@@ -18,6 +18,7 @@ from numpy.typing import NDArray
 
 from frachybrid._lazy import lazy_module
 from frachybrid.errors import SolverError
+from frachybrid.timesim import fft
 from frachybrid.timesim import indicator as layout
 from frachybrid.timesim.history import CQStepper
 from frachybrid.timesim.lti import foh_step
@@ -106,10 +107,11 @@ def solve_linear(
     # a known additive term enters T: fold it into the forcing's Volterra image exactly by
     # solving for z = x - g, with D^α z = A z + (b + A g) (g is given on the grid)
     forcing = b if source is None else np.ascontiguousarray(b + src @ A.T)
-    st = CQStepper(alpha, meth, float(dt), n_steps, x0, x1=v0, forcing=forcing)
-    st.set_dynamics(A)
-    while st.n < n_steps:
-        st.advance(n_steps)
+    with fft.scope():
+        st = CQStepper(alpha, meth, float(dt), n_steps, x0, x1=v0, forcing=forcing)
+        st.set_dynamics(A)
+        while st.n < n_steps:
+            st.advance(n_steps)
     x = st.x if source is None else st.x + src
     return LinearSolution(st.time(np.arange(n_steps + 1)), x, type(meth).__name__, st.gammas)
 

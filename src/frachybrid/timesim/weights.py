@@ -18,12 +18,9 @@ from itertools import product
 import numpy as np
 from numpy.typing import NDArray
 
-from frachybrid._lazy import lazy_module
-
 _SERIES_FROM = 40
-
-
-sp_fft = lazy_module("scipy.fft")
+#: Rows of the starting-weight residuals summed directly (the rest by FFT); see :func:`starting_data`.
+DIRECT_ROWS = 2048
 
 
 def _binomials(p: float, ms: range) -> NDArray[np.float64]:
@@ -113,7 +110,7 @@ def starting_weights(
         exact = gamma(gam + 1) / gamma(gam + alpha + 1) * idx ** (gam + alpha)
         g = idx**gam
         g[0] = 1.0 if gam == 0 else 0.0
-        conv = _convolve(g, w[: n + 1])
+        conv = _residual_sum(g, w[: n + 1])
         R[r] = exact - conv - s[: n + 1] * g[0]
     W = (np.linalg.inv(V) @ R).T  # one small inverse, then a matrix product over all N
     W[0] = 0.0
@@ -188,7 +185,7 @@ def starting_data(
         g0 = 1.0 if gam == 0 else 0.0
         g[0] = g0
         out = R[q]
-        out[:] = _convolve(g, w[: n + 1])
+        out[:] = _residual_sum(g, w[: n + 1])
         del g
         np.negative(out, out=out)
         if g0:
@@ -200,24 +197,27 @@ def starting_data(
     return StartingData(Vinv, R, tuple(rows))
 
 
+def _residual_sum(g: NDArray[np.float64], w: NDArray[np.float64]) -> NDArray[np.float64]:
+    """``Σ_j w_{n-j} g_j`` for ``n < len(g)``: by FFT, the first :data:`DIRECT_ROWS` rows summed directly.
+
+    The starting-weight residuals are differences of two sums growing like ``n^(γ+α)``; an FFT's
+    rounding, relative to the largest terms, would swamp the small early rows that the start-up
+    block solves with (measured: step 1 of a system of orders 1.3 and 0.6 was 2-5 % off, and
+    the FFT libraries disagreed there), so those rows are summed directly.
+    """
+    out = _convolve(g, w)
+    k = min(g.size, DIRECT_ROWS)
+    out[:k] = np.convolve(g[:k], w[:k])[:k]
+    return out
+
+
 def _convolve(a: NDArray[np.float64], b: NDArray[np.float64]) -> NDArray[np.float64]:
-    """The first ``len(a)`` terms of the linear convolution (FFT, two threads for long ones)."""
-    n = a.size
-    if n <= 64:
-        return np.convolve(a, b)[:n]
-    size = sp_fft.next_fast_len(2 * n - 1, real=True)
-    # zero-padding into our own buffer (scipy would pad a copy of its own) keeps at most three
-    # length-N complex or 2N real arrays alive at once
-    buf = np.zeros(size)
-    buf[:n] = a
-    fa = sp_fft.rfft(buf, overwrite_x=True)
-    buf[:n] = b[:n]
-    buf[n:] = 0.0
-    fb = sp_fft.rfft(buf, overwrite_x=True)
-    del buf
-    fa *= fb
-    del fb
-    return np.asarray(sp_fft.irfft(fa, size, overwrite_x=True)[:n])
+    """The first ``len(a)`` terms of the linear convolution (FFT for long ones)."""
+    if a.size <= 64:
+        return np.convolve(a, b)[: a.size]
+    from frachybrid.timesim import fft
+
+    return fft.backend().convolve(a, b)
 
 
 def rectangle_weights(alpha: float, n: int) -> NDArray[np.float64]:

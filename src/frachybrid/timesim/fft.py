@@ -1,0 +1,331 @@
+"""FFT back-ends of the history convolutions: ``scipy.fft`` always, FFTW when pyFFTW is installed.
+
+The time-stepping schemes spend most of their time in real FFTs (the nested history blocks of
+:mod:`frachybrid.timesim.history`, the nonlinear solver's blocks and the starting weights).  Two
+back-ends compute them:
+
+``"scipy"``
+    ``scipy.fft`` (pocketfft), two threads for transforms of 2^20 points or more.
+``"fftw"``
+    FFTW through pyFFTW (``pip install "frachybrid[fftw]"``), one thread, plans made with
+    ``FFTW_ESTIMATE``, in place on one aligned buffer per thread and shape (kept up to
+    :data:`PLAN_CACHE_POINTS` points);
+    its single 1-D transforms are SIMD-vectorised and measured 2.5-4x faster than pocketfft on the
+    2-core benchmark machine (``python benchmarks/large_n.py``).  FFTW is GPL-licensed, hence
+    an optional extra.
+
+Both compute the same sums; results differ at the rounding level (≈ 1e-16 relative), which the
+tests check.  The default ``"auto"`` uses FFTW when pyFFTW imports and scipy otherwise; set the
+environment variable ``FRACHYBRID_FFT`` to ``scipy``, ``fftw`` or ``auto``, or choose for a block
+of code (this thread only) with :func:`use`:
+
+>>> from frachybrid.timesim import fft
+>>> with fft.use("scipy"):
+...     fft.backend().name
+'scipy'
+"""
+
+from __future__ import annotations
+
+import os
+import threading
+from collections import OrderedDict
+from collections.abc import Iterator, Sequence
+from contextlib import contextmanager
+from typing import Any, Protocol
+
+import numpy as np
+from numpy.typing import NDArray
+
+from frachybrid._lazy import lazy_module
+from frachybrid.errors import ModelError
+
+sp_fft = lazy_module("scipy.fft")
+
+__all__ = ["BACKENDS", "PLAN_CACHE_POINTS", "Backend", "Kernel", "backend", "get_backend", "scope", "use"]
+
+#: Names accepted by :func:`get_backend`, :func:`use` and ``FRACHYBRID_FFT``.
+BACKENDS = ("auto", "scipy", "fftw")
+#: FFTW plans (and their buffers) of at most this many points per row are kept for reuse, at most
+#: :data:`PLAN_CACHE_SIZE` of them per thread; longer transforms plan and allocate each time.
+PLAN_CACHE_POINTS = 1 << 21
+PLAN_CACHE_SIZE = 64
+#: scipy transforms of at least this many points run on two threads (measured 2x at 2^21 points).
+SCIPY_THREADS_FROM = 1 << 20
+
+#: ``(rows, spectrum, out)``: add the convolution with ``spectrum`` into ``out[rows]`` (``rows`` None:
+#: every row of the source, in order).
+Kernel = tuple[NDArray[np.int64] | None, NDArray[np.complex128], NDArray[np.float64]]
+
+
+class Backend(Protocol):
+    """What the schemes need from an FFT library."""
+
+    name: str
+
+    def spectrum(self, w: NDArray[np.float64], n: int) -> NDArray[np.complex128]:
+        """``rfft(w, n)`` as a new array (``w`` zero-padded or cut to ``n`` points)."""
+        ...
+
+    def add_convolutions(
+        self, x: NDArray[np.float64], n: int, kernels: Sequence[Kernel], lo: int, hi: int, shift: int
+    ) -> None:
+        """``out[rows, lo:hi] += irfft(rfft(x, n) * spectrum, n)[:, shift : shift + hi - lo]``
+        for each kernel ``(rows, spectrum, out)``; ``x`` is ``(d, m)`` with ``m <= n``."""
+        ...
+
+    def convolve(self, a: NDArray[np.float64], b: NDArray[np.float64]) -> NDArray[np.float64]:
+        """The first ``len(a)`` terms of the linear convolution of ``a`` and ``b``."""
+        ...
+
+
+def _fast_len(n: int) -> int:
+    return int(sp_fft.next_fast_len(n, real=True))
+
+
+class ScipyFFT:
+    """``scipy.fft`` (pocketfft)."""
+
+    name = "scipy"
+
+    @staticmethod
+    def _workers(n: int) -> int:
+        return 2 if n >= SCIPY_THREADS_FROM else 1
+
+    def spectrum(self, w: NDArray[np.float64], n: int) -> NDArray[np.complex128]:
+        return np.asarray(sp_fft.rfft(w[:n], n, workers=self._workers(n)))
+
+    def add_convolutions(
+        self, x: NDArray[np.float64], n: int, kernels: Sequence[Kernel], lo: int, hi: int, shift: int
+    ) -> None:
+        workers = self._workers(n)
+        fs = sp_fft.rfft(x, n, axis=1, workers=workers)
+        last = len(kernels) - 1
+        for k, (rows, spec, out) in enumerate(kernels):
+            if rows is None:
+                prod = fs * spec if k < last else np.multiply(fs, spec, out=fs)
+            else:
+                prod = fs[rows] * spec
+            conv = sp_fft.irfft(prod, n, axis=1, workers=workers, overwrite_x=True)
+            part = conv[:, shift : shift + hi - lo]
+            if rows is None:
+                out[:, lo:hi] += part
+            else:
+                out[rows, lo:hi] += part
+
+    def convolve(self, a: NDArray[np.float64], b: NDArray[np.float64]) -> NDArray[np.float64]:
+        n = a.size
+        size = _fast_len(2 * n - 1)
+        # zero-padding into our own buffer (scipy would pad a copy of its own) keeps at most three
+        # length-N complex or 2N real arrays alive at once
+        workers = self._workers(size)
+        buf = np.zeros(size)
+        buf[:n] = a
+        fa = sp_fft.rfft(buf, overwrite_x=True, workers=workers)
+        buf[:n] = b[:n]
+        buf[n:] = 0.0
+        fb = sp_fft.rfft(buf, overwrite_x=True, workers=workers)
+        del buf
+        fa *= fb
+        del fb
+        return np.asarray(sp_fft.irfft(fa, size, overwrite_x=True, workers=workers)[:n])
+
+
+class _InPlace:
+    """An aligned ``(d, n//2 + 1)`` complex buffer with in-place r2c and c2r plans over it.
+
+    The real view holds ``n`` points per row (row stride ``n + 2`` reals): one buffer per shape
+    carries the input, the spectrum and the output, so a transform of ``n`` points costs ``8 n``
+    bytes per row and no more.
+    """
+
+    def __init__(self, pyfftw: Any, d: int, n: int) -> None:
+        self.buf = pyfftw.empty_aligned((d, n // 2 + 1), dtype="complex128")
+        self.real = self.buf.view(np.float64)
+        data = self.real[:, :n]
+        self.forward = pyfftw.FFTW(data, self.buf, axes=(1,), flags=("FFTW_ESTIMATE",), threads=1)
+        self.inverse = pyfftw.FFTW(
+            self.buf,
+            data,
+            axes=(1,),
+            direction="FFTW_BACKWARD",
+            flags=("FFTW_ESTIMATE", "FFTW_DESTROY_INPUT"),
+            threads=1,
+        )
+
+    def load(self, x: NDArray[np.float64]) -> NDArray[np.complex128]:
+        """``rfft`` of ``x`` (rows zero-padded to ``n``) into the buffer; returns the buffer."""
+        m = x.shape[1]
+        self.real[:, :m] = x
+        self.real[:, m:] = 0.0
+        self.forward.execute()
+        return np.asarray(self.buf)
+
+
+class FFTWBackend:
+    """FFTW through pyFFTW: in-place planned transforms on aligned buffers, kept per thread and shape.
+
+    FFTW's inverse is unnormalised: the ``1/n`` is applied to the part of the output that is kept.
+    """
+
+    name = "fftw"
+
+    def __init__(self) -> None:
+        import pyfftw
+
+        self._pyfftw = pyfftw
+        self._local = threading.local()
+
+    def _buffer(self, d: int, n: int, tag: str = "") -> _InPlace:
+        if n > PLAN_CACHE_POINTS:
+            kept = getattr(_SCOPE, "large", None)
+            if kept is None:  # outside a scope: a buffer for this transform only
+                return _InPlace(self._pyfftw, d, n)
+            key = (tag, d, n)
+            if key not in kept:
+                kept.clear()  # the previous one is freed before the next is made
+                kept[key] = _InPlace(self._pyfftw, d, n)
+            return kept[key]
+        cache = getattr(self._local, "plans", None)
+        if cache is None:
+            cache = self._local.plans = OrderedDict()
+        key = (tag, d, n)
+        plan = cache.get(key)
+        if plan is None:
+            plan = cache[key] = _InPlace(self._pyfftw, d, n)
+            if len(cache) > PLAN_CACHE_SIZE:
+                cache.popitem(last=False)
+        else:
+            cache.move_to_end(key)
+        return plan
+
+    def spectrum(self, w: NDArray[np.float64], n: int) -> NDArray[np.complex128]:
+        return self._buffer(1, n).load(w[None, :n])[0].copy()
+
+    def add_convolutions(
+        self, x: NDArray[np.float64], n: int, kernels: Sequence[Kernel], lo: int, hi: int, shift: int
+    ) -> None:
+        main = self._buffer(x.shape[0], n)
+        fs = main.load(x[:, :n])
+        scale = 1.0 / n
+        last = len(kernels) - 1
+        for k, (rows, spec, out) in enumerate(kernels):
+            if rows is None and k == last:  # the spectrum is not needed again: transform in place
+                work = main
+                np.multiply(fs, spec, out=fs)
+            else:
+                work = self._buffer(fs.shape[0] if rows is None else rows.size, n, "aux")
+                np.multiply(fs if rows is None else fs[rows], spec, out=work.buf)
+            work.inverse.execute()
+            part = work.real[:, shift : shift + hi - lo]
+            part *= scale
+            if rows is None:
+                out[:, lo:hi] += part
+            else:
+                out[rows, lo:hi] += part
+
+    def convolve(self, a: NDArray[np.float64], b: NDArray[np.float64]) -> NDArray[np.float64]:
+        n = a.size
+        size = _fast_len(2 * n - 1)
+        work = self._buffer(1, size)
+        fa = work.load(a[None, :]).copy()
+        fb = work.load(b[None, :n])
+        fb *= fa
+        del fa
+        work.inverse.execute()
+        return np.asarray(work.real[0, :n] * (1.0 / size))
+
+
+_SCIPY = ScipyFFT()
+_SCOPE = threading.local()
+
+
+@contextmanager
+def scope() -> Iterator[None]:
+    """Within the block, this thread keeps its last transform buffer above :data:`PLAN_CACHE_POINTS`
+    points (with its plans) for the next transform of that shape, and frees it at the end.
+
+    A run's long transforms repeat a few shapes (the spectrum and the blocks of one level); making a
+    buffer afresh costs its page faults and FFTW's twiddle factors each time (measured 0.2-0.5 s
+    at 2^24 points).  One buffer is kept at a time, so the peak memory does not grow.  The
+    drivers ``solve_linear`` (``step``, ``lsim``, ...) and ``solve_fde`` open one per run; nested
+    scopes share it.
+    """
+    outer = getattr(_SCOPE, "large", None)
+    if outer is None:
+        _SCOPE.large = {}
+    try:
+        yield
+    finally:
+        if outer is None:
+            _SCOPE.large = None
+
+
+_OVERRIDE = threading.local()
+
+
+class _FFTWSlot:
+    """The FFTW back-end, made on first use (pyFFTW imported then), or why it cannot be."""
+
+    def __init__(self) -> None:
+        self.lock = threading.Lock()
+        self.value: FFTWBackend | None = None
+        self.missing: str | None = None
+
+    def get(self) -> FFTWBackend | None:
+        if self.value is None and self.missing is None:
+            with self.lock:
+                if self.value is None and self.missing is None:
+                    try:
+                        self.value = FFTWBackend()
+                    except ImportError as exc:
+                        self.missing = str(exc)
+        return self.value
+
+
+_FFTW = _FFTWSlot()
+
+
+def get_backend(name: str = "auto") -> Backend:
+    """The back-end called ``name`` (one of :data:`BACKENDS`); ``"auto"``: FFTW if pyFFTW imports.
+
+    Raises
+    ------
+    ModelError
+        For an unknown name, or ``"fftw"`` without pyFFTW installed.
+    """
+    if name not in BACKENDS:
+        raise ModelError(f"FFT back-end must be one of {', '.join(BACKENDS)}, got {name!r}")
+    if name == "scipy":
+        return _SCIPY
+    fftw = _FFTW.get()
+    if fftw is not None:
+        return fftw
+    if name == "fftw":
+        raise ModelError(
+            f"FFT back-end 'fftw' needs pyFFTW (pip install \"frachybrid[fftw]\"): {_FFTW.missing}"
+        )
+    return _SCIPY
+
+
+def backend() -> Backend:
+    """The back-end in force: :func:`use`'s in this thread, else ``FRACHYBRID_FFT``, else ``"auto"``."""
+    chosen = getattr(_OVERRIDE, "backend", None)
+    if chosen is not None:
+        return chosen
+    name = os.environ.get("FRACHYBRID_FFT", "auto").strip().lower() or "auto"
+    if name not in BACKENDS:
+        raise ModelError(f"FRACHYBRID_FFT must be one of {', '.join(BACKENDS)}, got {name!r}")
+    return get_backend(name)
+
+
+@contextmanager
+def use(name: str) -> Iterator[Backend]:
+    """Use the back-end ``name`` in this thread inside the ``with`` block."""
+    chosen = get_backend(name)
+    previous = getattr(_OVERRIDE, "backend", None)
+    _OVERRIDE.backend = chosen
+    try:
+        yield chosen
+    finally:
+        _OVERRIDE.backend = previous

@@ -1,0 +1,159 @@
+"""FFT back-ends: scipy and FFTW compute the same convolutions; choice by name, environment and scope."""
+
+from __future__ import annotations
+
+import threading
+
+import numpy as np
+import pytest
+
+import frachybrid as fh
+from frachybrid import scenario
+from frachybrid.timesim import fft, history
+from frachybrid.timesim.history import CQStepper
+from frachybrid.timesim.solver import solve_linear
+
+pyfftw = pytest.importorskip("pyfftw")  # the dev extra installs it; the scipy path runs either way
+
+NAMES = ["scipy", "fftw"]
+RNG = np.random.default_rng(7)
+
+
+def _direct(x: np.ndarray, w: np.ndarray, n: int) -> np.ndarray:
+    """Cyclic convolution of the zero-padded rows of x with w, by numpy's FFT."""
+    return np.fft.irfft(np.fft.rfft(x, n, axis=1) * np.fft.rfft(w, n), n, axis=1)
+
+
+@pytest.mark.parametrize("name", NAMES)
+@pytest.mark.parametrize(("d", "m", "n"), [(1, 256, 512), (3, 300, 1000), (2, 40, 96)])
+def test_add_convolutions_matches_numpy(name, d, m, n):
+    be = fft.get_backend(name)
+    x = RNG.standard_normal((d, m))
+    w1, w2 = RNG.standard_normal(n), RNG.standard_normal(n // 2)
+    rows = np.array([0, d - 1])
+    out1, out2 = np.zeros((d, 50)), np.zeros((d, 50))
+    kernels = [(None, be.spectrum(w1, n), out1), (rows, be.spectrum(w2, n), out2)]
+    be.add_convolutions(x, n, kernels, 10, 40, m)
+    np.testing.assert_allclose(out1[:, 10:40], _direct(x, w1, n)[:, m : m + 30], atol=1e-12)
+    np.testing.assert_allclose(out2[rows, 10:40], _direct(x[rows], w2, n)[:, m : m + 30], atol=1e-12)
+    assert not out2[1:-1].any()
+    np.testing.assert_allclose(be.spectrum(w1, n), np.fft.rfft(w1, n), atol=1e-12)
+
+
+@pytest.mark.parametrize("name", NAMES)
+@pytest.mark.parametrize("n", [65, 1000, 4097])
+def test_convolve_is_the_leading_part_of_the_linear_convolution(name, n):
+    a, b = RNG.standard_normal(n), RNG.standard_normal(n + 5)
+    np.testing.assert_allclose(fft.get_backend(name).convolve(a, b), np.convolve(a, b)[:n], atol=1e-11)
+
+
+def test_long_transforms_reuse_one_buffer_in_a_scope_and_free_it(monkeypatch):
+    monkeypatch.setattr(fft, "PLAN_CACHE_POINTS", 64)
+    be = fft.get_backend("fftw")
+    x, w = RNG.standard_normal((1, 100)), RNG.standard_normal(256)
+    with fft.scope():
+        out = np.zeros((1, 256))
+        be.add_convolutions(x, 256, [(None, be.spectrum(w, 256), out)], 0, 100, 100)
+        kept = dict(fft._SCOPE.large)
+        be.add_convolutions(x, 256, [(None, be.spectrum(w, 256), out)], 100, 200, 100)
+        assert dict(fft._SCOPE.large) == kept  # the same buffer, reused
+        assert len(kept) == 1
+        with fft.scope():  # nested: shared, not freed at the inner end
+            pass
+        assert fft._SCOPE.large == kept
+    assert fft._SCOPE.large is None
+    ref = _direct(x, w, 256)[0, 100:200]
+    np.testing.assert_allclose(out[0, 0:100], ref, atol=1e-12)
+    np.testing.assert_allclose(out[0, 100:200], ref, atol=1e-12)
+
+
+def test_names_environment_and_scoped_choice(monkeypatch):
+    with pytest.raises(fh.ModelError, match="must be one of auto, scipy, fftw, got 'mkl'"):
+        fft.get_backend("mkl")
+    monkeypatch.setenv("FRACHYBRID_FFT", "scipy")
+    assert fft.backend().name == "scipy"
+    with fft.use("fftw"):
+        assert fft.backend().name == "fftw"
+        seen = []
+        t = threading.Thread(target=lambda: seen.append(fft.backend().name))
+        t.start()
+        t.join()
+        assert seen == ["scipy"]  # the override is this thread's only
+    assert fft.backend().name == "scipy"
+    monkeypatch.setenv("FRACHYBRID_FFT", "pocket")
+    with pytest.raises(fh.ModelError, match="FRACHYBRID_FFT must be one of auto, scipy, fftw, got 'pocket'"):
+        fft.backend()
+    monkeypatch.setenv("FRACHYBRID_FFT", "auto")
+    assert fft.backend().name == "fftw"
+
+
+def test_a_missing_pyfftw_is_a_clear_error(monkeypatch):
+    slot = fft._FFTWSlot()
+    slot.missing = "No module named 'pyfftw'"
+    monkeypatch.setattr(fft, "_FFTW", slot)
+    assert fft.get_backend("auto").name == "scipy"
+    with pytest.raises(fh.ModelError, match=r"needs pyFFTW \(pip install \"frachybrid\[fftw\]\"\)"):
+        fft.get_backend("fftw")
+
+
+def _responses() -> list[np.ndarray]:
+    loop = scenario.build_loop(scenario.load("servo-fpci"))
+    return [
+        fh.step("1/(s^0.8+1)", 30.0, 1e-3).y,
+        fh.step("(s^0.5+2)/(s^1.3+0.4*s^0.6+1)", 20.0, 2e-3).y,
+        fh.solve_fde([[-1.0]], 0.7, [1.0], 5.0, 1e-3).x[:, 0],
+        fh.simulate(loop, t_final=2.0, dt=1e-3, memory="keep").y,
+    ]
+
+
+def test_scipy_and_fftw_give_the_same_responses():
+    history._BANKS.clear()
+    with fft.use("scipy"):
+        ref = _responses()
+    history._BANKS.clear()
+    with fft.use("fftw"):
+        got = _responses()
+    for a, b in zip(ref, got, strict=True):
+        np.testing.assert_allclose(b, a, rtol=0, atol=1e-12 * max(1.0, float(np.max(np.abs(a)))))
+
+
+def test_threads_running_at_once_get_their_own_buffers():
+    ref = fh.step("1/(s^0.6+1)", 40.0, 1e-3).y
+    out: dict[int, np.ndarray] = {}
+
+    def run(k: int) -> None:
+        with fft.use("fftw"):
+            out[k] = fh.step("1/(s^0.6+1)", 40.0, 1e-3).y
+
+    threads = [threading.Thread(target=run, args=(k,)) for k in range(3)]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join()
+    for k in range(3):
+        np.testing.assert_allclose(out[k], ref, atol=1e-13)
+
+
+@pytest.mark.parametrize("name", NAMES)
+def test_a_private_bank_gives_the_shared_banks_results(name, monkeypatch):
+    """Long runs use a private bank (no kept spectra of single-use lengths, a shorter last block,
+    first-point corrections dropped after the start-up): the same numbers."""
+    b = np.c_[np.sin(np.arange(30001) * 1e-3)]
+    with fft.use(name):
+        history._BANKS.clear()
+        ref = solve_linear(np.array([[-1.0]]), np.array([0.7]), b, np.zeros(1), 1e-3, 30000).x
+        monkeypatch.setattr(history, "PRIVATE_FROM", 1000)
+        monkeypatch.setattr(fft, "PLAN_CACHE_POINTS", 4096)
+        got = solve_linear(np.array([[-1.0]]), np.array([0.7]), b, np.zeros(1), 1e-3, 30000).x
+        bank = history.bank_for("trapezoidal", 30000)
+        st = CQStepper(np.array([0.7]), "trapezoidal", 1e-3, 30000, np.zeros(1), bank=bank, forcing=b)
+        st.set_dynamics(np.array([[-1.0]]))
+        while st.n < 30000:
+            st.advance(30000)
+        again = CQStepper(np.array([0.7]), "trapezoidal", 1e-3, 30000, np.zeros(1), bank=bank, forcing=b)
+        again.set_dynamics(np.array([[-1.0]]))
+        while again.n < 30000:  # a second stepper on the released bank makes what it needs again
+            again.advance(30000)
+    np.testing.assert_allclose(got, ref, atol=1e-13)
+    np.testing.assert_allclose(st.x, ref, atol=1e-13)
+    np.testing.assert_allclose(again.x, ref, atol=1e-13)
