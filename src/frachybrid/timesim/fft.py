@@ -50,6 +50,8 @@ BACKENDS = ("auto", "scipy", "fftw")
 #: :data:`PLAN_CACHE_SIZE` of them per thread; longer transforms plan and allocate each time.
 PLAN_CACHE_POINTS = 1 << 21
 PLAN_CACHE_SIZE = 64
+#: Buffers above :data:`PLAN_CACHE_POINTS` points a :func:`scope` keeps (the most recent ones).
+SCOPE_KEEPS = 1
 #: scipy transforms of at least this many points run on two threads (measured 2x at 2^21 points).
 SCIPY_THREADS_FROM = 1 << 20
 
@@ -182,10 +184,13 @@ class FFTWBackend:
             if kept is None:  # outside a scope: a buffer for this transform only
                 return _InPlace(self._pyfftw, d, n)
             key = (tag, d, n)
-            if key not in kept:
-                kept.clear()  # the previous one is freed before the next is made
-                kept[key] = _InPlace(self._pyfftw, d, n)
-            return kept[key]
+            plan = kept.pop(key, None)
+            if plan is None:
+                while len(kept) >= SCOPE_KEEPS:  # the oldest is freed before the next is made
+                    kept.pop(next(iter(kept)))
+                plan = _InPlace(self._pyfftw, d, n)
+            kept[key] = plan  # now the most recent
+            return plan
         cache = getattr(self._local, "plans", None)
         if cache is None:
             cache = self._local.plans = OrderedDict()
@@ -242,12 +247,13 @@ _SCOPE = threading.local()
 
 @contextmanager
 def scope() -> Iterator[None]:
-    """Within the block, this thread keeps its last transform buffer above :data:`PLAN_CACHE_POINTS`
-    points (with its plans) for the next transform of that shape, and frees it at the end.
+    """Within the block, this thread keeps its last transform buffers above :data:`PLAN_CACHE_POINTS`
+    points (with their plans) for the next transforms of those shapes, and frees them at the end.
 
     A run's long transforms repeat a few shapes (the spectrum and the blocks of one level); making a
     buffer afresh costs its page faults and FFTW's twiddle factors each time (measured 0.2-0.5 s
-    at 2^24 points).  One buffer is kept at a time, so the peak memory does not grow.  The
+    at 2^24 points).  At most :data:`SCOPE_KEEPS` buffers are kept (the oldest is freed before a
+    new one is made), so the peak memory grows by at most the second-largest transform.  The
     drivers ``solve_linear`` (``step``, ``lsim``, ...) and ``solve_fde`` open one per run; nested
     scopes share it.
     """

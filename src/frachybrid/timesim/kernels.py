@@ -320,42 +320,79 @@ def pece_leaf(
 
     Predictor ``x_n^P = x0 + c1 t_n + h^α (hp[:, n] + Σ_{n1 <= j < n} wp_{n-j} F[:, j])``, corrector
     ``x_n = x0 + c1 t_n + h^α (hc[:, n] + Σ_j wc_{n-j} F[:, j] + wc_0 f(t_n, x_n))`` iterated; the
-    weight rows are reversed (``wcr[o, R-1-k] = wc_o[k]``) so the sums run forward.  Not cached on
+    weight rows are reversed (``wcr[o, R-1-k] = wc_o[k]``, ``R > n2 - n1 + 3``) so the sums run
+    forward; the sums of :data:`_JAM` steps share one pass, as in :func:`cq_leaf`.  Not cached on
     disk: it is compiled for each ``f``.
     """
     d = x0.shape[0]
     R = wcr.shape[1]
     xp = np.empty(d)
+    xc = np.empty(d)
     base = np.empty(d)
-    for n in range(n1, n2):
-        tn = t[n]
-        off = R - 1 - n
+    part = np.empty((d, 2 * _JAM))  # corrector then predictor sums for the next _JAM steps
+    n0 = n1
+    while n0 < n2:
+        off = R - 1 - n0
         for i in range(d):
             wc_i = wcr[wrow[i]]
             wp_i = wpr[wrow[i]]
             Fi = F[i]
-            sc = 0.0
-            sp = 0.0
-            for j in range(n1, n):
-                sc += wc_i[off + j] * Fi[j]
-                sp += wp_i[off + j] * Fi[j]
-            taylor = x0[i] + c1[i] * tn
-            xp[i] = taylor + ha[i] * (hp[i, n] + sp)
-            base[i] = taylor + ha[i] * (hc[i, n] + sc)
-        fn = f(tn, xp)
-        for i in range(d):
-            if not math.isfinite(fn[i]):
-                return n
-        xn = xp
-        for _ in range(iterations):
-            xn = np.empty(d)
+            c0 = 0.0
+            c1_ = 0.0
+            c2 = 0.0
+            c3 = 0.0
+            p0 = 0.0
+            p1 = 0.0
+            p2 = 0.0
+            p3 = 0.0
+            for j in range(n1, n0):
+                fj = Fi[j]
+                c0 += wc_i[off + j] * fj
+                c1_ += wc_i[off - 1 + j] * fj
+                c2 += wc_i[off - 2 + j] * fj
+                c3 += wc_i[off - 3 + j] * fj
+                p0 += wp_i[off + j] * fj
+                p1 += wp_i[off - 1 + j] * fj
+                p2 += wp_i[off - 2 + j] * fj
+                p3 += wp_i[off - 3 + j] * fj
+            part[i, 0] = c0
+            part[i, 1] = c1_
+            part[i, 2] = c2
+            part[i, 3] = c3
+            part[i, 4] = p0
+            part[i, 5] = p1
+            part[i, 6] = p2
+            part[i, 7] = p3
+        for q in range(min(_JAM, n2 - n0)):
+            n = n0 + q
+            tn = t[n]
             for i in range(d):
-                xn[i] = base[i] + ha[i] * wcr[wrow[i], R - 1] * fn[i]
-            fn = f(tn, xn)
+                wc_i = wcr[wrow[i]]
+                wp_i = wpr[wrow[i]]
+                sc = part[i, q]
+                sp = part[i, _JAM + q]
+                for p in range(q):
+                    fj = F[i, n0 + p]
+                    sc += wc_i[R - 1 - (q - p)] * fj
+                    sp += wp_i[R - 1 - (q - p)] * fj
+                taylor = x0[i] + c1[i] * tn
+                xp[i] = taylor + ha[i] * (hp[i, n] + sp)
+                base[i] = taylor + ha[i] * (hc[i, n] + sc)
+            fn = f(tn, xp)
             for i in range(d):
                 if not math.isfinite(fn[i]):
                     return n
-        for i in range(d):
-            x[n, i] = xn[i]
-            F[i, n] = fn[i]
+            xn = xp
+            for _ in range(iterations):
+                for i in range(d):
+                    xc[i] = base[i] + ha[i] * wcr[wrow[i], R - 1] * fn[i]
+                xn = xc
+                fn = f(tn, xn)
+                for i in range(d):
+                    if not math.isfinite(fn[i]):
+                        return n
+            for i in range(d):
+                x[n, i] = xn[i]
+                F[i, n] = fn[i]
+        n0 += _JAM
     return -1

@@ -19,7 +19,8 @@ import math
 import warnings
 import weakref
 from collections.abc import Callable
-from typing import Any
+from dataclasses import dataclass
+from typing import Any, ClassVar
 
 import numpy as np
 from numpy.typing import NDArray
@@ -45,6 +46,28 @@ Rhs = Callable[[float, NDArray[np.float64]], Any]
 #: Compiled right-hand sides by the Python function they came from (a function used again is not
 #: compiled again).
 _COMPILED: weakref.WeakKeyDictionary[Any, Any] = weakref.WeakKeyDictionary()
+#: The compiled leaf per compiled right-hand side (see :func:`_bound_leaf`).
+_BOUND: weakref.WeakKeyDictionary[Any, Any] = weakref.WeakKeyDictionary()
+
+
+def _bound_leaf(jf: Any) -> Any:
+    """:func:`~frachybrid.timesim.kernels.pece_leaf` with ``jf`` bound as a compile-time constant:
+    a call then passes arrays only (typing a dispatcher argument on every call cost 10 % of a run)."""
+    leaf = _BOUND.get(jf)
+    if leaf is None:
+        from numba import njit
+
+        from frachybrid.timesim import kernels
+
+        pece_leaf = kernels.pece_leaf
+
+        @njit
+        def leaf(n1, n2, t, x0, c1, ha, wcr, wpr, wrow, hc, hp, F, x, iterations):  # type: ignore[no-untyped-def]
+            return pece_leaf(jf, n1, n2, t, x0, c1, ha, wcr, wpr, wrow, hc, hp, F, x, iterations)
+
+        with contextlib.suppress(TypeError):
+            _BOUND[jf] = leaf
+    return leaf
 
 
 def compile_rhs(f: Rhs, x0: NDArray[np.float64]) -> Any | None:
@@ -106,11 +129,16 @@ def pece(
     orders = sorted({float(a) for a in alpha})
     wrow = np.array([orders.index(float(a)) for a in alpha], dtype=np.int64)
     bank = bank_for(meth, N)
+    pbank = bank_for(PREDICTOR, N)  # the predictor's weights and spectra, shared like the corrector's
     wc = np.stack([bank.lags(a, N) for a in orders])
-    wp = np.stack([rectangle_weights(a, N) for a in orders])
+    wp = np.stack([pbank.lags(a, N) for a in orders])
     R = min(N + 1, LEAF + 1)
-    wcr = np.ascontiguousarray(wc[:, :R][:, ::-1])  # reversed: the leaf's sums run forward
-    wpr = np.ascontiguousarray(wp[:, :R][:, ::-1])
+    # reversed, so the leaf's sums run forward; three zero lags in front, which the compiled leaf's
+    # sums for its next steps may touch but never use
+    wcr = np.zeros((len(orders), R + 3))
+    wcr[:, 3:] = wc[:, :R][:, ::-1]
+    wpr = np.zeros((len(orders), R + 3))
+    wpr[:, 3:] = wp[:, :R][:, ::-1]
     ha = np.asarray(dt**alpha, dtype=float)
     c1 = np.where(alpha > 1, 1.0, 0.0) * x1
     f0 = np.asarray(f(0.0, x0.copy()), dtype=float).reshape(d)
@@ -131,20 +159,15 @@ def pece(
     if jit or (jit is None and N >= JIT_FROM):
         jf = compile_rhs(f, x0)
     if jf is not None:
-        from frachybrid.timesim import kernels
+        bound = _bound_leaf(jf)
 
         def leaf(n1: int, n2: int) -> int:
-            return int(
-                kernels.pece_leaf(
-                    jf, n1, n2, t, x0, c1, ha, wcr, wpr, wrow, hc, hp, F, x, corrector_iterations
-                )
-            )
+            return int(bound(n1, n2, t, x0, c1, ha, wcr, wpr, wrow, hc, hp, F, x, corrector_iterations))
     else:
 
         def leaf(n1: int, n2: int) -> int:
             return _python_leaf(f, n1, n2, t, x0, c1, ha, wcr, wpr, wrow, hc, hp, F, x, corrector_iterations)
 
-    spectra: dict[tuple[int, int], tuple[NDArray[np.complex128], NDArray[np.complex128]]] = {}
     groups: list[NDArray[np.int64] | None] = (
         [None] if len(orders) == 1 else [np.nonzero(wrow == k)[0] for k in range(len(orders))]
     )
@@ -154,16 +177,22 @@ def pece(
         lo, hi = a + B, min(a + 2 * B, N + 1)
         if lo >= hi:
             return
-        nfft = 2 * B if hi == a + 2 * B else int(sp_fft.next_fast_len(hi - a, real=True))
         kernels: list[fft.Kernel] = []
-        for k, rows in enumerate(groups):
-            spec = spectra.get((k, nfft))
-            if spec is None:  # the corrector's and the predictor's weights
-                m = min(nfft, N + 1)
-                spec = (be.spectrum(wc[k, :m], nfft), be.spectrum(wp[k, :m], nfft))
-                if nfft == 2 * B:
-                    spectra[(k, nfft)] = spec
-            kernels += [(rows, spec[0], hc), (rows, spec[1], hp)]
+        if hi < a + 2 * B and bank.private:
+            # the last block of a long run: a shorter transform of the lags used (smaller buffers)
+            nfft = int(sp_fft.next_fast_len(hi - a, real=True))
+            for k, rows in enumerate(groups):
+                kernels += [
+                    (rows, be.spectrum(wc[k, : hi - a], nfft), hc),
+                    (rows, be.spectrum(wp[k, : hi - a], nfft), hp),
+                ]
+        else:
+            nfft = 2 * B
+            for order, rows in zip(orders, groups, strict=True):
+                kernels += [
+                    (rows, bank.spectrum(order, B, N, be), hc),
+                    (rows, pbank.spectrum(order, B, N, be), hp),
+                ]
         be.add_convolutions(F[:, a : a + B], nfft, kernels, lo, hi, B)
 
     n_leaves = math.ceil(N / LEAF)
@@ -182,6 +211,25 @@ def pece(
                     add_block(1 + b * B, B)
                 level += 1
     return t, x, jf is not None
+
+
+@dataclass(frozen=True)
+class ProductRectangle(Method):
+    """The explicit product-rectangle rule (the PECE predictor): weights
+    :func:`~frachybrid.timesim.weights.rectangle_weights`, no first-point corrections.  Not a
+    stand-alone method of :data:`~frachybrid.timesim.methods.METHODS`; it exists so that a
+    :class:`~frachybrid.timesim.history.WeightBank` keeps its weights and spectra between runs."""
+
+    name: ClassVar[str] = "product-rectangle (predictor)"
+    order: ClassVar[float] = 1.0
+    starting_weights: bool = False
+
+    def weights(self, alpha: float, n: int) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        return rectangle_weights(alpha, n), np.zeros(n + 1)
+
+
+#: The predictor of :func:`pece`.
+PREDICTOR = ProductRectangle()
 
 
 def _python_leaf(

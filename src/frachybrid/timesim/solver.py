@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from functools import cached_property
 from typing import Any
 
 import numpy as np
@@ -30,12 +31,20 @@ __all__ = ["LinearSolution", "solve_linear", "solve_lti_exact", "solve_nonlinear
 
 @dataclass(frozen=True)
 class LinearSolution:
-    """States ``x`` (``(N+1, n)``) on ``t`` (``N+1`` seconds) and diagnostics."""
+    """States ``x`` (``(N+1, n)``) on ``t_n = n dt`` and diagnostics."""
 
-    t: NDArray[np.float64]
     x: NDArray[np.float64]
     method: str
     starting_exponents: tuple[float, ...]
+    dt: float
+
+    @cached_property
+    def t(self) -> NDArray[np.float64]:
+        """The grid in seconds (made when first read: callers with a grid of their own never pay
+        for one)."""
+        t = np.arange(self.x.shape[0], dtype=float)
+        t *= self.dt
+        return t
 
 
 def _check_inputs(A: NDArray[np.float64], alpha: NDArray[np.float64], dt: float, n_steps: int) -> None:
@@ -113,7 +122,7 @@ def solve_linear(
         while st.n < n_steps:
             st.advance(n_steps)
     x = st.x if source is None else st.x + src
-    return LinearSolution(st.time(np.arange(n_steps + 1)), x, type(meth).__name__, st.gammas)
+    return LinearSolution(x, type(meth).__name__, st.gammas, float(dt))
 
 
 def solve_lti_exact(
@@ -181,6 +190,6 @@ def solve_nonlinear(
         raise SolverError(f"jit must be True, False or None, got {jit!r}")
     x0 = np.asarray(x0, dtype=float).reshape(d)
     v0 = np.zeros(d) if x1 is None else np.asarray(x1, dtype=float).reshape(d)
-    t, x, compiled = pece(f, alpha, x0, v0, dt, n_steps, meth, corrector_iterations, jit)
+    _, x, compiled = pece(f, alpha, x0, v0, dt, n_steps, meth, corrector_iterations, jit)
     name = type(meth).__name__ + "-PECE" + ("[compiled]" if compiled else "")
-    return LinearSolution(t, x, name, ())
+    return LinearSolution(x, name, (), float(dt))
