@@ -24,7 +24,7 @@ import time, sys
 t0 = time.perf_counter()
 import {mod}
 print(time.perf_counter() - t0)
-heavy = [m for m in ("scipy.optimize", "scipy.stats", "matplotlib", "numba", "dask", "pandas") if m in sys.modules]
+heavy = [m for m in ("scipy.optimize", "scipy.stats", "matplotlib", "numba", "dask", "pandas", "pyfftw") if m in sys.modules]
 print(",".join(heavy) or "-")
 """
 

@@ -77,13 +77,17 @@ def fftw_convolution(x: np.ndarray) -> Any:
 
 
 def setup_share(n: int) -> float:
-    """Time of one step with an empty weight cache (weights, starting weights and spectra made)."""
+    """Time of one step with an empty weight cache (weights, starting weights and spectra made),
+    median of 3."""
     from frachybrid.timesim import history
 
-    history._BANKS.clear()
-    t0 = time.perf_counter()
-    fh.step(G, n * DT, DT)
-    return time.perf_counter() - t0
+    ts = []
+    for _ in range(3):
+        history._BANKS.clear()
+        t0 = time.perf_counter()
+        fh.step(G, n * DT, DT)
+        ts.append(time.perf_counter() - t0)
+    return float(np.median(ts))
 
 
 def main() -> None:

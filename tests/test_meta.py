@@ -52,3 +52,15 @@ def test_every_parameter_documented(name):
 def test_unknown_keywords_rejected(call):
     with pytest.raises(TypeError):
         call()
+
+
+def test_import_loads_no_heavy_module():
+    """``import frachybrid`` is light: numba, pyFFTW, scipy.optimize/stats, matplotlib, dask and
+    pandas are imported on first use (a guest in the user's process)."""
+    import subprocess
+    import sys
+
+    heavy = ["numba", "pyfftw", "scipy.optimize", "scipy.stats", "matplotlib", "dask", "pandas"]
+    code = f"import sys, frachybrid; print([m for m in {heavy!r} if m in sys.modules])"
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
+    assert out.strip() == "[]"
