@@ -175,6 +175,10 @@ def test_local_cluster_workers_keep_the_dynamic_mmap_threshold_and_the_callers_e
         (env,) = client.run(lambda: dict(os.environ)).values()
         assert "MALLOC_TRIM_THRESHOLD_" not in env
         assert all(env[k] == v for k, v in WORKER_ENV.items())
+        import dask
+
+        (profiling,) = client.run(lambda: dask.config.get("distributed.worker.profile.enabled")).values()
+        assert profiling is False
         r = fh.sweep(
             "servo-pi",
             grid={"controller.kp": [1.0, 1.6]},

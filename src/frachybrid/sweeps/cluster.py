@@ -1,6 +1,6 @@
 """A Dask ``LocalCluster`` for sweeps, started without leaving traces in the caller's process.
 
-Two defaults of ``distributed`` matter for sweeps of numerical cases:
+Three defaults of ``distributed`` matter for sweeps of numerical cases:
 
 * A nanny sets ``MALLOC_TRIM_THRESHOLD_=65536`` in its worker's environment (the
   ``distributed.nanny.pre-spawn-environ`` setting).  Setting that variable at all switches off
@@ -9,6 +9,11 @@ Two defaults of ``distributed`` matter for sweeps of numerical cases:
   (``python benchmarks/sweep.py``), which took a 2-worker cluster from 1.8x to 1.5x over
   serial.  :func:`local_cluster` leaves the variable out; the one-thread limits for OpenMP, MKL and
   OpenBLAS stay (one worker per core).
+* A worker samples its task thread's stack every 10 ms (the statistical profiler) and runs its
+  system monitor and event-loop tick every 0.5 s and 20 ms; on two cores these took the task
+  thread off the CPU for 5-10 % of each case (wall against thread CPU time, measured per task).
+  :data:`WORKER_CONFIG` turns the profiler off (there is no dashboard to show it) and samples
+  the monitors less often: the 64-case benchmark went from 1.62-1.70x to 1.74-1.88x.
 * The nanny writes those variables into the *parent's* ``os.environ`` before it spawns a worker
   and never restores them: after a sweep, a user's later subprocesses would have inherited
   ``OMP_NUM_THREADS=1``.  :func:`local_cluster` restores the environment once the workers run.
@@ -34,6 +39,14 @@ from frachybrid.errors import ModelError
 
 #: Environment variables a sweep's worker process gets before it starts (one thread per library).
 WORKER_ENV: dict[str, str] = {"OMP_NUM_THREADS": "1", "MKL_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1"}
+
+
+#: Dask settings of the workers :func:`local_cluster` starts (see the module's notes).
+WORKER_CONFIG: dict[str, object] = {
+    "distributed.worker.profile.enabled": False,
+    "distributed.admin.system-monitor.interval": "2s",
+    "distributed.admin.tick.interval": "200ms",
+}
 
 
 @contextmanager
@@ -63,8 +76,8 @@ def local_cluster(workers: int = 2, *, processes: bool = True, **kwargs: Any) ->
     Returns
     -------
     distributed.LocalCluster
-        Its workers' environment has :data:`WORKER_ENV` and no ``MALLOC_TRIM_THRESHOLD_``; this
-        process's ``os.environ`` is as it was before the call.
+        Its workers' environment has :data:`WORKER_ENV` and no ``MALLOC_TRIM_THRESHOLD_``, their
+        settings :data:`WORKER_CONFIG`; this process's ``os.environ`` is as it was before the call.
     """
     if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
         raise ModelError(f"workers must be a positive integer, got {workers!r}")
@@ -74,6 +87,6 @@ def local_cluster(workers: int = 2, *, processes: bool = True, **kwargs: Any) ->
     kwargs.setdefault("dashboard_address", None)
     with (
         _environ_restored(),
-        dask.config.set({"distributed.nanny.pre-spawn-environ": dict(WORKER_ENV)}),
+        dask.config.set({"distributed.nanny.pre-spawn-environ": dict(WORKER_ENV), **WORKER_CONFIG}),
     ):
         return LocalCluster(n_workers=workers, threads_per_worker=1, processes=processes, **kwargs)
