@@ -81,6 +81,16 @@ class Backend(Protocol):
         ...
 
 
+def _accumulate(
+    out: NDArray[np.float64], rows: NDArray[np.int64] | None, lo: int, hi: int, part: NDArray[np.float64]
+) -> None:
+    """``out[rows, lo:hi] += part`` (``rows`` None: every row)."""
+    if rows is None:
+        out[:, lo:hi] += part
+    else:
+        out[rows, lo:hi] += part
+
+
 def _fast_len(n: int) -> int:
     return int(sp_fft.next_fast_len(n, real=True))
 
@@ -109,11 +119,7 @@ class ScipyFFT:
             else:
                 prod = fs[rows] * spec
             conv = sp_fft.irfft(prod, n, axis=1, workers=workers, overwrite_x=True)
-            part = conv[:, shift : shift + hi - lo]
-            if rows is None:
-                out[:, lo:hi] += part
-            else:
-                out[rows, lo:hi] += part
+            _accumulate(out, rows, lo, hi, conv[:, shift : shift + hi - lo])
 
     def convolve(self, a: NDArray[np.float64], b: NDArray[np.float64]) -> NDArray[np.float64]:
         n = a.size
@@ -224,10 +230,7 @@ class FFTWBackend:
             work.inverse.execute()
             part = work.real[:, shift : shift + hi - lo]
             part *= scale
-            if rows is None:
-                out[:, lo:hi] += part
-            else:
-                out[rows, lo:hi] += part
+            _accumulate(out, rows, lo, hi, part)
 
     def convolve(self, a: NDArray[np.float64], b: NDArray[np.float64]) -> NDArray[np.float64]:
         n = a.size

@@ -69,6 +69,28 @@ _JAM = 4
 
 
 @njit(cache=True, fastmath=_SUMS)
+def _group_sums(
+    wr: NDArray[np.float64], src: NDArray[np.float64], off: int, lo: int, hi: int, out: NDArray[np.float64]
+) -> None:  # pragma: no cover - compiled
+    """``out[q] = Σ_{lo <= j < hi} wr[off - q + j] src[j]`` for ``q < _JAM``: the history sums of the
+    next ``_JAM`` steps in one pass over ``src`` (reversed weights, ``off = R - 1 - hi``)."""
+    a0 = 0.0
+    a1 = 0.0
+    a2 = 0.0
+    a3 = 0.0
+    for j in range(lo, hi):
+        sj = src[j]
+        a0 += wr[off + j] * sj
+        a1 += wr[off - 1 + j] * sj
+        a2 += wr[off - 2 + j] * sj
+        a3 += wr[off - 3 + j] * sj
+    out[0] = a0
+    out[1] = a1
+    out[2] = a2
+    out[3] = a3
+
+
+@njit(cache=True, fastmath=_SUMS)
 def cq_leaf(
     n_from: int,
     n_to: int,
@@ -109,26 +131,11 @@ def cq_leaf(
     active = ind_state[IND_ACTIVE] != 0.0
     n0 = n_from
     while n0 < n_to:
-        # the sums over the steps already done, for the next _JAM steps in one pass over src (the loads
-        # of src are shared); the steps of the group itself are added one by one below
+        # the sums over the steps already done, for the next _JAM steps in one pass over src; the
+        # steps of the group itself are added one by one below
         off = R - 1 - n0
         for i in range(d):
-            wi = w[wrow[i]]
-            si = src[i]
-            a0 = 0.0
-            a1 = 0.0
-            a2 = 0.0
-            a3 = 0.0
-            for j in range(n_local, n0):
-                sj = si[j]
-                a0 += wi[off + j] * sj
-                a1 += wi[off - 1 + j] * sj
-                a2 += wi[off - 2 + j] * sj
-                a3 += wi[off - 3 + j] * sj
-            part[i, 0] = a0
-            part[i, 1] = a1
-            part[i, 2] = a2
-            part[i, 3] = a3
+            _group_sums(w[wrow[i]], src[i], off, n_local, n0, part[i])
         for q in range(min(_JAM, n_to - n0)):
             n = n0 + q
             tn = t0 + n * h
@@ -334,35 +341,8 @@ def pece_leaf(
     while n0 < n2:
         off = R - 1 - n0
         for i in range(d):
-            wc_i = wcr[wrow[i]]
-            wp_i = wpr[wrow[i]]
-            Fi = F[i]
-            c0 = 0.0
-            c1_ = 0.0
-            c2 = 0.0
-            c3 = 0.0
-            p0 = 0.0
-            p1 = 0.0
-            p2 = 0.0
-            p3 = 0.0
-            for j in range(n1, n0):
-                fj = Fi[j]
-                c0 += wc_i[off + j] * fj
-                c1_ += wc_i[off - 1 + j] * fj
-                c2 += wc_i[off - 2 + j] * fj
-                c3 += wc_i[off - 3 + j] * fj
-                p0 += wp_i[off + j] * fj
-                p1 += wp_i[off - 1 + j] * fj
-                p2 += wp_i[off - 2 + j] * fj
-                p3 += wp_i[off - 3 + j] * fj
-            part[i, 0] = c0
-            part[i, 1] = c1_
-            part[i, 2] = c2
-            part[i, 3] = c3
-            part[i, 4] = p0
-            part[i, 5] = p1
-            part[i, 6] = p2
-            part[i, 7] = p3
+            _group_sums(wcr[wrow[i]], F[i], off, n1, n0, part[i, :_JAM])
+            _group_sums(wpr[wrow[i]], F[i], off, n1, n0, part[i, _JAM:])
         for q in range(min(_JAM, n2 - n0)):
             n = n0 + q
             tn = t[n]

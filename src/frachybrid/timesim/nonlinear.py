@@ -172,6 +172,7 @@ def pece(
         [None] if len(orders) == 1 else [np.nonzero(wrow == k)[0] for k in range(len(orders))]
     )
     be = fft.backend()
+    level_kernels: dict[int, list[fft.Kernel]] = {}
 
     def add_block(a: int, B: int) -> None:
         lo, hi = a + B, min(a + 2 * B, N + 1)
@@ -188,11 +189,14 @@ def pece(
                 ]
         else:
             nfft = 2 * B
-            for order, rows in zip(orders, groups, strict=True):
-                kernels += [
-                    (rows, bank.spectrum(order, B, N, be), hc),
-                    (rows, pbank.spectrum(order, B, N, be), hp),
-                ]
+            kernels = level_kernels.get(B, [])
+            if not kernels:  # the same spectra and sums for every block of a length
+                for order, rows in zip(orders, groups, strict=True):
+                    kernels += [
+                        (rows, bank.spectrum(order, B, N, be), hc),
+                        (rows, pbank.spectrum(order, B, N, be), hp),
+                    ]
+                level_kernels[B] = kernels
         be.add_convolutions(F[:, a : a + B], nfft, kernels, lo, hi, B)
 
     n_leaves = math.ceil(N / LEAF)
