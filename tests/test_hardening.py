@@ -340,3 +340,18 @@ def test_every_error_class_survives_pickling():
         back = pickle.loads(pickle.dumps(exc))
         assert type(back) is type(exc)
         assert str(back) == str(exc)
+
+
+@pytest.mark.parametrize("noise", [0.0, 2.2e-16, -2.2e-16])
+def test_first_reach_does_not_depend_on_rounding_at_the_reference(noise):
+    """A response that arrives at r_f and stays there is reached when it arrives, wherever rounding
+    puts its last bits afterwards (the servo FPCI's 0.32 s against 1.03 s)."""
+    from frachybrid.metrics import step_metrics
+
+    t = np.linspace(0.0, 2.0, 2001)
+    y = np.minimum(t / 0.5, 1.0)
+    y[t > 0.5] += noise * np.sign(np.sin(37.0 * t[t > 0.5]))
+    y[t > 1.5] = 1.0 + abs(noise)
+    r = np.ones_like(t)
+    m = step_metrics(t, r, y, np.zeros_like(t), r - y)
+    assert m.first_reach_time == pytest.approx(0.5, abs=1e-6)

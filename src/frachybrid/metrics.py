@@ -15,7 +15,9 @@ Definitions
 ``rise_time``
     10 % → 90 % of ``r_f``.
 ``first_reach_time``
-    First time ``y`` reaches ``r_f``.
+    First time ``y`` reaches ``r_f`` to within :data:`REACH_TOL` (relative): a response that
+    arrives at ``r_f`` and stays there exactly would otherwise be "reached" wherever rounding
+    first puts it a few ulps above.
 ``settling_time``
     Last time ``|y - r_f|`` exceeds 2 % of ``|r_f|`` (``0`` if never, ``nan`` if it is
     still outside at the end).
@@ -40,7 +42,12 @@ from numpy.typing import NDArray
 
 from frachybrid.errors import AnalysisError
 
-__all__ = ["LimitCycle", "StepMetrics", "detect_limit_cycle", "step_metrics"]
+__all__ = ["REACH_TOL", "LimitCycle", "StepMetrics", "detect_limit_cycle", "step_metrics"]
+
+#: Relative tolerance of "reaching" the reference in ``first_reach_time`` (far below any engineering
+#: significance, far above rounding: measured, a servo FPCI response that settles at r_f exactly was
+#: "first reached" at 0.32 s or 1.03 s depending on the FFT library's last bits).
+REACH_TOL = 1e-9
 
 
 class _Record(Mapping[str, Any]):
@@ -219,7 +226,7 @@ def step_metrics(
             return float(t[k - 1] + (level - yn[k - 1]) * (t[k] - t[k - 1]) / (yn[k] - yn[k - 1]))
 
         out["rise_time"] = first_cross(0.9) - first_cross(0.1)
-        out["first_reach_time"] = first_cross(1.0)
+        out["first_reach_time"] = first_cross(1.0 - REACH_TOL)
         after = (
             t >= out["first_reach_time"] if math.isfinite(out["first_reach_time"]) else np.zeros(t.size, bool)
         )
