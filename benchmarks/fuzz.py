@@ -487,7 +487,9 @@ def fuzz_time(rec: Recorder) -> None:
                     and isinstance(bad, (int, float))
                     and not isinstance(bad, bool)
                 )
-                return _sane(r) if numeric else f"accepted {kw}={bad!r:.30}"
+                # memory=None is the documented default (the policy chosen per loop)
+                valid = numeric or (kw == "memory" and bad is None)
+                return _sane(r) if valid else f"accepted {kw}={bad!r:.30}"
 
             rec.run(
                 "simulate",
