@@ -6,8 +6,9 @@ installed, ``fftw``; see :mod:`frachybrid.timesim.fft`):
 
 1. ``fh.step("1/(s^0.8+1)")`` at N = 1e6 (median of 5, warm JIT and weight cache) against one
    full linear convolution of two length-N float64 arrays (median of 5) made with ``scipy.fft``
-   (the floor named in issue 13) and with FFTW (the same library as the step), and the share of
-   a first call (empty weight cache) spent making weights, starting weights and spectra;
+   (the floor named in issue 13) and with FFTW (the same library as the step), the share of
+   a first call (empty weight cache) spent making weights, starting weights and spectra, and the
+   largest error against the exact response ``1 - E_0.8(-t^0.8)`` (pymittagleffler);
 2. N = 1e7 in a child process: wall time and peak resident memory beyond the output arrays, in
    bytes per step (``ru_maxrss`` after a warm-up at N = 1e3, minus the outputs ``t`` and ``y``).
 """
@@ -15,6 +16,7 @@ installed, ``fftw``; see :mod:`frachybrid.timesim.fft`):
 from __future__ import annotations
 
 import argparse
+import math
 import os
 import subprocess
 import sys
@@ -76,6 +78,18 @@ def fftw_convolution(x: np.ndarray) -> Any:
     return run
 
 
+def max_error(t: np.ndarray, y: np.ndarray) -> float:
+    """Largest error against the exact step response 1 - E_0.8(-t^0.8) (pymittagleffler, from the
+    ``dev`` extra) on 2000 points of the grid; NaN without pymittagleffler."""
+    try:
+        from pymittagleffler import mittag_leffler
+    except ImportError:
+        return math.nan
+    k = np.unique(np.linspace(0, t.size - 1, 2000).astype(int))
+    exact = 1.0 - np.real(mittag_leffler(-(t[k] ** 0.8) + 0j, 0.8, 1.0))
+    return float(np.max(np.abs(y[k] - exact)))
+
+
 def setup_share(n: int) -> float:
     """Time of one step with an empty weight cache (weights, starting weights and spectra made),
     median of 3."""
@@ -112,19 +126,20 @@ def main() -> None:
         f"FFTW {fftw_text}"
     )
     print(
-        f"   {'back-end':>8} {'step s':>7} {'/ scipy conv':>12} {'/ FFTW conv':>11} {'first call s':>12} {'setup %':>8}"
+        f"   {'back-end':>8} {'step s':>7} {'/ scipy conv':>12} {'/ FFTW conv':>11} {'first call s':>12} "
+        f"{'setup %':>8} {'max err':>9}"
     )
     for name in names:
         with fft.use(name):
             fh.step(G, 1000 * DT, DT)
             t_step = median(lambda: fh.step(G, n1 * DT, DT), 5)
             t_cold = setup_share(n1)
-            fh.step(G, n1 * DT, DT)  # leave the cache warm
+            r = fh.step(G, n1 * DT, DT)  # leaves the cache warm
         t_setup = max(t_cold - t_step, 0.0)
         vs_fftw = f"{t_step / t_fftw:11.1f}" if t_fftw is not None else f"{'-':>11}"
         print(
             f"   {name:>8} {t_step:7.3f} {t_step / t_conv:12.1f} {vs_fftw} {t_cold:12.3f} "
-            f"{100 * t_setup / t_cold:8.0f}"
+            f"{100 * t_setup / t_cold:8.0f} {max_error(r.t, r.y):9.2e}"
         )
     code = CHILD.format(G=G, DT=DT)
     print(f"2. N = {n2:.0e} (child process)")

@@ -97,7 +97,15 @@ def test_early_steps_do_not_inherit_the_ffts_rounding_of_the_starting_residuals(
     with fft.use(fft_name):
         y = step_response(G)
     history._BANKS.clear()
-    monkeypatch.setattr(weights, "_convolve", lambda a, b: np.convolve(a, b[: a.size])[: a.size])
+
+    def direct(a: np.ndarray, b: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
+        conv = np.convolve(a, b[: a.size])[: a.size]
+        if out is None:
+            return conv
+        out[:] = conv
+        return out
+
+    monkeypatch.setattr(weights, "_convolve", direct)
     exact = step_response(G)
     history._BANKS.clear()
     np.testing.assert_allclose(y, exact, rtol=0, atol=1e-11)

@@ -76,8 +76,11 @@ class Backend(Protocol):
         for each kernel ``(rows, spectrum, out)``; ``x`` is ``(d, m)`` with ``m <= n``."""
         ...
 
-    def convolve(self, a: NDArray[np.float64], b: NDArray[np.float64]) -> NDArray[np.float64]:
-        """The first ``len(a)`` terms of the linear convolution of ``a`` and ``b``."""
+    def convolve(
+        self, a: NDArray[np.float64], b: NDArray[np.float64], out: NDArray[np.float64] | None = None
+    ) -> NDArray[np.float64]:
+        """The first ``len(a)`` terms of the linear convolution of ``a`` and ``b`` (into ``out`` if
+        given, which may be ``a`` itself: ``a`` is read before ``out`` is written)."""
         ...
 
 
@@ -121,7 +124,9 @@ class ScipyFFT:
             conv = sp_fft.irfft(prod, n, axis=1, workers=workers, overwrite_x=True)
             _accumulate(out, rows, lo, hi, conv[:, shift : shift + hi - lo])
 
-    def convolve(self, a: NDArray[np.float64], b: NDArray[np.float64]) -> NDArray[np.float64]:
+    def convolve(
+        self, a: NDArray[np.float64], b: NDArray[np.float64], out: NDArray[np.float64] | None = None
+    ) -> NDArray[np.float64]:
         n = a.size
         size = _fast_len(2 * n - 1)
         # zero-padding into our own buffer (scipy would pad a copy of its own) keeps at most three
@@ -136,7 +141,11 @@ class ScipyFFT:
         del buf
         fa *= fb
         del fb
-        return np.asarray(sp_fft.irfft(fa, size, overwrite_x=True, workers=workers)[:n])
+        conv = sp_fft.irfft(fa, size, overwrite_x=True, workers=workers)[:n]
+        if out is None:
+            return np.asarray(conv)
+        out[:] = conv
+        return out
 
 
 class _InPlace:
@@ -232,7 +241,9 @@ class FFTWBackend:
             part *= scale
             _accumulate(out, rows, lo, hi, part)
 
-    def convolve(self, a: NDArray[np.float64], b: NDArray[np.float64]) -> NDArray[np.float64]:
+    def convolve(
+        self, a: NDArray[np.float64], b: NDArray[np.float64], out: NDArray[np.float64] | None = None
+    ) -> NDArray[np.float64]:
         n = a.size
         size = _fast_len(2 * n - 1)
         work = self._buffer(1, size)
@@ -241,7 +252,10 @@ class FFTWBackend:
         fb *= fa
         del fa
         work.inverse.execute()
-        return np.asarray(work.real[0, :n] * (1.0 / size))
+        if out is None:
+            out = np.empty(n)
+        np.multiply(work.real[0, :n], 1.0 / size, out=out)
+        return out
 
 
 _SCIPY = ScipyFFT()

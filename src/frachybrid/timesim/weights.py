@@ -21,6 +21,8 @@ from numpy.typing import NDArray
 _SERIES_FROM = 40
 #: Rows of the starting-weight residuals summed directly (the rest by FFT); see :func:`starting_data`.
 DIRECT_ROWS = 2048
+#: Points per chunk of the elementwise passes over a residual row (keeps temporaries small).
+_CHUNK = 1 << 16
 
 
 def _binomials(p: float, ms: range) -> NDArray[np.float64]:
@@ -179,25 +181,29 @@ def starting_data(
     R = np.empty((len(rows), n + 1))
     for q, r in enumerate(rows):
         gam = allg[r]
-        # R = Γ(γ+1)/Γ(γ+α+1) n^{γ+α} - Σ_j w_{n-j} j^γ - s_n 0^γ, built in place (few length-N temporaries)
-        g = np.arange(n + 1, dtype=float)
-        np.power(g, gam, out=g)
-        g0 = 1.0 if gam == 0 else 0.0
-        g[0] = g0
+        # R = Γ(γ+1)/Γ(γ+α+1) n^{γ+α} - Σ_j w_{n-j} j^γ - s_n 0^γ, built in its row: j^γ is written
+        # there, convolved in place, and the exact term is added in chunks (no length-N temporaries)
         out = R[q]
-        out[:] = _residual_sum(g, w[: n + 1])
-        del g
-        np.negative(out, out=out)
-        if g0:
-            out -= s[: n + 1] * g0
-        exact = np.arange(n + 1, dtype=float)
-        np.power(exact, gam + alpha, out=exact)
-        exact *= gamma(gam + 1) / gamma(gam + alpha + 1)
-        out += exact
+        g0 = 1.0 if gam == 0 else 0.0
+        for lo in range(0, n + 1, _CHUNK):
+            k = np.arange(lo, min(n + 1, lo + _CHUNK), dtype=float)
+            np.power(k, gam, out=out[lo : lo + k.size])
+        out[0] = g0
+        _residual_sum(out, w[: n + 1], out=out)
+        c = gamma(gam + 1) / gamma(gam + alpha + 1)
+        for lo in range(0, n + 1, _CHUNK):
+            k = np.arange(lo, min(n + 1, lo + _CHUNK), dtype=float)
+            exact = np.power(k, gam + alpha)
+            exact *= c
+            if g0:
+                exact -= s[lo : lo + k.size] * g0
+            np.subtract(exact, out[lo : lo + k.size], out=out[lo : lo + k.size])
     return StartingData(Vinv, R, tuple(rows))
 
 
-def _residual_sum(g: NDArray[np.float64], w: NDArray[np.float64]) -> NDArray[np.float64]:
+def _residual_sum(
+    g: NDArray[np.float64], w: NDArray[np.float64], out: NDArray[np.float64] | None = None
+) -> NDArray[np.float64]:
     """``Σ_j w_{n-j} g_j`` for ``n < len(g)``: by FFT, the first :data:`DIRECT_ROWS` rows summed directly.
 
     The starting-weight residuals are differences of two sums growing like ``n^(γ+α)``; an FFT's
@@ -205,19 +211,27 @@ def _residual_sum(g: NDArray[np.float64], w: NDArray[np.float64]) -> NDArray[np.
     block solves with (measured: step 1 of a system of orders 1.3 and 0.6 was 2-5 % off, and
     the FFT libraries disagreed there), so those rows are summed directly.
     """
-    out = _convolve(g, w)
     k = min(g.size, DIRECT_ROWS)
-    out[:k] = np.convolve(g[:k], w[:k])[:k]
+    head = np.convolve(g[:k], w[:k])[:k]  # before out (which may be g) is written
+    out = _convolve(g, w, out)
+    out[:k] = head
     return out
 
 
-def _convolve(a: NDArray[np.float64], b: NDArray[np.float64]) -> NDArray[np.float64]:
-    """The first ``len(a)`` terms of the linear convolution (FFT for long ones)."""
+def _convolve(
+    a: NDArray[np.float64], b: NDArray[np.float64], out: NDArray[np.float64] | None = None
+) -> NDArray[np.float64]:
+    """The first ``len(a)`` terms of the linear convolution (FFT for long ones; into ``out``, which
+    may be ``a``)."""
     if a.size <= 64:
-        return np.convolve(a, b)[: a.size]
+        conv = np.convolve(a, b)[: a.size]
+        if out is None:
+            return conv
+        out[:] = conv
+        return out
     from frachybrid.timesim import fft
 
-    return fft.backend().convolve(a, b)
+    return fft.backend().convolve(a, b, out)
 
 
 def rectangle_weights(alpha: float, n: int) -> NDArray[np.float64]:
