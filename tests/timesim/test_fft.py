@@ -161,3 +161,14 @@ def test_a_private_bank_gives_the_shared_banks_results(name, monkeypatch):
     np.testing.assert_allclose(got, ref, atol=1e-13)
     np.testing.assert_allclose(st.x, ref, atol=1e-13)
     np.testing.assert_allclose(again.x, ref, atol=1e-13)
+
+
+def test_the_plan_cache_is_bounded_in_bytes(monkeypatch):
+    """A guest in the user's process: kept FFTW buffers never exceed PLAN_CACHE_BYTES per thread."""
+    monkeypatch.setattr(fft, "PLAN_CACHE_BYTES", 200_000)
+    be = fft.FFTWBackend()
+    for n in (1024, 2048, 4096, 8192, 16384):
+        be.spectrum(RNG.standard_normal(n), n)
+    held = sum(p.buf.nbytes for p in be._local.plans.values())
+    assert held <= 200_000
+    assert list(be._local.plans)[-1] == ("", 1, 16384)  # the most recent is kept

@@ -46,10 +46,12 @@ __all__ = ["BACKENDS", "PLAN_CACHE_POINTS", "Backend", "Kernel", "backend", "get
 
 #: Names accepted by :func:`get_backend`, :func:`use` and ``FRACHYBRID_FFT``.
 BACKENDS = ("auto", "scipy", "fftw")
-#: FFTW plans (and their buffers) of at most this many points per row are kept for reuse, at most
-#: :data:`PLAN_CACHE_SIZE` of them per thread; longer transforms plan and allocate each time.
+#: FFTW plans (and their buffers) of at most this many points in all rows are kept for reuse, at
+#: most :data:`PLAN_CACHE_SIZE` of them and :data:`PLAN_CACHE_BYTES` of buffers per thread (the
+#: least recently used go first); longer transforms plan and allocate each time (see :func:`scope`).
 PLAN_CACHE_POINTS = 1 << 21
 PLAN_CACHE_SIZE = 64
+PLAN_CACHE_BYTES = 96 * 2**20
 #: Buffers above :data:`PLAN_CACHE_POINTS` points a :func:`scope` keeps (the most recent ones).
 SCOPE_KEEPS = 1
 #: scipy transforms of at least this many points run on two threads (measured 2x at 2^21 points).
@@ -194,7 +196,7 @@ class FFTWBackend:
         self._local = threading.local()
 
     def _buffer(self, d: int, n: int, tag: str = "") -> _InPlace:
-        if n > PLAN_CACHE_POINTS:
+        if d * n > PLAN_CACHE_POINTS:
             kept = getattr(_SCOPE, "large", None)
             if kept is None:  # outside a scope: a buffer for this transform only
                 return _InPlace(self._pyfftw, d, n)
@@ -213,8 +215,10 @@ class FFTWBackend:
         plan = cache.get(key)
         if plan is None:
             plan = cache[key] = _InPlace(self._pyfftw, d, n)
-            if len(cache) > PLAN_CACHE_SIZE:
-                cache.popitem(last=False)
+            held = sum(p.buf.nbytes for p in cache.values())
+            while len(cache) > 1 and (len(cache) > PLAN_CACHE_SIZE or held > PLAN_CACHE_BYTES):
+                _, old = cache.popitem(last=False)
+                held -= old.buf.nbytes
         else:
             cache.move_to_end(key)
         return plan
