@@ -42,6 +42,7 @@ from frachybrid.hybrid.flows import Chunk, CQKeepFlow, CQRestartFlow, Flow, LTIF
 from frachybrid.hybrid.loop import Loop
 from frachybrid.hybrid.memory import MEMORY, Coordinates, MemoryPolicy, Restart, as_memory
 from frachybrid.hybrid.result import Event, SimulationResult, Zeno
+from frachybrid.timesim import fft
 from frachybrid.timesim import indicator as layout
 from frachybrid.timesim.methods import Method, get_method
 
@@ -233,207 +234,211 @@ def simulate(
         else _checks.positive(zeno_dwell, "zeno_dwell (s)", SolverError)
     )
     max_state = _checks.real(max_state, "max_state", SolverError, low=0.0, low_open=True)
-    problem = _Problem.build(loop, policy, t_final, dt)
-    flow = _flow(problem, policy, meth, dt, t_final)
-    sources: list[EventSource] = loop.event_sources()
-    watcher = Watcher(sources, [min_dwell if s.kind == "reset" else float(s.min_dwell) for s in sources])
-    schedule = sorted(
-        (float(t), k, i, payload)
-        for i, src in enumerate(sources)
-        for k, (t, payload) in enumerate(src.scheduled(t_final, loop.plant.n_modes))
-        if 0 < t < t_final
-    )
-    mode = int(loop.plant.rule.initial_mode)
-    if not 0 <= mode < loop.plant.n_modes:
-        raise ModelError(f"initial mode {mode} out of range for {loop.plant.n_modes} subsystems")
-    coords = problem.coords
-    Z = np.zeros(coords.L.shape[1])
-    W0 = loop.exogenous(np.array([0.0]))
-    for src in sources:  # events that also act at t = 0 (the first sample of a sampled-data loop)
-        if getattr(src, "fires_at_start", False):
-            X0 = coords.L @ Z
-            out0 = src.apply(
-                EventContext(0.0, X0, mode, _signals(problem.systems[mode], Z, W0[0]), loop), None
-            )
-            X1 = np.asarray(out0.state, dtype=float)
-            Z = coords.state(Z, X1, X1 != X0)
-    flow.start(0.0, Z, mode)
-    watcher.arm(mode)
-    sig0 = problem.systems[mode].signals(Z[None, :], W0)
-    sc0 = problem.systems[mode].scales(Z[None, :], W0)
-    for w in watcher.watches:  # the sign at t = 0 is the first one known
-        w.scan(np.array([0.0]), sig0, 0, 1, sc0)
-    rec = _Recorder()
-    rec.point(0.0, Z, W0[0], mode)
-    zeno_mon = _ZenoMonitor(dt, t_final)
-    zeno: Zeno | None = None
-    diverged: float | None = None
-    truncated = False
-    si = 0
-    eps_t = 1e-12 * t_final
-    t_now = 0.0
-    events_on = True
-    max_steps = SMALL_CHUNK
-    while t_now < t_final - eps_t:
-        while si < len(schedule) and schedule[si][0] <= t_now + eps_t:
-            si += 1
-        t_next = schedule[si][0] if si < len(schedule) else t_final
-        # ---------------------------------------------------------------- advance
-        python_watch = events_on and watcher.python_evaluated
-        chunk = flow.advance(
-            t_next, watcher.primary if events_on else None, max_steps if python_watch else None
+    # long transforms keep one buffer for the run (see frachybrid.timesim.fft.scope)
+    with fft.scope():
+        problem = _Problem.build(loop, policy, t_final, dt)
+        flow = _flow(problem, policy, meth, dt, t_final)
+        sources: list[EventSource] = loop.event_sources()
+        watcher = Watcher(sources, [min_dwell if s.kind == "reset" else float(s.min_dwell) for s in sources])
+        schedule = sorted(
+            (float(t), k, i, payload)
+            for i, src in enumerate(sources)
+            for k, (t, payload) in enumerate(src.scheduled(t_final, loop.plant.n_modes))
+            if 0 < t < t_final
         )
-        max_steps = min(max_steps + max_steps // 2, 1 << 20)
-        bad = _diverged(chunk, max_state)
-        if bad is not None:
-            rec.samples(chunk, 1, bad)
-            diverged = float(chunk.t[bad])
-            break
-        # ---------------------------------------------------------------- detect
-        hit = None
-        if events_on and watcher.needed_signals and chunk.t.size > 1:
-            system = problem.systems[chunk.mode]
-            hit = watcher.scan(chunk.t, system.signals(chunk.Z, chunk.W), 1, system.scales(chunk.Z, chunk.W))
-        todo: list[tuple[int, Any]]
-        if hit is not None:
-            k, watch = hit
-            # ------------------------------------------------------------ locate
-            try:
-                tau, Zm = flow.locate(chunk, k, watch)
-            except SolverError:
-                diverged = float(chunk.t[k])
-                rec.samples(chunk, 1, k)
-                break
-            if watch.in_dwell(tau):
-                # located inside the dwell (the sample that fired lies after it): suppressed, consumed
-                sig_k = system.signals(chunk.Z[k : k + 1], chunk.W[k : k + 1])
-                ind = watch.indicator
-                value = (
-                    float(sig_k[str(ind.signal)][0] - ind.level)
-                    if isinstance(ind, Crossing) and ind.is_linear
-                    else 1.0
+        mode = int(loop.plant.rule.initial_mode)
+        if not 0 <= mode < loop.plant.n_modes:
+            raise ModelError(f"initial mode {mode} out of range for {loop.plant.n_modes} subsystems")
+        coords = problem.coords
+        Z = np.zeros(coords.L.shape[1])
+        W0 = loop.exogenous(np.array([0.0]))
+        for src in sources:  # events that also act at t = 0 (the first sample of a sampled-data loop)
+            if getattr(src, "fires_at_start", False):
+                X0 = coords.L @ Z
+                out0 = src.apply(
+                    EventContext(0.0, X0, mode, _signals(problem.systems[mode], Z, W0[0]), loop), None
                 )
-                watch.suppress(math.copysign(1.0, value))
+                X1 = np.asarray(out0.state, dtype=float)
+                Z = coords.state(Z, X1, X1 != X0)
+        flow.start(0.0, Z, mode)
+        watcher.arm(mode)
+        sig0 = problem.systems[mode].signals(Z[None, :], W0)
+        sc0 = problem.systems[mode].scales(Z[None, :], W0)
+        for w in watcher.watches:  # the sign at t = 0 is the first one known
+            w.scan(np.array([0.0]), sig0, 0, 1, sc0)
+        rec = _Recorder()
+        rec.point(0.0, Z, W0[0], mode)
+        zeno_mon = _ZenoMonitor(dt, t_final)
+        zeno: Zeno | None = None
+        diverged: float | None = None
+        truncated = False
+        si = 0
+        eps_t = 1e-12 * t_final
+        t_now = 0.0
+        events_on = True
+        max_steps = SMALL_CHUNK
+        while t_now < t_final - eps_t:
+            while si < len(schedule) and schedule[si][0] <= t_now + eps_t:
+                si += 1
+            t_next = schedule[si][0] if si < len(schedule) else t_final
+            # ---------------------------------------------------------------- advance
+            python_watch = events_on and watcher.python_evaluated
+            chunk = flow.advance(
+                t_next, watcher.primary if events_on else None, max_steps if python_watch else None
+            )
+            max_steps = min(max_steps + max_steps // 2, 1 << 20)
+            bad = _diverged(chunk, max_state)
+            if bad is not None:
+                rec.samples(chunk, 1, bad)
+                diverged = float(chunk.t[bad])
+                break
+            # ---------------------------------------------------------------- detect
+            hit = None
+            if events_on and watcher.needed_signals and chunk.t.size > 1:
+                system = problem.systems[chunk.mode]
+                hit = watcher.scan(
+                    chunk.t, system.signals(chunk.Z, chunk.W), 1, system.scales(chunk.Z, chunk.W)
+                )
+            todo: list[tuple[int, Any]]
+            if hit is not None:
+                k, watch = hit
+                # ------------------------------------------------------------ locate
+                try:
+                    tau, Zm = flow.locate(chunk, k, watch)
+                except SolverError:
+                    diverged = float(chunk.t[k])
+                    rec.samples(chunk, 1, k)
+                    break
+                if watch.in_dwell(tau):
+                    # located inside the dwell (the sample that fired lies after it): suppressed, consumed
+                    sig_k = system.signals(chunk.Z[k : k + 1], chunk.W[k : k + 1])
+                    ind = watch.indicator
+                    value = (
+                        float(sig_k[str(ind.signal)][0] - ind.level)
+                        if isinstance(ind, Crossing) and ind.is_linear
+                        else 1.0
+                    )
+                    watch.suppress(math.copysign(1.0, value))
+                    rec.samples(chunk, 1, chunk.t.size)
+                    t_now = float(chunk.t[-1])
+                    continue
+                rec.samples(chunk, 1, k)
+                todo = [(watcher.watches.index(watch), None)]
+            elif chunk.complete:
+                rec.samples(chunk, 1, chunk.t.size - (0 if t_next >= t_final - eps_t else 1))
+                if t_next >= t_final - eps_t:
+                    break
+                tau = t_next
+                Zm = flow.state_at_stop(chunk, tau)
+                todo = []
+                while si < len(schedule) and abs(schedule[si][0] - tau) <= eps_t:
+                    todo.append((schedule[si][2], schedule[si][3]))
+                    si += 1
+            else:
                 rec.samples(chunk, 1, chunk.t.size)
                 t_now = float(chunk.t[-1])
                 continue
-            rec.samples(chunk, 1, k)
-            todo = [(watcher.watches.index(watch), None)]
-        elif chunk.complete:
-            rec.samples(chunk, 1, chunk.t.size - (0 if t_next >= t_final - eps_t else 1))
-            if t_next >= t_final - eps_t:
+            # ---------------------------------------------------------------- apply
+            w_minus = loop.exogenous(np.array([tau]), left_end=True)[0]
+            w_plus = loop.exogenous(np.array([tau]))[0]
+            X_new, Z_new = coords.L @ Zm, Zm
+            applied: list[tuple[int, str]] = []
+            for i_src, payload in todo:
+                src = sources[i_src]
+                if src.kind == "break" or (not events_on and src.kind != "sample"):
+                    continue
+                if src.kind != "sample" and len(rec.events) >= max_events:
+                    truncated = True
+                    continue
+                wch = watcher.watches[i_src]
+                if wch.in_dwell(tau):  # a scheduled event too close to the previous one
+                    wch.state[layout.IND_SUPPRESSED] += 1.0
+                    continue
+                ctx = EventContext(tau, X_new, mode, _signals(problem.systems[mode], Z_new, w_plus), loop)
+                out = src.apply(ctx, payload)
+                X_after = np.asarray(out.state, dtype=float)
+                Z_new = coords.state(Z_new, X_after, X_after != X_new)
+                X_prev, X_new = X_new, coords.L @ Z_new
+                mode_prev, mode = mode, int(out.mode)
+                applied.append((i_src, src.kind))
+                kind = src.kind if out.kind is None else out.kind
+                if kind and kind != "sample":
+                    rec.events.append(Event(tau, kind, X_prev, X_new.copy(), mode_prev, mode))  # type: ignore[arg-type]
+            # ---------------------------------------------------------------- record
+            rec.point(tau, Zm, w_minus, chunk.mode)
+            rec.point(tau, Z_new, w_plus, mode)
+            for i_src, _ in applied:
+                watcher.watches[i_src].fired(tau)
+            if mode != chunk.mode:
+                watcher.arm(mode)
+            if truncated and events_on:
+                events_on = False
+            flow.event(tau, Zm, Z_new, mode)
+            t_now = tau
+            max_steps = SMALL_CHUNK
+            for i_src, kind in applied:
+                if kind == "sample":  # regular by construction
+                    continue
+                found = zeno_mon.observe(i_src, tau)
+                if found is None:
+                    continue
+                z_kind, limit = found
+                zeno_mon.flagged.add(i_src)
+                msg = (
+                    f"{kind} events {z_kind} near t = {tau:.6g} s ({zeno_mon.counts[i_src]} so far"
+                    + (f", accumulating at t = {limit:.6g} s" if math.isfinite(limit) else "")
+                    + ")"
+                )
+                if on_zeno == "raise":
+                    raise ZenoError(msg + "; on_zeno='raise'")
+                zeno = Zeno(
+                    tau,
+                    zeno_mon.counts[i_src],
+                    z_kind,  # type: ignore[arg-type]
+                    on_zeno,
+                    z_dwell if on_zeno == "regularize" else 0.0,
+                    limit,
+                    kind,
+                )
+                warnings.warn(
+                    msg
+                    + (
+                        f": a dwell of {z_dwell:.3g} s is imposed from here on"
+                        if on_zeno == "regularize"
+                        else ": stopped"
+                    ),
+                    ZenoWarning,
+                    stacklevel=_checks.external_stacklevel(),
+                )
+                if on_zeno == "regularize":
+                    watcher.watches[i_src].set_dwell(max(z_dwell, watcher.watches[i_src].dwell))
+                    watcher.dwells[i_src] = max(z_dwell, watcher.dwells[i_src])
+            if zeno is not None and zeno.action == "stop":
                 break
-            tau = t_next
-            Zm = flow.state_at_stop(chunk, tau)
-            todo = []
-            while si < len(schedule) and abs(schedule[si][0] - tau) <= eps_t:
-                todo.append((schedule[si][2], schedule[si][3]))
-                si += 1
-        else:
-            rec.samples(chunk, 1, chunk.t.size)
-            t_now = float(chunk.t[-1])
-            continue
-        # ---------------------------------------------------------------- apply
-        w_minus = loop.exogenous(np.array([tau]), left_end=True)[0]
-        w_plus = loop.exogenous(np.array([tau]))[0]
-        X_new, Z_new = coords.L @ Zm, Zm
-        applied: list[tuple[int, str]] = []
-        for i_src, payload in todo:
-            src = sources[i_src]
-            if src.kind == "break" or (not events_on and src.kind != "sample"):
-                continue
-            if src.kind != "sample" and len(rec.events) >= max_events:
-                truncated = True
-                continue
-            wch = watcher.watches[i_src]
-            if wch.in_dwell(tau):  # a scheduled event too close to the previous one
-                wch.state[layout.IND_SUPPRESSED] += 1.0
-                continue
-            ctx = EventContext(tau, X_new, mode, _signals(problem.systems[mode], Z_new, w_plus), loop)
-            out = src.apply(ctx, payload)
-            X_after = np.asarray(out.state, dtype=float)
-            Z_new = coords.state(Z_new, X_after, X_after != X_new)
-            X_prev, X_new = X_new, coords.L @ Z_new
-            mode_prev, mode = mode, int(out.mode)
-            applied.append((i_src, src.kind))
-            kind = src.kind if out.kind is None else out.kind
-            if kind and kind != "sample":
-                rec.events.append(Event(tau, kind, X_prev, X_new.copy(), mode_prev, mode))  # type: ignore[arg-type]
-        # ---------------------------------------------------------------- record
-        rec.point(tau, Zm, w_minus, chunk.mode)
-        rec.point(tau, Z_new, w_plus, mode)
-        for i_src, _ in applied:
-            watcher.watches[i_src].fired(tau)
-        if mode != chunk.mode:
-            watcher.arm(mode)
-        if truncated and events_on:
-            events_on = False
-        flow.event(tau, Zm, Z_new, mode)
-        t_now = tau
-        max_steps = SMALL_CHUNK
-        for i_src, kind in applied:
-            if kind == "sample":  # regular by construction
-                continue
-            found = zeno_mon.observe(i_src, tau)
-            if found is None:
-                continue
-            z_kind, limit = found
-            zeno_mon.flagged.add(i_src)
-            msg = (
-                f"{kind} events {z_kind} near t = {tau:.6g} s ({zeno_mon.counts[i_src]} so far"
-                + (f", accumulating at t = {limit:.6g} s" if math.isfinite(limit) else "")
-                + ")"
-            )
-            if on_zeno == "raise":
-                raise ZenoError(msg + "; on_zeno='raise'")
-            zeno = Zeno(
-                tau,
-                zeno_mon.counts[i_src],
-                z_kind,  # type: ignore[arg-type]
-                on_zeno,
-                z_dwell if on_zeno == "regularize" else 0.0,
-                limit,
-                kind,
-            )
+        if diverged is not None:
             warnings.warn(
-                msg
-                + (
-                    f": a dwell of {z_dwell:.3g} s is imposed from here on"
-                    if on_zeno == "regularize"
-                    else ": stopped"
-                ),
-                ZenoWarning,
+                f"the simulation diverged at t = {diverged:.6g} s (a state became non-finite or exceeded "
+                f"{max_state:g}): it stops there (see SimulationResult.diverged)",
+                DivergenceWarning,
                 stacklevel=_checks.external_stacklevel(),
             )
-            if on_zeno == "regularize":
-                watcher.watches[i_src].set_dwell(max(z_dwell, watcher.watches[i_src].dwell))
-                watcher.dwells[i_src] = max(z_dwell, watcher.dwells[i_src])
-        if zeno is not None and zeno.action == "stop":
-            break
-    if diverged is not None:
-        warnings.warn(
-            f"the simulation diverged at t = {diverged:.6g} s (a state became non-finite or exceeded "
-            f"{max_state:g}): it stops there (see SimulationResult.diverged)",
-            DivergenceWarning,
-            stacklevel=_checks.external_stacklevel(),
+        return _assemble(
+            problem,
+            rec,
+            policy,
+            meth,
+            flow,
+            t_final,
+            dt,
+            min_dwell,
+            max_events,
+            on_zeno,
+            z_dwell,
+            watcher,
+            truncated,
+            zeno,
+            diverged,
         )
-    return _assemble(
-        problem,
-        rec,
-        policy,
-        meth,
-        flow,
-        t_final,
-        dt,
-        min_dwell,
-        max_events,
-        on_zeno,
-        z_dwell,
-        watcher,
-        truncated,
-        zeno,
-        diverged,
-    )
 
 
 def _assemble(

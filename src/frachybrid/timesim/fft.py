@@ -275,8 +275,8 @@ def scope() -> Iterator[None]:
     buffer afresh costs its page faults and FFTW's twiddle factors each time (measured 0.2-0.5 s
     at 2^24 points).  At most :data:`SCOPE_KEEPS` buffers are kept (the oldest is freed before a
     new one is made), so the peak memory grows by at most the second-largest transform.  The
-    drivers ``solve_linear`` (``step``, ``lsim``, ...) and ``solve_fde`` open one per run; nested
-    scopes share it.
+    drivers ``solve_linear`` (``step``, ``lsim``, ...), ``solve_fde`` and ``simulate`` open one per
+    run; nested scopes share it.
     """
     outer = getattr(_SCOPE, "large", None)
     if outer is None:
