@@ -9,7 +9,7 @@ back-ends compute them:
 ``"fftw"``
     FFTW through pyFFTW (``pip install "frachybrid[fftw]"``), one thread, plans made with
     ``FFTW_ESTIMATE``, in place on one aligned buffer per thread and shape (kept up to
-    :data:`PLAN_CACHE_POINTS` points);
+    :data:`PLAN_CACHE_POINTS` points and :data:`PLAN_CACHE_BYTES` per thread);
     its single 1-D transforms are SIMD-vectorised and measured 2.5-4x faster than pocketfft on the
     2-core benchmark machine (``python benchmarks/large_n.py``).  FFTW is GPL-licensed, hence
     an optional extra.
@@ -42,7 +42,17 @@ from frachybrid.errors import ModelError
 
 sp_fft = lazy_module("scipy.fft")
 
-__all__ = ["BACKENDS", "PLAN_CACHE_POINTS", "Backend", "Kernel", "backend", "get_backend", "scope", "use"]
+__all__ = [
+    "BACKENDS",
+    "PLAN_CACHE_BYTES",
+    "PLAN_CACHE_POINTS",
+    "Backend",
+    "Kernel",
+    "backend",
+    "get_backend",
+    "scope",
+    "use",
+]
 
 #: Names accepted by :func:`get_backend`, :func:`use` and ``FRACHYBRID_FFT``.
 BACKENDS = ("auto", "scipy", "fftw")
