@@ -130,8 +130,8 @@ def pece(
     wrow = np.array([orders.index(float(a)) for a in alpha], dtype=np.int64)
     bank = bank_for(meth, N)
     pbank = bank_for(PREDICTOR, N)  # the predictor's weights and spectra, shared like the corrector's
-    wc = np.stack([bank.lags(a, N) for a in orders])
-    wp = np.stack([pbank.lags(a, N) for a in orders])
+    wc = bank.stacked(tuple(orders), N)  # one row per order (a view for one order: no copy)
+    wp = pbank.stacked(tuple(orders), N)
     R = min(N + 1, LEAF + 1)
     # reversed, so the leaf's sums run forward; three zero lags in front, which the compiled leaf's
     # sums for its next steps may touch but never use

@@ -118,8 +118,10 @@ def run(fast: bool = False, progress: Progress = _noop) -> ExampleResult:
     out.figures["servo_base"] = sims_base
     out.figures["servo_reset"] = sims_reset
     srows = []
-    for name, r in {**sims_base, **sims_reset}.items():
-        m = r.metrics()
+    sims = {**sims_base, **sims_reset}
+    metrics_of = {name: r.metrics() for name, r in sims.items()}
+    for name, r in sims.items():
+        m = metrics_of[name]
         srows.append(
             {
                 "controller": name,
@@ -144,7 +146,7 @@ def run(fast: bool = False, progress: Progress = _noop) -> ExampleResult:
     )
     for name in ("PCI", "PCID", "FPCI"):
         row = next(r for r in srows if r["controller"] == name)
-        lc_m = {**sims_base, **sims_reset}[name].metrics()["limit_cycle"]
+        lc_m = metrics_of[name]["limit_cycle"]
         expected = name != "FPCI"
         out.findings.append(
             claim(
