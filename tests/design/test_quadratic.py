@@ -154,3 +154,22 @@ def test_phase_is_continued_far_from_its_low_frequency_anchor():
         np.angle(np.polyval([1, 1, 2, 1], 1j * w))
     )
     assert rep.max_phase_difference == pytest.approx(np.degrees(np.max(np.abs(d))), abs=1e-4)
+
+
+@settings(max_examples=40, deadline=None)
+@given(
+    poles=st.lists(st.floats(-2.0, 5.0), min_size=2, max_size=6),
+    zeta=st.floats(0.01, 2.0),
+    lam=st.floats(0.3, 1.7),
+    pairs=st.sampled_from(["adjacent", "all"]),
+)
+def test_tuner_max_equals_the_per_pair_curves(poles, zeta, lam, pairs):
+    """``max_phase_difference`` (all pairs at once, what a tuner calls) gives the same number as the
+    largest per-pair supremum of the report without refinement, unstable loops included."""
+    from frachybrid.design.quadratic import max_phase_difference
+
+    K = fh.fpi(0.8, 0.5, lam)
+    plants = [fh.tf(f"(s+1)/(s^2+{2 * zeta}*s+1)/(s+{p})") for p in poles]
+    rep = quadratic_stability(plants, K, pairs, n_omega=600, refine=False)
+    fast = max_phase_difference(plants, K, pairs, n_omega=600)
+    assert fast == pytest.approx(max(p.max_deg for p in rep.pairs), rel=1e-12, abs=1e-10)

@@ -28,7 +28,6 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from itertools import combinations
 from typing import Any, Literal
 
 import numpy as np
@@ -228,38 +227,53 @@ class _Curves:
         return cls(lambda w: np.array([g.freqresp(w) for g in rds]), lims)
 
 
+def _phases(
+    curves: _Curves, w: NDArray[np.float64], n_omega: int
+) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+    """Continuous phases of every curve on a grid refined until no curve turns by more than 0.2 rad
+    between neighbours (lightly damped roots turn it quickly).
+
+    Returns the grid, the phases ``(L, n)`` (radians, on the branch of each curve's exact ``ω → 0``
+    asymptote) and the limits ``(L, 2)`` as ``ω → 0`` and ``ω → ∞`` on the same branches.  The phase
+    is ``angle`` plus whole turns: each step between neighbours is wrapped to ``(-π, π]`` and the
+    whole turns are summed exactly (integers), so the phases do not drift along the grid.
+    """
+    for attempt in range(31):
+        ang = np.angle(curves.values(w))
+        d = np.diff(ang, axis=1)
+        turns = np.round(d / (2 * math.pi))
+        bad = np.nonzero(np.max(np.abs(d - 2 * math.pi * turns), axis=0) > 0.2)[0]
+        if bad.size == 0 or w.size > 20 * n_omega or attempt == 30:
+            break
+        w = np.insert(w, bad + 1, np.sqrt(w[bad] * w[bad + 1]))
+    phases = ang
+    phases[:, 1:] -= 2 * math.pi * np.cumsum(turns, axis=1)
+    limits = np.array(curves.limits, dtype=float).reshape(-1, 2)
+    # the ω → 0 asymptote fixes each branch
+    phases += (2 * math.pi * np.round((limits[:, 0] - phases[:, 0]) / (2 * math.pi)))[:, None]
+    # the ω → ∞ limit on the same continuous branch (unstable roots change the net turn)
+    limits[:, 1] += 2 * math.pi * np.round((phases[:, -1] - limits[:, 1]) / (2 * math.pi))
+    return w, phases, limits
+
+
+def _pair_indices(L: int, pairs: str) -> tuple[NDArray[np.intp], NDArray[np.intp]]:
+    if pairs == "adjacent":
+        return np.arange(L - 1), np.arange(1, L)
+    i, j = np.triu_indices(L, 1)
+    return i, j
+
+
 def _pair_phases(
     curves: _Curves, w: NDArray[np.float64], n_omega: int, pairs: str, refine: bool
 ) -> list[PairPhase]:
-    """Continuous phases of every curve on a grid refined until no curve turns by more than 0.2 rad
-    between neighbours (lightly damped roots turn it quickly), then each pair's maximum difference."""
-    for _ in range(30):
-        vals = curves.values(w)
-        turn = np.max(np.abs(np.angle(vals[:, 1:] / vals[:, :-1])), axis=0)
-        bad = np.nonzero(turn > 0.2)[0]
-        if bad.size == 0 or w.size > 20 * n_omega:
-            break
-        w = np.insert(w, bad + 1, np.sqrt(w[bad] * w[bad + 1]))
-        vals = None
-    if vals is None or vals.shape[1] != w.size:
-        vals = curves.values(w)
-    phases = np.unwrap(np.angle(vals), axis=1)
-    limits = []
-    for i, (lo_lim, hi_lim) in enumerate(curves.limits):
-        phases[i] += 2 * math.pi * round((lo_lim - phases[i, 0]) / (2 * math.pi))  # the ω → 0 asymptote
-        # the ω → ∞ limit on the same continuous branch (unstable roots change the net turn)
-        limits.append((lo_lim, hi_lim + 2 * math.pi * round((phases[i, -1] - hi_lim) / (2 * math.pi))))
-    L = phases.shape[0]
-    idx_pairs = (
-        list(zip(range(L - 1), range(1, L), strict=True))
-        if pairs == "adjacent"
-        else list(combinations(range(L), 2))
-    )
+    """Each pair's phase-difference curve and its supremum over ``[0, ∞)`` (see :func:`_phases`)."""
+    w, phases, limits = _phases(curves, w, n_omega)
     results: list[PairPhase] = []
-    for i, j in idx_pairs:
+    for i, j in zip(*_pair_indices(phases.shape[0], pairs), strict=True):
+        i, j = int(i), int(j)
         diff = np.abs(phases[i] - phases[j])
-        lo = abs(limits[i][0] - limits[j][0])
-        hi = abs(limits[i][1] - limits[j][1])
+        lo = abs(limits[i, 0] - limits[j, 0])
+        hi = abs(limits[i, 1] - limits[j, 1])
         kmax = int(np.argmax(diff))
         best, wbest = float(diff[kmax]), float(w[kmax])
         if refine and 0 < kmax < w.size - 1:
@@ -269,6 +283,16 @@ def _pair_phases(
             PairPhase(i, j, w, np.degrees(diff), math.degrees(lo), math.degrees(hi), math.degrees(mx), wmx)
         )
     return results
+
+
+def _max_pair_phase(curves: _Curves, w: NDArray[np.float64], n_omega: int, pairs: str) -> float:
+    """The largest supremum over the pairs (degrees), as ``_pair_phases(..., refine=False)`` gives
+    it, computed for all pairs at once without building their curves."""
+    w, phases, limits = _phases(curves, w, n_omega)
+    i, j = _pair_indices(phases.shape[0], pairs)
+    on_grid = float(np.max(np.abs(phases[i] - phases[j])))
+    at_limits = float(np.max(np.abs(limits[i] - limits[j])))
+    return math.degrees(max(on_grid, at_limits))
 
 
 def _refine(
@@ -308,8 +332,7 @@ def max_phase_difference(
     """Largest pairwise phase difference (degrees) of the characteristic polynomials, without the
     loops' own stability tests or the refinement (what a tuner evaluates at every point)."""
     chars = [characteristic_polynomial(controller, g) for g in plants]
-    results = _pair_phases(_Curves.of_polynomials(chars), _grid(chars, n_omega), n_omega, pairs, False)
-    return max(p.max_deg for p in results)
+    return _max_pair_phase(_Curves.of_polynomials(chars), _grid(chars, n_omega), n_omega, pairs)
 
 
 def quadratic_stability(
