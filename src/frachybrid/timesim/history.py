@@ -12,6 +12,16 @@ The blocks are pushed lazily, when the next leaf starts, so the stepper can alwa
 the current leaf: an event located inside a step discards only the steps after it, and
 nothing is solved twice.  Cost O(N log² N), memory O(N).
 
+Starting weights
+----------------
+The first ``m`` steps, coupled by Lubich's starting weights ``W``, are solved together.  For every
+later row the correction ``Σ_j W_{n,j} f_j`` is ``Σ_γ c_γ R_γ[n]``, a combination of the base
+rule's quadrature errors of ``t^γ``; its convolution part is carried by the history itself, as a
+virtual source ``v_j = -Σ_γ c_γ j^γ`` added to every source ``f_j``, and its exact part is a power
+of ``n`` added to each history sum (:func:`virtual_start`).  This is the same scheme in exact
+arithmetic; it needs no residual rows beyond the start-up block, so a first call does not pay one
+convolution over the horizon per exponent, and no global FFT's rounding reaches the early rows.
+
 Events with memory (``memory="keep"``)
 --------------------------------------
 A jump ``J`` of the state at ``τ`` inside step ``(t_{k-1}, t_k]`` enters as ``J H(t - τ)`` in ``T``
@@ -253,7 +263,8 @@ class CQStepper:
     arrays of ``capacity + 1`` rows, where the capacity starts at :data:`INITIAL_CAPACITY` (or
     ``n_max`` with ``forcing``) and doubles when a step needs it (:meth:`reserve`); and the shared
     weights (one row per distinct order, views into the bank).  The start-up terms (``f_0`` and the
-    starting weights) are folded into the history sums as rows are allocated.
+    exact part of the starting weights' virtual source) are folded into the history sums as rows
+    are allocated.
     """
 
     def __init__(
@@ -303,11 +314,12 @@ class CQStepper:
         x0 = np.asarray(x0, dtype=float).reshape(d)
         self.c0 = x0.copy()
         self.c1 = np.where(self.alpha > 1, 1.0, 0.0) * (np.zeros(d) if x1 is None else np.asarray(x1, float))
-        # the starting data first: its transient (one FFT convolution over the horizon) then does not
-        # coexist with the state arrays
-        self._sdata = (
-            {a: self.bank.starting(a, self.gammas, self.n_max) for a in self.orders} if self.m else {}
-        )
+        # starting weights of the start-up block only: later rows get theirs from the virtual source
+        self._sdata = {a: self.bank.starting(a, self.gammas, m) for a in self.orders} if self.m else {}
+        self.start_exp = np.zeros(0)
+        self.start_coef = np.zeros((d, 0))
+        self._e_exp = np.zeros((len(self.orders), 0))
+        self._e_coef = np.zeros((d, 0))
         if forcing is not None:
             if forcing.shape != (self.n_max + 1, d):
                 raise SolverError(f"forcing must have shape {(self.n_max + 1, d)}, got {forcing.shape}")
@@ -459,9 +471,7 @@ class CQStepper:
             sol = _startup_solve(self.A, self.bu, w_small, s_small, Wc, self.ha, T, self.f0, m)
             self.x[1 : m + 1] = sol
             self.src[:, 1 : m + 1] = (sol @ self.A.T + self.bu[1 : m + 1]).T
-            # Σ_j W[n, j] f_j = c · R[:, n] (factored form, see StartingData)
-            self._su = [data[float(a)].coefficients(self.src[i, 1 : m + 1]) for i, a in enumerate(self.alpha)]
-            self._su_R = [data[float(a)].R for a in self.alpha]
+            self._virtual_start([data[float(a)] for a in self.alpha])
         self._add_startup(0, self.cap + 1)
         if m:
             self.n = m
@@ -469,24 +479,41 @@ class CQStepper:
         self._started = True
         self._release_start()
 
+    def _virtual_start(self, data: list[StartingData]) -> None:
+        """The starting weights of every later row as a virtual source (see :func:`virtual_start`),
+        added to the start-up block's sources ``src[:, 1..m]``."""
+        exps, coef, e_exp, e_coef = virtual_start(
+            self.alpha,
+            self.orders,
+            self.method.exact_exponents,
+            self.gammas,
+            data,
+            self.src[:, 1 : self.m + 1],
+        )
+        self.start_exp, self.start_coef, self._e_exp, self._e_coef = exps, coef, e_exp, e_coef
+        self.src[:, 1 : self.m + 1] += self._virtual(np.arange(1, self.m + 1))
+
+    def _virtual(self, n: NDArray[np.int64]) -> NDArray[np.float64]:
+        """The virtual starting source ``v_n`` at steps ``n`` (``(d, len(n))``)."""
+        if not self.start_exp.size:
+            return np.zeros((self.d, np.size(n)))
+        return np.asarray(self.start_coef @ (np.asarray(n, dtype=float)[None, :] ** self.start_exp[:, None]))
+
     def _release_start(self) -> None:
-        """Once every row has its start-up terms, a private bank's starting data is dropped."""
+        """Once every row has its start-up terms, a private bank's first-point corrections are dropped."""
         if self.cap == self.n_max and self.bank.private:
-            self._sdata, self._su_R = {}, []
+            self._sdata = {}
             self.bank.release_starting()
             self.bank.release_first_point()
 
     def _add_startup(self, lo: int, hi: int) -> None:
-        """Add the start-up terms (``f_0`` with the first-point corrections, the starting weights) to
-        the history sums of rows ``lo..hi-1``."""
-        for i, a in enumerate(self.alpha):
-            w, s_first = self.bank.weights(float(a), hi - 1)
-            col = (w[lo:hi] + s_first[lo:hi]) * self.f0[i]
-            if self.m:
-                col += self._su[i] @ self._su_R[i][:, lo:hi]
-            if lo == 0 and self.m:
-                col[0] -= self._su[i] @ self._su_R[i][:, 0]  # no correction at n = 0
-            self.hist[i, lo:hi] += col
+        """Add the start-up terms (``f_0`` with the first-point corrections, and the exact integrals
+        of the virtual starting source) to the history sums of rows ``lo..hi-1``."""
+        f0 = self.f0 + self._virtual(np.zeros(1, dtype=np.int64))[:, 0]  # 0^0 = 1: the γ = 0 source
+        pairs = [self.bank.weights(a, hi - 1) for a in self.orders]
+        w = pairs[0][0][None, :] if len(pairs) == 1 else np.stack([p[0] for p in pairs])
+        s = pairs[0][1][None, :] if len(pairs) == 1 else np.stack([p[1] for p in pairs])
+        kernels.add_start_terms(self.hist, lo, hi, self.wrow, w, s, f0, self._e_exp, self._e_coef)
 
     def _push(self, leaf_index: int) -> None:
         """Add the contributions of the blocks completed by leaves ``< leaf_index`` (lazily, in order)."""
@@ -583,6 +610,8 @@ class CQStepper:
             row,
             self.ind_off,
             state,
+            self.start_exp,
+            self.start_coef,
         )
         last = k if k < end else end - 1
         self.solved += last - self.n
@@ -602,7 +631,7 @@ class CQStepper:
         """``f_n = A x_n + b_n`` as stored (without virtual history samples)."""
         if n == 0:
             return self.f0.copy()
-        return self.src[:, n] - (self.vsrc[n] if self.use_near else 0.0)
+        return self.src[:, n] - (self.vsrc[n] if self.use_near else 0.0) - self._virtual(np.array([n]))[:, 0]
 
     def _ensure_near(self) -> None:
         if not self.use_near:
@@ -717,13 +746,14 @@ class CQStepper:
         H = self.hist[:, k] + local
         tk = float(self.time(k))
         near = self.near[k] if self.use_near else 0.0
-        rhs = self.c0 + self.c1 * tk + self.ha * (H + self.w0 * self.bu[k]) + near + base
+        v_k = self._virtual(np.array([k]))[:, 0]
+        rhs = self.c0 + self.c1 * tk + self.ha * (H + self.w0 * (self.bu[k] + v_k)) + near + base
         rhs = rhs + coef * self.bu[k]
         G = self.ha * self.w0 + coef
         xk = np.linalg.solve(np.eye(self.d) - G[:, None] * self.A, rhs)
         self.x[k] = xk
         f_k = self.A @ xk + self.bu[k]
-        self.src[:, k] = f_k + (self.vsrc[k] if self.use_near else 0.0)
+        self.src[:, k] = f_k + v_k + (self.vsrc[k] if self.use_near else 0.0)
         self.n = k
         self.solved += 1
         return np.asarray(f_k)
@@ -739,6 +769,41 @@ def _no_row(d: int) -> NDArray[np.float64]:
     if row is None:
         row = _NO_ROWS[d] = np.zeros(d)
     return row
+
+
+def virtual_start(
+    alpha: NDArray[np.float64],
+    orders: list[float],
+    exact_exponents: tuple[float, ...],
+    gammas: tuple[float, ...],
+    data: list[StartingData],
+    f: NDArray[np.float64],
+) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+    """Lubich's starting weights of every row after the start-up block, as a virtual source.
+
+    With ``c = coefficients(f_1..f_m)`` the correction of row ``n`` is ``Σ_γ c_γ R_γ[n]``, where
+    ``R_γ[n] = Γ(γ+1)/Γ(γ+α+1) n^{γ+α} - Σ_{j<=n} w_{n-j} j^γ`` for each exponent ``γ > 0`` the
+    base rule does not integrate exactly (units ``h = 1``).  Its convolution part is the history
+    sum of ``v_j = -Σ_γ c_γ j^γ``: adding ``v_j`` to every source ``f_j`` lets the history carry
+    it (the same sum, with the blocks' local rounding instead of one convolution over the horizon),
+    and the exact part is a power of ``n`` added to each history sum.  So no residual is computed
+    beyond the start-up block, the same correction in exact arithmetic.
+
+    Returns ``(exponents (q,), source coefficients (d, q), exact exponents (orders, q), exact
+    coefficients (d, q))``: ``v_n = coef · n^exponents`` and the exact part of state ``i`` is
+    ``Σ_k e_coef[i, k] n^{e_exp[o_i, k]}``.
+    """
+    from scipy.special import gamma
+
+    allg = sorted({0.0, *exact_exponents, *gammas})
+    rows = data[0].rows if data else ()
+    exps = np.array([allg[r] for r in rows], dtype=float)
+    if not exps.size:
+        return exps, np.zeros((alpha.size, 0)), np.zeros((len(orders), 0)), np.zeros((alpha.size, 0))
+    c = np.array([sd.coefficients(f[i]) for i, sd in enumerate(data)]).reshape(alpha.size, exps.size)
+    exact = gamma(exps[None, :] + 1) / gamma(exps[None, :] + alpha[:, None] + 1)
+    e_exp = exps[None, :] + np.asarray(orders, dtype=float)[:, None]
+    return exps, -c, e_exp, c * exact
 
 
 def _startup_solve(

@@ -114,20 +114,27 @@ def cq_leaf(
     ind_row: NDArray[np.float64],
     ind_off: NDArray[np.float64],
     ind_state: NDArray[np.float64],
+    start_exp: NDArray[np.float64],
+    start_coef: NDArray[np.float64],
 ) -> int:  # pragma: no cover - compiled
     """Advance ``x_n`` for ``n_from <= n < n_to`` of a convolution-quadrature scheme; return where it stopped.
 
-    ``x_n = Minv (c0 + c1 t_n + h^α (H_n + w_0 b_n) + near_n)``, the history ``H_n`` being
+    ``x_n = Minv (c0 + c1 t_n + h^α (H_n + w_0 (b_n + v_n)) + near_n)``, the history ``H_n`` being
     ``hist[:, n]`` (finished blocks and the start-up terms) plus the local sum
     ``Σ_{n_local <= j < n} w_{n-j} src[:, j]``; state ``i`` uses the reversed weight row
     ``wr[wrow[i]]`` (one row per distinct order, ``wr[o, R-1-k] = w_o[k]``, ``R > n_to - n_local + 3``);
-    then ``src[:, n] = A x_n + b_n (+ vsrc_n)``.  With an active indicator the kernel returns ``n``
-    at the first step whose value ``ind_row · x_n + ind_off[n]`` fires (see :func:`crossing`), else ``n_to``.
+    then ``src[:, n] = A x_n + b_n + v_n (+ vsrc_n)``.  ``v_n = start_coef · n^start_exp`` is the
+    virtual source of the starting weights (``(d, q)`` coefficients, ``q`` exponents; ``q = 0``: none).
+    With an active indicator the kernel returns ``n`` at the first step whose value
+    ``ind_row · x_n + ind_off[n]`` fires (see :func:`crossing`), else ``n_to``.
     """
     d = x.shape[1]
     R = w.shape[1]
     rhs = np.empty(d)
     part = np.empty((d, _JAM))
+    nq = start_exp.shape[0]
+    pw = np.empty(nq)
+    v = np.zeros(d)
     active = ind_state[IND_ACTIVE] != 0.0
     n0 = n_from
     while n0 < n_to:
@@ -139,13 +146,21 @@ def cq_leaf(
         for q in range(min(_JAM, n_to - n0)):
             n = n0 + q
             tn = t0 + n * h
+            if nq:
+                for k in range(nq):
+                    pw[k] = float(n) ** start_exp[k]
+                for i in range(d):
+                    acc = 0.0
+                    for k in range(nq):
+                        acc += start_coef[i, k] * pw[k]
+                    v[i] = acc
             for i in range(d):
                 wi = w[wrow[i]]
                 si = src[i]
                 acc = part[i, q]
                 for p in range(q):
                     acc += wi[R - 1 - (q - p)] * si[n0 + p]
-                r = c0[i] + c1[i] * tn + ha[i] * (hist[i, n] + acc + wi[R - 1] * bu[n, i])
+                r = c0[i] + c1[i] * tn + ha[i] * (hist[i, n] + acc + wi[R - 1] * (bu[n, i] + v[i]))
                 if use_near:
                     r += near[n, i]
                 rhs[i] = r
@@ -155,7 +170,7 @@ def cq_leaf(
                     acc += Minv[i, k] * rhs[k]
                 x[n, i] = acc
             for i in range(d):
-                acc = bu[n, i]
+                acc = bu[n, i] + v[i]
                 if use_near:
                     acc += vsrc[n, i]
                 for k in range(d):
@@ -198,6 +213,38 @@ def direct_block(
             for j in range(a, b):
                 acc += wi[off + j] * si[j]
             hi_row[n] += acc
+
+
+@njit(cache=True)
+def add_start_terms(
+    hist: NDArray[np.float64],
+    lo: int,
+    hi: int,
+    wrow: NDArray[np.int64],
+    w: NDArray[np.float64],
+    s: NDArray[np.float64],
+    f0: NDArray[np.float64],
+    expo: NDArray[np.float64],
+    coef: NDArray[np.float64],
+) -> None:  # pragma: no cover - compiled
+    """``hist[i, n] += (w_o[n] + s_o[n]) f0[i] + Σ_k coef[i, k] n^expo[o, k]`` for ``lo <= n < hi``,
+    ``o = wrow[i]`` (weight rows ``w``, first-point corrections ``s``: one row per order; one power
+    per order and exponent per ``n``, shared by the states of that order; ``0^e = 0``)."""
+    d = hist.shape[0]
+    no, nq = expo.shape
+    pw = np.zeros((no, nq))
+    for n in range(lo, hi):
+        if n > 0:
+            nf = float(n)
+            for o in range(no):
+                for k in range(nq):
+                    pw[o, k] = nf ** expo[o, k]
+        for i in range(d):
+            o = wrow[i]
+            acc = (w[o, n] + s[o, n]) * f0[i]
+            for k in range(nq):
+                acc += coef[i, k] * pw[o, k]
+            hist[i, n] += acc
 
 
 @njit(cache=True)
@@ -259,8 +306,7 @@ def crossing_scan(
 def trapezoid_weights(
     p: float,
     g: float,
-    even_binom: NDArray[np.float64],
-    all_binom: NDArray[np.float64],
+    binom: NDArray[np.float64],
     series_from: int,
     w: NDArray[np.float64],
     s: NDArray[np.float64],
@@ -270,38 +316,47 @@ def trapezoid_weights(
     ``p = α + 1`` and ``g = Γ(α + 2)``.
 
     ``a_k = (k+1)^p - 2k^p + (k-1)^p`` and ``c_k = (k-1)^p - k^{p-1}(k - p)``; from ``series_from`` on
-    both are summed as series in ``1/k`` (``even_binom[i] = C(p, 2 + 2i)``, ``all_binom[i] = C(p, 2 + i)``).
+    both come from the series in ``u = 1/k`` (``binom[i] = C(p, 2 + i)``):
+    ``a_k = 2 k^{p-2} E(u²)`` and ``c_k = k^{p-2} (E(u²) - u O(u²))`` with the even and odd parts
+    ``E = Σ_i C(p, 2+2i) u^{2i}``, ``O = Σ_i C(p, 3+2i) u^{2i}``, summed by Horner's rule to the
+    ``D`` terms with ``k^{-D} < 1e-18`` (``D`` fixed over each range of ``k``; 12 at ``k = 40``, 3 from
+    ``k = 10^6``).
     """
     n = w.shape[0] - 1
     w[0] = 1.0 / g
     s[0] = 0.0
-    for k in range(1, n + 1):
+    for k in range(1, min(n, series_from - 1) + 1):
         kf = float(k)
-        if k < series_from:
-            a = (kf + 1.0) ** p - 2.0 * kf**p + (kf - 1.0) ** p
-            c = (kf - 1.0) ** p - kf ** (p - 1.0) * (kf - p)
-        else:  # the series stop once a term falls below 1e-18 of the sum
-            term = math.exp((p - 2.0) * math.log(kf))
-            inv = 1.0 / kf
-            inv2 = inv * inv
-            a = 2.0 * even_binom[0] * term
-            t = term * inv2
-            for i in range(1, even_binom.shape[0]):
-                add = 2.0 * even_binom[i] * t
-                a += add
-                if abs(add) < 1e-18 * abs(a):
-                    break
-                t *= inv2
-            c = all_binom[0] * term
-            t = -term * inv
-            for i in range(1, all_binom.shape[0]):
-                add = all_binom[i] * t
-                c += add
-                if abs(add) < 1e-18 * abs(c):
-                    break
-                t *= -inv
+        a = (kf + 1.0) ** p - 2.0 * kf**p + (kf - 1.0) ** p
+        c = (kf - 1.0) ** p - kf ** (p - 1.0) * (kf - p)
         w[k] = a / g
         s[k] = (c - a) / g
+    k = series_from
+    while k <= n:
+        terms = min(binom.shape[0], math.ceil(18.0 / math.log10(float(k))))
+        # the first k where one term fewer suffices (k^{-(terms-1)} < 1e-18)
+        nxt = n + 1 if terms <= 2 else math.ceil(10.0 ** (18.0 / (terms - 1)))
+        stop = min(n + 1, max(nxt, k + 1))
+        ne = (terms + 1) // 2
+        no = terms // 2
+        for kk in range(k, stop):
+            kf = float(kk)
+            u = 1.0 / kf
+            u2 = u * u
+            e = binom[2 * (ne - 1)]
+            for i in range(ne - 2, -1, -1):
+                e = e * u2 + binom[2 * i]
+            o = 0.0
+            if no:
+                o = binom[2 * no - 1]
+                for i in range(no - 2, -1, -1):
+                    o = o * u2 + binom[2 * i + 1]
+            term = math.exp((p - 2.0) * math.log(kf))
+            a = 2.0 * term * e
+            c = term * (e - u * o)
+            w[kk] = a / g
+            s[kk] = (c - a) / g
+        k = stop
 
 
 @njit(fastmath=_SUMS)

@@ -20,6 +20,7 @@ from numpy.typing import NDArray
 
 _SERIES_FROM = 40
 #: Rows of the starting-weight residuals summed directly (the rest by FFT); see :func:`starting_data`.
+#: (The stepper needs the residuals of its start-up block only: see ``history.virtual_start``.)
 DIRECT_ROWS = 2048
 #: Points per chunk of the elementwise passes over a residual row (keeps temporaries small).
 _CHUNK = 1 << 16
@@ -47,9 +48,7 @@ def trapezoid_weights(alpha: float, n: int) -> tuple[NDArray[np.float64], NDArra
     p = alpha + 1.0
     w = np.empty(n + 1)
     s = np.empty(n + 1)
-    kernels.trapezoid_weights(
-        p, gamma(alpha + 2.0), _binomials(p, range(2, 14, 2)), _binomials(p, range(2, 16)), _SERIES_FROM, w, s
-    )
+    kernels.trapezoid_weights(p, gamma(alpha + 2.0), _binomials(p, range(2, 16)), _SERIES_FROM, w, s)
     return w, s
 
 
