@@ -96,6 +96,8 @@ def _checked(
     skip_first: bool = False,
 ) -> TimeResponse:
     """A :class:`TimeResponse`, cut at the first diverged sample (with a warning) if there is one."""
+    if _all_bounded(y, x):  # the common case in four reductions, without N-length temporaries
+        return TimeResponse(t, y, u, x, method)
     with np.errstate(invalid="ignore", over="ignore"):
         bad = (
             ~np.isfinite(y) | np.any(~(np.abs(x) <= DIVERGENCE_BOUND), axis=1)
@@ -116,6 +118,14 @@ def _checked(
     )
     k = max(k, 1)
     return TimeResponse(t[:k], y[:k], u[:k], x[:k], method, t_div)
+
+
+def _all_bounded(y: NDArray[np.float64], x: NDArray[np.float64]) -> bool:
+    """Whether ``y`` is finite and every state within :data:`DIVERGENCE_BOUND` (a NaN anywhere makes
+    its extremes NaN, so it is seen)."""
+    if not y.size or not (math.isfinite(float(y.min())) and math.isfinite(float(y.max()))):
+        return False
+    return not x.size or bool(x.max() <= DIVERGENCE_BOUND and x.min() >= -DIVERGENCE_BOUND)
 
 
 def _orders(alpha: Any, n: int) -> NDArray[np.float64]:

@@ -60,7 +60,7 @@ kernels = lazy_module("frachybrid.timesim.kernels")
 __all__ = ["LEAF", "NEAR", "CQStepper", "EventPiece", "WeightBank", "bank_for"]
 
 #: Steps per leaf advanced by the compiled kernel.
-LEAF = 256
+LEAF = 512
 #: Blocks with at most this many products are summed directly instead of by FFT.
 DIRECT_LIMIT = 128 * 128
 #: Steps after an in-step event that receive the exact sub-step correction.

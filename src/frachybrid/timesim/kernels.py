@@ -74,16 +74,23 @@ def _group_sums(
 ) -> None:  # pragma: no cover - compiled
     """``out[q] = Σ_{lo <= j < hi} wr[off - q + j] src[j]`` for ``q < _JAM``: the history sums of the
     next ``_JAM`` steps in one pass over ``src`` (reversed weights, ``off = R - 1 - hi``)."""
+    # slices indexed from 0: indices the compiler knows are not negative need no wrap-around
+    # check, so the loop vectorises (measured 4x on the leaf sums against ``wr[off + j]``)
+    s = src[lo:hi]
+    w0 = wr[off + lo : off + hi]
+    w1 = wr[off - 1 + lo : off - 1 + hi]
+    w2 = wr[off - 2 + lo : off - 2 + hi]
+    w3 = wr[off - 3 + lo : off - 3 + hi]
     a0 = 0.0
     a1 = 0.0
     a2 = 0.0
     a3 = 0.0
-    for j in range(lo, hi):
-        sj = src[j]
-        a0 += wr[off + j] * sj
-        a1 += wr[off - 1 + j] * sj
-        a2 += wr[off - 2 + j] * sj
-        a3 += wr[off - 3 + j] * sj
+    for k in range(hi - lo):
+        sk = s[k]
+        a0 += w0[k] * sk
+        a1 += w1[k] * sk
+        a2 += w2[k] * sk
+        a3 += w3[k] * sk
     out[0] = a0
     out[1] = a1
     out[2] = a2
