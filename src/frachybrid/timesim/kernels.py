@@ -214,11 +214,13 @@ def direct_block(
         wi = wr[wrow[i]]
         si = src[i]
         hi_row = hist[i]
+        seg = si[a:b]
         for n in range(lo, hi):
-            acc = 0.0
             off = R - 1 - n
-            for j in range(a, b):
-                acc += wi[off + j] * si[j]
+            wseg = wi[off + a : off + b]  # zero-based slices vectorise (see _group_sums)
+            acc = 0.0
+            for k in range(b - a):
+                acc += wseg[k] * seg[k]
             hi_row[n] += acc
 
 

@@ -36,7 +36,7 @@ sp_fft = lazy_module("scipy.fft")
 __all__ = ["JIT_FROM", "LEAF", "compile_rhs", "pece"]
 
 #: Steps per leaf.
-LEAF = 256
+LEAF = 512
 #: With ``jit=None`` (automatic) ``f`` is compiled for runs of at least this many steps (below,
 #: numba's compilation, ~0.5-2 s per new ``f``, costs more than it saves).
 JIT_FROM = 20_000
