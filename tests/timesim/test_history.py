@@ -154,3 +154,37 @@ def step_response(G: str) -> np.ndarray:
     import frachybrid as fh
 
     return np.asarray(fh.step(G, 20.0, 2e-3).y)
+
+
+@dataclass(frozen=True)
+class Samples:
+    t: tuple[float, ...]
+    y: tuple[float, ...]
+    source: str
+
+
+#: Unit-step response of ``(s^0.5+2)/(s^1.3+0.4 s^0.6+1)`` (orders 0.5, 0.1 and 0.7 in its
+#: realisation: six correction exponents) at ``t`` seconds.
+TALBOT_STEP = Samples(
+    (0.004, 0.02, 0.1, 0.5, 1.0, 2.0),
+    (
+        0.0141792374861069,
+        0.0564215954972064,
+        0.238539671256402,
+        0.984158296512503,
+        1.61380455192633,
+        2.17567007631814,
+    ),
+    "mpmath.invertlaplace(G(s)/s, t, method='talbot') at 30 digits (40 digits agree to 1e-41)",
+)
+
+
+@pytest.mark.parametrize(("dt", "bound"), [(2e-3, 2e-5), (1e-3, 1e-5)])
+def test_many_starting_exponents_against_the_inverse_laplace_transform(dt, bound):
+    """The system whose start-up block is the most ill-conditioned in the suite: measured 6.5e-6 and
+    4.8e-6 at dt = 2 ms and 1 ms (before the virtual starting source: 1.1e-5 and 7.3e-6)."""
+    import frachybrid as fh
+
+    r = fh.step("(s^0.5+2)/(s^1.3+0.4*s^0.6+1)", 2.0, dt)
+    idx = [round(t / dt) for t in TALBOT_STEP.t]
+    assert np.max(np.abs(r.y[idx] - np.array(TALBOT_STEP.y))) < bound
