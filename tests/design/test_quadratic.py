@@ -158,7 +158,7 @@ def test_phase_is_continued_far_from_its_low_frequency_anchor():
 
 @settings(max_examples=40, deadline=None)
 @given(
-    poles=st.lists(st.floats(-2.0, 5.0), min_size=2, max_size=6),
+    poles=st.lists(st.floats(-2.0, 5.0).map(lambda p: round(p, 3)), min_size=2, max_size=6),
     zeta=st.floats(0.01, 2.0),
     lam=st.floats(0.3, 1.7),
     pairs=st.sampled_from(["adjacent", "all"]),

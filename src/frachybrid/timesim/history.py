@@ -510,10 +510,10 @@ class CQStepper:
         """Add the start-up terms (``f_0`` with the first-point corrections, and the exact integrals
         of the virtual starting source) to the history sums of rows ``lo..hi-1``."""
         f0 = self.f0 + self._virtual(np.zeros(1, dtype=np.int64))[:, 0]  # 0^0 = 1: the γ = 0 source
-        pairs = [self.bank.weights(a, hi - 1) for a in self.orders]
-        w = pairs[0][0][None, :] if len(pairs) == 1 else np.stack([p[0] for p in pairs])
-        s = pairs[0][1][None, :] if len(pairs) == 1 else np.stack([p[1] for p in pairs])
-        kernels.add_start_terms(self.hist, lo, hi, self.wrow, w, s, f0, self._e_exp, self._e_coef)
+        for o, a in enumerate(self.orders):
+            w, s = self.bank.weights(a, hi - 1)
+            rows = np.nonzero(self.wrow == o)[0]
+            kernels.add_start_terms(self.hist, lo, hi, rows, w, s, f0, self._e_exp[o], self._e_coef)
 
     def _push(self, leaf_index: int) -> None:
         """Add the contributions of the blocks completed by leaves ``< leaf_index`` (lazily, in order)."""

@@ -229,30 +229,29 @@ def add_start_terms(
     hist: NDArray[np.float64],
     lo: int,
     hi: int,
-    wrow: NDArray[np.int64],
+    rows: NDArray[np.int64],
     w: NDArray[np.float64],
     s: NDArray[np.float64],
     f0: NDArray[np.float64],
     expo: NDArray[np.float64],
     coef: NDArray[np.float64],
 ) -> None:  # pragma: no cover - compiled
-    """``hist[i, n] += (w_o[n] + s_o[n]) f0[i] + Σ_k coef[i, k] n^expo[o, k]`` for ``lo <= n < hi``,
-    ``o = wrow[i]`` (weight rows ``w``, first-point corrections ``s``: one row per order; one power
-    per order and exponent per ``n``, shared by the states of that order; ``0^e = 0``)."""
-    d = hist.shape[0]
-    no, nq = expo.shape
-    pw = np.zeros((no, nq))
+    """``hist[i, n] += (w[n] + s[n]) f0[i] + Σ_k coef[i, k] n^expo[k]`` for ``lo <= n < hi`` and the
+    states ``i`` in ``rows`` (all of one order: weights ``w``, first-point corrections ``s``; one
+    power per exponent per ``n``, shared by those states; ``0^e = 0``)."""
+    nq = expo.shape[0]
+    pw = np.zeros(nq)
     for n in range(lo, hi):
         if n > 0:
             nf = float(n)
-            for o in range(no):
-                for k in range(nq):
-                    pw[o, k] = nf ** expo[o, k]
-        for i in range(d):
-            o = wrow[i]
-            acc = (w[o, n] + s[o, n]) * f0[i]
             for k in range(nq):
-                acc += coef[i, k] * pw[o, k]
+                pw[k] = nf ** expo[k]
+        ws = w[n] + s[n]
+        for r in range(rows.shape[0]):
+            i = rows[r]
+            acc = ws * f0[i]
+            for k in range(nq):
+                acc += coef[i, k] * pw[k]
             hist[i, n] += acc
 
 
