@@ -8,7 +8,8 @@
    kept (goal <= 1.1), and the floor: one linear solve of the same length (``fh.step``).
 3. Per-event cost against the number of events (periodic resets of a CI^0.7 state, 1e5 steps, up to
    1e4 events), for ``restart`` (a new segment per event) and ``keep`` (one global history): the cost
-   per event is (time with events - time without) / events.
+   per event is (time with events - time without) / events (best of 7 below 1000 events; a
+   difference below the timing noise prints as ``< noise``).
 4. ``reset-restart`` against ``restart`` + ``oustaloup`` on the same loop (goal: no slower than their sum).
 """
 
@@ -84,13 +85,14 @@ def main() -> None:
         for memory in ("restart", "keep"):
             t, r = best(
                 lambda lp=lp, memory=memory: fh.simulate(lp, T, T / steps, memory=memory, max_events=10**6),
-                repeat=1 if events >= 1000 else 3,
+                repeat=1 if events >= 1000 else 7,
             )
             if events == 0:
                 base[memory] = t
             per = (t - base[memory]) / events * 1e6 if events else float("nan")
             row.append(f"{t:>11.3f}" if memory == "restart" else f"{t:>9.3f}")
-            row.append(f"{per:>14.1f}")
+            # a difference below the timing noise (a few ms) is shown as such, not as a negative cost
+            row.append(f"{per:>14.1f}" if not per < 0 else f"{'< noise':>14}")
         print("".join(row))
 
 
