@@ -6,9 +6,11 @@ installed, ``fftw``; see :mod:`frachybrid.timesim.fft`):
 
 1. ``fh.step("1/(s^0.8+1)")`` at N = 1e6 (median of 5, warm JIT and weight cache) against one
    full linear convolution of two length-N float64 arrays (median of 5) made with ``scipy.fft``
-   (the floor named in issue 13) and with FFTW (the same library as the step), the share of
-   a first call (empty weight cache) spent making weights, starting weights and spectra, and the
-   largest error against the exact response ``1 - E_0.8(-t^0.8)`` (pymittagleffler);
+   (the floor named in issue 13) and with FFTW (the same library as the step), and against the
+   O(N) floor of one compiled pass over the N steps with no memory (``x_{k+1} = a x_k + b u_k``);
+   the share of a first call (empty weight cache) spent making weights, starting weights and
+   spectra; and the largest error against the exact response ``1 - E_0.8(-t^0.8)``
+   (pymittagleffler);
 2. N = 1e7 in a child process: wall time and peak resident memory beyond the output arrays, in
    bytes per step (``ru_maxrss`` after a warm-up at N = 1e3, minus the outputs ``t`` and ``y``).
 """
@@ -53,6 +55,29 @@ def median(fn, repeat: int) -> float:
         fn()
         ts.append(time.perf_counter() - t0)
     return float(np.median(ts))
+
+
+def linear_pass(n: int) -> Any:
+    """The O(N) floor: one compiled pass ``x_{k+1} = a x_k + b u_k`` over N steps (an integer-order
+    first-order scan, the cost of a time step with no memory), writing every state like the step."""
+    from numba import njit
+
+    @njit(cache=False)
+    def scan(u: np.ndarray, a: float, b: float, out: np.ndarray) -> None:  # pragma: no cover
+        x = 0.0
+        for k in range(u.size):
+            x = a * x + b * u[k]
+            out[k] = x
+
+    u = np.ones(n + 1)
+    out = np.empty(n + 1)
+    scan(u[:10], 0.9, 0.1, out[:10])
+
+    def run() -> np.ndarray:
+        scan(u, 0.9999, 1e-4, out)
+        return out
+
+    return run
 
 
 def fft_convolution(x: np.ndarray) -> np.ndarray:
@@ -121,13 +146,14 @@ def main() -> None:
         t_fftw = None
     names = ["scipy", "fftw"] if t_fftw is not None else ["scipy"]
     fftw_text = f"{t_fftw:.3f} s" if t_fftw is not None else "pyFFTW not installed"
+    t_pass = median(linear_pass(n1), 5)
     print(
         f"1. fh.step({G}), N = {n1:.0e}; one convolution of length N: scipy.fft {t_conv:.3f} s, "
-        f"FFTW {fftw_text}"
+        f"FFTW {fftw_text}; one O(N) compiled pass: {1e3 * t_pass:.2f} ms"
     )
     print(
-        f"   {'back-end':>8} {'step s':>7} {'/ scipy conv':>12} {'/ FFTW conv':>11} {'first call s':>12} "
-        f"{'setup %':>8} {'max err':>9}"
+        f"   {'back-end':>8} {'step s':>7} {'/ scipy conv':>12} {'/ FFTW conv':>11} {'/ O(N) pass':>11} "
+        f"{'first call s':>12} {'setup %':>8} {'max err':>9}"
     )
     for name in names:
         with fft.use(name):
@@ -138,8 +164,8 @@ def main() -> None:
         t_setup = max(t_cold - t_step, 0.0)
         vs_fftw = f"{t_step / t_fftw:11.1f}" if t_fftw is not None else f"{'-':>11}"
         print(
-            f"   {name:>8} {t_step:7.3f} {t_step / t_conv:12.1f} {vs_fftw} {t_cold:12.3f} "
-            f"{100 * t_setup / t_cold:8.0f} {max_error(r.t, r.y):9.2e}"
+            f"   {name:>8} {t_step:7.3f} {t_step / t_conv:12.1f} {vs_fftw} {t_step / t_pass:11.0f} "
+            f"{t_cold:12.3f} {100 * t_setup / t_cold:8.0f} {max_error(r.t, r.y):9.2e}"
         )
     code = CHILD.format(G=G, DT=DT)
     print(f"2. N = {n2:.0e} (child process)")
