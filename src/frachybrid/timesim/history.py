@@ -628,7 +628,8 @@ class CQStepper:
 
     # ------------------------------------------------------------------ events with memory
     def physical_f(self, n: int) -> NDArray[np.float64]:
-        """``f_n = A x_n + b_n`` as stored (without virtual history samples)."""
+        """``f_n = A x_n + b_n``: the stored source without the virtual history samples of events and
+        the virtual starting source."""
         if n == 0:
             return self.f0.copy()
         return self.src[:, n] - (self.vsrc[n] if self.use_near else 0.0) - self._virtual(np.array([n]))[:, 0]
