@@ -348,6 +348,7 @@ class CQStepper:
         self._indicator: _Indicator | None = None
         self.A = np.zeros((d, d))
         self.Minv = np.eye(d)
+        self._inv_gamma: NDArray[np.float64] | None = None
 
     # ------------------------------------------------------------------ set-up
     def weight_rows(self, lags: Any) -> NDArray[np.float64]:
@@ -640,18 +641,16 @@ class CQStepper:
             self.vsrc = np.zeros((self.cap + 1, self.d))
             self.use_near = True
 
-    def _pieces_integral(
-        self,
-        t: NDArray[np.float64],
-        knots: list[float],
-        fl: list[NDArray[np.float64]],
-        fr: list[NDArray[np.float64]],
-    ) -> NDArray[np.float64]:
-        """``(1/Γ(α)) Σ_p ∫_{knots[p]}^{knots[p+1]} (t - s)^{α-1} L_p(s) ds`` for linear ``L_p`` from
-        ``fl[p]`` to ``fr[p]``; ``t`` of shape (M,), result (M, d)."""
-        from scipy.special import gamma
+    def _moments(self, t: NDArray[np.float64], knots: list[float]) -> NDArray[np.float64]:
+        """``(2, P, M, d)``: for each piece ``p`` between ``knots[p]`` and ``knots[p+1] = b``, the
+        integrals ``(1/Γ(α)) ∫ (t - s)^{α-1} ds`` and ``(1/Γ(α)) ∫ (t - s)^{α-1} (s - a)/(b - a) ds``
+        at the ``M`` times ``t >= b`` (zero for a piece shorter than ``1e-14 h``).  A linear ``L_p``
+        from ``fl`` to ``fr`` integrates to ``fl · first + (fr - fl) · second``."""
+        if self._inv_gamma is None:
+            from scipy.special import gamma
 
-        out = np.zeros((t.size, self.d))
+            self._inv_gamma = 1.0 / gamma(self.alpha)
+        out = np.zeros((2, len(knots) - 1, t.size, self.d))
         al = self.alpha[None, :]
         for p in range(len(knots) - 1):
             a, b = knots[p], knots[p + 1]
@@ -663,10 +662,19 @@ class CQStepper:
                 lg = np.log1p(-r)  # -inf at t = b: (1 - r)^α = 0
             e_a = -np.expm1(al * lg)  # 1 - (1 - r)^α
             e_a1 = -np.expm1((al + 1) * lg)
-            P0 = ta**al * e_a / al
-            P1 = ta ** (al + 1) * (e_a / al - e_a1 / (al + 1))
-            out += fl[p][None, :] * P0 + (fr[p] - fl[p])[None, :] * P1 / (b - a)
-        return out / gamma(self.alpha)[None, :]
+            out[0, p] = ta**al * e_a / al
+            out[1, p] = ta ** (al + 1) * (e_a / al - e_a1 / (al + 1)) / (b - a)
+        out *= self._inv_gamma
+        return out
+
+    @staticmethod
+    def _pieces(
+        moments: NDArray[np.float64], fl: list[NDArray[np.float64]], fr: list[NDArray[np.float64]]
+    ) -> NDArray[np.float64]:
+        """``Σ_p`` of the integrals of the linear ``L_p`` from ``fl[p]`` to ``fr[p]`` (``(M, d)``),
+        from :meth:`_moments` of those pieces."""
+        lo = np.asarray(fl)[:, None, :]
+        return np.asarray(np.sum(lo * moments[0] + (np.asarray(fr)[:, None, :] - lo) * moments[1], axis=0))
 
     def apply_events(self, k: int, events: list[EventPiece], fill: Fill) -> None:
         """Apply events located inside step ``(t_{k-1}, t_k]`` and solve step ``k`` again with memory kept.
@@ -691,23 +699,25 @@ class CQStepper:
         knots = [float(self.time(k - 1))] + [ev.tau for ev in events] + [tk]
         left = [f_prev] + [ev.f_plus for ev in events]
         right_known = [ev.f_minus for ev in events]
-        # the correction at t_k, split into the part independent of f_k and the coefficient of f_k
-        zero = np.zeros(self.d)
-        tk_arr = np.array([tk])
-        base = self._pieces_integral(tk_arr, knots, left, [*right_known, zero])[0]
-        base -= self._pieces_integral(tk_arr, knots[:1] + knots[-1:], [f_prev], [zero])[0]
-        ones = np.ones(self.d)
-        coef = self._pieces_integral(tk_arr, knots[-2:], [zero], [ones])[0]
-        coef -= self._pieces_integral(tk_arr, knots[:1] + knots[-1:], [zero], [ones])[0]
-        f_k = self._solve_step(k, base, coef)
-        # later steps: exact near field, then two virtual history samples for the far field
+        # the exact integrals of the pieces split at the events, and of the plain step (what the
+        # product trapezoid integrates), at t_k and the next 2 NEAR steps: computed once
         last = min(k + 2 * NEAR, self.n_max)
-        if last <= k:
-            return
         m = np.arange(k + 1, last + 1)
         tm = self.time(m)
-        C = self._pieces_integral(tm, knots, left, [*right_known, f_k])
-        C -= self._pieces_integral(tm, knots[:1] + knots[-1:], [f_prev], [f_k])
+        times = np.concatenate(([tk], tm))
+        split = self._moments(times, knots)
+        plain = self._moments(times, knots[:1] + knots[-1:])
+        # the correction at t_k, split into the part independent of f_k and the coefficient of f_k
+        zero = np.zeros(self.d)
+        base = self._pieces(split[:, :, :1], left, [*right_known, zero])[0]
+        base -= self._pieces(plain[:, :, :1], [f_prev], [zero])[0]
+        coef = split[1, -1, 0] - plain[1, 0, 0]  # the last piece's and the step's ramp ending at f_k
+        f_k = self._solve_step(k, base, coef)
+        # later steps: exact near field, then two virtual history samples for the far field
+        if last <= k:
+            return
+        C = self._pieces(split[:, :, 1:], left, [*right_known, f_k])
+        C -= self._pieces(plain[:, :, 1:], [f_prev], [f_k])
         v_k = np.zeros(self.d)
         v_k1 = np.zeros(self.d)
         if k + 2 * NEAR <= self.n_max:
