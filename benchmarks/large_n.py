@@ -9,7 +9,8 @@ installed, ``fftw``; see :mod:`frachybrid.timesim.fft`):
    (the floor named in issue 13) and with FFTW (the same library as the step), and against the
    O(N) floor of one compiled pass over the N steps with no memory (``x_{k+1} = a x_k + b u_k``);
    the share of a first call (empty weight cache) spent making weights, starting weights and
-   spectra; and the largest error against the exact response ``1 - E_0.8(-t^0.8)``
+   spectra ("setup %"), and making the weights and starting weights alone ("weights %"); and the
+   largest error against the exact response ``1 - E_0.8(-t^0.8)``
    (pymittagleffler);
 2. N = 1e7 in a child process: wall time and peak resident memory beyond the output arrays, in
    bytes per step (``ru_maxrss`` after a warm-up at N = 1e3, minus the outputs ``t`` and ``y``).
@@ -31,6 +32,7 @@ from scipy import fft as sp_fft
 import frachybrid as fh
 
 G = "1/(s^0.8+1)"
+ALPHA = 0.8
 DT = 1e-4
 
 CHILD = """
@@ -115,18 +117,27 @@ def max_error(t: np.ndarray, y: np.ndarray) -> float:
     return float(np.max(np.abs(y[k] - exact)))
 
 
-def setup_share(n: int) -> float:
+def setup_share(n: int) -> tuple[float, float]:
     """Time of one step with an empty weight cache (weights, starting weights and spectra made),
+    and of making the weights and starting weights alone (what issue 13 calls the setup), each the
     median of 3."""
     from frachybrid.timesim import history
+    from frachybrid.timesim.weights import correction_exponents
 
-    ts = []
+    ts, tw = [], []
+    gammas = tuple(correction_exponents(np.array([ALPHA])))
     for _ in range(3):
         history._BANKS.clear()
         t0 = time.perf_counter()
         fh.step(G, n * DT, DT)
         ts.append(time.perf_counter() - t0)
-    return float(np.median(ts))
+        history._BANKS.clear()
+        bank = history.bank_for("trapezoidal", n)
+        t0 = time.perf_counter()
+        bank.weights(ALPHA, n)
+        bank.starting(ALPHA, gammas, len({0.0, 1.0, *gammas}))
+        tw.append(time.perf_counter() - t0)
+    return float(np.median(ts)), float(np.median(tw))
 
 
 def main() -> None:
@@ -153,19 +164,20 @@ def main() -> None:
     )
     print(
         f"   {'back-end':>8} {'step s':>7} {'/ scipy conv':>12} {'/ FFTW conv':>11} {'/ O(N) pass':>11} "
-        f"{'first call s':>12} {'setup %':>8} {'max err':>9}"
+        f"{'first call s':>12} {'setup %':>8} {'weights %':>9} {'max err':>9}"
     )
     for name in names:
         with fft.use(name):
             fh.step(G, 1000 * DT, DT)
             t_step = median(lambda: fh.step(G, n1 * DT, DT), 5)
-            t_cold = setup_share(n1)
+            t_cold, t_weights = setup_share(n1)
             r = fh.step(G, n1 * DT, DT)  # leaves the cache warm
         t_setup = max(t_cold - t_step, 0.0)
         vs_fftw = f"{t_step / t_fftw:11.1f}" if t_fftw is not None else f"{'-':>11}"
         print(
             f"   {name:>8} {t_step:7.3f} {t_step / t_conv:12.1f} {vs_fftw} {t_step / t_pass:11.0f} "
-            f"{t_cold:12.3f} {100 * t_setup / t_cold:8.0f} {max_error(r.t, r.y):9.2e}"
+            f"{t_cold:12.3f} {100 * t_setup / t_cold:8.0f} {100 * t_weights / t_cold:9.0f} "
+            f"{max_error(r.t, r.y):9.2e}"
         )
     code = CHILD.format(G=G, DT=DT)
     print(f"2. N = {n2:.0e} (child process)")
