@@ -349,6 +349,8 @@ class CQStepper:
         self.A = np.zeros((d, d))
         self.Minv = np.eye(d)
         self._inv_gamma: NDArray[np.float64] | None = None
+        self._start_upto = 0  # rows below have their start-up terms (see _ensure_start)
+        self._f0_start = np.zeros(d)
 
     # ------------------------------------------------------------------ set-up
     def weight_rows(self, lags: Any) -> NDArray[np.float64]:
@@ -399,9 +401,6 @@ class CQStepper:
             lo, hi = max(a + B, old + 1), min(a + 2 * B, new + 1)
             if lo < hi:
                 self._add_range(a, a + B, lo, hi)
-        if self._started:
-            self._add_startup(old + 1, new + 1)
-            self._release_start()
 
     def _reversed_lead(self) -> NDArray[np.float64]:
         """``wr[o, P - 1 - k] = w_o[k]`` for ``k < R``: the weights the leaf and the direct blocks use,
@@ -473,12 +472,12 @@ class CQStepper:
             self.x[1 : m + 1] = sol
             self.src[:, 1 : m + 1] = (sol @ self.A.T + self.bu[1 : m + 1]).T
             self._virtual_start([data[float(a)] for a in self.alpha])
-        self._add_startup(0, self.cap + 1)
+        self._f0_start = self.f0 + self._virtual(np.zeros(1, dtype=np.int64))[:, 0]  # 0^0 = 1: γ = 0
+        self._ensure_start(m + 1)
         if m:
             self.n = m
             self.solved += m
         self._started = True
-        self._release_start()
 
     def _virtual_start(self, data: list[StartingData]) -> None:
         """The starting weights of every later row as a virtual source (see :func:`virtual_start`),
@@ -500,9 +499,18 @@ class CQStepper:
             return np.zeros((self.d, np.size(n)))
         return np.asarray(self.start_coef @ (np.asarray(n, dtype=float)[None, :] ** self.start_exp[:, None]))
 
-    def _release_start(self) -> None:
-        """Once every row has its start-up terms, a private bank's first-point corrections are dropped."""
-        if self.cap == self.n_max and self.bank.private:
+    def _ensure_start(self, upto: int) -> None:
+        """Give rows ``< upto`` their start-up terms (:meth:`_add_startup`), lazily: at least twice
+        the rows done so far, at most the capacity, so a segment that ends early at an event pays
+        for the rows it used and a long run for O(log N) passes.  Once every row has them, a private
+        bank's first-point corrections are dropped."""
+        done = self._start_upto
+        if upto <= done:
+            return
+        hi = min(self.cap + 1, max(upto, 2 * done))
+        self._add_startup(done, hi)
+        self._start_upto = hi
+        if hi == self.n_max + 1 and self.bank.private:
             self._sdata = {}
             self.bank.release_starting()
             self.bank.release_first_point()
@@ -510,11 +518,12 @@ class CQStepper:
     def _add_startup(self, lo: int, hi: int) -> None:
         """Add the start-up terms (``f_0`` with the first-point corrections, and the exact integrals
         of the virtual starting source) to the history sums of rows ``lo..hi-1``."""
-        f0 = self.f0 + self._virtual(np.zeros(1, dtype=np.int64))[:, 0]  # 0^0 = 1: the γ = 0 source
         for o, a in enumerate(self.orders):
             w, s = self.bank.weights(a, hi - 1)
             rows = np.nonzero(self.wrow == o)[0]
-            kernels.add_start_terms(self.hist, lo, hi, rows, w, s, f0, self._e_exp[o], self._e_coef)
+            kernels.add_start_terms(
+                self.hist, lo, hi, rows, w, s, self._f0_start, self._e_exp[o], self._e_coef
+            )
 
     def _push(self, leaf_index: int) -> None:
         """Add the contributions of the blocks completed by leaves ``< leaf_index`` (lazily, in order)."""
@@ -586,6 +595,7 @@ class CQStepper:
         end = min(n_local + L, n_stop + 1)
         if fill is not None:
             fill(self, n_next, end)
+        self._ensure_start(end)
         ind = self._indicator
         row, state = (ind.row, ind.state) if ind is not None else (_no_row(self.d), _NO_STATE)
         k = kernels.cq_leaf(
@@ -754,6 +764,7 @@ class CQStepper:
             if k > i0
             else 0.0
         )
+        self._ensure_start(k + 1)
         H = self.hist[:, k] + local
         tk = float(self.time(k))
         near = self.near[k] if self.use_near else 0.0
