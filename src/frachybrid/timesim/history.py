@@ -42,6 +42,7 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 from dataclasses import dataclass, field
+from functools import lru_cache
 from typing import Any
 
 import numpy as np
@@ -815,17 +816,24 @@ def virtual_start(
     coefficients (d, q))``: ``v_n = coef · n^exponents`` and the exact part of state ``i`` is
     ``Σ_k e_coef[i, k] n^{e_exp[o_i, k]}``.
     """
-    from scipy.special import gamma
-
     allg = sorted({0.0, *exact_exponents, *gammas})
     rows = data[0].rows if data else ()
     exps = np.array([allg[r] for r in rows], dtype=float)
     if not exps.size:
         return exps, np.zeros((alpha.size, 0)), np.zeros((len(orders), 0)), np.zeros((alpha.size, 0))
     c = np.array([sd.coefficients(f[i]) for i, sd in enumerate(data)]).reshape(alpha.size, exps.size)
-    exact = gamma(exps[None, :] + 1) / gamma(exps[None, :] + alpha[:, None] + 1)
+    exact = np.array([_exact_ratios(float(a), tuple(exps.tolist())) for a in alpha])
     e_exp = exps[None, :] + np.asarray(orders, dtype=float)[:, None]
     return exps, -c, e_exp, c * exact
+
+
+@lru_cache(maxsize=256)
+def _exact_ratios(alpha: float, exps: tuple[float, ...]) -> tuple[float, ...]:
+    """``Γ(γ+1)/Γ(γ+α+1)`` for each exponent ``γ`` (cached: every new segment asks again)."""
+    from scipy.special import gamma
+
+    g = np.asarray(exps)
+    return tuple((gamma(g + 1) / gamma(g + alpha + 1)).tolist())
 
 
 def _startup_solve(
@@ -839,20 +847,20 @@ def _startup_solve(
     f0: NDArray[np.float64],
     m: int,
 ) -> NDArray[np.float64]:
-    """The first ``m`` steps, coupled by the starting weights, as one linear system; returns ``x_1..x_m``."""
+    """The first ``m`` steps, coupled by the starting weights, as one linear system; returns ``x_1..x_m``.
+
+    Row ``(n, i)`` (step ``n``, state ``i``) reads ``x_{n,i} - Σ_j c[i, n, j] (A x_j)_i = T[n, i]
+    + h^α_i (w_n + s_n) f0_i + Σ_j c[i, n, j] b_{j,i}`` with ``c = h^α (W[n, j] + w_{n-j})`` (the
+    latter for ``j <= n``); the terms of the right-hand side are added in the order of ``j``.
+    """
     d = A.shape[0]
-    size = m * d
-    M = np.eye(size)
-    rhs = np.zeros(size)
-    for n in range(1, m + 1):
-        for i in range(d):
-            r = (n - 1) * d + i
-            rhs[r] = T[n, i] + ha[i] * (w[i, n] + s[i, n]) * f0[i]
-            for j in range(1, m + 1):
-                cj = Wc[i, n, j - 1] + (w[i, n - j] if j <= n else 0.0)
-                if cj == 0.0:
-                    continue
-                cj *= ha[i]
-                rhs[r] += cj * bu[j, i]
-                M[r, (j - 1) * d : j * d] -= cj * A[i, :]
+    steps = np.arange(1, m + 1)
+    lag = steps[:, None] - steps[None, :]  # n - j
+    below = np.where(lag >= 0, w[:, np.maximum(lag, 0)], 0.0)  # (d, m, m): w_{n-j}, j <= n
+    c = (Wc[:, 1 : m + 1, :] + below) * ha[:, None, None]  # c[i, n-1, j-1]
+    M = np.eye(m * d) - np.einsum("inj,ik->nijk", c, A).reshape(m * d, m * d)
+    rhs = T[1 : m + 1] + ha[None, :] * (w[:, 1 : m + 1] + s[:, 1 : m + 1]).T * f0[None, :]
+    for j in range(m):
+        rhs += c[:, :, j].T * bu[j + 1][None, :]
+    rhs = rhs.reshape(m * d)
     return np.asarray(np.linalg.solve(M, rhs).reshape(m, d), dtype=np.float64)

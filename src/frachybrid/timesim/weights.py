@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from functools import lru_cache
 from itertools import product
 
 import numpy as np
@@ -68,14 +69,20 @@ def correction_exponents(alphas: NDArray[np.float64], limit: float = 1.0, max_te
     order ``1 + γ``; starting weights that integrate them exactly restore order 2.
     At most ``max_terms`` of the smallest are returned.
     """
-    uniq = sorted({float(a) for a in alphas})
+    return list(_exponents(tuple(sorted({float(a) for a in alphas})), float(limit), int(max_terms)))
+
+
+@lru_cache(maxsize=256)
+def _exponents(uniq: tuple[float, ...], limit: float, max_terms: int) -> tuple[float, ...]:
+    """:func:`correction_exponents` of the distinct orders ``uniq`` (cached: every new segment of a
+    hybrid run asks again)."""
     out: set[float] = set()
     ranges = [range(math.ceil(limit / a) + 1) for a in uniq]
     for ks in product(*ranges):
         gam = sum(k * a for k, a in zip(ks, uniq, strict=True))
         if 0 < gam < limit - 1e-12 and not float(round(gam, 12)).is_integer():
             out.add(round(gam, 12))
-    return sorted(out)[:max_terms]
+    return tuple(sorted(out)[:max_terms])
 
 
 def starting_weights(
