@@ -138,7 +138,7 @@ def test_virtual_starting_source_equals_lubichs_starting_weights(alpha):
         st.advance(n)
     w, s = trapezoid_weights(alpha, n)
     gam = correction_exponents(np.array([alpha]))
-    W = starting_weights(alpha, w, s, gam, (0.0, 1.0), n)  # direct sums (n <= 2048)
+    W = starting_weights(alpha, w, s, gam, (0.0, 1.0), n)  # every row, summed directly
     m = W.shape[1]
     x = st.x[:, 0].copy()
     ha = h**alpha

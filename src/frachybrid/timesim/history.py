@@ -53,7 +53,7 @@ from frachybrid.errors import SolverError
 from frachybrid.timesim import fft
 from frachybrid.timesim import indicator as layout
 from frachybrid.timesim.methods import Method, get_method
-from frachybrid.timesim.weights import StartingData, correction_exponents, starting_data
+from frachybrid.timesim.weights import StartingData, correction_exponents, start_exponents, starting_data
 
 sp_fft = lazy_module("scipy.fft")
 
@@ -296,10 +296,10 @@ class CQStepper:
         self.bank = bank if bank is not None else bank_for(self.method, self.n_max)
         self.orders = sorted({float(a) for a in self.alpha})
         self.wrow = np.array([self.orders.index(float(a)) for a in self.alpha], dtype=np.int64)
+        # the states of each order; for the FFT kernels, None stands for "every state" (one order)
+        self._order_states = [np.nonzero(self.wrow == k)[0] for k in range(len(self.orders))]
         self._rows: list[NDArray[np.int64] | None] = (
-            [None]
-            if len(self.orders) == 1
-            else [np.nonzero(self.wrow == k)[0] for k in range(len(self.orders))]
+            [None] if len(self.orders) == 1 else list(self._order_states)
         )
         self.w0 = np.array([self.bank.lags(float(a), 0)[0] for a in self.alpha])
         gammas: list[float] = (
@@ -307,7 +307,7 @@ class CQStepper:
             if starting and self.method.uses_starting_weights
             else []
         )
-        m = len({0.0, *self.method.exact_exponents, *gammas}) if gammas else 0
+        m = len(start_exponents(gammas, self.method.exact_exponents)) if gammas else 0
         if m > self.n_max:
             gammas, m = [], 0
         self.gammas, self.m = tuple(gammas), m
@@ -483,14 +483,7 @@ class CQStepper:
     def _virtual_start(self, data: list[StartingData]) -> None:
         """The starting weights of every later row as a virtual source (see :func:`virtual_start`),
         added to the start-up block's sources ``src[:, 1..m]``."""
-        exps, coef, e_exp, e_coef = virtual_start(
-            self.alpha,
-            self.orders,
-            self.method.exact_exponents,
-            self.gammas,
-            data,
-            self.src[:, 1 : self.m + 1],
-        )
+        exps, coef, e_exp, e_coef = virtual_start(self.alpha, self.orders, data, self.src[:, 1 : self.m + 1])
         self.start_exp, self.start_coef, self._e_exp, self._e_coef = exps, coef, e_exp, e_coef
         self.src[:, 1 : self.m + 1] += self._virtual(np.arange(1, self.m + 1))
 
@@ -519,9 +512,8 @@ class CQStepper:
     def _add_startup(self, lo: int, hi: int) -> None:
         """Add the start-up terms (``f_0`` with the first-point corrections, and the exact integrals
         of the virtual starting source) to the history sums of rows ``lo..hi-1``."""
-        for o, a in enumerate(self.orders):
+        for o, (a, rows) in enumerate(zip(self.orders, self._order_states, strict=True)):
             w, s = self.bank.weights(a, hi - 1)
-            rows = np.nonzero(self.wrow == o)[0]
             kernels.add_start_terms(
                 self.hist, lo, hi, rows, w, s, self._f0_start, self._e_exp[o], self._e_coef
             )
@@ -797,8 +789,6 @@ def _no_row(d: int) -> NDArray[np.float64]:
 def virtual_start(
     alpha: NDArray[np.float64],
     orders: list[float],
-    exact_exponents: tuple[float, ...],
-    gammas: tuple[float, ...],
     data: list[StartingData],
     f: NDArray[np.float64],
 ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
@@ -816,9 +806,7 @@ def virtual_start(
     coefficients (d, q))``: ``v_n = coef · n^exponents`` and the exact part of state ``i`` is
     ``Σ_k e_coef[i, k] n^{e_exp[o_i, k]}``.
     """
-    allg = sorted({0.0, *exact_exponents, *gammas})
-    rows = data[0].rows if data else ()
-    exps = np.array([allg[r] for r in rows], dtype=float)
+    exps = np.array(data[0].exponents if data else (), dtype=float)  # the same for every order
     if not exps.size:
         return exps, np.zeros((alpha.size, 0)), np.zeros((len(orders), 0)), np.zeros((alpha.size, 0))
     c = np.array([sd.coefficients(f[i]) for i, sd in enumerate(data)]).reshape(alpha.size, exps.size)

@@ -20,11 +20,6 @@ import numpy as np
 from numpy.typing import NDArray
 
 _SERIES_FROM = 40
-#: Rows of the starting-weight residuals summed directly (the rest by FFT); see :func:`starting_data`.
-#: (The stepper needs the residuals of its start-up block only: see ``history.virtual_start``.)
-DIRECT_ROWS = 2048
-#: Points per chunk of the elementwise passes over a residual row (keeps temporaries small).
-_CHUNK = 1 << 16
 
 
 def _binomials(p: float, ms: range) -> NDArray[np.float64]:
@@ -85,6 +80,39 @@ def _exponents(uniq: tuple[float, ...], limit: float, max_terms: int) -> tuple[f
     return tuple(sorted(out)[:max_terms])
 
 
+def start_exponents(
+    gammas: list[float] | tuple[float, ...], exact_exponents: tuple[float, ...]
+) -> list[float]:
+    """The exponents of the starting weights, ``{0} ∪ exact_exponents ∪ gammas`` in increasing order
+    (one per starting point ``j = 1..m``)."""
+    return sorted({0.0, *exact_exponents, *gammas})
+
+
+def _residuals(
+    alpha: float, w: NDArray[np.float64], s: NDArray[np.float64], exps: list[float], n: int
+) -> NDArray[np.float64]:
+    """``R[q, k] = Γ(γ+1)/Γ(γ+α+1) k^{γ+α} - Σ_{j<=k} w_{k-j} j^γ - s_k 0^γ`` for each ``γ`` of
+    ``exps`` and ``k = 0..n``: the base rule's quadrature errors of ``t^γ`` (units ``h = 1``).
+
+    Summed directly, for the few rows a start-up block needs (and for references in tests); the
+    rows of a whole horizon are carried by the history instead (``history.virtual_start``).
+    """
+    from scipy.special import gamma
+
+    idx = np.arange(n + 1, dtype=float)
+    R = np.empty((len(exps), n + 1))
+    for q, gam in enumerate(exps):
+        g0 = 1.0 if gam == 0 else 0.0
+        g = np.power(idx, gam)
+        g[0] = g0
+        exact = np.power(idx, gam + alpha)
+        exact *= gamma(gam + 1) / gamma(gam + alpha + 1)
+        if g0:
+            exact -= s[: n + 1] * g0
+        R[q] = exact - np.convolve(g, w[: n + 1])[: n + 1]
+    return R
+
+
 def starting_weights(
     alpha: float,
     w: NDArray[np.float64],
@@ -102,24 +130,15 @@ def starting_weights(
     exponents the base rule already integrates exactly (``exact_exponents``) the
     correction is set to vanish, so the corrected rule stays exact for them.
     """
-    from scipy.special import gamma
-
     if not gammas:
         return np.zeros((n + 1, 0))
-    allg = sorted({0.0, *exact_exponents, *gammas})
-    m = len(allg)
-    j = np.arange(1, m + 1, dtype=float)
+    allg = start_exponents(gammas, exact_exponents)
+    j = np.arange(1, len(allg) + 1, dtype=float)
     V = j[None, :] ** np.asarray(allg)[:, None]  # V[g, j]
-    idx = np.arange(n + 1, dtype=float)
-    R = np.zeros((m, n + 1))
+    R = np.zeros((len(allg), n + 1))
     for r, gam in enumerate(allg):
-        if gam in exact_exponents:
-            continue
-        exact = gamma(gam + 1) / gamma(gam + alpha + 1) * idx ** (gam + alpha)
-        g = idx**gam
-        g[0] = 1.0 if gam == 0 else 0.0
-        conv = _residual_sum(g, w[: n + 1])
-        R[r] = exact - conv - s[: n + 1] * g[0]
+        if gam not in exact_exponents:
+            R[r] = _residuals(alpha, w, s, [gam], n)[0]
     W = (np.linalg.inv(V) @ R).T  # one small inverse, then a matrix product over all N
     W[0] = 0.0
     return W
@@ -130,13 +149,14 @@ class StartingData:
     """Lubich starting weights in factored form: ``W[n, j] = Σ_r Vinv[j, r] R[r, n]``.
 
     ``R`` holds the base rule's quadrature errors only for the exponents it does not integrate
-    exactly (``rows`` says which rows of the full ``(m, N+1)`` matrix they are; the others are zero),
-    so it costs one array of length ``N`` per such exponent.
+    exactly (``exponents``; ``rows`` says which rows of the full ``(m, N+1)`` matrix they are, the
+    others are zero).
     """
 
     Vinv: NDArray[np.float64]  # (m, m): rows j = 1..m, columns r (exponents)
     R: NDArray[np.float64]  # (len(rows), N + 1)
     rows: tuple[int, ...]
+    exponents: tuple[float, ...]  # the exponent of each row of R
 
     @property
     def m(self) -> int:
@@ -144,7 +164,7 @@ class StartingData:
         return int(self.Vinv.shape[0])
 
     def weights(self, n_rows: int) -> NDArray[np.float64]:
-        """``W[0..n_rows-1, :]`` (small: the start-up block)."""
+        """``W[0..n_rows-1, :]``."""
         W = (
             self.R[:, :n_rows].T @ self.Vinv[:, list(self.rows)].T
             if self.rows
@@ -161,8 +181,7 @@ class StartingData:
         """``Σ_j W[k, j] f_j`` for ``k = 0..n`` (``f``: ``(m,)``) without forming ``W``."""
         if not self.rows:
             return np.zeros(n + 1)
-        c = self.Vinv[:, list(self.rows)].T @ f  # (len(rows),)
-        out = c @ self.R[:, : n + 1]
+        out = self.coefficients(f) @ self.R[:, : n + 1]
         out[0] = 0.0
         return np.asarray(out)
 
@@ -175,69 +194,13 @@ def starting_data(
     exact_exponents: tuple[float, ...],
     n: int,
 ) -> StartingData:
-    """The factored starting weights of :func:`starting_weights` (same definition, less memory)."""
-    from scipy.special import gamma
-
-    allg = sorted({0.0, *exact_exponents, *gammas})
-    m = len(allg)
-    j = np.arange(1, m + 1, dtype=float)
+    """The starting weights of :func:`starting_weights` in factored form, rows ``0..n``."""
+    allg = start_exponents(gammas, exact_exponents)
+    j = np.arange(1, len(allg) + 1, dtype=float)
     V = j[None, :] ** np.asarray(allg)[:, None]  # V[g, j]
-    Vinv = np.linalg.inv(V)  # Vinv[j, g]
     rows = [r for r, gam in enumerate(allg) if gam not in exact_exponents]
-    R = np.empty((len(rows), n + 1))
-    for q, r in enumerate(rows):
-        gam = allg[r]
-        # R = Γ(γ+1)/Γ(γ+α+1) n^{γ+α} - Σ_j w_{n-j} j^γ - s_n 0^γ, built in its row: j^γ is written
-        # there, convolved in place, and the exact term is added in chunks (no length-N temporaries)
-        out = R[q]
-        g0 = 1.0 if gam == 0 else 0.0
-        for lo in range(0, n + 1, _CHUNK):
-            k = np.arange(lo, min(n + 1, lo + _CHUNK), dtype=float)
-            np.power(k, gam, out=out[lo : lo + k.size])
-        out[0] = g0
-        _residual_sum(out, w[: n + 1], out=out)
-        c = gamma(gam + 1) / gamma(gam + alpha + 1)
-        for lo in range(0, n + 1, _CHUNK):
-            k = np.arange(lo, min(n + 1, lo + _CHUNK), dtype=float)
-            exact = np.power(k, gam + alpha)
-            exact *= c
-            if g0:
-                exact -= s[lo : lo + k.size] * g0
-            np.subtract(exact, out[lo : lo + k.size], out=out[lo : lo + k.size])
-    return StartingData(Vinv, R, tuple(rows))
-
-
-def _residual_sum(
-    g: NDArray[np.float64], w: NDArray[np.float64], out: NDArray[np.float64] | None = None
-) -> NDArray[np.float64]:
-    """``Σ_j w_{n-j} g_j`` for ``n < len(g)``: by FFT, the first :data:`DIRECT_ROWS` rows summed directly.
-
-    The starting-weight residuals are differences of two sums growing like ``n^(γ+α)``; an FFT's
-    rounding, relative to the largest terms, would swamp the small early rows that the start-up
-    block solves with (measured: step 1 of a system of orders 1.3 and 0.6 was 2-5 % off, and
-    the FFT libraries disagreed there), so those rows are summed directly.
-    """
-    k = min(g.size, DIRECT_ROWS)
-    head = np.convolve(g[:k], w[:k])[:k]  # before out (which may be g) is written
-    out = _convolve(g, w, out)
-    out[:k] = head
-    return out
-
-
-def _convolve(
-    a: NDArray[np.float64], b: NDArray[np.float64], out: NDArray[np.float64] | None = None
-) -> NDArray[np.float64]:
-    """The first ``len(a)`` terms of the linear convolution (FFT for long ones; into ``out``, which
-    may be ``a``)."""
-    if a.size <= 64:
-        conv = np.convolve(a, b)[: a.size]
-        if out is None:
-            return conv
-        out[:] = conv
-        return out
-    from frachybrid.timesim import fft
-
-    return fft.backend().convolve(a, b, out)
+    exps = [allg[r] for r in rows]
+    return StartingData(np.linalg.inv(V), _residuals(alpha, w, s, exps, n), tuple(rows), tuple(exps))
 
 
 def rectangle_weights(alpha: float, n: int) -> NDArray[np.float64]:
