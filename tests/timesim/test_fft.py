@@ -40,17 +40,6 @@ def test_add_convolutions_matches_numpy(name, d, m, n):
     np.testing.assert_allclose(be.spectrum(w1, n), np.fft.rfft(w1, n), atol=1e-12)
 
 
-@pytest.mark.parametrize("name", NAMES)
-@pytest.mark.parametrize("n", [65, 1000, 4097])
-def test_convolve_is_the_leading_part_of_the_linear_convolution(name, n):
-    a, b = RNG.standard_normal(n), RNG.standard_normal(n + 5)
-    ref = np.convolve(a, b)[:n]
-    np.testing.assert_allclose(fft.get_backend(name).convolve(a, b), ref, atol=1e-11)
-    got = fft.get_backend(name).convolve(a, b, out=a)  # in place: a is read before it is written
-    assert got is a
-    np.testing.assert_allclose(a, ref, atol=1e-11)
-
-
 def test_long_transforms_reuse_one_buffer_in_a_scope_and_free_it(monkeypatch):
     monkeypatch.setattr(fft, "PLAN_CACHE_POINTS", 64)
     be = fft.get_backend("fftw")

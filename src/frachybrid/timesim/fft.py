@@ -88,13 +88,6 @@ class Backend(Protocol):
         for each kernel ``(rows, spectrum, out)``; ``x`` is ``(d, m)`` with ``m <= n``."""
         ...
 
-    def convolve(
-        self, a: NDArray[np.float64], b: NDArray[np.float64], out: NDArray[np.float64] | None = None
-    ) -> NDArray[np.float64]:
-        """The first ``len(a)`` terms of the linear convolution of ``a`` and ``b`` (into ``out`` if
-        given, which may be ``a`` itself: ``a`` is read before ``out`` is written)."""
-        ...
-
 
 def _accumulate(
     out: NDArray[np.float64], rows: NDArray[np.int64] | None, lo: int, hi: int, part: NDArray[np.float64]
@@ -104,10 +97,6 @@ def _accumulate(
         out[:, lo:hi] += part
     else:
         out[rows, lo:hi] += part
-
-
-def _fast_len(n: int) -> int:
-    return int(sp_fft.next_fast_len(n, real=True))
 
 
 class ScipyFFT:
@@ -135,29 +124,6 @@ class ScipyFFT:
                 prod = fs[rows] * spec
             conv = sp_fft.irfft(prod, n, axis=1, workers=workers, overwrite_x=True)
             _accumulate(out, rows, lo, hi, conv[:, shift : shift + hi - lo])
-
-    def convolve(
-        self, a: NDArray[np.float64], b: NDArray[np.float64], out: NDArray[np.float64] | None = None
-    ) -> NDArray[np.float64]:
-        n = a.size
-        size = _fast_len(2 * n - 1)
-        # zero-padding into our own buffer (scipy would pad a copy of its own) keeps at most three
-        # length-N complex or 2N real arrays alive at once
-        workers = self._workers(size)
-        buf = np.zeros(size)
-        buf[:n] = a
-        fa = sp_fft.rfft(buf, overwrite_x=True, workers=workers)
-        buf[:n] = b[:n]
-        buf[n:] = 0.0
-        fb = sp_fft.rfft(buf, overwrite_x=True, workers=workers)
-        del buf
-        fa *= fb
-        del fb
-        conv = sp_fft.irfft(fa, size, overwrite_x=True, workers=workers)[:n]
-        if out is None:
-            return np.asarray(conv)
-        out[:] = conv
-        return out
 
 
 class _InPlace:
@@ -254,22 +220,6 @@ class FFTWBackend:
             part = work.real[:, shift : shift + hi - lo]
             part *= scale
             _accumulate(out, rows, lo, hi, part)
-
-    def convolve(
-        self, a: NDArray[np.float64], b: NDArray[np.float64], out: NDArray[np.float64] | None = None
-    ) -> NDArray[np.float64]:
-        n = a.size
-        size = _fast_len(2 * n - 1)
-        work = self._buffer(1, size)
-        fa = work.load(a[None, :]).copy()
-        fb = work.load(b[None, :n])
-        fb *= fa
-        del fa
-        work.inverse.execute()
-        if out is None:
-            out = np.empty(n)
-        np.multiply(work.real[0, :n], 1.0 / size, out=out)
-        return out
 
 
 _SCIPY = ScipyFFT()
