@@ -137,12 +137,12 @@ class Reference:
 
 #: Step 1 of ``(s^0.5+2)/(s^1.3+0.4 s^0.6+1)`` at dt = 2 ms.
 START_STEP_1 = Reference(
-    0.0078995,
-    5e-4,
-    "the start-up block solved in 50-digit arithmetic (mpmath) gives 0.00789948; the dt -> 0 value "
-    "is 0.0079422.  With six correction exponents the block is ill-conditioned: relative changes "
-    "of 1e-15 in its residuals move float64's step 1 by up to 4e-4, so only that band is a property "
-    "of the scheme (float64 gives 0.0079283)",
+    0.0078994773112,
+    1e-11,
+    "the start-up block solved in 40-digit arithmetic (mpmath) with the trapezoid weights in 40 "
+    "digits gives 0.00789947731125, with the float64 weights the scheme uses 0.00789947731047.  "
+    "The block is ill-conditioned (six correction exponents, starting weights up to 6e8); solved "
+    "in plain float64, step 1 was 0.0079283, and 1e-15 changes of its residuals moved it by 4e-4",
 )
 
 
@@ -201,12 +201,27 @@ TALBOT_STEP = Samples(
 )
 
 
-@pytest.mark.parametrize(("dt", "bound"), [(2e-3, 2e-5), (1e-3, 1e-5)])
-def test_many_starting_exponents_against_the_inverse_laplace_transform(dt, bound):
-    """The system whose start-up block is the most ill-conditioned in the suite: measured 6.5e-6 and
-    4.8e-6 at dt = 2 ms and 1 ms (before the virtual starting source: 1.1e-5 and 7.3e-6)."""
-    import frachybrid as fh
+#: Errors of the step response of :data:`TALBOT_STEP` at its sample times (max over them) per dt.
+TALBOT_ERRORS = Samples(
+    (4e-3, 2e-3, 1e-3, 5e-4, 2.5e-4),
+    (1.9e-4, 3.1e-5, 5.4e-6, 1.0e-6, 2.1e-7),
+    "measured with the start-up block in double-double (agrees with a 40-digit block to 4e-13); "
+    "with the block in float64 they were 8.3e-5, 6.5e-6, 4.8e-6, 4.0e-6, 5.3e-6: rounding, "
+    "not discretisation, set them from dt = 2 ms on",
+)
 
-    r = fh.step("(s^0.5+2)/(s^1.3+0.4*s^0.6+1)", 2.0, dt)
-    idx = [round(t / dt) for t in TALBOT_STEP.t]
-    assert np.max(np.abs(r.y[idx] - np.array(TALBOT_STEP.y))) < bound
+
+def test_many_starting_exponents_converge_at_order_two():
+    """The system whose start-up block is the most ill-conditioned in the suite (starting weights up
+    to 6e8): against the inverse Laplace transform, the error falls at the method's order 2 or
+    better down to dt = 0.25 ms (measured 2.46), each within 10 % of the recorded value."""
+    import frachybrid as fh
+    from tests.timesim.reference import order_of
+
+    errors = []
+    for dt in TALBOT_ERRORS.t:
+        r = fh.step("(s^0.5+2)/(s^1.3+0.4*s^0.6+1)", 2.0, dt)
+        idx = [round(t / dt) for t in TALBOT_STEP.t]
+        errors.append(float(np.max(np.abs(r.y[idx] - np.array(TALBOT_STEP.y)))))
+    assert 2.3 < order_of(errors, list(TALBOT_ERRORS.t)) < 2.6
+    np.testing.assert_allclose(errors, TALBOT_ERRORS.y, rtol=0.1)

@@ -14,7 +14,9 @@ nothing is solved twice.  Cost O(N log² N), memory O(N).
 
 Starting weights
 ----------------
-The first ``m`` steps, coupled by Lubich's starting weights ``W``, are solved together.  For every
+The first ``m`` steps, coupled by Lubich's starting weights ``W``, are solved together
+(:mod:`frachybrid.timesim.startup`; a block whose weights would amplify rounding is solved to
+double-double accuracy, so its steps are the exact-arithmetic scheme's, rounded once).  For every
 later row the correction ``Σ_j W_{n,j} f_j`` is ``Σ_γ c_γ R_γ[n]``, a combination of the base
 rule's quadrature errors of ``t^γ``; its convolution part is carried by the history itself, as a
 virtual source ``v_j = -Σ_γ c_γ j^γ`` added to every source ``f_j``, and its exact part is a power
@@ -50,7 +52,7 @@ from numpy.typing import NDArray
 
 from frachybrid._lazy import lazy_module
 from frachybrid.errors import SolverError
-from frachybrid.timesim import fft
+from frachybrid.timesim import fft, startup
 from frachybrid.timesim import indicator as layout
 from frachybrid.timesim.methods import Method, get_method
 from frachybrid.timesim.weights import StartingData, correction_exponents, start_exponents, starting_data
@@ -87,6 +89,7 @@ class WeightBank:
         self.private = private
         self._w: dict[float, tuple[NDArray[np.float64], NDArray[np.float64]]] = {}
         self._start: dict[tuple[float, tuple[float, ...]], StartingData] = {}
+        self._ext: dict[tuple[float, tuple[float, ...]], startup.ExtendedStart] = {}
         self._spec: dict[tuple[float, int], NDArray[np.complex128]] = {}
         self._cut: dict[tuple[float, int], tuple[int, NDArray[np.complex128]]] = {}
         self._stacked: dict[tuple[float, ...], NDArray[np.float64]] = {}
@@ -112,6 +115,7 @@ class WeightBank:
             self._spec = {k: v for k, v in self._spec.items() if k[0] != alpha}
             self._cut = {k: v for k, v in self._cut.items() if k[0] != alpha}
             self._start = {k: v for k, v in self._start.items() if k[0] != alpha}
+            self._ext = {k: v for k, v in self._ext.items() if k[0] != alpha}
             self._stacked = {k: v for k, v in self._stacked.items() if alpha not in k}
         return have[0][: n + 1], have[1][: n + 1]
 
@@ -125,6 +129,7 @@ class WeightBank:
     def release_starting(self) -> None:
         """Drop the starting data (a private bank's, once its stepper no longer needs it)."""
         self._start.clear()
+        self._ext.clear()
 
     def stacked(self, orders: tuple[float, ...], n: int) -> NDArray[np.float64]:
         """``w_0..w_n`` of each order as the rows of one array (a view: nothing is copied per call)."""
@@ -147,6 +152,16 @@ class WeightBank:
             w, s = self.weights(alpha, n)
             have = starting_data(alpha, w, s, list(gammas), self.method.exact_exponents, w.size - 1)
             self._start[key] = have
+        return have
+
+    def extended(self, alpha: float, gammas: tuple[float, ...], m: int) -> startup.ExtendedStart:
+        """The start-up block's starting weights of order ``alpha`` in double-double
+        (:func:`frachybrid.timesim.startup.extended_start`; ``m`` starting points)."""
+        key = (alpha, gammas)
+        have = self._ext.get(key)
+        if have is None:
+            w, s = self.weights(alpha, m)
+            have = self._ext[key] = startup.extended_start(alpha, w, s, gammas, self.method.exact_exponents)
         return have
 
     def spectrum(
@@ -469,10 +484,17 @@ class CQStepper:
             s_small = np.stack([self.bank.weights(float(a), m)[1] for a in self.alpha])
             T = self.c0[None, :] + self.c1[None, :] * self.time(np.arange(m + 1))[:, None]
             w_small = self.weight_rows(np.arange(m + 1))
-            sol = _startup_solve(self.A, self.bu, w_small, s_small, Wc, self.ha, T, self.f0, m)
+            if max(startup.amplification(W) for W in Wc) > startup.AMPLIFICATION_LIMIT:
+                ext = [self.bank.extended(float(a), self.gammas, m) for a in self.alpha]
+                ref = startup.refined_solve(self.A, self.bu, w_small, s_small, ext, self.ha, T, self.f0, m)
+                sol, f, coef = ref.x, ref.f, ref.coef
+            else:
+                sol = startup.startup_solve(self.A, self.bu, w_small, s_small, Wc, self.ha, T, self.f0, m)
+                f = sol @ self.A.T + self.bu[1 : m + 1]
+                coef = np.array([data[float(a)].coefficients(f[:, i]) for i, a in enumerate(self.alpha)])
             self.x[1 : m + 1] = sol
-            self.src[:, 1 : m + 1] = (sol @ self.A.T + self.bu[1 : m + 1]).T
-            self._virtual_start([data[float(a)] for a in self.alpha])
+            self.src[:, 1 : m + 1] = f.T
+            self._virtual_start([data[float(a)] for a in self.alpha], coef)
         self._f0_start = self.f0 + self._virtual(np.zeros(1, dtype=np.int64))[:, 0]  # 0^0 = 1: γ = 0
         self._ensure_start(m + 1)
         if m:
@@ -480,11 +502,11 @@ class CQStepper:
             self.solved += m
         self._started = True
 
-    def _virtual_start(self, data: list[StartingData]) -> None:
+    def _virtual_start(self, data: list[StartingData], coef: NDArray[np.float64]) -> None:
         """The starting weights of every later row as a virtual source (see :func:`virtual_start`),
         added to the start-up block's sources ``src[:, 1..m]``."""
-        exps, coef, e_exp, e_coef = virtual_start(self.alpha, self.orders, data, self.src[:, 1 : self.m + 1])
-        self.start_exp, self.start_coef, self._e_exp, self._e_coef = exps, coef, e_exp, e_coef
+        exps, c, e_exp, e_coef = virtual_start(self.alpha, self.orders, data, coef)
+        self.start_exp, self.start_coef, self._e_exp, self._e_coef = exps, c, e_exp, e_coef
         self.src[:, 1 : self.m + 1] += self._virtual(np.arange(1, self.m + 1))
 
     def _virtual(self, n: NDArray[np.int64]) -> NDArray[np.float64]:
@@ -790,11 +812,12 @@ def virtual_start(
     alpha: NDArray[np.float64],
     orders: list[float],
     data: list[StartingData],
-    f: NDArray[np.float64],
+    coef: NDArray[np.float64],
 ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
     """Lubich's starting weights of every row after the start-up block, as a virtual source.
 
-    With ``c = coefficients(f_1..f_m)`` the correction of row ``n`` is ``Σ_γ c_γ R_γ[n]``, where
+    With ``c = coefficients(f_1..f_m)`` (``coef``, ``(d, q)``) the correction of row ``n`` is
+    ``Σ_γ c_γ R_γ[n]``, where
     ``R_γ[n] = Γ(γ+1)/Γ(γ+α+1) n^{γ+α} - Σ_{j<=n} w_{n-j} j^γ`` for each exponent ``γ > 0`` the
     base rule does not integrate exactly (units ``h = 1``).  Its convolution part is the history
     sum of ``v_j = -Σ_γ c_γ j^γ``: adding ``v_j`` to every source ``f_j`` lets the history carry
@@ -809,7 +832,7 @@ def virtual_start(
     exps = np.array(data[0].exponents if data else (), dtype=float)  # the same for every order
     if not exps.size:
         return exps, np.zeros((alpha.size, 0)), np.zeros((len(orders), 0)), np.zeros((alpha.size, 0))
-    c = np.array([sd.coefficients(f[i]) for i, sd in enumerate(data)]).reshape(alpha.size, exps.size)
+    c = np.asarray(coef, dtype=float).reshape(alpha.size, exps.size)
     exact = np.array([_exact_ratios(float(a), tuple(exps.tolist())) for a in alpha])
     e_exp = exps[None, :] + np.asarray(orders, dtype=float)[:, None]
     return exps, -c, e_exp, c * exact
@@ -822,33 +845,3 @@ def _exact_ratios(alpha: float, exps: tuple[float, ...]) -> tuple[float, ...]:
 
     g = np.asarray(exps)
     return tuple((gamma(g + 1) / gamma(g + alpha + 1)).tolist())
-
-
-def _startup_solve(
-    A: NDArray[np.float64],
-    bu: NDArray[np.float64],
-    w: NDArray[np.float64],
-    s: NDArray[np.float64],
-    Wc: NDArray[np.float64],
-    ha: NDArray[np.float64],
-    T: NDArray[np.float64],
-    f0: NDArray[np.float64],
-    m: int,
-) -> NDArray[np.float64]:
-    """The first ``m`` steps, coupled by the starting weights, as one linear system; returns ``x_1..x_m``.
-
-    Row ``(n, i)`` (step ``n``, state ``i``) reads ``x_{n,i} - Σ_j c[i, n, j] (A x_j)_i = T[n, i]
-    + h^α_i (w_n + s_n) f0_i + Σ_j c[i, n, j] b_{j,i}`` with ``c = h^α (W[n, j] + w_{n-j})`` (the
-    latter for ``j <= n``); the terms of the right-hand side are added in the order of ``j``.
-    """
-    d = A.shape[0]
-    steps = np.arange(1, m + 1)
-    lag = steps[:, None] - steps[None, :]  # n - j
-    below = np.where(lag >= 0, w[:, np.maximum(lag, 0)], 0.0)  # (d, m, m): w_{n-j}, j <= n
-    c = (Wc[:, 1 : m + 1, :] + below) * ha[:, None, None]  # c[i, n-1, j-1]
-    M = np.eye(m * d) - np.einsum("inj,ik->nijk", c, A).reshape(m * d, m * d)
-    rhs = T[1 : m + 1] + ha[None, :] * (w[:, 1 : m + 1] + s[:, 1 : m + 1]).T * f0[None, :]
-    for j in range(m):
-        rhs += c[:, :, j].T * bu[j + 1][None, :]
-    rhs = rhs.reshape(m * d)
-    return np.asarray(np.linalg.solve(M, rhs).reshape(m, d), dtype=np.float64)
