@@ -7,7 +7,7 @@
 2. Every memory policy on a fractional plant with a Clegg integrator: time, steps solved / steps
    kept (goal <= 1.1), and the floor: one linear solve of the same length (``fh.step``).
 3. Per-event cost against the number of events (periodic resets of a CI^0.7 state, 1e5 steps, up to
-   1e4 events), for ``restart`` (a new segment per event) and ``keep`` (one global history): the cost
+   1e4 events; ``--alpha 0.1`` for an order whose start-up block is refined in double-double), for ``restart`` (a new segment per event) and ``keep`` (one global history): the cost
    per event is (time with events - time without) / events (best of 7 below 1000 events; a
    difference below the timing noise prints as ``< noise``).
 4. ``reset-restart`` against ``restart`` + ``oustaloup`` on the same loop (goal: no slower than their sum).
@@ -34,6 +34,7 @@ def best(fn: Any, repeat: int = 3) -> tuple[float, Any]:
 def main() -> None:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--quick", action="store_true", help="smaller sizes")
+    p.add_argument("--alpha", type=float, default=0.7, help="order of the reset state in part 3")
     args = p.parse_args()
     scale = 10 if args.quick else 1
     pzt = fh.Loop("3e6/(s^2+1810*s+1e6)", fh.paper.general_reset(0.08, 8 / 3 * 1e-4, 1 / 3, alpha=0.9))
@@ -72,14 +73,14 @@ def main() -> None:
         f"ratio {times['reset-restart'] / total:.2f} (goal <= 1)"
     )
 
-    print("\nper-event cost: CI^0.7 state D^a x = -x + 1, reset to 0 at fixed instants, 1e5 steps")
+    print(f"\nper-event cost: CI^{args.alpha} state D^a x = -x + 1, reset to 0 at fixed instants, 1e5 steps")
     steps = 100_000 // scale
     T = 10.0
     print(f"{'events':>8}{'restart s':>11}{'per event us':>14}{'keep s':>9}{'per event us':>14}")
     base: dict[str, float] = {}
     for events in (0, 10, 100, 1000, 10_000 // scale):
         cond = fh.FixedInstants(T / (events + 1)) if events else fh.FixedInstants(times=(2 * T,))
-        C = fh.ResetController(-1.0, 1.0, 1.0, 0.0, 0.7, cond, fh.ToZero())
+        C = fh.ResetController(-1.0, 1.0, 1.0, 0.0, args.alpha, cond, fh.ToZero())
         lp = fh.Loop("0", C, reference=1.0)
         row = [f"{events:>8}"]
         for memory in ("restart", "keep"):

@@ -64,8 +64,6 @@ def test_factored_starting_weights_equal_the_full_matrix(alpha):
     full = starting_weights(alpha, w, s, gammas, (1.0,), n)
     data = starting_data(alpha, w, s, gammas, (1.0,), n)
     assert np.allclose(data.weights(n + 1), full, rtol=0, atol=1e-12 * np.max(np.abs(full)))
-    f = np.array([1.0, -0.5, 2.0, 0.25][: data.m])
-    assert np.allclose(data.combine(f, n), full @ f, rtol=1e-10, atol=1e-13)
 
 
 def test_compiled_trapezoid_weights_match_the_closed_form_below_the_series():

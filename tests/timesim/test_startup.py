@@ -2,15 +2,14 @@
 
 from __future__ import annotations
 
-import math
 from fractions import Fraction
 
 import numpy as np
 import pytest
-from hypothesis import given
+from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from frachybrid.timesim import startup
+from frachybrid.timesim import kernels, startup
 from frachybrid.timesim.history import CQStepper
 from frachybrid.timesim.weights import correction_exponents, start_exponents, trapezoid_weights
 from tests.timesim.reference import RelaxationStep
@@ -18,29 +17,66 @@ from tests.timesim.reference import RelaxationStep
 moderate = st.floats(min_value=-1e100, max_value=1e100, allow_nan=False, allow_infinity=False)
 
 
+@settings(deadline=None)  # the first call loads the compiled kernel
 @given(moderate, moderate)
 def test_two_sum_is_exact(a, b):
-    s, e = startup.two_sum(np.float64(a), np.float64(b))
-    assert Fraction(float(s)) + Fraction(float(e)) == Fraction(a) + Fraction(b)
-    assert float(s) == a + b
+    s, e = kernels._two_sum(a, b)
+    assert Fraction(s) + Fraction(e) == Fraction(a) + Fraction(b)
+    assert s == a + b
 
 
+@settings(deadline=None)
 @given(moderate, moderate)
 def test_two_prod_is_exact(a, b):
-    p, e = startup.two_prod(np.float64(a), np.float64(b))
+    p, e = kernels._two_prod(a, b)
     exact = Fraction(a) * Fraction(b)
     if exact != 0 and abs(exact) < Fraction(1, 10**280):  # the error term would be subnormal
         return
-    assert Fraction(float(p)) + Fraction(float(e)) == exact
+    assert Fraction(p) + Fraction(e) == exact
 
 
-@given(st.lists(moderate, min_size=1, max_size=70))
-def test_sum2_is_as_accurate_as_twice_the_precision(xs):
-    hi, lo = startup.sum2(np.array(xs))
-    exact = sum((Fraction(x) for x in xs), Fraction(0))
-    bound = 4 * len(xs) * Fraction(2.0**-106) * sum(abs(Fraction(x)) for x in xs)
-    assert abs(Fraction(float(hi)) + Fraction(float(lo)) - exact) <= bound
-    assert float(hi) == math.fsum(xs) or abs(Fraction(float(hi)) - exact) <= Fraction(2.0**-52) * abs(exact)
+def test_refinement_solves_a_double_double_system():
+    """``M x = r`` with ``M`` given to 106 bits (a Hilbert matrix, condition 5e11, as ill as the
+    worst start-up blocks): the refined ``x`` is the exact solution (Fractions) to a relative
+    1e-20 (measured 3.5e-23, about condition x 2^-106), so ``x_hi + x_lo`` rounds to it correctly,
+    where a float64 solve is off by 2e-6."""
+    n = 9
+    H = [[Fraction(1, i + j + 1) for j in range(n)] for i in range(n)]
+    M_hi = np.array([[float(v) for v in row] for row in H])
+    M_lo = np.array([[float(v - Fraction(float(v))) for v in row] for row in H])
+    r = [Fraction(1)] * n
+    x_hi, x_lo = np.empty(n), np.empty(n)
+    assert kernels.refine_solve(M_hi, M_lo, np.ones(n), np.zeros(n), 8, x_hi, x_lo) > 0
+    # the exact solution of the exactly represented system
+    Mq = [[Fraction(M_hi[i, j]) + Fraction(M_lo[i, j]) for j in range(n)] for i in range(n)]
+    xq = _solve_fractions(Mq, r)
+    err = max(abs(Fraction(x_hi[i]) + Fraction(x_lo[i]) - xq[i]) / abs(xq[i]) for i in range(n))
+    assert err < Fraction(1, 10**20)
+    assert [x_hi[i] + x_lo[i] for i in range(n)] == [float(v) for v in xq]
+    assert np.max(np.abs(np.linalg.solve(M_hi, np.ones(n)) - x_hi) / np.abs(x_hi)) > 1e-7
+
+
+def test_a_singular_block_is_reported():
+    x = np.empty(2)
+    assert (
+        kernels.refine_solve(np.zeros((2, 2)), np.zeros((2, 2)), np.ones(2), np.zeros(2), 4, x, x.copy())
+        == -1
+    )
+
+
+def _solve_fractions(M, r):
+    n = len(r)
+    a = [[*row, r[i]] for i, row in enumerate(M)]
+    for k in range(n):
+        p = next(i for i in range(k, n) if a[i][k] != 0)
+        a[k], a[p] = a[p], a[k]
+        for i in range(k + 1, n):
+            f = a[i][k] / a[k][k]
+            a[i] = [u - f * v for u, v in zip(a[i], a[k], strict=True)]
+    x = [Fraction(0)] * n
+    for i in range(n - 1, -1, -1):
+        x[i] = (a[i][n] - sum(a[i][j] * x[j] for j in range(i + 1, n))) / a[i][i]
+    return x
 
 
 def _block_in_40_digits(alpha, A, b, x0, h):

@@ -480,18 +480,15 @@ class CQStepper:
         self.f0 = self.A @ self.x[0] + self.bu[0]
         if m:
             data = self._sdata
-            Wc = np.stack([data[float(a)].weights(m + 1) for a in self.alpha])  # (d, m+1, m)
             s_small = np.stack([self.bank.weights(float(a), m)[1] for a in self.alpha])
             T = self.c0[None, :] + self.c1[None, :] * self.time(np.arange(m + 1))[:, None]
             w_small = self.weight_rows(np.arange(m + 1))
-            if max(startup.amplification(W) for W in Wc) > startup.AMPLIFICATION_LIMIT:
-                ext = [self.bank.extended(float(a), self.gammas, m) for a in self.alpha]
-                ref = startup.refined_solve(self.A, self.bu, w_small, s_small, ext, self.ha, T, self.f0, m)
-                sol, f, coef = ref.x, ref.f, ref.coef
-            else:
-                sol = startup.startup_solve(self.A, self.bu, w_small, s_small, Wc, self.ha, T, self.f0, m)
-                f = sol @ self.A.T + self.bu[1 : m + 1]
-                coef = np.array([data[float(a)].coefficients(f[:, i]) for i, a in enumerate(self.alpha)])
+            by_order = {a: startup.from_float64(data[a], m) for a in self.orders}
+            if max(startup.amplification(e.W[0]) for e in by_order.values()) > startup.AMPLIFICATION_LIMIT:
+                by_order = {a: self.bank.extended(a, self.gammas, m) for a in self.orders}
+            ext = [by_order[float(a)] for a in self.alpha]
+            ref = startup.refined_solve(self.A, self.bu, w_small, s_small, ext, self.ha, T, self.f0, m)
+            sol, f, coef = ref.x, ref.f, ref.coef
             self.x[1 : m + 1] = sol
             self.src[:, 1 : m + 1] = f.T
             self._virtual_start([data[float(a)] for a in self.alpha], coef)

@@ -256,6 +256,209 @@ def add_start_terms(
 
 
 @njit(cache=True)
+def _two_sum(a: float, b: float) -> tuple[float, float]:  # pragma: no cover - compiled
+    s = a + b
+    bb = s - a
+    return s, (a - (s - bb)) + (b - bb)
+
+
+@njit(cache=True)
+def _two_prod(a: float, b: float) -> tuple[float, float]:  # pragma: no cover - compiled
+    p = a * b
+    c = 134217729.0 * a
+    ah = c - (c - a)
+    c = 134217729.0 * b
+    bh = c - (c - b)
+    return p, ((ah * bh - p) + ah * (b - bh) + (a - ah) * bh) + (a - ah) * (b - bh)
+
+
+@njit(cache=True)
+def _lu_solve(
+    LU: NDArray[np.float64], piv: NDArray[np.int64], b: NDArray[np.float64]
+) -> NDArray[np.float64]:  # pragma: no cover
+    n = b.shape[0]
+    y = np.empty(n)
+    for i in range(n):
+        y[i] = b[piv[i]]
+    for i in range(n):
+        acc = y[i]
+        for j in range(i):
+            acc -= LU[i, j] * y[j]
+        y[i] = acc
+    for i in range(n - 1, -1, -1):
+        acc = y[i]
+        for j in range(i + 1, n):
+            acc -= LU[i, j] * y[j]
+        y[i] = acc / LU[i, i]
+    return y
+
+
+@njit(cache=True)
+def refine_solve(
+    M_hi: NDArray[np.float64],
+    M_lo: NDArray[np.float64],
+    r_hi: NDArray[np.float64],
+    r_lo: NDArray[np.float64],
+    max_sweeps: int,
+    x_hi: NDArray[np.float64],
+    x_lo: NDArray[np.float64],
+) -> int:  # pragma: no cover - compiled
+    """Solve ``M x = r`` (both double-double) to double-double accuracy into ``x_hi + x_lo``.
+
+    Gaussian elimination with partial pivoting of ``M_hi`` in double, then mixed-precision
+    iterative refinement: residuals ``r - M x`` accumulated in double-double (error-free products
+    and sums), corrections from the double factors, until a correction is below half an ulp of the
+    largest component.  Returns the sweeps done, ``-1`` for a singular ``M_hi``.
+    """
+    n = M_hi.shape[0]
+    LU = M_hi.copy()
+    piv = np.arange(n)
+    for k in range(n):
+        p = k
+        big = abs(LU[k, k])
+        for i in range(k + 1, n):
+            if abs(LU[i, k]) > big:
+                big = abs(LU[i, k])
+                p = i
+        if big == 0.0:
+            return -1
+        if p != k:
+            for j in range(n):
+                LU[k, j], LU[p, j] = LU[p, j], LU[k, j]
+            piv[k], piv[p] = piv[p], piv[k]
+        for i in range(k + 1, n):
+            f = LU[i, k] / LU[k, k]
+            LU[i, k] = f
+            for j in range(k + 1, n):
+                LU[i, j] -= f * LU[k, j]
+    x_hi[:] = _lu_solve(LU, piv, r_hi)
+    x_lo[:] = 0.0
+    res = np.empty(n)
+    for sweep in range(1, max_sweeps + 1):
+        for i in range(n):
+            sh = r_hi[i]
+            sl = r_lo[i]
+            for j in range(n):
+                pr, e = _two_prod(M_hi[i, j], x_hi[j])
+                e += M_hi[i, j] * x_lo[j] + M_lo[i, j] * x_hi[j]
+                sh, t = _two_sum(sh, -pr)
+                sl += t - e
+            res[i] = sh + sl
+        dx = _lu_solve(LU, piv, res)
+        step = 0.0
+        size = 0.0
+        for i in range(n):
+            h, lo = _two_sum(x_hi[i], dx[i])
+            x_hi[i], x_lo[i] = _two_sum(h, lo + x_lo[i])
+            step = max(step, abs(dx[i]))
+            size = max(size, abs(x_hi[i]))
+        if step <= 2.0**-53 * size or not math.isfinite(step):
+            return sweep
+    return max_sweeps
+
+
+@njit(cache=True)
+def _dd_add(ah: float, al: float, bh: float, bl: float) -> tuple[float, float]:  # pragma: no cover
+    s, e = _two_sum(ah, bh)
+    return _two_sum(s, e + al + bl)
+
+
+@njit(cache=True)
+def _dd_mul(ah: float, al: float, b: float) -> tuple[float, float]:  # pragma: no cover - compiled
+    p, e = _two_prod(ah, b)
+    return _two_sum(p, e + al * b)
+
+
+@njit(cache=True)
+def refined_block(
+    A: NDArray[np.float64],
+    bu: NDArray[np.float64],
+    w: NDArray[np.float64],
+    s: NDArray[np.float64],
+    W_hi: NDArray[np.float64],
+    W_lo: NDArray[np.float64],
+    ha: NDArray[np.float64],
+    T: NDArray[np.float64],
+    f0: NDArray[np.float64],
+    V_hi: NDArray[np.float64],
+    V_lo: NDArray[np.float64],
+    max_sweeps: int,
+    x: NDArray[np.float64],
+    f: NDArray[np.float64],
+    coef: NDArray[np.float64],
+) -> int:  # pragma: no cover - compiled
+    """The start-up block in double-double (see :mod:`frachybrid.timesim.startup`).
+
+    Forms ``M = I - c ⊗ A`` and the right-hand side with ``c[i, n, j] = h^α_i (W[i, n, j] +
+    w_{n-j})`` in double-double (``W_hi + W_lo``: rows ``n = 1..m``, columns ``j = 1..m``), solves
+    with :func:`refine_solve`, and writes ``x_1..x_m`` and ``f_n = A x_n + b_n`` (``(m, d)``) and the
+    virtual source coefficients ``coef[i, q] = Σ_j V[i, j, q] f[j, i]`` (``(d, q)``), each rounded
+    once.  Returns the sweeps (``-1``: singular).
+    """
+    d = A.shape[0]
+    m = W_hi.shape[1]
+    nd = m * d
+    c_hi = np.empty((d, m, m))
+    c_lo = np.empty((d, m, m))
+    for i in range(d):
+        for n in range(m):
+            for j in range(m):
+                below = w[i, n - j] if j <= n else 0.0
+                h, lo = _two_sum(W_hi[i, n, j], below)
+                c_hi[i, n, j], c_lo[i, n, j] = _dd_mul(h, lo + W_lo[i, n, j], ha[i])
+    M_hi = np.empty((nd, nd))
+    M_lo = np.empty((nd, nd))
+    r_hi = np.empty(nd)
+    r_lo = np.empty(nd)
+    for n in range(m):
+        for i in range(d):
+            row = n * d + i
+            for j in range(m):
+                for k in range(d):
+                    p, e = _two_prod(c_hi[i, n, j], A[i, k])
+                    e += c_lo[i, n, j] * A[i, k]
+                    h, lo = _two_sum(1.0 if (j == n and k == i) else 0.0, -p)
+                    M_hi[row, j * d + k] = h
+                    M_lo[row, j * d + k] = lo - e
+            # T + h^α (w_n + s_n) f0 + Σ_j c[i, n, j] b_{j, i}
+            wh, wl = _two_sum(w[i, n + 1], s[i, n + 1])
+            wh, wl = _dd_mul(wh, wl, ha[i])
+            wh, wl = _dd_mul(wh, wl, f0[i])
+            acc_h, acc_l = _two_sum(T[n + 1, i], wh)
+            acc_l += wl
+            for j in range(m):
+                p, e = _dd_mul(c_hi[i, n, j], c_lo[i, n, j], bu[j + 1, i])
+                acc_h, acc_l = _dd_add(acc_h, acc_l, p, e)
+            r_hi[row], r_lo[row] = _two_sum(acc_h, acc_l)
+    x_hi = np.empty(nd)
+    x_lo = np.empty(nd)
+    sweeps = refine_solve(M_hi, M_lo, r_hi, r_lo, max_sweeps, x_hi, x_lo)
+    f_hi = np.empty((m, d))
+    f_lo = np.empty((m, d))
+    for n in range(m):
+        for i in range(d):
+            acc_h = bu[n + 1, i]
+            acc_l = 0.0
+            for k in range(d):
+                p, e = _two_prod(A[i, k], x_hi[n * d + k])
+                e += A[i, k] * x_lo[n * d + k]
+                acc_h, acc_l = _dd_add(acc_h, acc_l, p, e)
+            f_hi[n, i], f_lo[n, i] = _two_sum(acc_h, acc_l)
+            x[n, i] = x_hi[n * d + i] + x_lo[n * d + i]
+            f[n, i] = f_hi[n, i] + f_lo[n, i]
+    for i in range(d):
+        for q in range(coef.shape[1]):
+            acc_h = 0.0
+            acc_l = 0.0
+            for j in range(m):
+                p, e = _two_prod(V_hi[i, j, q], f_hi[j, i])
+                e += V_hi[i, j, q] * f_lo[j, i] + V_lo[i, j, q] * f_hi[j, i]
+                acc_h, acc_l = _dd_add(acc_h, acc_l, p, e)
+            coef[i, q] = acc_h + acc_l
+    return sweeps
+
+
+@njit(cache=True)
 def lti_scan(
     Ad: NDArray[np.float64],
     G0: NDArray[np.float64],

@@ -11,16 +11,22 @@ starting weights lie close together (small orders, or several orders whose sums 
 order one.  Solved in double precision such a block loses up to nine digits: its rounding, not
 the discretisation, then sets the error of the whole run (a plateau near 10⁻⁶).
 
-:func:`refined_solve` removes that loss.  The weights of the block are computed once per order in
-40-digit arithmetic (mpmath, :func:`extended_start`) and kept as double-double pairs; the block is
-solved in double and refined (mixed-precision iterative refinement) with residuals summed in
-double-double, until the correction is below a unit in the last place; the solution, its sources
-``f`` and the coefficients ``c = V^{-1} f`` of the virtual starting source are returned rounded to
-double.  The result is the exact-arithmetic solution of the block rounded once.
+:func:`refined_solve` removes that loss.  The block is solved in double and refined
+(mixed-precision iterative refinement) with residuals summed in double-double, until the correction
+is below a unit in the last place; the solution, its sources ``f`` and the coefficients
+``c = V^{-1} f`` of the virtual starting source are returned rounded to double.  The weights it
+is given decide the rest:
 
-The double-double helpers are the error-free transformations of Dekker and Knuth (``two_sum``,
-``two_prod``) and a vectorised cascaded sum (Ogita, Rump and Oishi's *Sum2*): results as accurate as
-if computed in twice the working precision, then rounded.
+* a block whose starting weights amplify rounding by more than :data:`AMPLIFICATION_LIMIT` gets
+  them computed once per order in 40-digit arithmetic (mpmath, :func:`extended_start`) and kept as
+  double-double pairs: the result is the exact-arithmetic solution of the block rounded once;
+* any other block uses its float64 weights (:func:`from_float64`), which lose less than three
+  digits; the compiled refined solve is also faster than a numpy one.
+
+The block is formed and refined by one compiled kernel
+(:func:`frachybrid.timesim.kernels.refined_block`) with the error-free transformations of Knuth
+(``two_sum``) and Dekker (``two_prod``); its sums are accumulated in double-double, as accurate as
+if computed in twice the working precision, then rounded (Ogita, Rump and Oishi 2005).
 """
 
 from __future__ import annotations
@@ -31,13 +37,25 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from frachybrid.timesim.weights import start_exponents
+from frachybrid._lazy import lazy_module
+from frachybrid.errors import SolverError
+from frachybrid.timesim.weights import StartingData, start_exponents
 
-__all__ = ["AMPLIFICATION_LIMIT", "ExtendedStart", "extended_start", "refined_solve", "startup_solve"]
+kernels = lazy_module("frachybrid.timesim.kernels")
+
+__all__ = [
+    "AMPLIFICATION_LIMIT",
+    "ExtendedStart",
+    "RefinedStart",
+    "amplification",
+    "extended_start",
+    "from_float64",
+    "refined_solve",
+]
 
 #: Start-up blocks whose starting weights amplify rounding more than this (the largest row sum
-#: ``Σ_j |W[n, j]|``) are solved by :func:`refined_solve`; below it a double solve loses less than
-#: three digits and :func:`startup_solve` is used.
+#: ``Σ_j |W[n, j]|``) get their weights in 40 digits (:func:`extended_start`); below it the float64
+#: weights lose less than three digits (:func:`from_float64`).
 AMPLIFICATION_LIMIT = 1e3
 #: Decimal digits of the arithmetic that computes the starting weights of a refined block.
 DIGITS = 40
@@ -46,57 +64,6 @@ MAX_SWEEPS = 6
 
 F64 = NDArray[np.float64]
 DD = tuple[F64, F64]  # a double-double array: value = hi + lo, |lo| <= ulp(hi)/2
-
-_SPLIT = 134217729.0  # 2^27 + 1
-
-
-# --------------------------------------------------------------------------- double-double helpers
-def two_sum(a: Any, b: Any) -> DD:
-    """``s + e = a + b`` exactly, ``s = fl(a + b)`` (Knuth)."""
-    s = np.add(a, b)
-    bb = s - a
-    return s, (a - (s - bb)) + (b - bb)
-
-
-def _split(a: Any) -> DD:
-    c = _SPLIT * np.asarray(a, dtype=float)
-    hi = c - (c - a)
-    return hi, a - hi
-
-
-def two_prod(a: Any, b: Any) -> DD:
-    """``p + e = a b`` exactly, ``p = fl(a b)`` (Dekker; no overflow for ``|a|, |b| < 1e150``)."""
-    p = np.multiply(a, b)
-    ah, al = _split(a)
-    bh, bl = _split(b)
-    return p, ((ah * bh - p) + ah * bl + al * bh) + al * bl
-
-
-def sum2(t: F64) -> DD:
-    """The sum of ``t`` along its last axis as a double-double (a pairwise *Sum2*)."""
-    err = np.zeros(t.shape[:-1])
-    while t.shape[-1] > 1:
-        if t.shape[-1] % 2:
-            t = np.concatenate([t, np.zeros((*t.shape[:-1], 1))], axis=-1)
-        t, e = two_sum(t[..., 0::2], t[..., 1::2])
-        err = err + e.sum(axis=-1)
-    return two_sum(t[..., 0], err)
-
-
-def dd_mul(a: DD, b: DD | F64) -> list[F64]:
-    """The terms of ``a b`` for a double-double ``a`` and ``b`` (broadcast), to be summed by
-    :func:`sum2`: the exact product of the leading parts and the two cross terms."""
-    b_hi, b_lo = b if isinstance(b, tuple) else (b, None)
-    p, e = two_prod(a[0], b_hi)
-    terms = [p, e, a[1] * b_hi]
-    if b_lo is not None:
-        terms.append(a[0] * b_lo)
-    return [np.broadcast_to(x, p.shape) for x in terms]
-
-
-def dd_sum(terms: list[F64]) -> DD:
-    """``Σ terms`` (equal shapes) as a double-double."""
-    return sum2(np.stack(terms, axis=-1))
 
 
 def _dd_of(x: Any) -> DD:
@@ -176,38 +143,21 @@ def extended_start(
     )
 
 
+def from_float64(data: StartingData, m: int) -> ExtendedStart:
+    """The float64 starting weights of a well-conditioned block (``data``: rows ``0..m``) in the
+    form of :class:`ExtendedStart`, with zero low parts."""
+    W = data.weights(m + 1)
+    V = np.ascontiguousarray(data.Vinv[:, list(data.rows)])
+    return ExtendedStart((W, np.zeros_like(W)), (V, np.zeros_like(V)))
+
+
 def amplification(W: F64) -> float:
     """The largest row sum ``Σ_j |W[n, j]|`` of a block's starting weights: how much they can
     amplify the rounding of ``f``."""
     return float(np.abs(W).sum(axis=1).max()) if W.size else 0.0
 
 
-# --------------------------------------------------------------------------- the block's solves
-def _block_terms(w: F64, m: int) -> F64:
-    """``below[i, n-1, j-1] = w_{n-j}`` for ``j <= n`` (else 0), state ``i``."""
-    steps = np.arange(1, m + 1)
-    lag = steps[:, None] - steps[None, :]  # n - j
-    return np.where(lag >= 0, w[:, np.maximum(lag, 0)], 0.0)
-
-
-def startup_solve(A: F64, bu: F64, w: F64, s: F64, Wc: F64, ha: F64, T: F64, f0: F64, m: int) -> F64:
-    """The start-up block in double precision; returns ``x_1..x_m`` (``(m, d)``).
-
-    ``w``, ``s``: each state's weights and first-point corrections (``(d, >= m + 1)``); ``Wc``: its
-    starting weights (``(d, m + 1, m)``); ``ha = h^α``; ``T``: the initial-value terms
-    (``(m + 1, d)``); ``f0 = A x_0 + b_0``.  The terms of the right-hand side are added in the
-    order of ``j``.
-    """
-    d = A.shape[0]
-    c = (Wc[:, 1 : m + 1, :] + _block_terms(w, m)) * ha[:, None, None]  # c[i, n-1, j-1]
-    M = np.eye(m * d) - np.einsum("inj,ik->nijk", c, A).reshape(m * d, m * d)
-    rhs = T[1 : m + 1] + ha[None, :] * (w[:, 1 : m + 1] + s[:, 1 : m + 1]).T * f0[None, :]
-    for j in range(m):
-        rhs += c[:, :, j].T * bu[j + 1][None, :]
-    rhs = rhs.reshape(m * d)
-    return np.asarray(np.linalg.solve(M, rhs).reshape(m, d), dtype=np.float64)
-
-
+# --------------------------------------------------------------------------- the block's solve
 @dataclass(frozen=True)
 class RefinedStart:
     """The result of :func:`refined_solve` (all rounded to double once).
@@ -241,68 +191,41 @@ def refined_solve(
     f0: F64,
     m: int,
 ) -> RefinedStart:
-    """The start-up block of :func:`startup_solve`, solved to double-double accuracy.
+    """The start-up block (module docstring), solved to double-double accuracy.
 
-    ``ext[i]`` holds state ``i``'s starting weights (:func:`extended_start`).  The block matrix and
+    ``w``, ``s``: each state's weights and first-point corrections (``(d, >= m + 1)``); ``ext[i]``:
+    state ``i``'s starting weights (:func:`extended_start` or :func:`from_float64`); ``ha = h^α``;
+    ``T``: the initial-value terms (``(m + 1, d)``); ``f0 = A x_0 + b_0``.  The block matrix and
     right-hand side are formed in double-double (the given doubles ``A``, ``b``, ``w``, ``s``,
     ``h^α``, ``T`` and ``f0`` are taken as exact), the block is solved in double, and the solution
     is refined with double-double residuals until a sweep changes it by less than a unit in the last
     place (at most :data:`MAX_SWEEPS`).
     """
     d = A.shape[0]
-    nd = m * d
     W_hi = np.stack([e.W[0][1 : m + 1] for e in ext])  # (d, m, m): [i, n-1, j-1]
     W_lo = np.stack([e.W[1][1 : m + 1] for e in ext])
-    below = _block_terms(w, m)
-    c_hi, c_lo = two_sum(W_hi, below)
-    c_lo = c_lo + W_lo
-    c = dd_sum(dd_mul((c_hi, c_lo), ha[:, None, None]))  # c[i, n-1, j-1] = h^α (W + w)
-    # M[n, i, j, k] = δ_nj δ_ik - c[i, n, j] A[i, k]
-    cb = (c[0].transpose(1, 0, 2)[:, :, :, None], c[1].transpose(1, 0, 2)[:, :, :, None])
-    eye = np.eye(nd).reshape(m, d, m, d)
-    M = dd_sum([eye] + [-t for t in dd_mul(cb, A[None, :, None, :])])
-    M_hi, M_lo = M[0].reshape(nd, nd), M[1].reshape(nd, nd)
-    # right-hand side: T + h^α (w_n + s_n) f0 + Σ_j c[i, n, j] b_{j, i}
-    ws = two_sum(w[:, 1 : m + 1], s[:, 1 : m + 1])  # (d, m)
-    wsh = dd_sum(dd_mul(ws, ha[:, None]))
-    terms = [T[1 : m + 1]] + [t.T for t in dd_mul(wsh, f0[:, None])]
-    bt = bu[1 : m + 1].T  # (d, m): b_{j, i}
-    for t in dd_mul(c, bt[:, None, :]):  # (d, m, m) terms of c[i, n, j] b_{j, i}
-        terms.extend(t.transpose(1, 0, 2)[:, :, j] for j in range(m))
-    rhs = dd_sum([np.broadcast_to(t, (m, d)) for t in terms])
-    r_hi, r_lo = rhs[0].reshape(nd), rhs[1].reshape(nd)
-
-    lu = _factor(M_hi)
-    x = (_solve(lu, r_hi), np.zeros(nd))
-    sweeps = 0
-    for sweeps in range(1, MAX_SWEEPS + 1):  # noqa: B007 - the count is reported
-        Mx = dd_mul((M_hi, M_lo), (x[0][None, :], x[1][None, :]))
-        res = sum2(np.concatenate([r_hi[:, None], r_lo[:, None], *(-t for t in Mx)], axis=1))
-        dx = _solve(lu, res[0] + res[1])
-        hi, lo = two_sum(x[0], dx)
-        x = two_sum(hi, lo + x[1])
-        if not np.all(np.isfinite(x[0])) or np.max(np.abs(dx)) <= 2.0**-53 * np.max(np.abs(x[0])):
-            break
-    X = (x[0].reshape(m, d), x[1].reshape(m, d))
-    # f_n = A x_n + b_n, n = 1..m, in double-double
-    fterms = dd_mul((X[0][:, None, :], X[1][:, None, :]), A[None, :, :])  # (m, d, d): [n, i, k]
-    f = sum2(np.concatenate([*fterms, bu[1 : m + 1][:, :, None]], axis=2))
-    # c[i, q] = Σ_j Vinv[j, q] f[j, i]
-    coef = np.empty((d, ext[0].Vinv[0].shape[1]))
-    for i, e in enumerate(ext):
-        ct = dd_mul((e.Vinv[0].T, e.Vinv[1].T), (f[0][None, :, i], f[1][None, :, i]))  # (q, m)
-        hi, lo = sum2(np.concatenate(ct, axis=1))
-        coef[i] = hi + lo
-    return RefinedStart(X[0] + X[1], f[0] + f[1], coef, sweeps)
-
-
-def _factor(M: F64) -> Any:
-    from scipy.linalg import lu_factor
-
-    return lu_factor(M)
-
-
-def _solve(lu: Any, b: F64) -> F64:
-    from scipy.linalg import lu_solve
-
-    return np.asarray(lu_solve(lu, b), dtype=np.float64)
+    V_hi = np.stack([e.Vinv[0] for e in ext])  # (d, m, q)
+    V_lo = np.stack([e.Vinv[1] for e in ext])
+    x, f, coef = np.empty((m, d)), np.empty((m, d)), np.empty((d, V_hi.shape[2]))
+    sweeps = kernels.refined_block(
+        np.ascontiguousarray(A, dtype=float),
+        np.ascontiguousarray(bu[: m + 1], dtype=float),
+        np.ascontiguousarray(w, dtype=float),
+        np.ascontiguousarray(s, dtype=float),
+        W_hi,
+        W_lo,
+        np.asarray(ha, dtype=float),
+        np.ascontiguousarray(T, dtype=float),
+        np.asarray(f0, dtype=float),
+        V_hi,
+        V_lo,
+        MAX_SWEEPS,
+        x,
+        f,
+        coef,
+    )
+    if sweeps < 0:
+        raise SolverError(
+            "the start-up block is singular (I - h^alpha (W + w) A has no inverse at this dt); try another dt"
+        )
+    return RefinedStart(x, f, coef, sweeps)

@@ -173,18 +173,6 @@ class StartingData:
         W[0] = 0.0
         return np.asarray(W)
 
-    def coefficients(self, f: NDArray[np.float64]) -> NDArray[np.float64]:
-        """``c`` with ``Σ_j W[k, j] f_j = c · R[:, k]`` for ``k >= 1`` (``f``: ``(m,)``)."""
-        return np.asarray(self.Vinv[:, list(self.rows)].T @ f) if self.rows else np.zeros(0)
-
-    def combine(self, f: NDArray[np.float64], n: int) -> NDArray[np.float64]:
-        """``Σ_j W[k, j] f_j`` for ``k = 0..n`` (``f``: ``(m,)``) without forming ``W``."""
-        if not self.rows:
-            return np.zeros(n + 1)
-        out = self.coefficients(f) @ self.R[:, : n + 1]
-        out[0] = 0.0
-        return np.asarray(out)
-
 
 def starting_data(
     alpha: float,
