@@ -8,10 +8,11 @@ ill-conditioned (six close correction exponents, starting weights up to 2e9):
 * ``(s^0.5+2)/(s^1.3+0.4 s^0.6+1)`` (orders 0.5, 0.1, 0.7), against the inverse Laplace transform
   (mpmath Talbot, 30 digits) at six times up to 2 s.
 
-Both columns solve the block with the same compiled double-double refinement; they differ only in
-the starting weights it is given: rounded float64 (``AMPLIFICATION_LIMIT = inf``) or computed in
-40 digits (the default for such blocks).  The last columns are the time of one ``fh.step`` of
-0.05 s (50 steps: the start-up dominates), best of 30, warm caches.
+"float64" is the block as every block was solved before session 6 and as well-conditioned blocks
+still are (float64 weights, numpy solve; ``AMPLIFICATION_LIMIT = inf`` forces it); "40-digit" is
+the default for these blocks: weights computed in 40 digits, the block solved by the compiled
+kernel with double-double refinement.  The last columns are the time of one ``fh.step`` of 0.05 s
+(50 steps: the start-up dominates), best of 30, warm caches.
 """
 
 from __future__ import annotations
@@ -69,7 +70,7 @@ def startup_time(G: str) -> float:
 def main() -> None:
     cases = [("1/(s^0.1+1)", 1.0, ml_error), ("(s^0.5+2)/(s^1.3+0.4*s^0.6+1)", 2.0, talbot_error)]
     default = startup.AMPLIFICATION_LIMIT
-    print(f"{'system':<32}{'dt ms':>7}{'float64 weights':>17}{'40-digit weights':>18}")
+    print(f"{'system':<32}{'dt ms':>7}{'float64':>17}{'40-digit':>18}")
     timing = []
     for G, t_final, ref in cases:
         startup.AMPLIFICATION_LIMIT = float("inf")

@@ -483,15 +483,20 @@ class CQStepper:
             s_small = np.stack([self.bank.weights(float(a), m)[1] for a in self.alpha])
             T = self.c0[None, :] + self.c1[None, :] * self.time(np.arange(m + 1))[:, None]
             w_small = self.weight_rows(np.arange(m + 1))
-            by_order = {a: startup.from_float64(data[a], m) for a in self.orders}
-            if max(startup.amplification(e.W[0]) for e in by_order.values()) > startup.AMPLIFICATION_LIMIT:
-                by_order = {a: self.bank.extended(a, self.gammas, m) for a in self.orders}
-            ext = [by_order[float(a)] for a in self.alpha]
-            ref = startup.refined_solve(self.A, self.bu, w_small, s_small, ext, self.ha, T, self.f0, m)
-            sol, f, coef = ref.x, ref.f, ref.coef
+            per_state = [data[float(a)] for a in self.alpha]
+            args = (self.A, self.bu, w_small, s_small)
+            if (
+                max(startup.amplification(data[a].weights(m + 1)) for a in self.orders)
+                > startup.AMPLIFICATION_LIMIT
+            ):
+                ext = [self.bank.extended(float(a), self.gammas, m) for a in self.alpha]
+                block = startup.refined_solve(*args, ext, self.ha, T, self.f0, m)
+            else:
+                block = startup.float64_solve(*args, per_state, self.ha, T, self.f0, m)
+            sol, f, coef = block.x, block.f, block.coef
             self.x[1 : m + 1] = sol
             self.src[:, 1 : m + 1] = f.T
-            self._virtual_start([data[float(a)] for a in self.alpha], coef)
+            self._virtual_start(per_state, coef)
         self._f0_start = self.f0 + self._virtual(np.zeros(1, dtype=np.int64))[:, 0]  # 0^0 = 1: γ = 0
         self._ensure_start(m + 1)
         if m:

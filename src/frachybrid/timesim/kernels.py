@@ -331,8 +331,10 @@ def refine_solve(
             LU[i, k] = f
             for j in range(k + 1, n):
                 LU[i, j] -= f * LU[k, j]
-    x_hi[:] = _lu_solve(LU, piv, r_hi)
-    x_lo[:] = 0.0
+    x0 = _lu_solve(LU, piv, r_hi)
+    for i in range(n):  # element loops: a slice assignment costs numba ~1.8 s more to compile
+        x_hi[i] = x0[i]
+        x_lo[i] = 0.0
     res = np.empty(n)
     for sweep in range(1, max_sweeps + 1):
         for i in range(n):

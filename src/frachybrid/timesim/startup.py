@@ -11,17 +11,16 @@ starting weights lie close together (small orders, or several orders whose sums 
 order one.  Solved in double precision such a block loses up to nine digits: its rounding, not
 the discretisation, then sets the error of the whole run (a plateau near 10⁻⁶).
 
-:func:`refined_solve` removes that loss.  The block is solved in double and refined
-(mixed-precision iterative refinement) with residuals summed in double-double, until the correction
-is below a unit in the last place; the solution, its sources ``f`` and the coefficients
-``c = V^{-1} f`` of the virtual starting source are returned rounded to double.  The weights it
-is given decide the rest:
-
-* a block whose starting weights amplify rounding by more than :data:`AMPLIFICATION_LIMIT` gets
-  them computed once per order in 40-digit arithmetic (mpmath, :func:`extended_start`) and kept as
-  double-double pairs: the result is the exact-arithmetic solution of the block rounded once;
-* any other block uses its float64 weights (:func:`from_float64`), which lose less than three
-  digits; the compiled refined solve is also faster than a numpy one.
+A block whose starting weights amplify rounding by more than :data:`AMPLIFICATION_LIMIT` is
+solved by :func:`refined_solve`, which removes that loss: its weights are computed once per order
+in 40-digit arithmetic (mpmath, :func:`extended_start`) and kept as double-double pairs; the block
+is solved in double and refined (mixed-precision iterative refinement) with residuals summed in
+double-double, until the correction is below a unit in the last place; the solution, its sources
+``f`` and the coefficients ``c = V^{-1} f`` of the virtual starting source are returned rounded to
+double: the exact-arithmetic solution of the block rounded once.  Any other block (the common
+case: a single order of 0.4 or more) loses less than three digits in float64 and is solved by
+numpy (:func:`float64_solve`), so the refined kernel is compiled only where it is needed (about
+2 s, once per installation with numba's cache).
 
 The block is formed and refined by one compiled kernel
 (:func:`frachybrid.timesim.kernels.refined_block`) with the error-free transformations of Knuth
@@ -45,17 +44,18 @@ kernels = lazy_module("frachybrid.timesim.kernels")
 
 __all__ = [
     "AMPLIFICATION_LIMIT",
+    "BlockSolution",
     "ExtendedStart",
-    "RefinedStart",
     "amplification",
     "extended_start",
-    "from_float64",
+    "float64_solve",
     "refined_solve",
 ]
 
 #: Start-up blocks whose starting weights amplify rounding more than this (the largest row sum
-#: ``Σ_j |W[n, j]|``) get their weights in 40 digits (:func:`extended_start`); below it the float64
-#: weights lose less than three digits (:func:`from_float64`).
+#: ``Σ_j |W[n, j]|``) are solved by :func:`refined_solve` with weights in 40 digits
+#: (:func:`extended_start`); below it a float64 solve loses less than three digits
+#: (:func:`float64_solve`).
 AMPLIFICATION_LIMIT = 1e3
 #: Decimal digits of the arithmetic that computes the starting weights of a refined block.
 DIGITS = 40
@@ -143,24 +143,23 @@ def extended_start(
     )
 
 
-def from_float64(data: StartingData, m: int) -> ExtendedStart:
-    """The float64 starting weights of a well-conditioned block (``data``: rows ``0..m``) in the
-    form of :class:`ExtendedStart`, with zero low parts."""
-    W = data.weights(m + 1)
-    V = np.ascontiguousarray(data.Vinv[:, list(data.rows)])
-    return ExtendedStart((W, np.zeros_like(W)), (V, np.zeros_like(V)))
-
-
 def amplification(W: F64) -> float:
     """The largest row sum ``Σ_j |W[n, j]|`` of a block's starting weights: how much they can
     amplify the rounding of ``f``."""
     return float(np.abs(W).sum(axis=1).max()) if W.size else 0.0
 
 
-# --------------------------------------------------------------------------- the block's solve
+# --------------------------------------------------------------------------- the block's solves
+def _block_terms(w: F64, m: int) -> F64:
+    """``below[i, n-1, j-1] = w_{n-j}`` for ``j <= n`` (else 0), state ``i``."""
+    steps = np.arange(1, m + 1)
+    lag = steps[:, None] - steps[None, :]  # n - j
+    return np.where(lag >= 0, w[:, np.maximum(lag, 0)], 0.0)
+
+
 @dataclass(frozen=True)
-class RefinedStart:
-    """The result of :func:`refined_solve` (all rounded to double once).
+class BlockSolution:
+    """The solved start-up block (:func:`float64_solve`, :func:`refined_solve`).
 
     Attributes
     ----------
@@ -171,13 +170,36 @@ class RefinedStart:
     coef : ndarray
         The coefficients ``c = V^{-1} f`` of each state's virtual starting source (``(d, q)``).
     sweeps : int
-        Refinement sweeps done.
+        Refinement sweeps done (0: solved in float64).
     """
 
     x: F64
     f: F64
     coef: F64
     sweeps: int
+
+
+def float64_solve(
+    A: F64, bu: F64, w: F64, s: F64, data: list[StartingData], ha: F64, T: F64, f0: F64, m: int
+) -> BlockSolution:
+    """The start-up block of a well-conditioned block, in float64 (numpy).
+
+    ``w``, ``s``: each state's weights and first-point corrections (``(d, >= m + 1)``); ``data[i]``:
+    state ``i``'s starting weights (rows ``0..m``); ``ha = h^α``; ``T``: the initial-value terms
+    (``(m + 1, d)``); ``f0 = A x_0 + b_0``.  The terms of the right-hand side are added in the
+    order of ``j``.
+    """
+    d = A.shape[0]
+    Wc = np.stack([sd.weights(m + 1) for sd in data])  # (d, m+1, m)
+    c = (Wc[:, 1 : m + 1, :] + _block_terms(w, m)) * ha[:, None, None]  # c[i, n-1, j-1]
+    M = np.eye(m * d) - np.einsum("inj,ik->nijk", c, A).reshape(m * d, m * d)
+    rhs = T[1 : m + 1] + ha[None, :] * (w[:, 1 : m + 1] + s[:, 1 : m + 1]).T * f0[None, :]
+    for j in range(m):
+        rhs += c[:, :, j].T * bu[j + 1][None, :]
+    x = np.asarray(np.linalg.solve(M, rhs.reshape(m * d)).reshape(m, d), dtype=np.float64)
+    f = x @ A.T + bu[1 : m + 1]
+    coef = np.array([sd.Vinv[:, list(sd.rows)].T @ f[:, i] for i, sd in enumerate(data)])
+    return BlockSolution(x, f, coef.reshape(d, -1), 0)
 
 
 def refined_solve(
@@ -190,11 +212,11 @@ def refined_solve(
     T: F64,
     f0: F64,
     m: int,
-) -> RefinedStart:
+) -> BlockSolution:
     """The start-up block (module docstring), solved to double-double accuracy.
 
     ``w``, ``s``: each state's weights and first-point corrections (``(d, >= m + 1)``); ``ext[i]``:
-    state ``i``'s starting weights (:func:`extended_start` or :func:`from_float64`); ``ha = h^α``;
+    state ``i``'s starting weights (:func:`extended_start`); ``ha = h^α``;
     ``T``: the initial-value terms (``(m + 1, d)``); ``f0 = A x_0 + b_0``.  The block matrix and
     right-hand side are formed in double-double (the given doubles ``A``, ``b``, ``w``, ``s``,
     ``h^α``, ``T`` and ``f0`` are taken as exact), the block is solved in double, and the solution
@@ -228,4 +250,4 @@ def refined_solve(
         raise SolverError(
             "the start-up block is singular (I - h^alpha (W + w) A has no inverse at this dt); try another dt"
         )
-    return RefinedStart(x, f, coef, sweeps)
+    return BlockSolution(x, f, coef, sweeps)
