@@ -90,6 +90,7 @@ class WeightBank:
         self._w: dict[float, tuple[NDArray[np.float64], NDArray[np.float64]]] = {}
         self._start: dict[tuple[float, tuple[float, ...]], StartingData] = {}
         self._ext: dict[tuple[float, tuple[float, ...]], startup.ExtendedStart] = {}
+        self._blocks: dict[tuple[float, tuple[float, ...], int], startup.Block] = {}
         self._spec: dict[tuple[float, int], NDArray[np.complex128]] = {}
         self._cut: dict[tuple[float, int], tuple[int, NDArray[np.complex128]]] = {}
         self._stacked: dict[tuple[float, ...], NDArray[np.float64]] = {}
@@ -116,6 +117,7 @@ class WeightBank:
             self._cut = {k: v for k, v in self._cut.items() if k[0] != alpha}
             self._start = {k: v for k, v in self._start.items() if k[0] != alpha}
             self._ext = {k: v for k, v in self._ext.items() if k[0] != alpha}
+            self._blocks = {k: v for k, v in self._blocks.items() if k[0] != alpha}
             self._stacked = {k: v for k, v in self._stacked.items() if alpha not in k}
         return have[0][: n + 1], have[1][: n + 1]
 
@@ -130,6 +132,7 @@ class WeightBank:
         """Drop the starting data (a private bank's, once its stepper no longer needs it)."""
         self._start.clear()
         self._ext.clear()
+        self._blocks.clear()
 
     def stacked(self, orders: tuple[float, ...], n: int) -> NDArray[np.float64]:
         """``w_0..w_n`` of each order as the rows of one array (a view: nothing is copied per call)."""
@@ -152,6 +155,16 @@ class WeightBank:
             w, s = self.weights(alpha, n)
             have = starting_data(alpha, w, s, list(gammas), self.method.exact_exponents, w.size - 1)
             self._start[key] = have
+        return have
+
+    def block(self, alpha: float, gammas: tuple[float, ...], m: int) -> startup.Block:
+        """The float64 data of a start-up block of order ``alpha`` with ``m`` starting points
+        (:func:`frachybrid.timesim.startup.block`; every new segment of a hybrid run asks again)."""
+        key = (alpha, gammas, m)
+        have = self._blocks.get(key)
+        if have is None:
+            w, s = self.weights(alpha, m)
+            have = self._blocks[key] = startup.block(self.starting(alpha, gammas, m), w, s, m)
         return have
 
     def extended(self, alpha: float, gammas: tuple[float, ...], m: int) -> startup.ExtendedStart:
@@ -480,23 +493,20 @@ class CQStepper:
         self.f0 = self.A @ self.x[0] + self.bu[0]
         if m:
             data = self._sdata
-            s_small = np.stack([self.bank.weights(float(a), m)[1] for a in self.alpha])
             T = self.c0[None, :] + self.c1[None, :] * self.time(np.arange(m + 1))[:, None]
-            w_small = self.weight_rows(np.arange(m + 1))
-            per_state = [data[float(a)] for a in self.alpha]
-            args = (self.A, self.bu, w_small, s_small)
-            if (
-                max(startup.amplification(data[a].weights(m + 1)) for a in self.orders)
-                > startup.AMPLIFICATION_LIMIT
-            ):
+            blocks = {a: self.bank.block(a, self.gammas, m) for a in self.orders}
+            if max(b.amplification for b in blocks.values()) > startup.AMPLIFICATION_LIMIT:
+                s_small = np.stack([self.bank.weights(float(a), m)[1] for a in self.alpha])
+                w_small = self.weight_rows(np.arange(m + 1))
                 ext = [self.bank.extended(float(a), self.gammas, m) for a in self.alpha]
-                block = startup.refined_solve(*args, ext, self.ha, T, self.f0, m)
+                block = startup.refined_solve(self.A, self.bu, w_small, s_small, ext, self.ha, T, self.f0, m)
             else:
-                block = startup.float64_solve(*args, per_state, self.ha, T, self.f0, m)
+                per_block = [blocks[float(a)] for a in self.alpha]
+                block = startup.float64_solve(self.A, self.bu, per_block, self.ha, T, self.f0, m)
             sol, f, coef = block.x, block.f, block.coef
             self.x[1 : m + 1] = sol
             self.src[:, 1 : m + 1] = f.T
-            self._virtual_start(per_state, coef)
+            self._virtual_start([data[float(a)] for a in self.alpha], coef)
         self._f0_start = self.f0 + self._virtual(np.zeros(1, dtype=np.int64))[:, 0]  # 0^0 = 1: γ = 0
         self._ensure_start(m + 1)
         if m:

@@ -44,9 +44,11 @@ kernels = lazy_module("frachybrid.timesim.kernels")
 
 __all__ = [
     "AMPLIFICATION_LIMIT",
+    "Block",
     "BlockSolution",
     "ExtendedStart",
     "amplification",
+    "block",
     "extended_start",
     "float64_solve",
     "refined_solve",
@@ -150,13 +152,6 @@ def amplification(W: F64) -> float:
 
 
 # --------------------------------------------------------------------------- the block's solves
-def _block_terms(w: F64, m: int) -> F64:
-    """``below[i, n-1, j-1] = w_{n-j}`` for ``j <= n`` (else 0), state ``i``."""
-    steps = np.arange(1, m + 1)
-    lag = steps[:, None] - steps[None, :]  # n - j
-    return np.where(lag >= 0, w[:, np.maximum(lag, 0)], 0.0)
-
-
 @dataclass(frozen=True)
 class BlockSolution:
     """The solved start-up block (:func:`float64_solve`, :func:`refined_solve`).
@@ -179,26 +174,55 @@ class BlockSolution:
     sweeps: int
 
 
-def float64_solve(
-    A: F64, bu: F64, w: F64, s: F64, data: list[StartingData], ha: F64, T: F64, f0: F64, m: int
-) -> BlockSolution:
-    """The start-up block of a well-conditioned block, in float64 (numpy).
+@dataclass(frozen=True)
+class Block:
+    """The float64 data of a start-up block of one order (made once per bank, see
+    :meth:`frachybrid.timesim.history.WeightBank.block`).
 
-    ``w``, ``s``: each state's weights and first-point corrections (``(d, >= m + 1)``); ``data[i]``:
-    state ``i``'s starting weights (rows ``0..m``); ``ha = h^α``; ``T``: the initial-value terms
+    Attributes
+    ----------
+    C : ndarray
+        ``W[n, j] + w_{n-j}`` (the latter for ``j <= n``), rows ``n = 1..m``, columns ``j = 1..m``.
+    V : ndarray
+        The columns of ``V^{-1}`` for the corrected exponents (``(m, q)``).
+    ws : ndarray
+        ``w_n + s_n``, ``n = 1..m``.
+    amplification : float
+        :func:`amplification` of the block's starting weights.
+    """
+
+    C: F64
+    V: F64
+    ws: F64
+    amplification: float
+
+
+def block(data: StartingData, w: F64, s: F64, m: int) -> Block:
+    """:class:`Block` of the starting weights ``data`` and the weights ``w``, ``s`` (``>= m + 1``)."""
+    W = data.weights(m + 1)
+    steps = np.arange(1, m + 1)
+    lag = steps[:, None] - steps[None, :]  # n - j
+    below = np.where(lag >= 0, w[np.maximum(lag, 0)], 0.0)
+    V = np.ascontiguousarray(data.Vinv[:, list(data.rows)])
+    return Block(W[1 : m + 1] + below, V, w[1 : m + 1] + s[1 : m + 1], amplification(W))
+
+
+def float64_solve(A: F64, bu: F64, blocks: list[Block], ha: F64, T: F64, f0: F64, m: int) -> BlockSolution:
+    """A well-conditioned start-up block, in float64 (numpy).
+
+    ``blocks[i]``: state ``i``'s :class:`Block`; ``ha = h^α``; ``T``: the initial-value terms
     (``(m + 1, d)``); ``f0 = A x_0 + b_0``.  The terms of the right-hand side are added in the
     order of ``j``.
     """
     d = A.shape[0]
-    Wc = np.stack([sd.weights(m + 1) for sd in data])  # (d, m+1, m)
-    c = (Wc[:, 1 : m + 1, :] + _block_terms(w, m)) * ha[:, None, None]  # c[i, n-1, j-1]
+    c = np.stack([b.C for b in blocks]) * ha[:, None, None]  # c[i, n-1, j-1]
     M = np.eye(m * d) - np.einsum("inj,ik->nijk", c, A).reshape(m * d, m * d)
-    rhs = T[1 : m + 1] + ha[None, :] * (w[:, 1 : m + 1] + s[:, 1 : m + 1]).T * f0[None, :]
+    rhs = T[1 : m + 1] + ha[None, :] * np.stack([b.ws for b in blocks], axis=1) * f0[None, :]
     for j in range(m):
         rhs += c[:, :, j].T * bu[j + 1][None, :]
     x = np.asarray(np.linalg.solve(M, rhs.reshape(m * d)).reshape(m, d), dtype=np.float64)
     f = x @ A.T + bu[1 : m + 1]
-    coef = np.array([sd.Vinv[:, list(sd.rows)].T @ f[:, i] for i, sd in enumerate(data)])
+    coef = np.array([b.V.T @ f[:, i] for i, b in enumerate(blocks)])
     return BlockSolution(x, f, coef.reshape(d, -1), 0)
 
 
