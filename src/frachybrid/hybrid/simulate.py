@@ -26,6 +26,7 @@ Abnormal endings are reported, never silent:
 
 from __future__ import annotations
 
+import itertools
 import math
 import warnings
 from collections import defaultdict, deque
@@ -126,13 +127,14 @@ class _ZenoMonitor:
         self.counts[source] += 1
         if source in self.flagged or len(q) < ZENO_WINDOW + 1:
             return None
-        d = np.diff(np.asarray(q))
-        if np.mean(d) <= 3.0 * self.dt and np.max(d) <= 5.0 * self.dt:
+        # a dozen numbers per event: plain Python is several times faster than numpy here
+        d = [b - a for a, b in itertools.pairwise(q)]
+        if math.fsum(d) / len(d) <= 3.0 * self.dt and max(d) <= 5.0 * self.dt:
             return "chattering", math.nan
         tail = d[-8:]
-        ratios = tail[1:] / np.maximum(tail[:-1], 1e-300)
-        if tail.size == 8 and np.all(ratios < 0.9) and np.all(tail > 0):
-            r = float(np.exp(np.mean(np.log(ratios))))
+        ratios = [b / max(a, 1e-300) for a, b in itertools.pairwise(tail)]
+        if len(tail) == 8 and all(r < 0.9 for r in ratios) and all(x > 0 for x in tail):
+            r = math.exp(math.fsum(math.log(x) for x in ratios) / len(ratios))
             limit = t + tail[-1] * r / (1 - r)
             if limit <= self.t_final:
                 return "accumulating", float(limit)
