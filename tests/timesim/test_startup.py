@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from fractions import Fraction
 
 import numpy as np
@@ -175,3 +176,61 @@ def test_only_ill_conditioned_blocks_are_refined(alpha, refined):
     w, s = trapezoid_weights(alpha, m)
     ext = startup.extended_start(alpha, w, s, gammas, (0.0, 1.0))
     assert (startup.amplification(ext.W[0]) > startup.AMPLIFICATION_LIMIT) is refined
+
+
+def _end_error(G, dt, method, alpha, lam, n=200):
+    """The response, and its error at the end and RMS over the run against Mittag-Leffler."""
+    import frachybrid as fh
+
+    r = fh.step(G, n * dt, dt, method=method)
+    t = np.asarray(r.t)[1:]
+    e = np.abs(np.asarray(r.y)[1:] - RelaxationStep(alpha, lam, lam, 0.0)(t))
+    return np.asarray(r.y), e[-1], float(np.sqrt(np.mean(e**2)))
+
+
+def test_a_stiff_start_takes_the_plain_rule():
+    """``100/(s^0.5+100)`` at dt = 0.479 ms: h^α λ = 2.19 puts the corrected start-up block next to
+    a singular matrix (an eigenvalue of ``W + w`` times ``h^α λ`` is -1): step 1 was off by 435 and
+    the error after 200 steps was 9.5e-2.  The corrected steps depart from the plain rule's by far
+    more than half their size, so the segment takes the plain rule: its error there is 2.35e-5."""
+    y, err, _ = _end_error("100/(s^0.5+100)", 4.79e-4, "trapezoidal", 0.5, 100.0)
+    y_plain, _, _ = _end_error("100/(s^0.5+100)", 4.79e-4, "trapezoidal-plain", 0.5, 100.0)
+    np.testing.assert_array_equal(y, y_plain)
+    assert err < 3e-5
+    st = CQStepper(np.array([0.5]), "trapezoidal", 4.79e-4, 20, np.zeros(1), forcing=np.full((21, 1), 100.0))
+    st.set_dynamics(np.array([[-100.0]]))
+    st.advance(20)
+    assert st.stiff_start
+    assert st.m == 0
+
+
+def test_small_orders_keep_their_starting_weights_on_stiff_starts():
+    """``100/(s^0.3+100)`` at dt = 1 ms (h^α λ = 12.6): the corrected block departs from the plain
+    rule by 0.21 only, the starting weights stay, and over 1000 steps the RMS error is 80x smaller
+    than the plain rule's (9.6e-5 against 7.9e-3; ``benchmarks/stiff_start.py``)."""
+    y, _, rms = _end_error("100/(s^0.3+100)", 1e-3, "trapezoidal", 0.3, 100.0, 1000)
+    y_plain, _, rms_plain = _end_error("100/(s^0.3+100)", 1e-3, "trapezoidal-plain", 0.3, 100.0, 1000)
+    assert not np.array_equal(y, y_plain)
+    assert rms < rms_plain / 50
+
+
+def test_no_stiff_check_with_an_integer_order_state():
+    """With a state of order 1 the corrected start stays (the plain trapezoid rings at h|λ| >> 1)."""
+    st = CQStepper(np.array([0.5, 1.0]), "trapezoidal", 0.1, 20, np.zeros(2), forcing=np.ones((21, 2)))
+    st.set_dynamics(np.array([[-100.0, 0.0], [1.0, -100.0]]))
+    st.advance(20)
+    assert not st.stiff_start
+    assert st.m > 0
+
+
+@pytest.mark.parametrize(
+    ("x", "x_plain", "x0", "expected"),
+    [
+        (np.zeros((3, 1)), np.zeros((3, 1)), np.zeros(1), 0.0),
+        (np.ones((3, 1)), np.zeros((3, 1)), np.zeros(1), math.inf),
+        (np.full((3, 1), 1.5), np.ones((3, 1)), np.zeros(1), 0.5),
+        (np.full((3, 1), 1.5), np.ones((3, 1)), np.full(1, 2.0), 0.25),
+    ],
+)
+def test_departure(x, x_plain, x0, expected):
+    assert startup.departure(x, x_plain, x0) == expected

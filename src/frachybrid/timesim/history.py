@@ -379,6 +379,10 @@ class CQStepper:
         self.Minv = np.eye(d)
         self._inv_gamma: NDArray[np.float64] | None = None
         self._start_upto = 0  # rows below have their start-up terms (see _ensure_start)
+        #: True when the starting weights were dropped for this segment (a stiff start, see
+        #: :data:`frachybrid.timesim.startup.STIFF_DEPARTURE`).
+        self.stiff_start = False
+        self._all_below_one = bool(np.all(self.alpha < 1.0))
         self._f0_start = np.zeros(d)
 
     # ------------------------------------------------------------------ set-up
@@ -495,24 +499,35 @@ class CQStepper:
             data = self._sdata
             T = self.c0[None, :] + self.c1[None, :] * self.time(np.arange(m + 1))[:, None]
             blocks = {a: self.bank.block(a, self.gammas, m) for a in self.orders}
+            per_block = [blocks[float(a)] for a in self.alpha]
             if max(b.amplification for b in blocks.values()) > startup.AMPLIFICATION_LIMIT:
                 s_small = np.stack([self.bank.weights(float(a), m)[1] for a in self.alpha])
                 w_small = self.weight_rows(np.arange(m + 1))
                 ext = [self.bank.extended(float(a), self.gammas, m) for a in self.alpha]
                 block = startup.refined_solve(self.A, self.bu, w_small, s_small, ext, self.ha, T, self.f0, m)
             else:
-                per_block = [blocks[float(a)] for a in self.alpha]
                 block = startup.float64_solve(self.A, self.bu, per_block, self.ha, T, self.f0, m)
-            sol, f, coef = block.x, block.f, block.coef
-            self.x[1 : m + 1] = sol
-            self.src[:, 1 : m + 1] = f.T
-            self._virtual_start([data[float(a)] for a in self.alpha], coef)
+            if self._all_below_one and startup.step_stiffness(self.A, self.ha) >= startup.CHECK_FROM:
+                plain = startup.float64_solve(self.A, self.bu, per_block, self.ha, T, self.f0, m, plain=True)
+                if startup.departure(block.x, plain.x, self.x[0]) > startup.STIFF_DEPARTURE:
+                    self._drop_starting_weights()
+                    m = 0
+            if m:
+                self.x[1 : m + 1] = block.x
+                self.src[:, 1 : m + 1] = block.f.T
+                self._virtual_start([data[float(a)] for a in self.alpha], block.coef)
         self._f0_start = self.f0 + self._virtual(np.zeros(1, dtype=np.int64))[:, 0]  # 0^0 = 1: γ = 0
         self._ensure_start(m + 1)
         if m:
             self.n = m
             self.solved += m
         self._started = True
+
+    def _drop_starting_weights(self) -> None:
+        """This segment takes the plain rule (see :data:`frachybrid.timesim.startup.STIFF_DEPARTURE`):
+        no start-up block, no virtual source; the leaf kernel steps from ``x_0``."""
+        self.gammas, self.m, self._sdata = (), 0, {}
+        self.stiff_start = True
 
     def _virtual_start(self, data: list[StartingData], coef: NDArray[np.float64]) -> None:
         """The starting weights of every later row as a virtual source (see :func:`virtual_start`),

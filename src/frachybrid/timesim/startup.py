@@ -30,6 +30,7 @@ if computed in twice the working precision, then rounded (Ogita, Rump and Oishi 
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import Any
 
@@ -44,14 +45,18 @@ kernels = lazy_module("frachybrid.timesim.kernels")
 
 __all__ = [
     "AMPLIFICATION_LIMIT",
+    "CHECK_FROM",
+    "STIFF_DEPARTURE",
     "Block",
     "BlockSolution",
     "ExtendedStart",
     "amplification",
     "block",
+    "departure",
     "extended_start",
     "float64_solve",
     "refined_solve",
+    "step_stiffness",
 ]
 
 #: Start-up blocks whose starting weights amplify rounding more than this (the largest row sum
@@ -59,6 +64,16 @@ __all__ = [
 #: (:func:`extended_start`); below it a float64 solve loses less than three digits
 #: (:func:`float64_solve`).
 AMPLIFICATION_LIMIT = 1e3
+#: Starting weights that change the start-up block's steps by more than this fraction of their size
+#: (:func:`departure`) are dropped for the segment, which then takes the plain rule: the expansion in
+#: powers ``t^γ`` they assume does not hold on a grid that coarse against the fastest state.  Only
+#: for systems whose orders are all below 1 (where it was measured: ``benchmarks/stiff_start.py``);
+#: with an integer-order state the plain trapezoid's start rings at ``h |λ| >> 1`` (it is not
+#: L-stable), and the corrected start was measured to ring less.
+STIFF_DEPARTURE = 0.5
+#: :func:`departure` is checked only when :func:`step_stiffness` reaches this (below it the starting
+#: weights are a small correction: measured departures below 0.01).
+CHECK_FROM = 0.1
 #: Decimal digits of the arithmetic that computes the starting weights of a refined block.
 DIGITS = 40
 #: Most refinement sweeps (each gains about ``16 - log10(condition)`` digits).
@@ -183,6 +198,8 @@ class Block:
     ----------
     C : ndarray
         ``W[n, j] + w_{n-j}`` (the latter for ``j <= n``), rows ``n = 1..m``, columns ``j = 1..m``.
+    L : ndarray
+        ``w_{n-j}`` alone (the plain rule's block, lower triangular).
     V : ndarray
         The columns of ``V^{-1}`` for the corrected exponents (``(m, q)``).
     ws : ndarray
@@ -192,6 +209,7 @@ class Block:
     """
 
     C: F64
+    L: F64
     V: F64
     ws: F64
     amplification: float
@@ -204,26 +222,48 @@ def block(data: StartingData, w: F64, s: F64, m: int) -> Block:
     lag = steps[:, None] - steps[None, :]  # n - j
     below = np.where(lag >= 0, w[np.maximum(lag, 0)], 0.0)
     V = np.ascontiguousarray(data.Vinv[:, list(data.rows)])
-    return Block(W[1 : m + 1] + below, V, w[1 : m + 1] + s[1 : m + 1], amplification(W))
+    return Block(W[1 : m + 1] + below, below, V, w[1 : m + 1] + s[1 : m + 1], amplification(W))
 
 
-def float64_solve(A: F64, bu: F64, blocks: list[Block], ha: F64, T: F64, f0: F64, m: int) -> BlockSolution:
+def float64_solve(
+    A: F64, bu: F64, blocks: list[Block], ha: F64, T: F64, f0: F64, m: int, *, plain: bool = False
+) -> BlockSolution:
     """A well-conditioned start-up block, in float64 (numpy).
 
     ``blocks[i]``: state ``i``'s :class:`Block`; ``ha = h^α``; ``T``: the initial-value terms
     (``(m + 1, d)``); ``f0 = A x_0 + b_0``.  The terms of the right-hand side are added in the
-    order of ``j``.
+    order of ``j``.  ``plain``: the same steps by the plain rule, without starting weights (for
+    :func:`departure`; no coefficients).
     """
     d = A.shape[0]
-    c = np.stack([b.C for b in blocks]) * ha[:, None, None]  # c[i, n-1, j-1]
+    c = np.stack([b.L if plain else b.C for b in blocks]) * ha[:, None, None]  # c[i, n-1, j-1]
     M = np.eye(m * d) - np.einsum("inj,ik->nijk", c, A).reshape(m * d, m * d)
     rhs = T[1 : m + 1] + ha[None, :] * np.stack([b.ws for b in blocks], axis=1) * f0[None, :]
     for j in range(m):
         rhs += c[:, :, j].T * bu[j + 1][None, :]
     x = np.asarray(np.linalg.solve(M, rhs.reshape(m * d)).reshape(m, d), dtype=np.float64)
     f = x @ A.T + bu[1 : m + 1]
+    if plain:
+        return BlockSolution(x, f, np.zeros((d, 0)), 0)
     coef = np.array([b.V.T @ f[:, i] for i, b in enumerate(blocks)])
     return BlockSolution(x, f, coef.reshape(d, -1), 0)
+
+
+def step_stiffness(A: F64, ha: F64) -> float:
+    """``max_i h^{α_i} Σ_k |A_ik|``: how far one step of the fastest state reaches (an upper bound of
+    the spectral radius of ``diag(h^α) A``); the start-up is checked by :func:`departure` from
+    :data:`CHECK_FROM` on."""
+    return float(np.max(ha * np.sum(np.abs(A), axis=1))) if A.size else 0.0
+
+
+def departure(x: F64, x_plain: F64, x0: F64) -> float:
+    """How much the starting weights change the block's steps: ``max |x - x_plain|`` over the
+    scale ``max(|x_plain|, |x_0|)`` (0 when both are zero)."""
+    num = float(np.max(np.abs(x - x_plain))) if x.size else 0.0
+    scale = max(float(np.max(np.abs(x_plain))) if x_plain.size else 0.0, float(np.max(np.abs(x0))))
+    if scale == 0.0:
+        return 0.0 if num == 0.0 else math.inf
+    return num / scale
 
 
 def refined_solve(

@@ -1,0 +1,68 @@
+"""Benchmark: Lubich's starting weights on stiff starts, with and without the departure check.
+
+Run: ``python benchmarks/stiff_start.py``.  ``D^α y = -λ y + λ`` (the step response of
+``λ/(s^α + λ)``), 1000 steps, against Mittag-Leffler (pymittagleffler).  For each case it prints the
+step stiffness ``s = h^α λ``, the departure of the corrected start-up block from the plain rule's
+(``timesim.startup.departure``), whether the default drops the starting weights (departure > 0.5:
+"plain"), and the RMS and final errors of
+
+* ``corrected``: the starting weights always kept (``STIFF_DEPARTURE = inf``, the behaviour before
+  session 6);
+* ``default``: the departure check (session 6);
+* ``plain``: ``"trapezoidal-plain"`` (no starting weights).
+
+The starting weights assume the solution's expansion in powers ``t^γ`` holds over the first steps.
+On a grid coarse against the fastest state (``s >> 1``) it does not: the corrected first steps
+are off by O(1), and for orders near 1 the error decays slowly over the whole run.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from pymittagleffler import mittag_leffler
+
+import frachybrid as fh
+from frachybrid.timesim import startup, weights
+from frachybrid.timesim.methods import ProductTrapezoidal
+
+N = 1000
+
+
+def exact(alpha: float, lam: float, t: np.ndarray) -> np.ndarray:
+    return 1.0 - np.real(mittag_leffler(-lam * t**alpha + 0j, alpha, 1.0))
+
+
+def errors(G: str, dt: float, method: object, alpha: float, lam: float) -> tuple[float, float, np.ndarray]:
+    r = fh.step(G, N * dt, dt, method=method)  # type: ignore[arg-type]
+    t = np.asarray(r.t)[1:]
+    e = np.abs(np.asarray(r.y)[1:] - exact(alpha, lam, t))
+    return float(np.sqrt(np.mean(e**2))), float(e[-1]), np.asarray(r.y)
+
+
+def main() -> None:
+    default = startup.STIFF_DEPARTURE
+    head = f"{'alpha':>5} {'lam':>6} {'dt':>7} {'s':>8} {'depart':>8} {'start':>9}"
+    print(
+        f"{head} | {'rms: corrected':>14} {'default':>8} {'plain':>8} | {'end: corrected':>14} {'default':>8} {'plain':>8}"
+    )
+    for alpha in (0.3, 0.5, 0.7, 0.9):
+        g = weights.correction_exponents(np.array([alpha]))
+        m = len(weights.start_exponents(g, (0.0, 1.0)))
+        for lam in (10.0, 100.0, 1000.0):
+            for dt in (1e-4, 1e-3, 1e-2):
+                G = f"{lam}/(s^{alpha}+{lam})"
+                startup.STIFF_DEPARTURE = float("inf")
+                rc, ec, yc = errors(G, dt, ProductTrapezoidal(), alpha, lam)
+                startup.STIFF_DEPARTURE = default
+                rd, ed, yd = errors(G, dt, ProductTrapezoidal(), alpha, lam)
+                rp, ep, yp = errors(G, dt, ProductTrapezoidal(starting_weights=False), alpha, lam)
+                dep = startup.departure(yc[1 : m + 1], yp[1 : m + 1], np.zeros(1))
+                kind = "plain" if np.array_equal(yd, yp) else "corrected"
+                print(
+                    f"{alpha:5.1f} {lam:6.0f} {dt:7.0e} {dt**alpha * lam:8.2e} {dep:8.2e} {kind:>9} | "
+                    f"{rc:14.2e} {rd:8.2e} {rp:8.2e} | {ec:14.2e} {ed:8.2e} {ep:8.2e}"
+                )
+
+
+if __name__ == "__main__":
+    main()
