@@ -1,7 +1,8 @@
 """Benchmark: Lubich's starting weights on stiff starts, with and without the departure check.
 
-Run: ``python benchmarks/stiff_start.py``.  ``D^α y = -λ y + λ`` (the step response of
-``λ/(s^α + λ)``), 1000 steps, against Mittag-Leffler (pymittagleffler).  For each case it prints the
+Run: ``python benchmarks/stiff_start.py`` (about 5 s).  ``D^α y = -λ y + λ`` (the step response
+of ``λ/(s^α + λ)``), α = 0.1-0.9, λ = 1-1000, dt = 1e-5-1e-2, 1000 steps, against Mittag-Leffler
+(pymittagleffler).  For each case it prints the
 step stiffness ``s = h^α λ``, the departure of the corrected start-up block from the plain rule's
 (``timesim.startup.departure``), whether the default drops the starting weights (departure > 0.5:
 "plain"), and the RMS and final errors of
@@ -45,11 +46,13 @@ def main() -> None:
     print(
         f"{head} | {'rms: corrected':>14} {'default':>8} {'plain':>8} | {'end: corrected':>14} {'default':>8} {'plain':>8}"
     )
-    for alpha in (0.3, 0.5, 0.7, 0.9):
+    dropped: list[tuple[float, float]] = []  # (final error ratio, RMS ratio) corrected / default
+    kept_worse = 0
+    for alpha in (0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9):
         g = weights.correction_exponents(np.array([alpha]))
         m = len(weights.start_exponents(g, (0.0, 1.0)))
-        for lam in (10.0, 100.0, 1000.0):
-            for dt in (1e-4, 1e-3, 1e-2):
+        for lam in (1.0, 10.0, 100.0, 1000.0):
+            for dt in (1e-5, 1e-4, 1e-3, 1e-2):
                 G = f"{lam}/(s^{alpha}+{lam})"
                 startup.STIFF_DEPARTURE = float("inf")
                 rc, ec, yc = errors(G, dt, ProductTrapezoidal(), alpha, lam)
@@ -58,10 +61,22 @@ def main() -> None:
                 rp, ep, yp = errors(G, dt, ProductTrapezoidal(starting_weights=False), alpha, lam)
                 dep = startup.departure(yc[1 : m + 1], yp[1 : m + 1], np.zeros(1))
                 kind = "plain" if np.array_equal(yd, yp) else "corrected"
+                if kind == "plain":
+                    dropped.append((ec / ed, rc / rd))
+                elif ed > 1.5 * ep:
+                    kept_worse += 1
                 print(
                     f"{alpha:5.1f} {lam:6.0f} {dt:7.0e} {dt**alpha * lam:8.2e} {dep:8.2e} {kind:>9} | "
                     f"{rc:14.2e} {rd:8.2e} {rp:8.2e} | {ec:14.2e} {ed:8.2e} {ep:8.2e}"
                 )
+    end = [a for a, _ in dropped]
+    rms = [b for _, b in dropped]
+    print(
+        f"\n{len(dropped)} of 144 cases take the plain rule: final error {min(end):.1f}-{max(end):.0f}x "
+        f"smaller than with the weights kept; RMS {min(rms):.2f}-{max(rms):.1f}x "
+        f"(smaller in {sum(r > 1 for r in rms)})"
+    )
+    print(f"{kept_worse} cases keep the weights with a final error above 1.5x the plain rule's")
 
 
 if __name__ == "__main__":
