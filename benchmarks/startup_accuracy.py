@@ -26,14 +26,24 @@ from frachybrid.timesim import startup
 
 DTS = (4e-3, 2e-3, 1e-3, 5e-4, 2.5e-4)
 TALBOT_T = (0.004, 0.02, 0.1, 0.5, 1.0, 2.0)
-TALBOT_Y = (
-    0.0141792374861069,
-    0.0564215954972064,
-    0.238539671256402,
-    0.984158296512503,
-    1.61380455192633,
-    2.17567007631814,
-)
+
+
+def talbot_reference() -> np.ndarray:
+    """The unit-step response of the three-order system at ``TALBOT_T``: mpmath's Talbot inversion
+    of ``G(s)/s`` in 30 digits (the values the tests record in ``TALBOT_STEP``)."""
+    import mpmath
+
+    mp = mpmath.MPContext()
+    mp.dps = 30
+    half, p13, p06, c04 = mp.mpf("0.5"), mp.mpf("1.3"), mp.mpf("0.6"), mp.mpf("0.4")
+
+    def G(s: object) -> object:
+        return (s**half + 2) / (s**p13 + c04 * s**p06 + 1) / s  # type: ignore[operator]
+
+    return np.array([float(mp.invertlaplace(G, t, method="talbot")) for t in TALBOT_T])
+
+
+TALBOT_Y = talbot_reference()
 
 
 def errors(G: str, t_final: float, reference: object) -> list[float]:
@@ -54,7 +64,7 @@ def ml_error(r: fh.TimeResponse, dt: float) -> float:
 
 def talbot_error(r: fh.TimeResponse, dt: float) -> float:
     idx = [round(t / dt) for t in TALBOT_T]
-    return float(np.max(np.abs(r.y[idx] - np.array(TALBOT_Y))))
+    return float(np.max(np.abs(r.y[idx] - TALBOT_Y)))
 
 
 def startup_time(G: str) -> float:

@@ -434,3 +434,25 @@ def test_keep_stays_bounded_on_stiff_steps_with_chattering_resets(dt):
     assert np.max(np.abs(keep.y)) < 2.0
     assert np.max(np.abs(restart.y)) < 2.0
     assert abs(keep.y[-1] - 1.0) < 0.5
+
+
+@pytest.mark.parametrize(("alpha", "bound"), [(0.1, 5e-9), (0.7, 1e-6)])
+def test_restart_segments_against_piecewise_mittag_leffler(alpha, bound):
+    """``D^α x = -x + 1`` reset to 0 every 0.25 s with memory restart: each segment is exactly
+    ``1 - E_α(-(t - τ)^α)`` from its reset ``τ`` (Podlubny 1999, (4.4)-(4.10); pymittagleffler).
+    At α = 0.1 every segment's start-up block is the ill-conditioned one (six close exponents),
+    solved with 40-digit weights: 1.9e-9 at dt = 2 ms, where a float64 block gave 3.3e-6."""
+    from tests.timesim.reference import ml
+
+    C = fh.ResetController(-1.0, 1.0, 1.0, 0.0, alpha, fh.FixedInstants(0.25), fh.ToZero())
+    r = fh.simulate(fh.Loop("0", C, reference=1.0), 1.0, 2e-3, memory="restart")
+    t = np.asarray(r.t)
+    x = np.asarray(r.x_controller)[:, 0]
+    tau = np.floor(t / 0.25 + 1e-9) * 0.25
+    before = np.zeros(t.size, dtype=bool)  # the sample before a reset (same time, pre-jump value)
+    before[:-1] = t[:-1] == t[1:]
+    before[-1] = True  # t_final = 1 s is a reset instant the run does not reach
+    s = t - np.where(before, tau - 0.25, tau)
+    exact = np.where(s > 0, 1.0 - ml(alpha, 1.0, -(np.maximum(s, 1e-300) ** alpha)), 0.0)
+    assert len(r.reset_times) == 3
+    assert np.max(np.abs(x - exact)) < bound
