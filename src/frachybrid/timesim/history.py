@@ -286,8 +286,20 @@ class CQStepper:
     leaf : int, optional
         Steps per leaf (default :data:`LEAF`).
 
+    Attributes
+    ----------
+    stiff_start : bool
+        After the first :meth:`advance`: the starting weights were dropped for this stepper because
+        its corrected first steps departed from the plain rule's by more than
+        :data:`frachybrid.timesim.startup.STIFF_DEPARTURE` of their size (orders all below 1; a grid
+        coarse against the fastest state, ``benchmarks/stiff_start.py``).
+
     Notes
     -----
+    The start-up block (the first ``m`` steps) is solved by :mod:`frachybrid.timesim.startup`: in
+    float64, or with 40-digit weights and double-double refinement when its starting weights are
+    ill-conditioned.
+
     Memory: the states ``x``, the history sources and sums and the forcing (unless given): four
     arrays of ``capacity + 1`` rows, where the capacity starts at :data:`INITIAL_CAPACITY` (or
     ``n_max`` with ``forcing``) and doubles when a step needs it (:meth:`reserve`); and the shared
