@@ -7,8 +7,8 @@ step stiffness ``s = h^α λ``, the departure of the corrected start-up block fr
 (``timesim.startup.departure``), whether the default drops the starting weights (departure > 0.5:
 "plain"), and the RMS and final errors of
 
-* ``corrected``: the starting weights always kept (``STIFF_DEPARTURE = inf``, the behaviour before
-  session 6);
+* ``corrected``: the starting weights always kept (``ProductTrapezoidal(stiff_check=False)``, the
+  behaviour before session 6);
 * ``default``: the departure check (session 6);
 * ``plain``: ``"trapezoidal-plain"`` (no starting weights).
 
@@ -41,7 +41,6 @@ def errors(G: str, dt: float, method: object, alpha: float, lam: float) -> tuple
 
 
 def main() -> None:
-    default = startup.STIFF_DEPARTURE
     head = f"{'alpha':>5} {'lam':>6} {'dt':>7} {'s':>8} {'depart':>8} {'start':>9}"
     print(
         f"{head} | {'rms: corrected':>14} {'default':>8} {'plain':>8} | {'end: corrected':>14} {'default':>8} {'plain':>8}"
@@ -54,9 +53,7 @@ def main() -> None:
         for lam in (1.0, 10.0, 100.0, 1000.0):
             for dt in (1e-5, 1e-4, 1e-3, 1e-2):
                 G = f"{lam}/(s^{alpha}+{lam})"
-                startup.STIFF_DEPARTURE = float("inf")
-                rc, ec, yc = errors(G, dt, ProductTrapezoidal(), alpha, lam)
-                startup.STIFF_DEPARTURE = default
+                rc, ec, yc = errors(G, dt, ProductTrapezoidal(stiff_check=False), alpha, lam)
                 rd, ed, yd = errors(G, dt, ProductTrapezoidal(), alpha, lam)
                 rp, ep, yp = errors(G, dt, ProductTrapezoidal(starting_weights=False), alpha, lam)
                 dep = startup.departure(yc[1 : m + 1], yp[1 : m + 1], np.zeros(1))

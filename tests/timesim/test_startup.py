@@ -12,6 +12,7 @@ from hypothesis import strategies as st
 
 from frachybrid.timesim import kernels, startup
 from frachybrid.timesim.history import CQStepper
+from frachybrid.timesim.methods import ProductTrapezoidal
 from frachybrid.timesim.weights import correction_exponents, start_exponents, trapezoid_weights
 from tests.timesim.reference import RelaxationStep
 
@@ -197,6 +198,8 @@ def test_a_stiff_start_takes_the_plain_rule():
     y_plain, _, _ = _end_error("100/(s^0.5+100)", 4.79e-4, "trapezoidal-plain", 0.5, 100.0)
     np.testing.assert_array_equal(y, y_plain)
     assert err < 3e-5
+    _, err_kept, _ = _end_error("100/(s^0.5+100)", 4.79e-4, ProductTrapezoidal(stiff_check=False), 0.5, 100.0)
+    assert err_kept > 1e-2  # the weights kept: 9.5e-2
     st = CQStepper(np.array([0.5]), "trapezoidal", 4.79e-4, 20, np.zeros(1), forcing=np.full((21, 1), 100.0))
     st.set_dynamics(np.array([[-100.0]]))
     st.advance(20)

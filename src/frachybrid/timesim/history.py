@@ -394,7 +394,7 @@ class CQStepper:
         #: True when the starting weights were dropped for this segment (a stiff start, see
         #: :data:`frachybrid.timesim.startup.STIFF_DEPARTURE`).
         self.stiff_start = False
-        self._all_below_one = bool(np.all(self.alpha < 1.0))
+        self._stiff_check = self.method.stiff_check and bool(np.all(self.alpha < 1.0))
         self._f0_start = np.zeros(d)
 
     # ------------------------------------------------------------------ set-up
@@ -519,7 +519,7 @@ class CQStepper:
                 block = startup.refined_solve(self.A, self.bu, w_small, s_small, ext, self.ha, T, self.f0, m)
             else:
                 block = startup.float64_solve(self.A, self.bu, per_block, self.ha, T, self.f0, m)
-            if self._all_below_one and startup.step_stiffness(self.A, self.ha) >= startup.CHECK_FROM:
+            if self._stiff_check and startup.step_stiffness(self.A, self.ha) >= startup.CHECK_FROM:
                 plain = startup.float64_solve(self.A, self.bu, per_block, self.ha, T, self.f0, m, plain=True)
                 if startup.departure(block.x, plain.x, self.x[0]) > startup.STIFF_DEPARTURE:
                     self._drop_starting_weights()

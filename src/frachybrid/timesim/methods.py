@@ -36,6 +36,7 @@ class Method:
     product_integration: ClassVar[bool] = False
     starting_weights: bool = True
     max_terms: int = 6
+    stiff_check: bool = True
 
     def weights(self, alpha: float, n: int) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         """Convolution weights and first-point corrections for order ``alpha`` and ``n`` steps."""
@@ -58,6 +59,10 @@ class GrunwaldLetnikov(Method):
         them the order on a solution like ``t^α`` drops to ``α``.
     max_terms : int
         Most starting exponents used.
+    stiff_check : bool
+        Drop the starting weights of a segment whose corrected first steps depart from the plain
+        rule's by more than half their size (orders all below 1; see
+        :data:`frachybrid.timesim.startup.STIFF_DEPARTURE`).
 
     Written as convolution quadrature of the backward Euler rule:
     ``x_n - x_0 = h^α Σ_j β_{n-j} f_j`` with the coefficients ``β`` of ``(1-ζ)^{-α}``;
@@ -86,7 +91,13 @@ class ProductTrapezoidal(Method):
         ``1 + α`` for ``α < 1``.
     max_terms : int
         Most starting exponents used (the Vandermonde-type system grows
-        ill-conditioned with more).
+        ill-conditioned with more; such blocks are solved with 40-digit weights, see
+        :mod:`frachybrid.timesim.startup`).
+    stiff_check : bool
+        Drop the starting weights of a segment whose corrected first steps depart from the plain
+        rule's by more than half their size: on a grid coarse against the fastest state
+        (``h^α |λ| >> 1``) the expansion they assume fails (orders all below 1; see
+        :data:`frachybrid.timesim.startup.STIFF_DEPARTURE` and ``benchmarks/stiff_start.py``).
     """
 
     name: ClassVar[str] = "trapezoidal"
