@@ -22,10 +22,18 @@ case: a single order of 0.4 or more) loses less than three digits in float64 and
 numpy (:func:`float64_solve`), so the refined kernel is compiled only where it is needed (about
 2 s, once per installation with numba's cache).
 
-The block is formed and refined by one compiled kernel
+A refined block is formed and refined by one compiled kernel
 (:func:`frachybrid.timesim.kernels.refined_block`) with the error-free transformations of Knuth
 (``two_sum``) and Dekker (``two_prod``); its sums are accumulated in double-double, as accurate as
 if computed in twice the working precision, then rounded (Ogita, Rump and Oishi 2005).
+
+Stiff starts.  The starting weights assume the solution's expansion in powers ``t^γ`` over the
+first steps.  On a grid coarse against the fastest state (``h^α |λ| >> 1``) it fails: the
+corrected first steps are off by O(1), and where ``h^α λ μ = -1`` for an eigenvalue ``μ`` of the
+block's ``W + w`` the block is singular.  When a system's orders are all below 1 and its
+:func:`step_stiffness` reaches :data:`CHECK_FROM`, the corrected steps are compared with the plain
+rule's; a :func:`departure` above :data:`STIFF_DEPARTURE` drops the starting weights for the
+segment (``CQStepper.stiff_start``; the method's ``stiff_check=False`` keeps them).
 """
 
 from __future__ import annotations
