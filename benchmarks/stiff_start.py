@@ -12,6 +12,8 @@ step stiffness ``s = h^α λ``, the departure of the corrected start-up block fr
 * ``default``: the departure check (session 6);
 * ``plain``: ``"trapezoidal-plain"`` (no starting weights).
 
+A last line summarises the same grid for Grünwald-Letnikov with starting weights (``"gl"``).
+
 The starting weights assume the solution's expansion in powers ``t^γ`` holds over the first steps.
 On a grid coarse against the fastest state (``s >> 1``) it does not: the corrected first steps
 are off by O(1), and for orders near 1 the error decays slowly over the whole run.
@@ -24,7 +26,7 @@ from pymittagleffler import mittag_leffler
 
 import frachybrid as fh
 from frachybrid.timesim import startup, weights
-from frachybrid.timesim.methods import ProductTrapezoidal
+from frachybrid.timesim.methods import GrunwaldLetnikov, ProductTrapezoidal
 
 N = 1000
 
@@ -74,6 +76,23 @@ def main() -> None:
         f"(smaller in {sum(r > 1 for r in rms)})"
     )
     print(f"{kept_worse} cases keep the weights with a final error above 1.5x the plain rule's")
+    # Grünwald-Letnikov with starting weights, the same grid: summary only
+    gl_dropped: list[tuple[float, float]] = []
+    for alpha in (0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9):
+        for lam in (1.0, 10.0, 100.0, 1000.0):
+            for dt in (1e-5, 1e-4, 1e-3, 1e-2):
+                G = f"{lam}/(s^{alpha}+{lam})"
+                rc, ec, _ = errors(G, dt, GrunwaldLetnikov(stiff_check=False), alpha, lam)
+                rd, ed, yd = errors(G, dt, GrunwaldLetnikov(), alpha, lam)
+                _, _, yp = errors(G, dt, GrunwaldLetnikov(starting_weights=False), alpha, lam)
+                if np.array_equal(yd, yp):
+                    gl_dropped.append((ec / ed, rc / rd))
+    end = [a for a, _ in gl_dropped]
+    rms = [b for _, b in gl_dropped]
+    print(
+        f"gl: {len(gl_dropped)} of 144 cases take the plain rule: final error {min(end):.1f}-{max(end):.0f}x "
+        f"smaller; RMS {min(rms):.2f}-{max(rms):.1f}x (smaller in {sum(r > 1 for r in rms)})"
+    )
 
 
 if __name__ == "__main__":

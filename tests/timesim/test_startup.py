@@ -237,3 +237,17 @@ def test_no_stiff_check_with_an_integer_order_state():
 )
 def test_departure(x, x_plain, x0, expected):
     assert startup.departure(x, x_plain, x0) == expected
+
+
+def test_a_stiff_start_of_grunwald_letnikov_takes_the_plain_rule():
+    """GL with starting weights, ``1000/(s^0.7+1000)`` at dt = 1 ms: with the weights kept the error
+    after 1000 steps is 2.3 (RMS 3.8); the check gives the plain GL's 1.9e-6."""
+    from frachybrid.timesim.methods import GrunwaldLetnikov
+
+    G = "1000/(s^0.7+1000)"
+    y, err, _ = _end_error(G, 1e-3, GrunwaldLetnikov(), 0.7, 1000.0, 1000)
+    y_plain, _, _ = _end_error(G, 1e-3, GrunwaldLetnikov(starting_weights=False), 0.7, 1000.0, 1000)
+    _, err_kept, _ = _end_error(G, 1e-3, GrunwaldLetnikov(stiff_check=False), 0.7, 1000.0, 1000)
+    np.testing.assert_array_equal(y, y_plain)
+    assert err < 1e-5
+    assert err_kept > 1.0
