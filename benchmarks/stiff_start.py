@@ -21,6 +21,8 @@ are off by O(1), and for orders near 1 the error decays slowly over the whole ru
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 from pymittagleffler import mittag_leffler
 
@@ -42,57 +44,64 @@ def errors(G: str, dt: float, method: object, alpha: float, lam: float) -> tuple
     return float(np.sqrt(np.mean(e**2))), float(e[-1]), np.asarray(r.y)
 
 
+@dataclass(frozen=True)
+class Case:
+    alpha: float
+    lam: float
+    dt: float
+    departure: float
+    plain_taken: bool
+    rms: tuple[float, float, float]  # corrected, default, plain
+    end: tuple[float, float, float]
+
+
+def grid(family: type[ProductTrapezoidal] | type[GrunwaldLetnikov]) -> list[Case]:
+    """Every case of the grid with the method ``family``: weights kept, the default, plain."""
+    out = []
+    for alpha in (0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9):
+        g = weights.correction_exponents(np.array([alpha]))
+        m = len(weights.start_exponents(g, family.exact_exponents))
+        for lam in (1.0, 10.0, 100.0, 1000.0):
+            for dt in (1e-5, 1e-4, 1e-3, 1e-2):
+                G = f"{lam}/(s^{alpha}+{lam})"
+                rc, ec, yc = errors(G, dt, family(stiff_check=False), alpha, lam)
+                rd, ed, yd = errors(G, dt, family(), alpha, lam)
+                rp, ep, yp = errors(G, dt, family(starting_weights=False), alpha, lam)
+                dep = startup.departure(yc[1 : m + 1], yp[1 : m + 1], np.zeros(1))
+                out.append(
+                    Case(alpha, lam, dt, dep, bool(np.array_equal(yd, yp)), (rc, rd, rp), (ec, ed, ep))
+                )
+    return out
+
+
+def summary(name: str, cases: list[Case]) -> str:
+    taken = [c for c in cases if c.plain_taken]
+    end = [c.end[0] / c.end[1] for c in taken]
+    rms = [c.rms[0] / c.rms[1] for c in taken]
+    return (
+        f"{name}: {len(taken)} of {len(cases)} cases take the plain rule: final error "
+        f"{min(end):.1f}-{max(end):.0f}x smaller than with the weights kept; RMS "
+        f"{min(rms):.2f}-{max(rms):.1f}x (smaller in {sum(r > 1 for r in rms)})"
+    )
+
+
 def main() -> None:
     head = f"{'alpha':>5} {'lam':>6} {'dt':>7} {'s':>8} {'depart':>8} {'start':>9}"
     print(
         f"{head} | {'rms: corrected':>14} {'default':>8} {'plain':>8} | {'end: corrected':>14} {'default':>8} {'plain':>8}"
     )
-    dropped: list[tuple[float, float]] = []  # (final error ratio, RMS ratio) corrected / default
-    kept_worse = 0
-    for alpha in (0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9):
-        g = weights.correction_exponents(np.array([alpha]))
-        m = len(weights.start_exponents(g, (0.0, 1.0)))
-        for lam in (1.0, 10.0, 100.0, 1000.0):
-            for dt in (1e-5, 1e-4, 1e-3, 1e-2):
-                G = f"{lam}/(s^{alpha}+{lam})"
-                rc, ec, yc = errors(G, dt, ProductTrapezoidal(stiff_check=False), alpha, lam)
-                rd, ed, yd = errors(G, dt, ProductTrapezoidal(), alpha, lam)
-                rp, ep, yp = errors(G, dt, ProductTrapezoidal(starting_weights=False), alpha, lam)
-                dep = startup.departure(yc[1 : m + 1], yp[1 : m + 1], np.zeros(1))
-                kind = "plain" if np.array_equal(yd, yp) else "corrected"
-                if kind == "plain":
-                    dropped.append((ec / ed, rc / rd))
-                elif ed > 1.5 * ep:
-                    kept_worse += 1
-                print(
-                    f"{alpha:5.1f} {lam:6.0f} {dt:7.0e} {dt**alpha * lam:8.2e} {dep:8.2e} {kind:>9} | "
-                    f"{rc:14.2e} {rd:8.2e} {rp:8.2e} | {ec:14.2e} {ed:8.2e} {ep:8.2e}"
-                )
-    end = [a for a, _ in dropped]
-    rms = [b for _, b in dropped]
-    print(
-        f"\n{len(dropped)} of 144 cases take the plain rule: final error {min(end):.1f}-{max(end):.0f}x "
-        f"smaller than with the weights kept; RMS {min(rms):.2f}-{max(rms):.1f}x "
-        f"(smaller in {sum(r > 1 for r in rms)})"
-    )
+    trapezoid = grid(ProductTrapezoidal)
+    for c in trapezoid:
+        kind = "plain" if c.plain_taken else "corrected"
+        print(
+            f"{c.alpha:5.1f} {c.lam:6.0f} {c.dt:7.0e} {c.dt**c.alpha * c.lam:8.2e} {c.departure:8.2e} "
+            f"{kind:>9} | {c.rms[0]:14.2e} {c.rms[1]:8.2e} {c.rms[2]:8.2e} | "
+            f"{c.end[0]:14.2e} {c.end[1]:8.2e} {c.end[2]:8.2e}"
+        )
+    print("\n" + summary("trapezoidal", trapezoid))
+    kept_worse = sum(not c.plain_taken and c.end[1] > 1.5 * c.end[2] for c in trapezoid)
     print(f"{kept_worse} cases keep the weights with a final error above 1.5x the plain rule's")
-    # Grünwald-Letnikov with starting weights, the same grid: summary only
-    gl_dropped: list[tuple[float, float]] = []
-    for alpha in (0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9):
-        for lam in (1.0, 10.0, 100.0, 1000.0):
-            for dt in (1e-5, 1e-4, 1e-3, 1e-2):
-                G = f"{lam}/(s^{alpha}+{lam})"
-                rc, ec, _ = errors(G, dt, GrunwaldLetnikov(stiff_check=False), alpha, lam)
-                rd, ed, yd = errors(G, dt, GrunwaldLetnikov(), alpha, lam)
-                _, _, yp = errors(G, dt, GrunwaldLetnikov(starting_weights=False), alpha, lam)
-                if np.array_equal(yd, yp):
-                    gl_dropped.append((ec / ed, rc / rd))
-    end = [a for a, _ in gl_dropped]
-    rms = [b for _, b in gl_dropped]
-    print(
-        f"gl: {len(gl_dropped)} of 144 cases take the plain rule: final error {min(end):.1f}-{max(end):.0f}x "
-        f"smaller; RMS {min(rms):.2f}-{max(rms):.1f}x (smaller in {sum(r > 1 for r in rms)})"
-    )
+    print(summary("gl", grid(GrunwaldLetnikov)))
 
 
 if __name__ == "__main__":
