@@ -11,7 +11,9 @@ from typing import Any
 
 __all__ = ["provenance"]
 
-PACKAGES = ("numpy", "scipy", "numba", "control", "matplotlib", "pandas", "pydantic")
+#: The numerical packages whose versions a report records (mpmath: the starting weights of ill-conditioned
+#: start-up blocks; pyFFTW, when installed: the FFT back-end of the history sums, else null).
+PACKAGES = ("numpy", "scipy", "numba", "control", "matplotlib", "pandas", "pydantic", "mpmath", "pyfftw")
 
 
 def _version(pkg: str) -> str | None:
