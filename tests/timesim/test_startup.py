@@ -251,3 +251,22 @@ def test_a_stiff_start_of_grunwald_letnikov_takes_the_plain_rule():
     np.testing.assert_array_equal(y, y_plain)
     assert err < 1e-5
     assert err_kept > 1.0
+
+
+def test_the_smallest_orders_converge_with_more_sweeps():
+    """α = 0.01: starting weights up to 4.7e13; the refinement takes 15 sweeps (it stopped at 6
+    before, with an error of 4e-8) and the error is 8.5e-13 against Mittag-Leffler."""
+    import frachybrid as fh
+
+    r = fh.step("1/(s^0.01+1)", 1.0, 1e-3)
+    t = np.asarray(r.t)[1:]
+    assert np.max(np.abs(r.y[1:] - RelaxationStep(0.01, 1.0, 1.0, 0.0)(t))) < 5e-12
+
+
+def test_a_block_beyond_double_double_is_an_error():
+    """Nine exponents 0.1..0.9 (weights up to 9e12): the refinement cannot converge, which used to
+    give an error of 1e-2 silently; now a SolverError names the remedy."""
+    import frachybrid as fh
+
+    with pytest.raises(fh.SolverError, match="max_terms"):
+        fh.step("1/(s^0.1+1)", 1.0, 1e-3, method=ProductTrapezoidal(max_terms=9))

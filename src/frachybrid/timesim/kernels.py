@@ -308,7 +308,9 @@ def refine_solve(
     Gaussian elimination with partial pivoting of ``M_hi`` in double, then mixed-precision
     iterative refinement: residuals ``r - M x`` accumulated in double-double (error-free products
     and sums), corrections from the double factors, until a correction is below half an ulp of the
-    largest component.  Returns the sweeps done, ``-1`` for a singular ``M_hi``.
+    largest component.  Returns the sweeps done, ``-1`` for a singular ``M_hi``, ``-2`` when
+    ``max_sweeps`` sweeps did not get there (``M`` too ill-conditioned for double precision
+    factors: the refinement converges only while ``cond(M) · 2^-53 < 1``).
     """
     n = M_hi.shape[0]
     LU = M_hi.copy()
@@ -354,9 +356,11 @@ def refine_solve(
             x_hi[i], x_lo[i] = _two_sum(h, lo + x_lo[i])
             step = max(step, abs(dx[i]))
             size = max(size, abs(x_hi[i]))
-        if step <= 2.0**-53 * size or not math.isfinite(step):
+        if step <= 2.0**-53 * size:
             return sweep
-    return max_sweeps
+        if not math.isfinite(step):
+            return -2
+    return -2
 
 
 @njit(cache=True)

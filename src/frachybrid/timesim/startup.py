@@ -17,7 +17,11 @@ in 40-digit arithmetic (mpmath, :func:`extended_start`) and kept as double-doubl
 is solved in double and refined (mixed-precision iterative refinement) with residuals summed in
 double-double, until the correction is below a unit in the last place; the solution, its sources
 ``f`` and the coefficients ``c = V^{-1} f`` of the virtual starting source are returned rounded to
-double: the exact-arithmetic solution of the block rounded once.  Any other block (the common
+double: the exact-arithmetic solution of the block rounded once.  A block beyond double-double
+(the refinement converges only while the block's condition number times 2^-53 is below 1: nine
+exponents 0.1..0.9, weights up to 9e12) raises a :class:`~frachybrid.errors.SolverError` naming
+the method's ``max_terms``; the default six exponents converge down to α = 0.01 (15 sweeps).
+Any other block (the common
 case: a single order of 0.4 or more) loses less than three digits in float64 and is solved by
 numpy (:func:`float64_solve`), so the refined kernel is compiled only where it is needed (about
 2 s, once per installation with numba's cache).
@@ -84,8 +88,9 @@ STIFF_DEPARTURE = 0.5
 CHECK_FROM = 0.1
 #: Decimal digits of the arithmetic that computes the starting weights of a refined block.
 DIGITS = 40
-#: Most refinement sweeps (each gains about ``16 - log10(condition)`` digits).
-MAX_SWEEPS = 6
+#: Most refinement sweeps (each gains about ``16 - log10(condition)`` digits; the default exponents
+#: need 3-6 down to α = 0.02, and 8 at α = 0.01).
+MAX_SWEEPS = 30
 
 F64 = NDArray[np.float64]
 DD = tuple[F64, F64]  # a double-double array: value = hi + lo, |lo| <= ulp(hi)/2
@@ -318,8 +323,15 @@ def refined_solve(
         f,
         coef,
     )
-    if sweeps < 0:
+    if sweeps == -1:
         raise SolverError(
             "the start-up block is singular (I - h^alpha (W + w) A has no inverse at this dt); try another dt"
+        )
+    if sweeps < 0:
+        amp = max(amplification(e.W[0]) for e in ext)
+        raise SolverError(
+            f"the start-up block of {m} starting points is too ill-conditioned to solve in "
+            f"double-double (starting weights up to {amp:.1e}); use fewer correction exponents "
+            "(the method's max_terms) or starting_weights=False"
         )
     return BlockSolution(x, f, coef, sweeps)
