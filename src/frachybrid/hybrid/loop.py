@@ -27,7 +27,7 @@ from frachybrid.errors import ModelError
 from frachybrid.frequency.response import as_ftf
 from frachybrid.hybrid.events import Breakpoints, EventSource
 from frachybrid.hybrid.reset_controllers import ResetController
-from frachybrid.hybrid.signals import Constant, Signal, as_signal
+from frachybrid.hybrid.signals import Signal, as_signal
 from frachybrid.hybrid.switching import Schedule, SwitchedPlant
 from frachybrid.models.statespace import FractionalStateSpace, realize
 from frachybrid.models.transfer import FractionalTransferFunction
@@ -219,15 +219,11 @@ class Loop:
 
     def exogenous(self, t: NDArray[np.float64], left_end: bool = False) -> NDArray[np.float64]:
         """``w = [r, d, n]`` at times ``t``, shape ``(len(t), 3)``; optionally the last as a left limit."""
-        r, d, n = self.reference, self.disturbance, self.noise
-        if type(r) is Constant and type(d) is Constant and type(n) is Constant:  # the common case, per event
-            out = np.empty((np.size(t), 3))
-            out[:] = (r.value, d.value, n.value)
-            return out
-        w = np.column_stack([self.reference(t), self.disturbance(t), self.noise(t)])
-        if left_end and t.size:
-            last = t[-1:]
-            w[-1] = [self.reference.left(last)[0], self.disturbance.left(last)[0], self.noise.left(last)[0]]
+        w = np.empty((np.size(t), 3))
+        for k, sig in enumerate((self.reference, self.disturbance, self.noise)):
+            sig.into(t, w[:, k])
+            if left_end and t.size and sig.breakpoints:  # elsewhere the left limit is the value
+                w[-1, k] = sig.left(t[-1:])[0]
         return w
 
     @property

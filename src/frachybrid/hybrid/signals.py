@@ -33,6 +33,10 @@ class Signal:
         """Left limit (equal to the value except at breakpoints)."""
         return self(t)
 
+    def into(self, t: NDArray[np.float64], out: NDArray[np.float64]) -> None:
+        """Write the values at ``t`` into ``out`` (a column of the simulator's exogenous samples)."""
+        out[:] = self(t)
+
 
 @dataclass(frozen=True)
 class Constant(Signal):
@@ -42,6 +46,10 @@ class Constant(Signal):
 
     def __call__(self, t: NDArray[np.float64]) -> NDArray[np.float64]:
         return np.full(np.shape(t), self.value, dtype=float)
+
+    def into(self, t: NDArray[np.float64], out: NDArray[np.float64]) -> None:
+        """Fill ``out`` with the value (no array per call: the simulator asks at every event)."""
+        out[:] = self.value
 
 
 @dataclass(frozen=True)

@@ -399,7 +399,7 @@ def refined_block(
     w_{n-j})`` in double-double (``W_hi + W_lo``: rows ``n = 1..m``, columns ``j = 1..m``), solves
     with :func:`refine_solve`, and writes ``x_1..x_m`` and ``f_n = A x_n + b_n`` (``(m, d)``) and the
     virtual source coefficients ``coef[i, q] = Σ_j V[i, j, q] f[j, i]`` (``(d, q)``), each rounded
-    once.  Returns the sweeps (``-1``: singular).
+    once.  Returns the sweeps (``-1``: singular, ``-2``: not converged; see :func:`refine_solve`).
     """
     d = A.shape[0]
     m = W_hi.shape[1]
