@@ -87,8 +87,8 @@ def test_series_weights_match_the_closed_form_in_extended_precision(alpha):
     """From k = 40 on the weights come from Horner series with a number of terms fixed per range
     of k (12 at 40, 9 from 100, 6 from 1000): against the closed form in long double.  That
     reference loses about 4 eps k² / (p (p - 1)) to cancellation (eps of long double, p = α + 1),
-    so each weight is checked to that bound plus 2e-15 (measured 1.2e-15 near k = 40: ``k^{p-2}`` is
-    ``exp((p - 2) log k)``)."""
+    so each weight is checked to that bound plus 2e-15 (measured 1.2e-15 near k = 40 when ``k^{p-2}``
+    was ``exp((p - 2) log k)``; numpy's power now)."""
     from scipy.special import gamma
 
     n = 2000
@@ -102,6 +102,38 @@ def test_series_weights_match_the_closed_form_in_extended_precision(alpha):
     a, sc = a.astype(float), (c - a).astype(float)
     assert np.all(np.abs(w[40:] - a) <= (2e-15 + 2 * ref_err) * np.abs(a))
     assert np.all(np.abs(s[40:] - sc) <= (4e-15 + 4 * ref_err) * np.abs(sc))
+
+
+@pytest.mark.parametrize("alpha", [0.1, 0.5, 0.8, 1.5])
+def test_far_weights_are_correctly_rounded_to_a_few_ulp(alpha):
+    """Far in the series range (k up to 10^6, where ``exp((p-2) log k)`` had lost up to 8 ulp) each
+    weight and first-point correction is within 1e-15 relative of its 40-digit value (measured
+    4.7e-16): the powers ``k^{p-2}`` come from numpy's vectorised power (within 0.66 ulp)."""
+    mpmath = pytest.importorskip("mpmath")
+    ctx = mpmath.MPContext()
+    ctx.dps = 40
+    n = 10**6
+    w, s = trapezoid_weights(alpha, n)
+    p = ctx.mpf(alpha + 1.0)  # the order the kernel is given (α + 1 rounded: 1e-16 ln k at k)
+    g = ctx.gamma(p + 1)
+    for k in (41, 997, 12_345, 99_991, 654_321, 10**6):
+        K = ctx.mpf(k)
+        a = ((K + 1) ** p - 2 * K**p + (K - 1) ** p) / g
+        c = ((K - 1) ** p - K ** (p - 1) * (K - p)) / g - a
+        assert abs(float((w[k] - a) / a)) < 1e-15
+        assert abs(float((s[k] - c) / c)) < 1e-15
+
+
+def test_powers_of_the_start_up_terms():
+    """``n^e`` by rows of exponents (``0^e = 0`` for ``e > 0``, ``0^0 = 1``), as the kernels use them."""
+    from frachybrid.timesim.history import _powers
+
+    pw = _powers(np.array([0.0, 0.8, 1.6]), 0, 5)
+    n = np.arange(5.0)
+    assert pw.shape == (3, 5)
+    assert np.array_equal(pw[0], np.ones(5))
+    assert pw[1, 0] == 0.0 and pw[2, 0] == 0.0
+    assert np.allclose(pw[1:], n[None, :] ** np.array([[0.8], [1.6]]), rtol=2e-16, atol=0)
 
 
 @pytest.mark.parametrize("fft_name", ["scipy", "fftw"])

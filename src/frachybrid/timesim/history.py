@@ -396,6 +396,8 @@ class CQStepper:
         self.stiff_start = False
         self._stiff_check = self.method.stiff_check and bool(np.all(self.alpha < 1.0))
         self._f0_start = np.zeros(d)
+        self._vpow: NDArray[np.float64] | None = None  # see _start_powers
+        self._vpow_from = 0
 
     # ------------------------------------------------------------------ set-up
     def weight_rows(self, lags: Any) -> NDArray[np.float64]:
@@ -546,6 +548,7 @@ class CQStepper:
         added to the start-up block's sources ``src[:, 1..m]``."""
         exps, c, e_exp, e_coef = virtual_start(self.alpha, self.orders, data, coef)
         self.start_exp, self.start_coef, self._e_exp, self._e_coef = exps, c, e_exp, e_coef
+        self._vpow = None
         self.src[:, 1 : self.m + 1] += self._virtual(np.arange(1, self.m + 1))
 
     def _virtual(self, n: NDArray[np.int64]) -> NDArray[np.float64]:
@@ -572,12 +575,25 @@ class CQStepper:
 
     def _add_startup(self, lo: int, hi: int) -> None:
         """Add the start-up terms (``f_0`` with the first-point corrections, and the exact integrals
-        of the virtual starting source) to the history sums of rows ``lo..hi-1``."""
+        of the virtual starting source) to the history sums of rows ``lo..hi-1`` (the powers of ``n``
+        made by numpy, :data:`POWER_ROWS` rows at a time)."""
         for o, (a, rows) in enumerate(zip(self.orders, self._order_states, strict=True)):
             w, s = self.bank.weights(a, hi - 1)
-            kernels.add_start_terms(
-                self.hist, lo, hi, rows, w, s, self._f0_start, self._e_exp[o], self._e_coef
-            )
+            for c in range(lo, hi, POWER_ROWS):
+                e = min(hi, c + POWER_ROWS)
+                pw = _powers(self._e_exp[o], c, e)
+                kernels.add_start_terms(self.hist, c, e, rows, w, s, self._f0_start, pw, self._e_coef)
+
+    def _start_powers(self, lo: int, hi: int) -> tuple[NDArray[np.float64], int]:
+        """``n^start_exp`` for rows ``lo <= n < hi`` (what the leaf kernel needs of the virtual source)
+        and the first row they start at, from a buffer of :data:`POWER_ROWS` rows made ahead."""
+        if not self.start_exp.size:
+            return _NO_POWERS, 0
+        have = self._vpow
+        if have is None or lo < self._vpow_from or hi > self._vpow_from + have.shape[1]:
+            have = self._vpow = _powers(self.start_exp, lo, max(hi, lo + POWER_ROWS))
+            self._vpow_from = lo
+        return have, self._vpow_from
 
     def _push(self, leaf_index: int) -> None:
         """Add the contributions of the blocks completed by leaves ``< leaf_index`` (lazily, in order)."""
@@ -675,7 +691,7 @@ class CQStepper:
             row,
             self.ind_off,
             state,
-            self.start_exp,
+            *self._start_powers(n_next, end),
             self.start_coef,
         )
         last = k if k < end else end - 1
@@ -845,6 +861,19 @@ def _no_row(d: int) -> NDArray[np.float64]:
     if row is None:
         row = _NO_ROWS[d] = np.zeros(d)
     return row
+
+
+#: Rows of powers of ``n`` made per numpy call for the start-up terms and the virtual source.
+POWER_ROWS = 1 << 13
+_NO_POWERS = np.zeros((0, 1))
+
+
+def _powers(expo: NDArray[np.float64], lo: int, hi: int) -> NDArray[np.float64]:
+    """``n^e`` for each exponent ``e`` (rows) and ``lo <= n < hi`` (columns; ``0^e = 0`` for ``e > 0``
+    and ``0^0 = 1``), by numpy's vectorised power (within 0.66 ulp, see
+    :func:`frachybrid.timesim.weights._powers`)."""
+    n = np.arange(lo, hi, dtype=np.float64)
+    return np.power(n[None, :], np.asarray(expo, dtype=np.float64)[:, None])
 
 
 def virtual_start(

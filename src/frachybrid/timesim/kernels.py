@@ -121,7 +121,8 @@ def cq_leaf(
     ind_row: NDArray[np.float64],
     ind_off: NDArray[np.float64],
     ind_state: NDArray[np.float64],
-    start_exp: NDArray[np.float64],
+    start_pow: NDArray[np.float64],
+    pow_from: int,
     start_coef: NDArray[np.float64],
 ) -> int:  # pragma: no cover - compiled
     """Advance ``x_n`` for ``n_from <= n < n_to`` of a convolution-quadrature scheme; return where it stopped.
@@ -131,7 +132,9 @@ def cq_leaf(
     ``Σ_{n_local <= j < n} w_{n-j} src[:, j]``; state ``i`` uses the reversed weight row
     ``wr[wrow[i]]`` (one row per distinct order, ``wr[o, R-1-k] = w_o[k]``, ``R > n_to - n_local + 3``);
     then ``src[:, n] = A x_n + b_n + v_n (+ vsrc_n)``.  ``v_n = start_coef · n^start_exp`` is the
-    virtual source of the starting weights (``(d, q)`` coefficients, ``q`` exponents; ``q = 0``: none).
+    virtual source of the starting weights (``(d, q)`` coefficients, ``q`` exponents; ``q = 0``: none),
+    its powers given as ``start_pow[k, n - pow_from] = n^start_exp[k]`` (made by numpy's vectorised
+    power, about 4x faster than a compiled scalar one).
     With an active indicator the kernel returns ``n`` at the first step whose value
     ``ind_row · x_n + ind_off[n]`` fires (see :func:`crossing`), else ``n_to``.
     """
@@ -139,7 +142,7 @@ def cq_leaf(
     R = w.shape[1]
     rhs = np.empty(d)
     part = np.empty((d, _JAM))
-    nq = start_exp.shape[0]
+    nq = start_pow.shape[0]
     pw = np.empty(nq)
     v = np.zeros(d)
     active = ind_state[IND_ACTIVE] != 0.0
@@ -155,7 +158,7 @@ def cq_leaf(
             tn = t0 + n * h
             if nq:
                 for k in range(nq):
-                    pw[k] = float(n) ** start_exp[k]
+                    pw[k] = start_pow[k, n - pow_from]
                 for i in range(d):
                     acc = 0.0
                     for k in range(nq):
@@ -233,25 +236,20 @@ def add_start_terms(
     w: NDArray[np.float64],
     s: NDArray[np.float64],
     f0: NDArray[np.float64],
-    expo: NDArray[np.float64],
+    pw: NDArray[np.float64],
     coef: NDArray[np.float64],
 ) -> None:  # pragma: no cover - compiled
-    """``hist[i, n] += (w[n] + s[n]) f0[i] + Σ_k coef[i, k] n^expo[k]`` for ``lo <= n < hi`` and the
-    states ``i`` in ``rows`` (all of one order: weights ``w``, first-point corrections ``s``; one
-    power per exponent per ``n``, shared by those states; ``0^e = 0``)."""
-    nq = expo.shape[0]
-    pw = np.zeros(nq)
+    """``hist[i, n] += (w[n] + s[n]) f0[i] + Σ_k coef[i, k] pw[k, n - lo]`` for ``lo <= n < hi`` and
+    the states ``i`` in ``rows`` (all of one order: weights ``w``, first-point corrections ``s``; the
+    powers ``pw[k, n - lo] = n^e_k`` of the exact exponents, shared by those states)."""
+    nq = pw.shape[0]
     for n in range(lo, hi):
-        if n > 0:
-            nf = float(n)
-            for k in range(nq):
-                pw[k] = nf ** expo[k]
         ws = w[n] + s[n]
         for r in range(rows.shape[0]):
             i = rows[r]
             acc = ws * f0[i]
             for k in range(nq):
-                acc += coef[i, k] * pw[k]
+                acc += coef[i, k] * pw[k, n - lo]
             hist[i, n] += acc
 
 
@@ -537,7 +535,8 @@ def trapezoid_weights(
     ``a_k = 2 k^{p-2} E(u²)`` and ``c_k = k^{p-2} (E(u²) - u O(u²))`` with the even and odd parts
     ``E = Σ_i C(p, 2+2i) u^{2i}``, ``O = Σ_i C(p, 3+2i) u^{2i}``, summed by Horner's rule to the
     ``D`` terms with ``k^{-D} < 1e-18`` (``D`` fixed over each range of ``k``; 12 at ``k = 40``, 3 from
-    ``k = 10^6``).
+    ``k = 10^6``).  On entry ``w[k] = k^{p-2}`` for ``k >= series_from`` (numpy's vectorised power,
+    :func:`frachybrid.timesim.weights._powers`); each is replaced by the weight.
     """
     n = w.shape[0] - 1
     w[0] = 1.0 / g
@@ -568,7 +567,7 @@ def trapezoid_weights(
                 o = binom[2 * no - 1]
                 for i in range(no - 2, -1, -1):
                     o = o * u2 + binom[2 * i + 1]
-            term = math.exp((p - 2.0) * math.log(kf))
+            term = w[kk]  # k^{p-2}, made by the caller
             a = 2.0 * term * e
             c = term * (e - u * o)
             w[kk] = a / g

@@ -34,8 +34,9 @@ def trapezoid_weights(alpha: float, n: int) -> tuple[NDArray[np.float64], NDArra
     ``w_0 = 1/Γ(α+2)``, ``w_k = ((k+1)^{α+1} - 2k^{α+1} + (k-1)^{α+1})/Γ(α+2)``;
     the weight of ``f_0`` at step ``n`` is ``c_n/Γ(α+2)`` with
     ``c_n = (n-1)^{α+1} - n^α (n - α - 1)``, so ``s_n = (c_n - a_n)/Γ(α+2)``.
-    Indices from ``_SERIES_FROM`` on use series expansions in ``1/k`` (no cancellation); one
-    compiled pass computes both (``frachybrid.timesim.kernels.trapezoid_weights``).
+    Indices from ``_SERIES_FROM`` on use series expansions in ``1/k`` (no cancellation) times
+    ``k^{α-1}``; those powers are made by :func:`_powers`, then one compiled pass computes both
+    (``frachybrid.timesim.kernels.trapezoid_weights``).
     """
     from scipy.special import gamma
 
@@ -44,8 +45,27 @@ def trapezoid_weights(alpha: float, n: int) -> tuple[NDArray[np.float64], NDArra
     p = alpha + 1.0
     w = np.empty(n + 1)
     s = np.empty(n + 1)
+    _powers(p - 2.0, _SERIES_FROM, w)
     kernels.trapezoid_weights(p, gamma(alpha + 2.0), _binomials(p, range(2, 16)), _SERIES_FROM, w, s)
     return w, s
+
+
+#: Indices per chunk of :func:`_powers` (its temporary index array stays this small).
+_POWER_CHUNK = 1 << 16
+
+
+def _powers(q: float, k0: int, out: NDArray[np.float64]) -> None:
+    """``out[k] = k^q`` for ``k >= k0``, in place, by ``numpy.power``.
+
+    numpy's SIMD power is within 0.66 ulp of the exact power (measured against 40-digit mpmath on
+    3000 indices up to 10^7 for six exponents; the C library's is within 0.5 ulp and
+    ``exp(q log k)`` within ``|q log k|/2`` ulp, up to 8 ulp at ``k = 10^7``) and about 4x faster
+    than a compiled scalar loop: the N powers were most of the cost of the weights.
+    """
+    n = out.shape[0]
+    for lo in range(k0, n, _POWER_CHUNK):
+        hi = min(n, lo + _POWER_CHUNK)
+        np.power(np.arange(lo, hi, dtype=np.float64), q, out=out[lo:hi])
 
 
 def gl_weights(alpha: float, n: int) -> NDArray[np.float64]:
