@@ -132,7 +132,7 @@ def test_powers_of_the_start_up_terms():
     n = np.arange(5.0)
     assert pw.shape == (3, 5)
     assert np.array_equal(pw[0], np.ones(5))
-    assert pw[1, 0] == 0.0 and pw[2, 0] == 0.0
+    assert np.array_equal(pw[1:, 0], [0.0, 0.0])
     assert np.allclose(pw[1:], n[None, :] ** np.array([[0.8], [1.6]]), rtol=2e-16, atol=0)
 
 
