@@ -37,7 +37,31 @@ def test_add_convolutions_matches_numpy(name, d, m, n):
     np.testing.assert_allclose(out1[:, 10:40], _direct(x, w1, n)[:, m : m + 30], atol=1e-12)
     np.testing.assert_allclose(out2[rows, 10:40], _direct(x[rows], w2, n)[:, m : m + 30], atol=1e-12)
     assert not out2[1:-1].any()
-    np.testing.assert_allclose(be.spectrum(w1, n), np.fft.rfft(w1, n), atol=1e-12)
+    np.testing.assert_allclose(be.spectrum(w1, n), np.fft.rfft(w1, n) / n, atol=1e-14)
+
+
+@pytest.mark.parametrize("name", NAMES)
+def test_the_folded_scale_is_exact_at_powers_of_two(name):
+    """The inverse's ``1/n`` lives in the spectra: at power-of-two lengths (every cached block
+    spectrum) the convolutions equal those of a normalised inverse to the last bit."""
+    be = fft.get_backend(name)
+    n = 1024
+    x, w = RNG.standard_normal((2, 512)), RNG.standard_normal(n)
+    out = np.zeros((2, 512))
+    be.add_convolutions(x, n, [(None, be.spectrum(w, n), out)], 0, 512, 512)
+    spec = np.fft.rfft(w, n)
+    ref = np.fft.irfft(np.fft.rfft(x, n, axis=1) * (spec / n), n, axis=1) * n
+    np.testing.assert_allclose(out, ref[:, 512:], rtol=0, atol=1e-12)
+    assert np.array_equal(be.spectrum(w, n) * n, _unscaled(be, w, n))
+
+
+def _unscaled(be: fft.Backend, w: np.ndarray, n: int) -> np.ndarray:
+    """The back-end's own unnormalised transform of ``w``."""
+    if be.name == "scipy":
+        from scipy import fft as sp_fft
+
+        return np.asarray(sp_fft.rfft(w, n))
+    return be._buffer(1, n).load(w[None, :n])[0].copy()  # type: ignore[attr-defined]
 
 
 def test_long_transforms_reuse_one_buffer_in_a_scope_and_free_it(monkeypatch):

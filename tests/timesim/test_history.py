@@ -255,3 +255,15 @@ def test_many_starting_exponents_converge_at_order_two():
         errors.append(float(np.max(np.abs(r.y[idx] - np.array(TALBOT_STEP.y)))))
     assert 2.3 < order_of(errors, list(TALBOT_ERRORS.t)) < 2.6
     np.testing.assert_allclose(errors, TALBOT_ERRORS.y, rtol=0.1)
+
+
+def test_the_reversed_weights_lead_with_the_zeros_the_leaf_groups_touch():
+    """The compiled leaves sum ``_JAM`` steps per pass; the reversed weight rows carry one zero lag
+    fewer than that in front (a mismatch would read past the row or into used lags)."""
+    from frachybrid.timesim import kernels
+    from frachybrid.timesim.history import LEAD_ZEROS
+
+    assert kernels._JAM - 1 == LEAD_ZEROS
+    st = CQStepper(np.array([0.6]), "trapezoidal", 0.01, 600, np.zeros(1))
+    assert np.array_equal(st.wr[0, :LEAD_ZEROS], np.zeros(LEAD_ZEROS))
+    assert st.wr[0, -1] == st.wu[0, 0]

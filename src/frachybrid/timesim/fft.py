@@ -78,14 +78,17 @@ class Backend(Protocol):
     name: str
 
     def spectrum(self, w: NDArray[np.float64], n: int) -> NDArray[np.complex128]:
-        """``rfft(w, n)`` as a new array (``w`` zero-padded or cut to ``n`` points)."""
+        """``rfft(w, n) / n`` as a new array (``w`` zero-padded or cut to ``n`` points): a kernel's
+        spectrum with the inverse transform's ``1/n`` folded in (exactly, when ``n`` is a power of
+        two, so the convolutions are those of a normalised inverse to the last bit)."""
         ...
 
     def add_convolutions(
         self, x: NDArray[np.float64], n: int, kernels: Sequence[Kernel], lo: int, hi: int, shift: int
     ) -> None:
-        """``out[rows, lo:hi] += irfft(rfft(x, n) * spectrum, n)[:, shift : shift + hi - lo]``
-        for each kernel ``(rows, spectrum, out)``; ``x`` is ``(d, m)`` with ``m <= n``."""
+        """``out[rows, lo:hi] += n irfft(rfft(x, n) * spectrum, n)[:, shift : shift + hi - lo]``
+        (the unnormalised inverse) for each kernel ``(rows, spectrum, out)`` whose spectrum comes
+        from :meth:`spectrum`; ``x`` is ``(d, m)`` with ``m <= n``."""
         ...
 
 
@@ -109,7 +112,7 @@ class ScipyFFT:
         return 2 if n >= SCIPY_THREADS_FROM else 1
 
     def spectrum(self, w: NDArray[np.float64], n: int) -> NDArray[np.complex128]:
-        return np.asarray(sp_fft.rfft(w[:n], n, workers=self._workers(n)))
+        return np.asarray(sp_fft.rfft(w[:n], n, norm="forward", workers=self._workers(n)))
 
     def add_convolutions(
         self, x: NDArray[np.float64], n: int, kernels: Sequence[Kernel], lo: int, hi: int, shift: int
@@ -122,7 +125,7 @@ class ScipyFFT:
                 prod = fs * spec if k < last else np.multiply(fs, spec, out=fs)
             else:
                 prod = fs[rows] * spec
-            conv = sp_fft.irfft(prod, n, axis=1, workers=workers, overwrite_x=True)
+            conv = sp_fft.irfft(prod, n, axis=1, norm="forward", workers=workers, overwrite_x=True)
             _accumulate(out, rows, lo, hi, conv[:, shift : shift + hi - lo])
 
 
@@ -160,7 +163,7 @@ class _InPlace:
 class FFTWBackend:
     """FFTW through pyFFTW: in-place planned transforms on aligned buffers, kept per thread and shape.
 
-    FFTW's inverse is unnormalised: the ``1/n`` is applied to the part of the output that is kept.
+    FFTW's inverse is unnormalised, like the protocol's: the ``1/n`` is in the spectra.
     """
 
     name = "fftw"
@@ -200,14 +203,13 @@ class FFTWBackend:
         return plan
 
     def spectrum(self, w: NDArray[np.float64], n: int) -> NDArray[np.complex128]:
-        return self._buffer(1, n).load(w[None, :n])[0].copy()
+        return np.multiply(self._buffer(1, n).load(w[None, :n])[0], 1.0 / n)
 
     def add_convolutions(
         self, x: NDArray[np.float64], n: int, kernels: Sequence[Kernel], lo: int, hi: int, shift: int
     ) -> None:
         main = self._buffer(x.shape[0], n)
         fs = main.load(x[:, :n])
-        scale = 1.0 / n
         last = len(kernels) - 1
         for k, (rows, spec, out) in enumerate(kernels):
             if rows is None and k == last:  # the spectrum is not needed again: transform in place
@@ -217,9 +219,7 @@ class FFTWBackend:
                 work = self._buffer(fs.shape[0] if rows is None else rows.size, n, "aux")
                 np.multiply(fs if rows is None else fs[rows], spec, out=work.buf)
             work.inverse.execute()
-            part = work.real[:, shift : shift + hi - lo]
-            part *= scale
-            _accumulate(out, rows, lo, hi, part)
+            _accumulate(out, rows, lo, hi, work.real[:, shift : shift + hi - lo])
 
 
 _SCIPY = ScipyFFT()

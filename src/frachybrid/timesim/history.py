@@ -66,6 +66,9 @@ __all__ = ["LEAF", "NEAR", "CQStepper", "EventPiece", "WeightBank", "bank_for"]
 LEAF = 512
 #: Blocks with at most this many products are summed directly instead of by FFT.
 DIRECT_LIMIT = 128 * 128
+#: Zero lags in front of the reversed weight rows of the compiled leaves: their sums for the next
+#: ``J`` steps of a group (``J = kernels._JAM``) touch ``J - 1`` lags beyond the last one used.
+LEAD_ZEROS = 7
 #: Steps after an in-step event that receive the exact sub-step correction.
 NEAR = 16
 #: Most bytes the shared weight banks may hold before they are cleared.
@@ -452,12 +455,14 @@ class CQStepper:
     def _reversed_lead(self) -> NDArray[np.float64]:
         """``wr[o, P - 1 - k] = w_o[k]`` for ``k < R``: the weights the leaf and the direct blocks use,
         reversed so that their sums run forward through memory (``R = 2 max(leaf, √DIRECT_LIMIT) + 1``,
-        at most the capacity + 1, in :attr:`wr_lags`).  ``P = R + 3``: three zero lags beyond ``R``,
-        which the leaf kernel's sums for its next steps may touch but never use."""
+        at most the capacity + 1, in :attr:`wr_lags`).  ``P = R + J - 1``: ``J - 1`` zero lags beyond
+        ``R`` (:data:`LEAD_ZEROS`), which the leaf kernel's sums for its next ``J`` steps may touch
+        but never use."""
         R = min(self.cap + 1, 2 * max(self.leaf, math.isqrt(DIRECT_LIMIT)) + 1)
         self.wr_lags = R
-        out = np.zeros((self.wu.shape[0], R + 3))
-        out[:, 3:] = self.wu[:, :R][:, ::-1]
+        pad = LEAD_ZEROS
+        out = np.zeros((self.wu.shape[0], R + pad))
+        out[:, pad:] = self.wu[:, :R][:, ::-1]
         return out
 
     def _pushed_blocks(self) -> list[tuple[int, int]]:

@@ -64,8 +64,9 @@ _SUMS = {"reassoc", "contract"}
 
 
 #: Steps whose history sums :func:`cq_leaf` makes in one pass (unroll-and-jam: measured 1.5x on the
-#: leaf sums at 256 steps per leaf).  The weight rows need ``R > leaf + _JAM``.
-_JAM = 4
+#: leaf sums at 256 steps per leaf with 4, and 4-11 % more with 8).  The reversed weight rows carry
+#: ``_JAM - 1`` zero lags in front (``R > leaf + _JAM``).
+_JAM = 8
 
 
 @njit(cache=True, fastmath=_SUMS)
@@ -81,20 +82,36 @@ def _group_sums(
     w1 = wr[off - 1 + lo : off - 1 + hi]
     w2 = wr[off - 2 + lo : off - 2 + hi]
     w3 = wr[off - 3 + lo : off - 3 + hi]
+    w4 = wr[off - 4 + lo : off - 4 + hi]
+    w5 = wr[off - 5 + lo : off - 5 + hi]
+    w6 = wr[off - 6 + lo : off - 6 + hi]
+    w7 = wr[off - 7 + lo : off - 7 + hi]
     a0 = 0.0
     a1 = 0.0
     a2 = 0.0
     a3 = 0.0
+    a4 = 0.0
+    a5 = 0.0
+    a6 = 0.0
+    a7 = 0.0
     for k in range(hi - lo):
         sk = s[k]
         a0 += w0[k] * sk
         a1 += w1[k] * sk
         a2 += w2[k] * sk
         a3 += w3[k] * sk
+        a4 += w4[k] * sk
+        a5 += w5[k] * sk
+        a6 += w6[k] * sk
+        a7 += w7[k] * sk
     out[0] = a0
     out[1] = a1
     out[2] = a2
     out[3] = a3
+    out[4] = a4
+    out[5] = a5
+    out[6] = a6
+    out[7] = a7
 
 
 @njit(cache=True, fastmath=_SUMS)

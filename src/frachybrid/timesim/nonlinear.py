@@ -28,7 +28,7 @@ from numpy.typing import NDArray
 from frachybrid._lazy import lazy_module
 from frachybrid.errors import SolverError
 from frachybrid.timesim import fft
-from frachybrid.timesim.history import bank_for
+from frachybrid.timesim.history import LEAD_ZEROS, bank_for
 from frachybrid.timesim.methods import Method, get_method
 from frachybrid.timesim.weights import rectangle_weights
 
@@ -133,12 +133,13 @@ def pece(
     wc = bank.stacked(tuple(orders), N)  # one row per order (a view for one order: no copy)
     wp = pbank.stacked(tuple(orders), N)
     R = min(N + 1, LEAF + 1)
-    # reversed, so the leaf's sums run forward; three zero lags in front, which the compiled leaf's
-    # sums for its next steps may touch but never use
-    wcr = np.zeros((len(orders), R + 3))
-    wcr[:, 3:] = wc[:, :R][:, ::-1]
-    wpr = np.zeros((len(orders), R + 3))
-    wpr[:, 3:] = wp[:, :R][:, ::-1]
+    # reversed, so the leaf's sums run forward; LEAD_ZEROS zero lags in front, which the compiled
+    # leaf's sums for its next steps may touch but never use
+    pad = LEAD_ZEROS
+    wcr = np.zeros((len(orders), R + pad))
+    wcr[:, pad:] = wc[:, :R][:, ::-1]
+    wpr = np.zeros((len(orders), R + pad))
+    wpr[:, pad:] = wp[:, :R][:, ::-1]
     ha = np.asarray(dt**alpha, dtype=float)
     c1 = np.where(alpha > 1, 1.0, 0.0) * x1
     f0 = np.asarray(f(0.0, x0.copy()), dtype=float).reshape(d)
