@@ -184,4 +184,62 @@ def test_the_plan_cache_is_bounded_in_bytes(monkeypatch):
         be.spectrum(RNG.standard_normal(n), n)
     held = sum(p.buf.nbytes for p in be._local.plans.values())
     assert held <= 200_000
-    assert list(be._local.plans)[-1] == ("", 1, 16384)  # the most recent is kept
+    assert list(be._local.plans)[-1] == ("", 1, 16384, 1)  # the most recent is kept (one thread)
+
+
+def test_threads_by_scope_environment_and_default(monkeypatch):
+    monkeypatch.delenv("FRACHYBRID_FFT_THREADS", raising=False)
+    assert 1 <= fft.threads() <= fft.DEFAULT_THREADS
+    monkeypatch.setenv("FRACHYBRID_FFT_THREADS", "3")
+    assert fft.threads() == 3
+    with fft.use(threads=1) as be:  # the back-end in force is kept
+        assert fft.threads() == 1
+        assert be is fft.backend()
+        with fft.use("scipy"):  # an inner scope without threads keeps the outer count
+            assert fft.threads() == 1
+    assert fft.threads() == 3
+    for bad in ("0", "two", "1.5"):
+        monkeypatch.setenv("FRACHYBRID_FFT_THREADS", bad)
+        with pytest.raises(fh.ModelError, match="FRACHYBRID_FFT_THREADS must be a whole number"):
+            fft.threads()
+
+
+@pytest.mark.parametrize("bad", [0, -2, 1.5, True, "2"])
+def test_a_bad_thread_count_is_a_clear_error(bad):
+    with (
+        pytest.raises(fh.ModelError, match=r"threads must be a whole number of threads >= 1, got"),
+        fft.use(threads=bad),
+    ):
+        pass
+
+
+@pytest.mark.parametrize("name", NAMES)
+def test_threaded_transforms_give_the_one_thread_results(name, monkeypatch):
+    """Long transforms run on several threads (FFTW from 2^15 points, scipy from 2^20 in all rows);
+    the responses agree with one thread's to rounding, and the plans are kept per thread count."""
+    monkeypatch.setattr(fft, "FFTW_THREADS_FROM", 1 << 10)
+    monkeypatch.setattr(fft, "SCIPY_THREADS_FROM", 1 << 10)
+    history._BANKS.clear()
+    A = np.array([[-1.0, 0.0], [1.0, -1.0]])
+    u = np.zeros((20_001, 2))
+    u[:, 0] = 1.0
+    with fft.use(name, threads=1):
+        one = fh.solve_fde(A, 0.7, np.zeros(2), 20.0, 1e-3, u)
+    with fft.use(name, threads=2):
+        two = fh.solve_fde(A, 0.7, np.zeros(2), 20.0, 1e-3, u)
+    np.testing.assert_allclose(two.x, one.x, rtol=0, atol=1e-13)
+    if name == "fftw":
+        counts = {key[-1] for key in fft.get_backend("fftw")._local.plans}  # type: ignore[attr-defined]
+        assert counts == {1, 2}
+
+
+def test_parallel_sweep_cases_run_their_transforms_on_one_thread(monkeypatch):
+    """One worker per core: a case's transforms must not start threads of their own."""
+    from frachybrid.sweeps import core
+
+    seen: list[int] = []
+    monkeypatch.setattr(core, "run_chunk", lambda spec, idx: seen.append(fft.threads()) or [])
+    monkeypatch.setenv("FRACHYBRID_FFT_THREADS", "2")
+    core.run_chunk_single_threaded(None, [0])  # type: ignore[arg-type]
+    assert seen == [1]
+    assert fft.threads() == 2

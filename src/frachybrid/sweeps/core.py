@@ -144,15 +144,18 @@ def run_chunk(spec: _Spec, indices: Sequence[int]) -> list[dict[str, Any]]:
 
 
 def run_chunk_single_threaded(spec: _Spec, indices: Sequence[int]) -> list[dict[str, Any]]:
-    """:func:`run_chunk` with the BLAS thread pools limited to one thread while it runs.
+    """:func:`run_chunk` with the BLAS thread pools and the FFTs limited to one thread while it runs.
 
     Parallel workers are one per core: BLAS threads of their own would oversubscribe the cores
-    (OpenBLAS threads spin while they wait; measured 3-5x slower cases on 2 cores).  The limit is
+    (OpenBLAS threads spin while they wait; measured 3-5x slower cases on 2 cores), and so would
+    the threads of long transforms (:func:`frachybrid.timesim.fft.threads`).  The limits are
     lifted when the chunk is done, so a worker of a user's cluster is left as it was.
     """
     from threadpoolctl import threadpool_limits
 
-    with threadpool_limits(limits=1, user_api="blas"):
+    from frachybrid.timesim import fft
+
+    with threadpool_limits(limits=1, user_api="blas"), fft.use(threads=1):
         return run_chunk(spec, indices)
 
 

@@ -5,14 +5,25 @@ The time-stepping schemes spend most of their time in real FFTs (the nested hist
 back-ends compute them:
 
 ``"scipy"``
-    ``scipy.fft`` (pocketfft), two threads for transforms of 2^20 points or more.
+    ``scipy.fft`` (pocketfft); :func:`threads` workers for transforms of :data:`SCIPY_THREADS_FROM`
+    points or more in all rows (pocketfft parallelises over rows only).
 ``"fftw"``
-    FFTW through pyFFTW (``pip install "frachybrid[fftw]"``), one thread, plans made with
-    ``FFTW_ESTIMATE``, in place on one aligned buffer per thread and shape (kept up to
-    :data:`PLAN_CACHE_POINTS` points and :data:`PLAN_CACHE_BYTES` per thread);
-    its single 1-D transforms are SIMD-vectorised and measured 2.5-4x faster than pocketfft on the
-    2-core benchmark machine (``python benchmarks/large_n.py``).  FFTW is GPL-licensed, hence
-    an optional extra.
+    FFTW through pyFFTW (``pip install "frachybrid[fftw]"``), plans made with ``FFTW_ESTIMATE``,
+    in place on one aligned buffer per thread and shape (kept up to :data:`PLAN_CACHE_POINTS`
+    points and :data:`PLAN_CACHE_BYTES` per thread); :func:`threads` threads for transforms of
+    :data:`FFTW_THREADS_FROM` points or more in all rows.  Its 1-D transforms are
+    SIMD-vectorised and measured 2.5-4x faster than pocketfft on the 2-core benchmark machine
+    (``python benchmarks/large_n.py``), and two threads 1.5-1.9x faster than one from 2^15 points
+    (single rows and batches alike).  FFTW is GPL-licensed, hence an optional extra.
+
+Threads
+-------
+:func:`threads` is the number of threads a large transform may use: :func:`use`'s ``threads`` in
+this thread, else the environment variable ``FRACHYBRID_FFT_THREADS``, else the cores this process
+may run on, at most :data:`DEFAULT_THREADS`.  The threads are the FFT library's own, started for
+the transform and done when it returns; nothing else in the process changes.  Results do not
+depend on the number beyond rounding (≈ 1e-16 relative).  Parallel sweeps run their cases with
+one thread each (:func:`frachybrid.sweep`: one worker per core).
 
 Both compute the same sums; results differ at the rounding level (≈ 1e-16 relative), which the
 tests check.  The default ``"auto"`` uses FFTW when pyFFTW imports and scipy otherwise; set the
@@ -20,9 +31,9 @@ environment variable ``FRACHYBRID_FFT`` to ``scipy``, ``fftw`` or ``auto``, or c
 of code (this thread only) with :func:`use`:
 
 >>> from frachybrid.timesim import fft
->>> with fft.use("scipy"):
-...     fft.backend().name
-'scipy'
+>>> with fft.use("scipy", threads=1):
+...     fft.backend().name, fft.threads()
+('scipy', 1)
 """
 
 from __future__ import annotations
@@ -51,6 +62,7 @@ __all__ = [
     "backend",
     "get_backend",
     "scope",
+    "threads",
     "use",
 ]
 
@@ -64,8 +76,14 @@ PLAN_CACHE_SIZE = 64
 PLAN_CACHE_BYTES = 96 * 2**20
 #: Buffers above :data:`PLAN_CACHE_POINTS` points a :func:`scope` keeps (the most recent ones).
 SCOPE_KEEPS = 1
-#: scipy transforms of at least this many points run on two threads (measured 2x at 2^21 points).
+#: scipy transforms of at least this many points in all rows run on :func:`threads` workers
+#: (measured 1.9x for 20 rows of 2^16 points; pocketfft gains nothing on a single row).
 SCIPY_THREADS_FROM = 1 << 20
+#: FFTW transforms of at least this many points in all rows run on :func:`threads` threads
+#: (measured: 2^15 points 1.6x, 2^18 1.9x; below 2^13 two threads are slower than one).
+FFTW_THREADS_FROM = 1 << 15
+#: Most threads a transform uses unless told otherwise (see :func:`threads`).
+DEFAULT_THREADS = 2
 
 #: ``(rows, spectrum, out)``: add the convolution with ``spectrum`` into ``out[rows]`` (``rows`` None:
 #: every row of the source, in order).
@@ -108,8 +126,8 @@ class ScipyFFT:
     name = "scipy"
 
     @staticmethod
-    def _workers(n: int) -> int:
-        return 2 if n >= SCIPY_THREADS_FROM else 1
+    def _workers(points: int) -> int:
+        return threads() if points >= SCIPY_THREADS_FROM else 1
 
     def spectrum(self, w: NDArray[np.float64], n: int) -> NDArray[np.complex128]:
         return np.asarray(sp_fft.rfft(w[:n], n, norm="forward", workers=self._workers(n)))
@@ -117,7 +135,7 @@ class ScipyFFT:
     def add_convolutions(
         self, x: NDArray[np.float64], n: int, kernels: Sequence[Kernel], lo: int, hi: int, shift: int
     ) -> None:
-        workers = self._workers(n)
+        workers = self._workers(x.shape[0] * n)
         fs = sp_fft.rfft(x, n, axis=1, workers=workers)
         last = len(kernels) - 1
         for k, (rows, spec, out) in enumerate(kernels):
@@ -137,18 +155,18 @@ class _InPlace:
     bytes per row and no more.
     """
 
-    def __init__(self, pyfftw: Any, d: int, n: int) -> None:
+    def __init__(self, pyfftw: Any, d: int, n: int, threads: int = 1) -> None:
         self.buf = pyfftw.empty_aligned((d, n // 2 + 1), dtype="complex128")
         self.real = self.buf.view(np.float64)
         data = self.real[:, :n]
-        self.forward = pyfftw.FFTW(data, self.buf, axes=(1,), flags=("FFTW_ESTIMATE",), threads=1)
+        self.forward = pyfftw.FFTW(data, self.buf, axes=(1,), flags=("FFTW_ESTIMATE",), threads=threads)
         self.inverse = pyfftw.FFTW(
             self.buf,
             data,
             axes=(1,),
             direction="FFTW_BACKWARD",
             flags=("FFTW_ESTIMATE", "FFTW_DESTROY_INPUT"),
-            threads=1,
+            threads=threads,
         )
 
     def load(self, x: NDArray[np.float64]) -> NDArray[np.complex128]:
@@ -175,25 +193,26 @@ class FFTWBackend:
         self._local = threading.local()
 
     def _buffer(self, d: int, n: int, tag: str = "") -> _InPlace:
+        k = threads() if d * n >= FFTW_THREADS_FROM else 1
         if d * n > PLAN_CACHE_POINTS:
             kept = getattr(_SCOPE, "large", None)
             if kept is None:  # outside a scope: a buffer for this transform only
-                return _InPlace(self._pyfftw, d, n)
-            key = (tag, d, n)
+                return _InPlace(self._pyfftw, d, n, k)
+            key = (tag, d, n, k)
             plan = kept.pop(key, None)
             if plan is None:
                 while len(kept) >= SCOPE_KEEPS:  # the oldest is freed before the next is made
                     kept.pop(next(iter(kept)))
-                plan = _InPlace(self._pyfftw, d, n)
+                plan = _InPlace(self._pyfftw, d, n, k)
             kept[key] = plan  # now the most recent
             return plan
         cache = getattr(self._local, "plans", None)
         if cache is None:
             cache = self._local.plans = OrderedDict()
-        key = (tag, d, n)
+        key = (tag, d, n, k)
         plan = cache.get(key)
         if plan is None:
-            plan = cache[key] = _InPlace(self._pyfftw, d, n)
+            plan = cache[key] = _InPlace(self._pyfftw, d, n, k)
             held = sum(p.buf.nbytes for p in cache.values())
             while len(cache) > 1 and (len(cache) > PLAN_CACHE_SIZE or held > PLAN_CACHE_BYTES):
                 _, old = cache.popitem(last=False)
@@ -306,13 +325,59 @@ def backend() -> Backend:
     return get_backend(name)
 
 
+def _check_threads(value: object, name: str) -> int:
+    if isinstance(value, bool) or not isinstance(value, int | np.integer) or int(value) < 1:
+        raise ModelError(f"{name} must be a whole number of threads >= 1, got {value!r}")
+    return int(value)
+
+
+def _usable_cores() -> int:
+    try:
+        return len(os.sched_getaffinity(0))
+    except (AttributeError, OSError):  # not on Linux
+        return os.cpu_count() or 1
+
+
+def threads() -> int:
+    """Threads a large transform may use: :func:`use`'s ``threads`` in this thread, else
+    ``FRACHYBRID_FFT_THREADS``, else the cores this process may run on, at most
+    :data:`DEFAULT_THREADS`.
+
+    Raises
+    ------
+    ModelError
+        If ``FRACHYBRID_FFT_THREADS`` is not a whole number >= 1.
+    """
+    chosen = getattr(_OVERRIDE, "threads", None)
+    if chosen is not None:
+        return int(chosen)
+    text = os.environ.get("FRACHYBRID_FFT_THREADS", "").strip()
+    if text:
+        try:
+            value: object = int(text)
+        except ValueError:
+            value = text
+        return _check_threads(value, "FRACHYBRID_FFT_THREADS")
+    return max(1, min(DEFAULT_THREADS, _usable_cores()))
+
+
 @contextmanager
-def use(name: str) -> Iterator[Backend]:
-    """Use the back-end ``name`` in this thread inside the ``with`` block."""
-    chosen = get_backend(name)
-    previous = getattr(_OVERRIDE, "backend", None)
+def use(name: str | None = None, *, threads: int | None = None) -> Iterator[Backend]:
+    """Use the back-end ``name`` (None: the one in force) and at most ``threads`` threads per
+    transform (None: as before) in this thread inside the ``with`` block.
+
+    Raises
+    ------
+    ModelError
+        For an unknown back-end name, or ``threads`` not a whole number >= 1.
+    """
+    chosen = get_backend(name) if name is not None else backend()
+    count = _check_threads(threads, "threads") if threads is not None else None
+    previous = getattr(_OVERRIDE, "backend", None), getattr(_OVERRIDE, "threads", None)
     _OVERRIDE.backend = chosen
+    if count is not None:
+        _OVERRIDE.threads = count
     try:
         yield chosen
     finally:
-        _OVERRIDE.backend = previous
+        _OVERRIDE.backend, _OVERRIDE.threads = previous
