@@ -6,7 +6,8 @@ installed, ``fftw``; see :mod:`frachybrid.timesim.fft`):
 
 1. ``fh.step("1/(s^0.8+1)")`` at N = 1e6 (median of 5, warm JIT and weight cache) against one
    full linear convolution of two length-N float64 arrays (median of 5) made with ``scipy.fft``
-   (the floor named in issue 13) and with FFTW (the same library as the step), and against the
+   (the floor named in issue 13; pocketfft has no threads for a single row) and with FFTW (the same
+   library as the step, with the step's threads, :func:`frachybrid.timesim.fft.threads`), and against the
    O(N) floor of one compiled pass over the N steps with no memory (``x_{k+1} = a x_k + b u_k``);
    the share of a first call (empty weight cache) spent making weights, starting weights and
    spectra ("setup %"), and making the weights and starting weights alone ("weights %"); and the
@@ -87,15 +88,16 @@ def fft_convolution(x: np.ndarray) -> np.ndarray:
     return sp_fft.irfft(sp_fft.rfft(x, m) * sp_fft.rfft(x, m), m)[: 2 * x.size - 1]
 
 
-def fftw_convolution(x: np.ndarray) -> Any:
-    """The same convolution with FFTW (planned once, like the step's cached plans; estimate flags)."""
+def fftw_convolution(x: np.ndarray, threads: int) -> Any:
+    """The same convolution with FFTW (planned once, like the step's cached plans; estimate flags;
+    ``threads`` threads, the step's count for transforms this long)."""
     import pyfftw
 
     m = sp_fft.next_fast_len(2 * x.size, real=True)
     a = pyfftw.zeros_aligned(m)
-    fa = pyfftw.builders.rfft(a, planner_effort="FFTW_ESTIMATE", threads=1)
-    fb = pyfftw.builders.rfft(a, planner_effort="FFTW_ESTIMATE", threads=1)
-    inv = pyfftw.builders.irfft(fa.output_array, m, planner_effort="FFTW_ESTIMATE", threads=1)
+    fa = pyfftw.builders.rfft(a, planner_effort="FFTW_ESTIMATE", threads=threads)
+    fb = pyfftw.builders.rfft(a, planner_effort="FFTW_ESTIMATE", threads=threads)
+    inv = pyfftw.builders.irfft(fa.output_array, m, planner_effort="FFTW_ESTIMATE", threads=threads)
 
     def run() -> np.ndarray:
         a[: x.size] = x
@@ -150,7 +152,7 @@ def main() -> None:
     x = np.random.default_rng(0).random(n1)
     t_conv = median(lambda: fft_convolution(x), 5)
     try:
-        run = fftw_convolution(x)
+        run = fftw_convolution(x, fft.threads())
         np.testing.assert_allclose(run(), fft_convolution(x), atol=1e-6)
         t_fftw: float | None = median(run, 5)
     except ImportError:
@@ -160,7 +162,8 @@ def main() -> None:
     t_pass = median(linear_pass(n1), 5)
     print(
         f"1. fh.step({G}), N = {n1:.0e}; one convolution of length N: scipy.fft {t_conv:.3f} s, "
-        f"FFTW {fftw_text}; one O(N) compiled pass: {1e3 * t_pass:.2f} ms"
+        f"FFTW {fftw_text} ({fft.threads()} threads, as the step's long transforms); "
+        f"one O(N) compiled pass: {1e3 * t_pass:.2f} ms"
     )
     print(
         f"   {'back-end':>8} {'step s':>7} {'/ scipy conv':>12} {'/ FFTW conv':>11} {'/ O(N) pass':>11} "

@@ -5,7 +5,8 @@ state-space system with n states of order 0.7 (``fh.solve_fde`` with a lower-bid
 at N = 1e5 (1e4 with ``--quick``); the scalar is the same solver with n = 1.  States of equal order
 share weights, spectra and starting weights, so the ratio measures the per-state history work only.
 Median of 5, warm JIT and caches, in one process.  The floor column is n full-length FFT
-convolutions (one per state's history), batched in one scipy.fft call.
+convolutions (one per state's history), batched in one scipy.fft call with the step's number of
+threads (:func:`frachybrid.timesim.fft.threads`).
 """
 
 from __future__ import annotations
@@ -16,6 +17,7 @@ import time
 import numpy as np
 
 import frachybrid as fh
+from frachybrid.timesim import fft
 
 ALPHA = 0.7
 
@@ -46,10 +48,11 @@ def floor(n: int, n_steps: int) -> float:
     x = np.random.default_rng(0).random((n, n_steps))
     w = np.random.default_rng(1).random(n_steps)
     m = sp_fft.next_fast_len(2 * n_steps, real=True)
+    k = fft.threads()  # as many workers as the step's long transforms
     ts = []
     for _ in range(5):
         t0 = time.perf_counter()
-        sp_fft.irfft(sp_fft.rfft(x, m, axis=1) * sp_fft.rfft(w, m), m, axis=1)
+        sp_fft.irfft(sp_fft.rfft(x, m, axis=1, workers=k) * sp_fft.rfft(w, m), m, axis=1, workers=k)
         ts.append(time.perf_counter() - t0)
     return float(np.median(ts))
 

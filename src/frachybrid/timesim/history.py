@@ -580,23 +580,32 @@ class CQStepper:
 
     def _add_startup(self, lo: int, hi: int) -> None:
         """Add the start-up terms (``f_0`` with the first-point corrections, and the exact integrals
-        of the virtual starting source) to the history sums of rows ``lo..hi-1`` (the powers of ``n``
-        made by numpy, :data:`POWER_ROWS` rows at a time)."""
+        of the virtual starting source) to the history sums of rows ``lo..hi-1`` (for long ranges
+        the powers of ``n`` are made by numpy, :data:`POWER_ROWS` rows at a time)."""
         for o, (a, rows) in enumerate(zip(self.orders, self._order_states, strict=True)):
             w, s = self.bank.weights(a, hi - 1)
+            expo = self._e_exp[o]
+            if hi - lo < POWER_ROWS or not expo.size:  # a numpy call would cost more than it saves
+                kernels.add_start_terms(
+                    self.hist, lo, hi, rows, w, s, self._f0_start, expo, _NO_POWERS, self._e_coef
+                )
+                continue
             for c in range(lo, hi, POWER_ROWS):
                 e = min(hi, c + POWER_ROWS)
-                pw = _powers(self._e_exp[o], c, e)
-                kernels.add_start_terms(self.hist, c, e, rows, w, s, self._f0_start, pw, self._e_coef)
+                pw = _powers(expo, c, e)
+                kernels.add_start_terms(self.hist, c, e, rows, w, s, self._f0_start, expo, pw, self._e_coef)
 
     def _start_powers(self, lo: int, hi: int) -> tuple[NDArray[np.float64], int]:
         """``n^start_exp`` for rows ``lo <= n < hi`` (what the leaf kernel needs of the virtual source)
-        and the first row they start at, from a buffer of :data:`POWER_ROWS` rows made ahead."""
-        if not self.start_exp.size:
+        and the first row they start at, from a buffer made ahead; none for a stepper's first leaf
+        (the kernel computes those: a short segment of a hybrid run makes no numpy call), then a
+        leaf's rows, twice as many each time it runs out, up to :data:`POWER_ROWS`."""
+        if not self.start_exp.size or lo <= self.leaf:
             return _NO_POWERS, 0
         have = self._vpow
         if have is None or lo < self._vpow_from or hi > self._vpow_from + have.shape[1]:
-            have = self._vpow = _powers(self.start_exp, lo, max(hi, lo + POWER_ROWS))
+            rows = self.leaf if have is None else min(POWER_ROWS, 2 * have.shape[1])
+            have = self._vpow = _powers(self.start_exp, lo, min(self.n_max + 1, max(hi, lo + rows)))
             self._vpow_from = lo
         return have, self._vpow_from
 
@@ -696,6 +705,7 @@ class CQStepper:
             row,
             self.ind_off,
             state,
+            self.start_exp,
             *self._start_powers(n_next, end),
             self.start_coef,
         )

@@ -138,6 +138,7 @@ def cq_leaf(
     ind_row: NDArray[np.float64],
     ind_off: NDArray[np.float64],
     ind_state: NDArray[np.float64],
+    start_exp: NDArray[np.float64],
     start_pow: NDArray[np.float64],
     pow_from: int,
     start_coef: NDArray[np.float64],
@@ -150,8 +151,9 @@ def cq_leaf(
     ``wr[wrow[i]]`` (one row per distinct order, ``wr[o, R-1-k] = w_o[k]``, ``R > n_to - n_local + 3``);
     then ``src[:, n] = A x_n + b_n + v_n (+ vsrc_n)``.  ``v_n = start_coef · n^start_exp`` is the
     virtual source of the starting weights (``(d, q)`` coefficients, ``q`` exponents; ``q = 0``: none),
-    its powers given as ``start_pow[k, n - pow_from] = n^start_exp[k]`` (made by numpy's vectorised
-    power, about 4x faster than a compiled scalar one).
+    its powers taken from ``start_pow[k, n - pow_from] = n^start_exp[k]`` where given (made by
+    numpy's vectorised power, about 4x faster than a compiled scalar one) and computed here
+    elsewhere.
     With an active indicator the kernel returns ``n`` at the first step whose value
     ``ind_row · x_n + ind_off[n]`` fires (see :func:`crossing`), else ``n_to``.
     """
@@ -159,7 +161,8 @@ def cq_leaf(
     R = w.shape[1]
     rhs = np.empty(d)
     part = np.empty((d, _JAM))
-    nq = start_pow.shape[0]
+    nq = start_exp.shape[0]
+    n_pow = start_pow.shape[1] if start_pow.shape[0] == nq else 0
     pw = np.empty(nq)
     v = np.zeros(d)
     active = ind_state[IND_ACTIVE] != 0.0
@@ -174,8 +177,13 @@ def cq_leaf(
             n = n0 + q
             tn = t0 + n * h
             if nq:
-                for k in range(nq):
-                    pw[k] = start_pow[k, n - pow_from]
+                j = n - pow_from
+                if 0 <= j < n_pow:
+                    for k in range(nq):
+                        pw[k] = start_pow[k, j]
+                else:
+                    for k in range(nq):
+                        pw[k] = float(n) ** start_exp[k]
                 for i in range(d):
                     acc = 0.0
                     for k in range(nq):
@@ -253,20 +261,33 @@ def add_start_terms(
     w: NDArray[np.float64],
     s: NDArray[np.float64],
     f0: NDArray[np.float64],
-    pw: NDArray[np.float64],
+    expo: NDArray[np.float64],
+    given: NDArray[np.float64],
     coef: NDArray[np.float64],
 ) -> None:  # pragma: no cover - compiled
-    """``hist[i, n] += (w[n] + s[n]) f0[i] + Σ_k coef[i, k] pw[k, n - lo]`` for ``lo <= n < hi`` and
-    the states ``i`` in ``rows`` (all of one order: weights ``w``, first-point corrections ``s``; the
-    powers ``pw[k, n - lo] = n^e_k`` of the exact exponents, shared by those states)."""
-    nq = pw.shape[0]
+    """``hist[i, n] += (w[n] + s[n]) f0[i] + Σ_k coef[i, k] n^expo[k]`` for ``lo <= n < hi`` and the
+    states ``i`` in ``rows`` (all of one order: weights ``w``, first-point corrections ``s``; one
+    power per exponent per ``n``, shared by those states; ``0^e = 0``).  The powers are
+    ``given[k, n - lo]`` when ``given`` has the rows' columns (numpy's vectorised power, for long
+    ranges), else computed here."""
+    nq = expo.shape[0]
+    inline = given.shape[0] != nq or given.shape[1] < hi - lo
+    pw = np.zeros(nq)
     for n in range(lo, hi):
+        if inline:
+            if n > 0:
+                nf = float(n)
+                for k in range(nq):
+                    pw[k] = nf ** expo[k]
+        else:
+            for k in range(nq):
+                pw[k] = given[k, n - lo]
         ws = w[n] + s[n]
         for r in range(rows.shape[0]):
             i = rows[r]
             acc = ws * f0[i]
             for k in range(nq):
-                acc += coef[i, k] * pw[k, n - lo]
+                acc += coef[i, k] * pw[k]
             hist[i, n] += acc
 
 
