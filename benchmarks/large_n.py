@@ -14,7 +14,11 @@ installed, ``fftw``; see :mod:`frachybrid.timesim.fft`):
    largest error against the exact response ``1 - E_0.8(-t^0.8)``
    (pymittagleffler);
 2. N = 1e7 in a child process: wall time and peak resident memory beyond the output arrays, in
-   bytes per step (``ru_maxrss`` after a warm-up at N = 1e3, minus the outputs ``t`` and ``y``).
+   bytes per step (the child's ``VmHWM`` after the run, minus its ``VmHWM`` after a warm-up at
+   N = 1e3 and the outputs ``t`` and ``y``; Linux).  Until 2026-12-15 this read ``ru_maxrss``,
+   which a child started by ``fork`` inherits from the parent's resident size: after part 1 the
+   parent held a few hundred MB, the warm-up's baseline was that, and the bytes per step came out
+   25-35 too low (48-57 printed, 79-90 true).
 """
 
 from __future__ import annotations
@@ -37,15 +41,27 @@ ALPHA = 0.8
 DT = 1e-4
 
 CHILD = """
-import os, resource, sys, time
+import sys, time
 import frachybrid as fh
+
+
+def high_water():
+    # the peak resident memory of this process's own address space (VmHWM, Linux), in bytes;
+    # getrusage's ru_maxrss would start from the parent's resident size at the fork
+    with open("/proc/self/status") as status:
+        for line in status:
+            if line.startswith("VmHWM:"):
+                return int(line.split()[1]) * 1024
+    raise RuntimeError("no VmHWM in /proc/self/status")
+
+
 n = int(sys.argv[1])
 fh.step({G!r}, 1000 * {DT!r}, {DT!r})
-base = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024
+base = high_water()
 t0 = time.perf_counter()
 r = fh.step({G!r}, n * {DT!r}, {DT!r})
 el = time.perf_counter() - t0
-peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024
+peak = high_water()
 out = r.t.nbytes + r.y.nbytes
 print(el, (peak - base - out) / n, out / 1e6)
 """

@@ -243,3 +243,125 @@ def test_parallel_sweep_cases_run_their_transforms_on_one_thread(monkeypatch):
     core.run_chunk_single_threaded(None, [0])  # type: ignore[arg-type]
     assert seen == [1]
     assert fft.threads() == 2
+
+
+def _toeplitz(x: np.ndarray, w: np.ndarray, a: int, lo: int, hi: int) -> np.ndarray:
+    """``Σ_j w[r - j] x[:, j - a]`` for ``lo <= r < hi``: the direct sums a range convolution makes."""
+    out = np.zeros((x.shape[0], hi - lo))
+    for r in range(lo, hi):
+        j = np.arange(a, a + x.shape[1])
+        out[:, r - lo] = x @ w[r - j]
+    return out
+
+
+@pytest.mark.parametrize("name", NAMES)
+@pytest.mark.parametrize(
+    ("a", "b", "lo", "hi"), [(0, 1000, 1000, 1100), (5, 1006, 1006, 1400), (0, 999, 1200, 1301)]
+)
+def test_a_range_summed_in_pieces_equals_the_direct_sums(name, a, b, lo, hi):
+    """Sources far longer than their targets (the last block of a long run, cut by the horizon) are
+    summed as pieces about as long as the targets, each with its own window of lags."""
+    be = fft.get_backend(name)
+    d = 3
+    x = RNG.standard_normal((d, b - a))
+    w = RNG.standard_normal(hi)
+    m, k, n = fft.range_pieces(a, b, lo, hi)
+    assert k * m >= b - a > (k - 1) * m
+    assert n >= m + (hi - lo) - 1
+    pieces = [x[:, p * m : min(b - a, (p + 1) * m)] for p in range(k)]
+    rows = np.array([0, 2])
+    out1, out2 = np.zeros((d, hi)), np.zeros((d, hi))
+    summed = [
+        (None, lambda p: be.spectrum(fft.piece_window(w, a, m, p, lo, hi), n), out1),
+        (rows, lambda p: be.spectrum(fft.piece_window(w[::-1].copy(), a, m, p, lo, hi), n), out2),
+    ]
+    be.add_sum(pieces, n, summed, lo, hi, m - 1)
+    np.testing.assert_allclose(out1[:, lo:hi], _toeplitz(x, w, a, lo, hi), rtol=0, atol=1e-11)
+    np.testing.assert_allclose(out2[rows, lo:hi], _toeplitz(x[rows], w[::-1].copy(), a, lo, hi), atol=1e-11)
+    assert not out2[1].any()
+
+
+@pytest.mark.parametrize("name", NAMES)
+@pytest.mark.parametrize("cut", [512, 300, 100])
+def test_a_block_made_of_its_halves_equals_the_direct_sums(name, cut):
+    """A block of B sources into the next B rows (or fewer, cut by the horizon) as four half-size
+    convolutions, summed in pairs before two inverse transforms."""
+    be = fft.get_backend(name)
+    B, d = 512, 2
+    x = RNG.standard_normal((d, B))
+    w = RNG.standard_normal(2 * B)
+    h = B // 2
+
+    def spectrum(i: int) -> np.ndarray:
+        return be.spectrum(w[i * h : i * h + B], B)
+
+    out = np.zeros((d, 2 * B))
+    other = np.zeros((d, 2 * B))
+    rows = np.array([1])
+    be.add_halves(x, [(rows, spectrum, other), (None, spectrum, out)], B, B + cut)
+    ref = _toeplitz(x, w, 0, B, B + cut)
+    np.testing.assert_allclose(out[:, B : B + cut], ref, rtol=0, atol=1e-11)
+    np.testing.assert_allclose(other[rows, B : B + cut], ref[rows], rtol=0, atol=1e-11)
+    assert not out[:, B + cut :].any()
+    assert not other[0].any()
+
+
+def test_both_runs_two_calls_and_raises_what_either_raised():
+    assert fft.both(lambda: 1, lambda: 2) == (1, 2)
+    with pytest.raises(ZeroDivisionError):
+        fft.both(lambda: 1 / 0, lambda: 2)
+    with pytest.raises(KeyError):
+        fft.both(lambda: 1, lambda: {}[0])
+
+
+@pytest.mark.parametrize("solver", ["linear", "nonlinear"])
+def test_halves_and_pieces_give_the_plain_transforms_results(solver, monkeypatch):
+    """With the thresholds lowered, a run on scipy splits its blocks into halves on two threads and
+    its cut last block into pieces; the responses equal the plain transforms' to rounding."""
+    history._BANKS.clear()
+    monkeypatch.setattr(history, "PRIVATE_FROM", 1 << 12)  # a private bank: the last block is cut
+    n, dt = 20_000, 1e-3
+
+    def run() -> np.ndarray:
+        if solver == "linear":
+            A = np.array([[-1.0, 0.0], [1.0, -1.0]])
+            u = np.zeros((n + 1, 2))
+            u[:, 0] = 1.0
+            return fh.solve_fde(A, np.array([0.7, 0.4]), np.zeros(2), n * dt, dt, u).x
+        return fh.solve_fde(lambda t, x: -x + 1.0, 0.7, np.zeros(1), n * dt, dt, jit=False).x
+
+    with fft.use("scipy", threads=1):
+        plain = run()
+    monkeypatch.setattr(fft, "SPLIT_FROM", 1 << 11)
+    monkeypatch.setattr(fft, "PIECES_FROM", 1 << 11)
+    with fft.use("scipy", threads=2):
+        assert fft.get_backend("scipy").splits(1 << 11)
+        split = run()
+    np.testing.assert_allclose(split, plain, rtol=0, atol=1e-12)
+
+
+def test_a_private_bank_keeps_the_spectra_three_blocks_use():
+    assert history._kept_in_private(1 << 20, 1 + 5 * (1 << 20))
+    assert not history._kept_in_private(1 << 20, 5 * (1 << 20))
+    bank = history.WeightBank(history.get_method("trapezoidal"), private=True)
+    be = fft.get_backend("scipy")
+    bank.weights(0.6, 10 * 1024)  # the horizon's weights first (growing them drops the spectra)
+    bank.split_spectra(0.6, 1024, 10 * 1024, be)
+    bank.split_spectra(0.6, 4096, 10 * 1024, be)  # used twice in 10 240 steps: made when asked
+    assert [k[1] for k in bank._split] == [1024]
+    sp = bank.split_spectra(0.6, 1024, 10 * 1024, be)
+    w = bank.lags(0.6, 2047)
+    np.testing.assert_allclose(sp(1), np.fft.rfft(w[512:1536], 1024) / 1024, atol=1e-15)
+
+
+def test_a_private_run_frees_the_first_point_corrections():
+    """Once every row has its start-up terms the N corrections are dropped, and the one kept is a
+    copy: a view had kept all of them alive to the end of a long run (8 bytes per step)."""
+    bank = history.WeightBank(history.get_method("trapezoidal"), private=True)
+    st = CQStepper(
+        np.array([0.6]), "trapezoidal", 1e-3, 5000, np.zeros(1), bank=bank, forcing=np.ones((5001, 1))
+    )
+    st.advance(10)
+    s = bank._w[0.6][1]
+    assert s.size == 1
+    assert s.base is None

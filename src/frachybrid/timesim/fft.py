@@ -41,7 +41,7 @@ from __future__ import annotations
 import os
 import threading
 from collections import OrderedDict
-from collections.abc import Iterator, Sequence
+from collections.abc import Callable, Iterator, Sequence
 from contextlib import contextmanager
 from typing import Any, Protocol
 
@@ -58,9 +58,14 @@ __all__ = [
     "PLAN_CACHE_BYTES",
     "PLAN_CACHE_POINTS",
     "Backend",
+    "Halves",
     "Kernel",
+    "Summed",
     "backend",
+    "both",
     "get_backend",
+    "piece_window",
+    "range_pieces",
     "scope",
     "threads",
     "use",
@@ -84,10 +89,21 @@ SCIPY_THREADS_FROM = 1 << 20
 FFTW_THREADS_FROM = 1 << 15
 #: Most threads a transform uses unless told otherwise (see :func:`threads`).
 DEFAULT_THREADS = 2
+#: scipy back-end: convolutions of at least this many points are made as two halves on two threads
+#: (:meth:`Backend.add_halves`), since pocketfft does not parallelise a single row
+#: (measured for two transforms of 2^17 / 2^21 / 2^23 points: 1.4 / 1.7 / 1.9x on two threads).
+SPLIT_FROM = 1 << 18
+#: Ranges (:func:`range_pieces`) whose single transform would have at least this many points, and
+#: whose sources are at least twice as many as their targets, are summed in pieces.
+PIECES_FROM = 1 << 20
 
 #: ``(rows, spectrum, out)``: add the convolution with ``spectrum`` into ``out[rows]`` (``rows`` None:
 #: every row of the source, in order).
 Kernel = tuple[NDArray[np.int64] | None, NDArray[np.complex128], NDArray[np.float64]]
+#: ``(rows, spectrum of piece p, out)``: see :meth:`Backend.add_sum`.
+Summed = tuple[NDArray[np.int64] | None, Callable[[int], NDArray[np.complex128]], NDArray[np.float64]]
+#: ``(rows, spectrum of the weight window from lag i B/2, out)``: see :meth:`Backend.add_halves`.
+Halves = tuple[NDArray[np.int64] | None, Callable[[int], NDArray[np.complex128]], NDArray[np.float64]]
 
 
 class Backend(Protocol):
@@ -107,6 +123,36 @@ class Backend(Protocol):
         """``out[rows, lo:hi] += n irfft(rfft(x, n) * spectrum, n)[:, shift : shift + hi - lo]``
         (the unnormalised inverse) for each kernel ``(rows, spectrum, out)`` whose spectrum comes
         from :meth:`spectrum`; ``x`` is ``(d, m)`` with ``m <= n``."""
+        ...
+
+    def add_sum(
+        self,
+        pieces: Sequence[NDArray[np.float64]],
+        n: int,
+        kernels: Sequence[Summed],
+        lo: int,
+        hi: int,
+        shift: int,
+    ) -> None:
+        """``out[rows, lo:hi] += n irfft(Σ_p rfft(pieces[p], n) spectrum(p), n)[:, shift : shift + hi - lo]``
+        for each kernel ``(rows, spectrum, out)``, ``spectrum(p)`` giving piece ``p``'s spectrum (made
+        when needed: one piece's spectra and transform are alive at a time)."""
+        ...
+
+    def splits(self, n: int) -> bool:
+        """Whether a block convolution of ``n`` points is better made as two halves (:meth:`add_halves`)."""
+        ...
+
+    def add_halves(self, x: NDArray[np.float64], kernels: Sequence[Halves], b: int, c: int) -> None:
+        """The convolutions of a block ``x`` (``(d, B)``, the sources just before row ``b``) into
+        ``out[rows, b:c]`` (``c <= b + B``) made of its two halves; ``kernels``: ``(rows, spectrum,
+        out)``, ``spectrum(i)`` giving the spectrum of the weight window from lag ``i h`` (``i`` = 0,
+        1, 2; ``h = B/2``).
+
+        The first half reaches the first ``h`` rows at lags ``h+1..B+h-1`` and the next ``h`` at
+        ``B+1..2B-1``, the second half at ``1..B-1`` and ``h+1..B+h-1``: four convolutions of ``B``
+        points with the windows from lags ``h``, ``B``, ``0`` and ``h``, summed in pairs before the
+        inverse transforms, each half of the rows at ``h`` in its convolution."""
         ...
 
 
@@ -145,6 +191,120 @@ class ScipyFFT:
                 prod = fs[rows] * spec
             conv = sp_fft.irfft(prod, n, axis=1, norm="forward", workers=workers, overwrite_x=True)
             _accumulate(out, rows, lo, hi, conv[:, shift : shift + hi - lo])
+
+    def add_sum(
+        self,
+        pieces: Sequence[NDArray[np.float64]],
+        n: int,
+        kernels: Sequence[Summed],
+        lo: int,
+        hi: int,
+        shift: int,
+    ) -> None:
+        def run(ps: range) -> list[Any]:
+            accs: list[Any] = [None] * len(kernels)
+            for p in ps:
+                X = sp_fft.rfft(pieces[p], n, axis=1)
+                for i, (rows, spectrum, _) in enumerate(kernels):
+                    term = (X if rows is None else X[rows]) * spectrum(p)
+                    if accs[i] is None:
+                        accs[i] = term
+                    else:
+                        accs[i] += term
+            return accs
+
+        # one piece at a time: run on two threads, the pieces' transforms and products held the
+        # largest transient arrays of a 10^7-step run twice (measured 77 against 61 bytes per step)
+        accs = run(range(len(pieces)))
+        for (rows, _, out), acc in zip(kernels, accs, strict=True):
+            conv = sp_fft.irfft(acc, n, axis=1, norm="forward", overwrite_x=True)
+            _accumulate(out, rows, lo, hi, conv[:, shift : shift + hi - lo])
+
+    def splits(self, n: int) -> bool:
+        return n >= SPLIT_FROM and threads() >= 2
+
+    def add_halves(self, x: NDArray[np.float64], kernels: Sequence[Halves], b: int, c: int) -> None:
+        B = x.shape[1]
+        h, mid = B // 2, min(c, b + B // 2)
+        X1, X2 = both(lambda: sp_fft.rfft(x[:, :h], B, axis=1), lambda: sp_fft.rfft(x[:, h:], B, axis=1))
+        # each spectrum made when needed and dropped after use, the last product in place: at most
+        # five arrays of a half's spectrum alive, one more than the unsplit transform
+        jobs: list[tuple[Any, NDArray[np.complex128], NDArray[np.float64], int, int]] = []
+        for k, (rows, spectrum, out) in enumerate(kernels):
+            x1 = X1 if rows is None else X1[rows]
+            x2 = X2 if rows is None else X2[rows]
+            kb = spectrum(1)
+            if c > mid:  # the second half of the rows: lags B+1.. from the first half, h+1.. from the second
+                y2 = x1 * spectrum(2)
+                y2 += x2 * kb
+                jobs.append((rows, y2, out, mid, c))
+            if rows is None and k == len(kernels) - 1:
+                y1 = np.multiply(x1, kb, out=x1)
+                del kb
+                y1 += np.multiply(x2, spectrum(0), out=x2)
+            else:
+                y1 = x1 * kb
+                y1 += x2 * spectrum(0)
+            jobs.append((rows, y1, out, b, mid))
+        del X1, X2, x1, x2
+
+        def run(ks: range) -> None:
+            for k in ks:
+                rows, y, out, lo, hi = jobs[k]
+                conv = sp_fft.irfft(y, B, axis=1, norm="forward", overwrite_x=True)
+                _accumulate(out, rows, lo, hi, conv[:, h : h + hi - lo])
+
+        both(lambda: run(range(0, len(jobs), 2)), lambda: run(range(1, len(jobs), 2)))
+
+
+def both(first: Callable[[], Any], second: Callable[[], Any]) -> tuple[Any, Any]:
+    """``(first(), second())``, the first on a thread of its own while this one runs the second
+    (numpy and pocketfft release the GIL on long arrays); an exception of either is raised here."""
+    box: list[Any] = [None, None]
+
+    def target() -> None:
+        try:
+            box[0] = first()
+        except BaseException as exc:  # re-raised in the calling thread
+            box[1] = exc
+
+    helper = threading.Thread(target=target, name="frachybrid-fft", daemon=True)
+    helper.start()
+    try:
+        out2 = second()
+    finally:
+        helper.join()
+    if box[1] is not None:
+        raise box[1]
+    return box[0], out2
+
+
+def range_pieces(a: int, b: int, lo: int, hi: int) -> tuple[int, int, int]:
+    """``(m, k, n)``: the sources ``a <= j < b`` into rows ``lo <= r < hi`` as ``k`` pieces of ``m``
+    sources (the last may be shorter), each a convolution of ``n >= m + (hi - lo) - 1`` points.
+
+    The pieces are about as long as the targets (at most eight of them): a long block whose
+    targets are cut by the horizon makes transforms of about twice the targets, not of the whole
+    block (at 10^7 steps the last block's single transform of 10^7 points held 330 MB with its
+    spectrum and FFTW's plans).  Piece ``p`` covers ``a + p m <= j < min(b, a + (p + 1) m)``; its
+    weight window starts at lag ``lo - a - (p + 1) m + 1`` (:func:`piece_window`), and every piece's
+    targets sit at ``m - 1`` in its convolution.
+    """
+    T = hi - lo
+    m = max(T, -(-(b - a) // 8))
+    k = -(-(b - a) // m)
+    return m, k, int(sp_fft.next_fast_len(m + T - 1, real=True))
+
+
+def piece_window(w: NDArray[np.float64], a: int, m: int, p: int, lo: int, hi: int) -> NDArray[np.float64]:
+    """The lags piece ``p`` of :func:`range_pieces` needs, ``m + (hi - lo) - 1`` of them from lag
+    ``lo - a - (p + 1) m + 1`` (zeros before lag 0: they meet only the zeros that pad a short last
+    piece)."""
+    first = lo - a - (p + 1) * m + 1
+    span = m + (hi - lo) - 1
+    if first >= 0:
+        return w[first : first + span]
+    return np.concatenate((np.zeros(-first), w[: span + first]))
 
 
 class _InPlace:
@@ -239,6 +399,50 @@ class FFTWBackend:
                 np.multiply(fs if rows is None else fs[rows], spec, out=work.buf)
             work.inverse.execute()
             _accumulate(out, rows, lo, hi, work.real[:, shift : shift + hi - lo])
+
+    def add_sum(
+        self,
+        pieces: Sequence[NDArray[np.float64]],
+        n: int,
+        kernels: Sequence[Summed],
+        lo: int,
+        hi: int,
+        shift: int,
+    ) -> None:
+        accs: list[Any] = [None] * len(kernels)
+        d = pieces[0].shape[0]
+        for p, piece in enumerate(pieces):
+            specs = [spectrum(p) for _, spectrum, _ in kernels]  # before the load: they share its buffer
+            X = self._buffer(d, n).load(piece)
+            for i, ((rows, _, _), spec) in enumerate(zip(kernels, specs, strict=True)):
+                term = (X if rows is None else X[rows]) * spec
+                if accs[i] is None:
+                    accs[i] = term
+                else:
+                    accs[i] += term
+        for (rows, _, out), acc in zip(kernels, accs, strict=True):
+            work = self._buffer(acc.shape[0], n, "" if acc.shape[0] == d else "aux")
+            work.buf[...] = acc
+            work.inverse.execute()
+            _accumulate(out, rows, lo, hi, work.real[:, shift : shift + hi - lo])
+
+    def splits(self, n: int) -> bool:
+        return False  # FFTW parallelises a single transform itself (see threads())
+
+    def add_halves(self, x: NDArray[np.float64], kernels: Sequence[Halves], b: int, c: int) -> None:
+        B = x.shape[1]
+        h, mid = B // 2, min(c, b + B // 2)
+        f1 = self._buffer(x.shape[0], B).load(x[:, :h]).copy()
+        f2 = self._buffer(x.shape[0], B).load(x[:, h:]).copy()
+        for rows, spectrum, out in kernels:
+            parts = [(b, mid, 1, 0)] + ([(mid, c, 2, 1)] if c > mid else [])
+            for lo, hi, i1, i2 in parts:
+                s1, s2 = spectrum(i1), spectrum(i2)  # before the load below: they share its buffer
+                aux = self._buffer(f1.shape[0] if rows is None else rows.size, B, "aux")
+                np.multiply(f1 if rows is None else f1[rows], s1, out=aux.buf)
+                aux.buf += (f2 if rows is None else f2[rows]) * s2
+                aux.inverse.execute()
+                _accumulate(out, rows, lo, hi, aux.real[:, h : h + hi - lo])
 
 
 _SCIPY = ScipyFFT()

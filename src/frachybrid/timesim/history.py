@@ -44,7 +44,7 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 from dataclasses import dataclass, field
-from functools import lru_cache
+from functools import lru_cache, partial
 from typing import Any
 
 import numpy as np
@@ -96,6 +96,7 @@ class WeightBank:
         self._blocks: dict[tuple[float, tuple[float, ...], int], startup.Block] = {}
         self._spec: dict[tuple[float, int], NDArray[np.complex128]] = {}
         self._cut: dict[tuple[float, int], tuple[int, NDArray[np.complex128]]] = {}
+        self._split: dict[tuple[float, int, int], tuple[NDArray[np.complex128], ...]] = {}
         self._stacked: dict[tuple[float, ...], NDArray[np.float64]] = {}
 
     @property
@@ -106,6 +107,7 @@ class WeightBank:
             + sum(a.R.nbytes for a in self._start.values())
             + sum(a.nbytes for a in self._spec.values())
             + sum(a.nbytes for _, a in self._cut.values())
+            + sum(a.nbytes for t in self._split.values() for a in t)
             + sum(a.nbytes for a in self._stacked.values())
         )
 
@@ -118,6 +120,7 @@ class WeightBank:
             self._w[alpha] = have
             self._spec = {k: v for k, v in self._spec.items() if k[0] != alpha}
             self._cut = {k: v for k, v in self._cut.items() if k[0] != alpha}
+            self._split = {k: v for k, v in self._split.items() if k[0] != alpha}
             self._start = {k: v for k, v in self._start.items() if k[0] != alpha}
             self._ext = {k: v for k, v in self._ext.items() if k[0] != alpha}
             self._blocks = {k: v for k, v in self._blocks.items() if k[0] != alpha}
@@ -187,8 +190,9 @@ class WeightBank:
 
         A block longer than half the horizon ``n_max`` never uses lags beyond ``n_max``: its weights are
         cut there, so no weights past the horizon are made (at most one such block per run; the
-        spectrum of the latest horizon is kept, except in a private bank).  A private bank does not
-        keep the spectrum of a length that only the first block of the run uses either.
+        spectrum of the latest horizon is kept, except in a private bank).  A private bank keeps the
+        spectrum of a length only if three blocks or more of the run use it
+        (:func:`_kept_in_private`).
         """
         be = backend if backend is not None else fft.backend()
         key = (alpha, block)
@@ -205,14 +209,51 @@ class WeightBank:
         if have is None:
             w = self.lags(alpha, 2 * block - 1)
             have = be.spectrum(w, 2 * block)
-            if not self.private or 1 + 3 * block <= n_max:  # a second block of this length comes
+            if not self.private or _kept_in_private(block, n_max):
                 self._spec[key] = have
         return have
 
+    def split_spectra(
+        self, alpha: float, block: int, n_max: int, backend: fft.Backend
+    ) -> Callable[[int], NDArray[np.complex128]]:
+        """The spectra (:meth:`frachybrid.timesim.fft.Backend.spectrum`, ``block`` points) of the
+        weight windows starting at lags ``0``, ``block/2`` and ``block`` (index ``i`` = 0, 1, 2; the
+        halves of a block, :meth:`frachybrid.timesim.fft.Backend.add_halves`) as a function of ``i``.
+        Kept like :meth:`spectrum`'s (made together on two threads then); otherwise each is made
+        when asked and not held (lags beyond ``n_max`` are never used and not made)."""
+        cut = 2 * block - 1 > n_max
+        w = self.lags(alpha, min(2 * block - 1, n_max))
+        h = block // 2
+
+        def window(i: int) -> NDArray[np.complex128]:
+            return backend.spectrum(w[i * h : i * h + block], block)
+
+        if self.private and (cut or not _kept_in_private(block, n_max)):
+            return window
+        key = (alpha, block, n_max if cut else -1)
+        have = self._split.get(key)
+        if have is None:
+            (sa, sb), sc = fft.both(lambda: (window(0), window(1)), lambda: window(2))
+            have = self._split[key] = (sa, sb, sc)
+            if cut:  # the latest horizon's only
+                for k in [k for k in self._split if k[:2] == key[:2] and k != key]:
+                    del self._split[k]
+        return have.__getitem__
+
     def release_first_point(self) -> None:
         """Drop the first-point corrections (a private bank's, once every row has its start-up terms;
-        a later stepper on the bank that needs them makes them again)."""
-        self._w = {a: (w, s[:1]) for a, (w, s) in self._w.items()}
+        a later stepper on the bank that needs them makes them again).  The one kept is a copy: a
+        view would keep all of them alive."""
+        self._w = {a: (w, s[:1].copy()) for a, (w, s) in self._w.items()}
+
+
+def _kept_in_private(block: int, n_max: int) -> bool:
+    """Whether a private bank keeps the spectra of a block length: when at least three blocks of a run
+    of ``n_max`` steps use them (the third, ``b = 4``, reaches rows from ``1 + 5 block`` on).  The
+    blocks of a length are pushed every other one, so the longest lengths are used once or twice;
+    making the spectrum of a twice-used one again costs one transform, and keeping it held 3 bytes
+    per step at 10^7 steps, at the run's peak."""
+    return 1 + 5 * block <= n_max
 
 
 _BANKS: dict[Method, WeightBank] = {}
@@ -566,11 +607,15 @@ class CQStepper:
         """Give rows ``< upto`` their start-up terms (:meth:`_add_startup`), lazily: at least twice
         the rows done so far, at most the capacity, so a segment that ends early at an event pays
         for the rows it used and a long run for O(log N) passes.  Once every row has them, a private
-        bank's first-point corrections are dropped."""
+        bank's first-point corrections are dropped: a private bank's stepper whose rows are all
+        allocated (a long run with its forcing given) does every row at once, so those ``N``
+        corrections are freed at the start, not half-way through the run."""
         done = self._start_upto
         if upto <= done:
             return
         hi = min(self.cap + 1, max(upto, 2 * done))
+        if self.bank.private and self.cap == self.n_max:
+            hi = self.cap + 1
         self._add_startup(done, hi)
         self._start_upto = hi
         if hi == self.n_max + 1 and self.bank.private:
@@ -635,6 +680,15 @@ class CQStepper:
         # (b - 1 - a) + (hi - 1 - a): with S >= hi - a points the wrap-around lands below b - a <= lo - a
         nfft = int(sp_fft.next_fast_len(hi - a, real=True))
         be = self.fft
+        if nfft >= fft.PIECES_FROM and b - a >= 2 * (hi - lo):  # sources far longer than targets
+            m, k, n = fft.range_pieces(a, b, lo, hi)
+            pieces = [self.src[:, a + p * m : min(b, a + (p + 1) * m)] for p in range(k)]
+            summed = [
+                (rows, partial(_piece_spectrum, be, self.wu[o], a, m, lo, hi, n), self.hist)
+                for o, rows in enumerate(self._rows)
+            ]
+            be.add_sum(pieces, n, summed, lo, hi, m - 1)
+            return
         convs = [
             (rows, be.spectrum(self.wu[k, : hi - a], nfft), self.hist) for k, rows in enumerate(self._rows)
         ]
@@ -648,6 +702,13 @@ class CQStepper:
             # cut at a capacity that will grow, or at the end of a long run (a private bank keeps
             # no spectrum of it): a shorter transform of the lags used, with smaller buffers
             self._add_range(a, b, b, c)
+            return
+        if self.fft.splits(2 * B):  # two halves of B points, on two threads
+            kern = [
+                (rows, self.bank.split_spectra(order, B, self.n_max, self.fft), self.hist)
+                for order, rows in zip(self.orders, self._rows, strict=True)
+            ]
+            self.fft.add_halves(self.src[:, a:b], kern, b, c)
             return
         convs = [
             (rows, self.bank.spectrum(order, B, self.n_max, self.fft), self.hist)
@@ -876,6 +937,13 @@ def _no_row(d: int) -> NDArray[np.float64]:
     if row is None:
         row = _NO_ROWS[d] = np.zeros(d)
     return row
+
+
+def _piece_spectrum(
+    be: fft.Backend, w: NDArray[np.float64], a: int, m: int, lo: int, hi: int, n: int, p: int
+) -> NDArray[np.complex128]:
+    """The spectrum of piece ``p``'s weight window (:func:`frachybrid.timesim.fft.range_pieces`)."""
+    return be.spectrum(fft.piece_window(w, a, m, p, lo, hi), n)
 
 
 #: Rows of powers of ``n`` made per numpy call for the start-up terms and the virtual source.
