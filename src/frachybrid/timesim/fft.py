@@ -389,16 +389,26 @@ class FFTWBackend:
     ) -> None:
         main = self._buffer(x.shape[0], n)
         fs = main.load(x[:, :n])
-        last = len(kernels) - 1
-        for k, (rows, spec, out) in enumerate(kernels):
-            if rows is None and k == last:  # the spectrum is not needed again: transform in place
-                work = main
-                np.multiply(fs, spec, out=fs)
-            else:
-                work = self._buffer(fs.shape[0] if rows is None else rows.size, n, "aux")
-                np.multiply(fs if rows is None else fs[rows], spec, out=work.buf)
-            work.inverse.execute()
-            _accumulate(out, rows, lo, hi, work.real[:, shift : shift + hi - lo])
+        if len(kernels) == 1 and kernels[0][0] is None:  # one product, in place
+            _, spec, out = kernels[0]
+            np.multiply(fs, spec, out=fs)
+            main.inverse.execute()
+            _accumulate(out, None, lo, hi, main.real[:, shift : shift + hi - lo])
+            return
+        # several products (the orders' row groups, the predictor and corrector sums): one batched
+        # inverse over all their rows, which FFTW runs on threads() threads from FFTW_THREADS_FROM
+        # points (measured 1.6-1.9x for two rows of 2^14-2^16 points)
+        sizes = [fs.shape[0] if rows is None else rows.size for rows, _, _ in kernels]
+        work = self._buffer(sum(sizes), n, "batch")
+        r = 0
+        for (rows, spec, _), size in zip(kernels, sizes, strict=True):
+            np.multiply(fs if rows is None else fs[rows], spec, out=work.buf[r : r + size])
+            r += size
+        work.inverse.execute()
+        r = 0
+        for (rows, _, out), size in zip(kernels, sizes, strict=True):
+            _accumulate(out, rows, lo, hi, work.real[r : r + size, shift : shift + hi - lo])
+            r += size
 
     def add_sum(
         self,
