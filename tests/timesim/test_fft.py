@@ -365,3 +365,12 @@ def test_a_private_run_frees_the_first_point_corrections():
     s = bank._w[0.6][1]
     assert s.size == 1
     assert s.base is None
+
+
+def test_a_bad_thread_count_in_the_environment_fails_any_run_at_once(monkeypatch):
+    """Not only runs long enough to reach a threaded transform."""
+    monkeypatch.setenv("FRACHYBRID_FFT_THREADS", "many")
+    with pytest.raises(
+        fh.ModelError, match="FRACHYBRID_FFT_THREADS must be a whole number of threads >= 1, got 'many'"
+    ):
+        fh.step("1/(s^0.5+1)", 1.0, 0.01)

@@ -369,6 +369,7 @@ class CQStepper:
     ) -> None:
         self.method = get_method(method)
         self.fft = fft.backend()  # one FFT back-end for the whole run
+        fft.threads()  # a bad FRACHYBRID_FFT_THREADS is an error here, not at the first long transform
         self.alpha = np.asarray(alpha, dtype=float).reshape(-1)
         d = self.alpha.size
         if not (math.isfinite(h) and h > 0):

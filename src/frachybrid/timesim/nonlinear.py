@@ -174,6 +174,7 @@ def pece(
         [None] if len(orders) == 1 else [np.nonzero(wrow == k)[0] for k in range(len(orders))]
     )
     be = fft.backend()
+    fft.threads()  # a bad FRACHYBRID_FFT_THREADS is an error now, not at the first long transform
     level_kernels: dict[int, list[fft.Kernel]] = {}
 
     def add_block(a: int, B: int) -> None:
