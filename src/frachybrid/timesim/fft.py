@@ -201,21 +201,9 @@ class ScipyFFT:
         hi: int,
         shift: int,
     ) -> None:
-        def run(ps: range) -> list[Any]:
-            accs: list[Any] = [None] * len(kernels)
-            for p in ps:
-                X = sp_fft.rfft(pieces[p], n, axis=1)
-                for i, (rows, spectrum, _) in enumerate(kernels):
-                    term = (X if rows is None else X[rows]) * spectrum(p)
-                    if accs[i] is None:
-                        accs[i] = term
-                    else:
-                        accs[i] += term
-            return accs
-
         # one piece at a time: run on two threads, the pieces' transforms and products held the
         # largest transient arrays of a 10^7-step run twice (measured 77 against 61 bytes per step)
-        accs = run(range(len(pieces)))
+        accs = _sum_products(pieces, kernels, lambda piece: sp_fft.rfft(piece, n, axis=1))
         for (rows, _, out), acc in zip(kernels, accs, strict=True):
             conv = sp_fft.irfft(acc, n, axis=1, norm="forward", overwrite_x=True)
             _accumulate(out, rows, lo, hi, conv[:, shift : shift + hi - lo])
@@ -255,6 +243,27 @@ class ScipyFFT:
                 _accumulate(out, rows, lo, hi, conv[:, h : h + hi - lo])
 
         both(lambda: run(range(0, len(jobs), 2)), lambda: run(range(1, len(jobs), 2)))
+
+
+def _sum_products(
+    pieces: Sequence[NDArray[np.float64]],
+    kernels: Sequence[Summed],
+    transform: Callable[[NDArray[np.float64]], NDArray[np.complex128]],
+) -> list[NDArray[np.complex128]]:
+    """``Σ_p transform(pieces[p])[rows] spectrum(p)`` for each kernel ``(rows, spectrum, out)``, one
+    piece at a time (each piece's spectra are made before its transform, which may reuse the buffer
+    they were made in)."""
+    accs: list[Any] = [None] * len(kernels)
+    for p, piece in enumerate(pieces):
+        specs = [spectrum(p) for _, spectrum, _ in kernels]
+        X = transform(piece)
+        for i, ((rows, _, _), spec) in enumerate(zip(kernels, specs, strict=True)):
+            term = (X if rows is None else X[rows]) * spec
+            if accs[i] is None:
+                accs[i] = term
+            else:
+                accs[i] += term
+    return accs
 
 
 def both(first: Callable[[], Any], second: Callable[[], Any]) -> tuple[Any, Any]:
@@ -419,17 +428,8 @@ class FFTWBackend:
         hi: int,
         shift: int,
     ) -> None:
-        accs: list[Any] = [None] * len(kernels)
         d = pieces[0].shape[0]
-        for p, piece in enumerate(pieces):
-            specs = [spectrum(p) for _, spectrum, _ in kernels]  # before the load: they share its buffer
-            X = self._buffer(d, n).load(piece)
-            for i, ((rows, _, _), spec) in enumerate(zip(kernels, specs, strict=True)):
-                term = (X if rows is None else X[rows]) * spec
-                if accs[i] is None:
-                    accs[i] = term
-                else:
-                    accs[i] += term
+        accs = _sum_products(pieces, kernels, lambda piece: self._buffer(d, n).load(piece))
         for (rows, _, out), acc in zip(kernels, accs, strict=True):
             work = self._buffer(acc.shape[0], n, "" if acc.shape[0] == d else "aux")
             work.buf[...] = acc
