@@ -91,7 +91,10 @@ FFTW_THREADS_FROM = 1 << 15
 DEFAULT_THREADS = 2
 #: scipy back-end: convolutions of at least this many points are made as two halves on two threads
 #: (:meth:`Backend.add_halves`), since pocketfft does not parallelise a single row
-#: (measured for two transforms of 2^17 / 2^21 / 2^23 points: 1.4 / 1.7 / 1.9x on two threads).
+#: (measured per block of 2^16 / 2^18 / 2^20 / 2^22 sources: 1.46 / 1.51 / 1.71 / 1.90x faster on
+#: two threads; 2^15 sources: 0.64x, the threads cost more than they save).  From 2^17 points the
+#: whole runs were no faster and a 10^7-step run's peak grew by 5 bytes per step (two threads'
+#: transient arrays), hence 2^18.
 SPLIT_FROM = 1 << 18
 #: Ranges (:func:`range_pieces`) whose single transform would have at least this many points, and
 #: whose sources are at least twice as many as their targets, are summed in pieces.
