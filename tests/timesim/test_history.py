@@ -267,3 +267,29 @@ def test_the_reversed_weights_lead_with_the_zeros_the_leaf_groups_touch():
     st = CQStepper(np.array([0.6]), "trapezoidal", 0.01, 600, np.zeros(1))
     assert np.array_equal(st.wr[0, :LEAD_ZEROS], np.zeros(LEAD_ZEROS))
     assert st.wr[0, -1] == st.wu[0, 0]
+
+
+@pytest.mark.parametrize("fft_name", ["scipy", "fftw"])
+def test_a_long_run_holds_at_most_58_bytes_per_step_beyond_its_outputs(fft_name, monkeypatch):
+    """Memory of a long run (issue 13: at most 64 bytes per step at 10^7 steps, where FFTW's plans,
+    which the tracer does not see, add about 3): numpy's traced peak, with the bank private as for
+    10^7 steps.  Measured 52.7-53.3 bytes per step at 2^20 steps; before session 7 it was 64.5 (a
+    kept view of the first-point corrections, and the horizon-cut last block in one transform)."""
+    import tracemalloc
+
+    import frachybrid as fh
+    from frachybrid.timesim import fft
+
+    if fft_name == "fftw":
+        pytest.importorskip("pyfftw")
+    monkeypatch.setattr(history, "PRIVATE_FROM", 1 << 16)
+    n, dt = 1 << 20, 1e-4
+    with fft.use(fft_name):
+        fh.step("1/(s^0.8+1)", 1000 * dt, dt)  # compiled and planned before the count
+        tracemalloc.start()
+        try:
+            r = fh.step("1/(s^0.8+1)", n * dt, dt)
+            peak = tracemalloc.get_traced_memory()[1]
+        finally:
+            tracemalloc.stop()
+    assert (peak - r.t.nbytes - r.y.nbytes) / n <= 58
