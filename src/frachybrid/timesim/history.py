@@ -808,19 +808,22 @@ class CQStepper:
 
             self._inv_gamma = 1.0 / gamma(self.alpha)
         out = np.zeros((2, len(knots) - 1, t.size, self.d))
-        al = self.alpha[None, :]
-        for p in range(len(knots) - 1):
-            a, b = knots[p], knots[p + 1]
-            if b - a <= 1e-14 * self.h:
-                continue
-            ta = (t - a)[:, None]
-            r = np.minimum((b - a) / ta, 1.0)
-            with np.errstate(divide="ignore"):
-                lg = np.log1p(-r)  # -inf at t = b: (1 - r)^α = 0
-            e_a = -np.expm1(al * lg)  # 1 - (1 - r)^α
-            e_a1 = -np.expm1((al + 1) * lg)
-            out[0, p] = ta**al * e_a / al
-            out[1, p] = ta ** (al + 1) * (e_a / al - e_a1 / (al + 1)) / (b - a)
+        kn = np.asarray(knots, dtype=float)
+        used = np.nonzero(np.diff(kn) > 1e-14 * self.h)[0]
+        if not used.size:
+            return out
+        # all pieces at once: (pieces, times, states)
+        a = kn[used][:, None, None]
+        width = kn[used + 1][:, None, None] - a
+        al = self.alpha[None, None, :]
+        ta = t[None, :, None] - a
+        r = np.minimum(width / ta, 1.0)
+        with np.errstate(divide="ignore"):
+            lg = np.log1p(-r)  # -inf at t = b: (1 - r)^α = 0
+        e_a = -np.expm1(al * lg)  # 1 - (1 - r)^α
+        e_a1 = -np.expm1((al + 1) * lg)
+        out[0, used] = ta**al * e_a / al
+        out[1, used] = ta ** (al + 1) * (e_a / al - e_a1 / (al + 1)) / width
         out *= self._inv_gamma
         return out
 
@@ -881,10 +884,14 @@ class CQStepper:
             P = NEAR
             wP = self.weight_rows([P, P - 1, 2 * P, 2 * P - 1])
             for i in range(self.d):
-                M2 = self.ha[i] * np.array([[wP[i, 0], wP[i, 1]], [wP[i, 2], wP[i, 3]]])
-                # least squares: for α = 1 the kernel is constant and one sample suffices (singular M2)
-                sol = np.linalg.lstsq(M2, np.array([C[P - 1, i], C[2 * P - 1, i]]), rcond=1e-10)[0]
-                v_k[i], v_k1[i] = sol
+                v_k[i], v_k1[i] = _two_samples(
+                    self.ha[i] * wP[i, 0],
+                    self.ha[i] * wP[i, 1],
+                    self.ha[i] * wP[i, 2],
+                    self.ha[i] * wP[i, 3],
+                    float(C[P - 1, i]),
+                    float(C[2 * P - 1, i]),
+                )
             near_end = min(k + P, self.n_max + 1)
         else:
             near_end = last + 1
@@ -945,6 +952,19 @@ def _piece_spectrum(
 ) -> NDArray[np.complex128]:
     """The spectrum of piece ``p``'s weight window (:func:`frachybrid.timesim.fft.range_pieces`)."""
     return be.spectrum(fft.piece_window(w, a, m, p, lo, hi), n)
+
+
+def _two_samples(m00: float, m01: float, m10: float, m11: float, c0: float, c1: float) -> tuple[float, float]:
+    """The two virtual history samples ``(v_k, v_k1)`` with ``[[m00, m01], [m10, m11]] v = c``: Cramer's
+    rule when the matrix is well conditioned (a 2x2 solve in Python, 20 µs less per event than
+    ``lstsq``), else the least-squares solution with ``rcond = 1e-10`` (for α = 1 the kernel is
+    constant, the matrix singular, and one sample suffices)."""
+    det = m00 * m11 - m01 * m10
+    scale = max(abs(m00), abs(m01), abs(m10), abs(m11))
+    if abs(det) > 1e-8 * scale * scale:
+        return (c0 * m11 - m01 * c1) / det, (m00 * c1 - m10 * c0) / det
+    sol = np.linalg.lstsq(np.array([[m00, m01], [m10, m11]]), np.array([c0, c1]), rcond=1e-10)[0]
+    return float(sol[0]), float(sol[1])
 
 
 #: Rows of powers of ``n`` made per numpy call for the start-up terms and the virtual source.
