@@ -547,7 +547,9 @@ class CQStepper:
         self._indicator = ind
 
     def time(self, n: int | NDArray[np.int64]) -> Any:
-        """``t_n`` in seconds."""
+        """``t_n`` in seconds (a float for an ``int``, the same number numpy gives)."""
+        if type(n) is int:
+            return self.t0 + n * self.h
         return self.t0 + np.asarray(n) * self.h
 
     # ------------------------------------------------------------------ stepping
@@ -798,23 +800,25 @@ class CQStepper:
             self.vsrc = np.zeros((self.cap + 1, self.d))
             self.use_near = True
 
-    def _moments(self, t: NDArray[np.float64], knots: list[float]) -> NDArray[np.float64]:
-        """``(2, P, M, d)``: for each piece ``p`` between ``knots[p]`` and ``knots[p+1] = b``, the
+    def _moments(
+        self, t: NDArray[np.float64], starts: NDArray[np.float64], ends: NDArray[np.float64]
+    ) -> NDArray[np.float64]:
+        """``(2, P, M, d)``: for each piece ``p`` from ``a = starts[p]`` to ``b = ends[p]``, the
         integrals ``(1/Γ(α)) ∫ (t - s)^{α-1} ds`` and ``(1/Γ(α)) ∫ (t - s)^{α-1} (s - a)/(b - a) ds``
-        at the ``M`` times ``t >= b`` (zero for a piece shorter than ``1e-14 h``).  A linear ``L_p``
-        from ``fl`` to ``fr`` integrates to ``fl · first + (fr - fl) · second``."""
+        at the ``M`` times ``t >= b`` (zero for a piece shorter than ``1e-14 h``), all pieces in one
+        set of numpy calls.  A linear ``L_p`` from ``fl`` to ``fr`` integrates to
+        ``fl · first + (fr - fl) · second``."""
         if self._inv_gamma is None:
             from scipy.special import gamma
 
             self._inv_gamma = 1.0 / gamma(self.alpha)
-        out = np.zeros((2, len(knots) - 1, t.size, self.d))
-        kn = np.asarray(knots, dtype=float)
-        used = np.nonzero(np.diff(kn) > 1e-14 * self.h)[0]
+        out = np.zeros((2, starts.size, t.size, self.d))
+        used = np.nonzero(ends - starts > 1e-14 * self.h)[0]
         if not used.size:
             return out
-        # all pieces at once: (pieces, times, states)
-        a = kn[used][:, None, None]
-        width = kn[used + 1][:, None, None] - a
+        # (pieces, times, states)
+        a = starts[used][:, None, None]
+        width = ends[used][:, None, None] - a
         al = self.alpha[None, None, :]
         ta = t[None, :, None] - a
         r = np.minimum(width / ta, 1.0)
@@ -865,19 +869,20 @@ class CQStepper:
         m = np.arange(k + 1, last + 1)
         tm = self.time(m)
         times = np.concatenate(([tk], tm))
-        split = self._moments(times, knots)
-        plain = self._moments(times, knots[:1] + knots[-1:])
-        # the correction at t_k, split into the part independent of f_k and the coefficient of f_k
+        # the split pieces and the plain step in one call: the moments of pieces (knots[p], knots[p+1])
+        # and of (knots[0], knots[-1])
+        mom = self._moments(times, np.array([*knots[:-1], knots[0]]), np.array([*knots[1:], knots[-1]]))
+        # the correction (split pieces minus the plain step: the plain piece enters with its
+        # values negated); at t_k, the part independent of f_k and the coefficient of f_k
         zero = np.zeros(self.d)
-        base = self._pieces(split[:, :, :1], left, [*right_known, zero])[0]
-        base -= self._pieces(plain[:, :, :1], [f_prev], [zero])[0]
-        coef = split[1, -1, 0] - plain[1, 0, 0]  # the last piece's and the step's ramp ending at f_k
+        fl = [*left, -f_prev]
+        base = self._pieces(mom[:, :, :1], fl, [*right_known, zero, zero])[0]
+        coef = mom[1, -2, 0] - mom[1, -1, 0]  # the last piece's and the step's ramp ending at f_k
         f_k = self._solve_step(k, base, coef)
         # later steps: exact near field, then two virtual history samples for the far field
         if last <= k:
             return
-        C = self._pieces(split[:, :, 1:], left, [*right_known, f_k])
-        C -= self._pieces(plain[:, :, 1:], [f_prev], [f_k])
+        C = self._pieces(mom[:, :, 1:], fl, [*right_known, f_k, -f_k])
         v_k = np.zeros(self.d)
         v_k1 = np.zeros(self.d)
         if k + 2 * NEAR <= self.n_max:
@@ -926,7 +931,10 @@ class CQStepper:
         rhs = self.c0 + self.c1 * tk + self.ha * (H + self.w0 * (self.bu[k] + v_k)) + near + base
         rhs = rhs + coef * self.bu[k]
         G = self.ha * self.w0 + coef
-        xk = np.linalg.solve(np.eye(self.d) - G[:, None] * self.A, rhs)
+        if self.d == 1:  # what LAPACK's solve computes, without its call
+            xk = rhs / (1.0 - G * self.A[0])
+        else:
+            xk = np.linalg.solve(np.eye(self.d) - G[:, None] * self.A, rhs)
         self.x[k] = xk
         f_k = self.A @ xk + self.bu[k]
         self.src[:, k] = f_k + v_k + (self.vsrc[k] if self.use_near else 0.0)
