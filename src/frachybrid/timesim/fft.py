@@ -43,6 +43,7 @@ import threading
 from collections import OrderedDict
 from collections.abc import Callable, Iterator, Sequence
 from contextlib import contextmanager
+from functools import lru_cache
 from typing import Any, Protocol
 
 import numpy as np
@@ -548,7 +549,9 @@ def _check_threads(value: object, name: str) -> int:
     return int(value)
 
 
+@lru_cache(maxsize=1)
 def _usable_cores() -> int:
+    """The cores this process may run on, read once (every new segment of a hybrid run asks)."""
     try:
         return len(os.sched_getaffinity(0))
     except (AttributeError, OSError):  # not on Linux
