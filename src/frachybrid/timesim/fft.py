@@ -259,14 +259,19 @@ def _sum_products(
     they were made in)."""
     accs: list[Any] = [None] * len(kernels)
     for p, piece in enumerate(pieces):
-        specs = [spectrum(p) for _, spectrum, _ in kernels]
+        specs: list[Any] = [spectrum(p) for _, spectrum, _ in kernels]
         X = transform(piece)
-        for i, ((rows, _, _), spec) in enumerate(zip(kernels, specs, strict=True)):
-            term = (X if rows is None else X[rows]) * spec
+        for i, (rows, _, _) in enumerate(kernels):
+            term = (X if rows is None else X[rows]) * specs[i]
+            specs[i] = None  # freed as soon as used
             if accs[i] is None:
                 accs[i] = term
             else:
                 accs[i] += term
+            del term
+        # freed before the next piece's are made (a reference kept to the end of the iteration cost
+        # a 10^7-step run 5.6 bytes per step at its peak)
+        del specs, X
     return accs
 
 
