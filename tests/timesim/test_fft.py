@@ -374,3 +374,30 @@ def test_a_bad_thread_count_in_the_environment_fails_any_run_at_once(monkeypatch
         fh.ModelError, match="FRACHYBRID_FFT_THREADS must be a whole number of threads >= 1, got 'many'"
     ):
         fh.step("1/(s^0.5+1)", 1.0, 0.01)
+
+
+@pytest.mark.parametrize(("name", "most"), [("scipy", 4.0), ("fftw", 3.0)])
+def test_pieces_hold_one_piece_at_a_time(name, most):
+    """The peak of summing a cut block in pieces, in arrays of one piece's spectrum: the sum, the
+    piece's transform and spectrum, and their product (scipy; FFTW transforms in its own buffer).
+    Measured 4 and 3; a helper that kept a piece's arrays to the next piece had 7 and 4 (+5.6 bytes
+    per step at 10^7 steps)."""
+    import tracemalloc
+
+    be = fft.get_backend(name)
+    a, b, lo, hi = 0, 6 * 65536, 6 * 65536, 7 * 65536
+    x = RNG.standard_normal((1, b - a))
+    w = RNG.standard_normal(hi)
+    m, k, n = fft.range_pieces(a, b, lo, hi)
+    pieces = [x[:, p * m : min(b - a, (p + 1) * m)] for p in range(k)]
+    out = np.zeros((1, hi))
+    summed = [(None, lambda p: be.spectrum(fft.piece_window(w, a, m, p, lo, hi), n), out)]
+    be.add_sum(pieces, n, summed, lo, hi, m - 1)  # plans and buffers made before the count
+    tracemalloc.start()
+    try:
+        be.add_sum(pieces, n, summed, lo, hi, m - 1)
+        peak = tracemalloc.get_traced_memory()[1]
+    finally:
+        tracemalloc.stop()
+    assert k == 6
+    assert peak / ((n // 2 + 1) * 16) <= most + 0.1
