@@ -525,7 +525,9 @@ class CQStepper:
         """Use ``A`` from the next step on (a mode switch); precomputes the implicit step's inverse."""
         A = np.ascontiguousarray(A, dtype=float)
         self.A = A
-        self.Minv = np.ascontiguousarray(np.linalg.inv(np.eye(self.d) - (self.ha * self.w0)[:, None] * A))
+        M = np.eye(self.d) - (self.ha * self.w0)[:, None] * A
+        # one state (every new segment of a hybrid loop's reset state): LAPACK's 1/m, without its call
+        self.Minv = 1.0 / M if self.d == 1 and M[0, 0] != 0.0 else np.ascontiguousarray(np.linalg.inv(M))
 
     @property
     def indicating(self) -> bool:
@@ -931,10 +933,9 @@ class CQStepper:
         rhs = self.c0 + self.c1 * tk + self.ha * (H + self.w0 * (self.bu[k] + v_k)) + near + base
         rhs = rhs + coef * self.bu[k]
         G = self.ha * self.w0 + coef
-        if self.d == 1:  # what LAPACK's solve computes, without its call
-            xk = rhs / (1.0 - G * self.A[0])
-        else:
-            xk = np.linalg.solve(np.eye(self.d) - G[:, None] * self.A, rhs)
+        # one state: what LAPACK's solve computes, without its call (a singular matrix still raises)
+        m = 1.0 - float(G[0]) * float(self.A[0, 0]) if self.d == 1 else 0.0
+        xk = rhs / m if m != 0.0 else np.linalg.solve(np.eye(self.d) - G[:, None] * self.A, rhs)
         self.x[k] = xk
         f_k = self.A @ xk + self.bu[k]
         self.src[:, k] = f_k + v_k + (self.vsrc[k] if self.use_near else 0.0)
