@@ -62,9 +62,11 @@ __all__ = [
     "Halves",
     "Kernel",
     "Summed",
+    "add_range_in_pieces",
     "backend",
     "both",
     "get_backend",
+    "in_pieces",
     "piece_window",
     "range_pieces",
     "scope",
@@ -97,8 +99,8 @@ DEFAULT_THREADS = 2
 #: whole runs were no faster and a 10^7-step run's peak grew by 5 bytes per step (two threads'
 #: transient arrays), hence 2^18.
 SPLIT_FROM = 1 << 18
-#: Ranges (:func:`range_pieces`) whose single transform would have at least this many points, and
-#: whose sources are at least twice as many as their targets, are summed in pieces.
+#: Ranges whose single transform would have at least this many points, and whose sources are at
+#: least twice as many as their targets, are summed in pieces (:func:`in_pieces`).
 PIECES_FROM = 1 << 20
 
 #: ``(rows, spectrum, out)``: add the convolution with ``spectrum`` into ``out[rows]`` (``rows`` None:
@@ -312,6 +314,34 @@ def range_pieces(a: int, b: int, lo: int, hi: int) -> tuple[int, int, int]:
     m = max(T, -(-(b - a) // 8))
     k = -(-(b - a) // m)
     return m, k, int(sp_fft.next_fast_len(m + T - 1, real=True))
+
+
+def in_pieces(a: int, b: int, lo: int, hi: int) -> bool:
+    """Whether the sources ``a <= j < b`` into rows ``lo <= r < hi`` are summed in pieces
+    (:func:`add_range_in_pieces`): their single transform would have :data:`PIECES_FROM` points or
+    more, and the sources are at least twice as many as the targets."""
+    return int(sp_fft.next_fast_len(hi - a, real=True)) >= PIECES_FROM and b - a >= 2 * (hi - lo)
+
+
+def add_range_in_pieces(
+    be: Backend,
+    src: NDArray[np.float64],
+    a: int,
+    b: int,
+    lo: int,
+    hi: int,
+    weights: Sequence[tuple[NDArray[np.int64] | None, NDArray[np.float64], NDArray[np.float64]]],
+) -> None:
+    """``out[rows, r] += Σ_{a <= j < b} w[r - j] src[:, j]`` for ``lo <= r < hi`` and each
+    ``(rows, w, out)`` of ``weights`` (``w`` the lags from 0), in pieces (:func:`range_pieces`,
+    :meth:`Backend.add_sum`)."""
+    m, k, n = range_pieces(a, b, lo, hi)
+    pieces = [src[:, a + p * m : min(b, a + (p + 1) * m)] for p in range(k)]
+
+    def spectra(w: NDArray[np.float64]) -> Callable[[int], NDArray[np.complex128]]:
+        return lambda p: be.spectrum(piece_window(w, a, m, p, lo, hi), n)
+
+    be.add_sum(pieces, n, [(rows, spectra(w), out) for rows, w, out in weights], lo, hi, m - 1)
 
 
 def piece_window(w: NDArray[np.float64], a: int, m: int, p: int, lo: int, hi: int) -> NDArray[np.float64]:

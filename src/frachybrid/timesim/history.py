@@ -44,7 +44,7 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 from dataclasses import dataclass, field
-from functools import lru_cache, partial
+from functools import lru_cache
 from typing import Any
 
 import numpy as np
@@ -630,19 +630,15 @@ class CQStepper:
 
     def _add_startup(self, lo: int, hi: int) -> None:
         """Add the start-up terms (``f_0`` with the first-point corrections, and the exact integrals
-        of the virtual starting source) to the history sums of rows ``lo..hi-1`` (for long ranges
-        the powers of ``n`` are made by numpy, :data:`POWER_ROWS` rows at a time)."""
+        of the virtual starting source) to the history sums of rows ``lo..hi-1``, :data:`POWER_ROWS`
+        rows at a time (the powers of ``n`` of a full chunk made by numpy)."""
         for o, (a, rows) in enumerate(zip(self.orders, self._order_states, strict=True)):
             w, s = self.bank.weights(a, hi - 1)
             expo = self._e_exp[o]
-            if hi - lo < POWER_ROWS or not expo.size:  # a numpy call would cost more than it saves
-                kernels.add_start_terms(
-                    self.hist, lo, hi, rows, w, s, self._f0_start, expo, _NO_POWERS, self._e_coef
-                )
-                continue
             for c in range(lo, hi, POWER_ROWS):
                 e = min(hi, c + POWER_ROWS)
-                pw = _powers(expo, c, e)
+                # a short range computes its powers in the kernel (a numpy call would cost more)
+                pw = _powers(expo, c, e) if e - c == POWER_ROWS and expo.size else _NO_POWERS
                 kernels.add_start_terms(self.hist, c, e, rows, w, s, self._f0_start, expo, pw, self._e_coef)
 
     def _start_powers(self, lo: int, hi: int) -> tuple[NDArray[np.float64], int]:
@@ -685,14 +681,9 @@ class CQStepper:
         # (b - 1 - a) + (hi - 1 - a): with S >= hi - a points the wrap-around lands below b - a <= lo - a
         nfft = int(sp_fft.next_fast_len(hi - a, real=True))
         be = self.fft
-        if nfft >= fft.PIECES_FROM and b - a >= 2 * (hi - lo):  # sources far longer than targets
-            m, k, n = fft.range_pieces(a, b, lo, hi)
-            pieces = [self.src[:, a + p * m : min(b, a + (p + 1) * m)] for p in range(k)]
-            summed = [
-                (rows, partial(_piece_spectrum, be, self.wu[o], a, m, lo, hi, n), self.hist)
-                for o, rows in enumerate(self._rows)
-            ]
-            be.add_sum(pieces, n, summed, lo, hi, m - 1)
+        if fft.in_pieces(a, b, lo, hi):  # sources far longer than targets
+            weights = [(rows, self.wu[o], self.hist) for o, rows in enumerate(self._rows)]
+            fft.add_range_in_pieces(be, self.src, a, b, lo, hi, weights)
             return
         convs = [
             (rows, be.spectrum(self.wu[k, : hi - a], nfft), self.hist) for k, rows in enumerate(self._rows)
@@ -954,13 +945,6 @@ def _no_row(d: int) -> NDArray[np.float64]:
     if row is None:
         row = _NO_ROWS[d] = np.zeros(d)
     return row
-
-
-def _piece_spectrum(
-    be: fft.Backend, w: NDArray[np.float64], a: int, m: int, lo: int, hi: int, n: int, p: int
-) -> NDArray[np.complex128]:
-    """The spectrum of piece ``p``'s weight window (:func:`frachybrid.timesim.fft.range_pieces`)."""
-    return be.spectrum(fft.piece_window(w, a, m, p, lo, hi), n)
 
 
 def _two_samples(m00: float, m01: float, m10: float, m11: float, c0: float, c1: float) -> tuple[float, float]:

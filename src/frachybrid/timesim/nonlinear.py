@@ -20,7 +20,6 @@ import warnings
 import weakref
 from collections.abc import Callable
 from dataclasses import dataclass
-from functools import partial
 from typing import Any, ClassVar
 
 import numpy as np
@@ -29,7 +28,7 @@ from numpy.typing import NDArray
 from frachybrid._lazy import lazy_module
 from frachybrid.errors import SolverError
 from frachybrid.timesim import fft
-from frachybrid.timesim.history import LEAD_ZEROS, _piece_spectrum, bank_for
+from frachybrid.timesim.history import LEAD_ZEROS, bank_for
 from frachybrid.timesim.methods import Method, get_method
 from frachybrid.timesim.weights import rectangle_weights
 
@@ -185,15 +184,11 @@ def pece(
         if hi < a + 2 * B and bank.private:
             # the last block of a long run: a shorter transform of the lags used (smaller buffers)
             nfft = int(sp_fft.next_fast_len(hi - a, real=True))
-            if nfft >= fft.PIECES_FROM and 2 * (hi - lo) <= B:  # sources far longer than targets
-                m, k, n = fft.range_pieces(a, a + B, lo, hi)
-                pieces = [F[:, a + p * m : min(a + B, a + (p + 1) * m)] for p in range(k)]
-                summed: list[fft.Summed] = [
-                    (rows, partial(_piece_spectrum, be, ws[o], a, m, lo, hi, n), out)
-                    for o, rows in enumerate(groups)
-                    for ws, out in ((wc, hc), (wp, hp))
+            if fft.in_pieces(a, a + B, lo, hi):  # sources far longer than targets
+                weights = [
+                    (rows, ws[o], out) for o, rows in enumerate(groups) for ws, out in ((wc, hc), (wp, hp))
                 ]
-                be.add_sum(pieces, n, summed, lo, hi, m - 1)
+                fft.add_range_in_pieces(be, F, a, a + B, lo, hi, weights)
                 return
             for k, rows in enumerate(groups):
                 kernels += [
