@@ -293,3 +293,16 @@ def test_a_long_run_holds_at_most_58_bytes_per_step_beyond_its_outputs(fft_name,
         finally:
             tracemalloc.stop()
     assert (peak - r.t.nbytes - r.y.nbytes) / n <= 58
+
+
+@pytest.mark.parametrize("d", [1, 2])
+def test_a_singular_implicit_step_is_a_solver_error_naming_the_step(d):
+    """``h^α w_0 λ = 1`` leaves the implicit step without a unique solution: a typed error, not
+    numpy's ``LinAlgError`` (one state took that path through ``inv``, as two states do)."""
+    import frachybrid as fh
+
+    probe = CQStepper(np.full(d, 0.5), "trapezoidal", 0.01, 100, np.zeros(d))
+    lam = 1.0 / (probe.ha[0] * probe.w0[0])
+    A = np.diag([lam] + [-1.0] * (d - 1))
+    with pytest.raises(fh.SolverError, match=r"singular at h=0\.01"):
+        fh.solve_fde(A, 0.5, np.ones(d), 1.0, 0.01, method="trapezoidal")

@@ -522,12 +522,25 @@ class CQStepper:
         return out
 
     def set_dynamics(self, A: NDArray[np.float64]) -> None:
-        """Use ``A`` from the next step on (a mode switch); precomputes the implicit step's inverse."""
+        """Use ``A`` from the next step on (a mode switch); precomputes the implicit step's inverse.
+
+        Raises
+        ------
+        SolverError
+            When the implicit step's matrix ``I - h^α w_0 A`` is singular (``h^α w_0 λ = 1`` for an
+            eigenvalue ``λ`` of ``A``): the step has no unique solution; another ``dt`` avoids it.
+        """
         A = np.ascontiguousarray(A, dtype=float)
-        self.A = A
         M = np.eye(self.d) - (self.ha * self.w0)[:, None] * A
         # one state (every new segment of a hybrid loop's reset state): LAPACK's 1/m, without its call
-        self.Minv = 1.0 / M if self.d == 1 and M[0, 0] != 0.0 else np.ascontiguousarray(np.linalg.inv(M))
+        if self.d == 1 and M[0, 0] != 0.0:
+            Minv = 1.0 / M
+        else:
+            try:
+                Minv = np.linalg.inv(M)
+            except np.linalg.LinAlgError:
+                raise self._singular_step() from None
+        self.A, self.Minv = A, np.ascontiguousarray(Minv)
 
     @property
     def indicating(self) -> bool:
@@ -905,6 +918,12 @@ class CQStepper:
         if k + 1 <= self.n_max:
             self.vsrc[k + 1] += v_k1
 
+    def _singular_step(self) -> SolverError:
+        return SolverError(
+            f"the implicit step's matrix I - h^alpha w_0 A is singular at h={self.h!r} "
+            "(h^alpha w_0 times an eigenvalue of A is 1); choose another dt"
+        )
+
     def _solve_step(
         self, k: int, base: NDArray[np.float64], coef: NDArray[np.float64]
     ) -> NDArray[np.float64]:
@@ -926,7 +945,13 @@ class CQStepper:
         G = self.ha * self.w0 + coef
         # one state: what LAPACK's solve computes, without its call (a singular matrix still raises)
         m = 1.0 - float(G[0]) * float(self.A[0, 0]) if self.d == 1 else 0.0
-        xk = rhs / m if m != 0.0 else np.linalg.solve(np.eye(self.d) - G[:, None] * self.A, rhs)
+        if m != 0.0:
+            xk = rhs / m
+        else:
+            try:
+                xk = np.linalg.solve(np.eye(self.d) - G[:, None] * self.A, rhs)
+            except np.linalg.LinAlgError:
+                raise self._singular_step() from None
         self.x[k] = xk
         f_k = self.A @ xk + self.bu[k]
         self.src[:, k] = f_k + v_k + (self.vsrc[k] if self.use_near else 0.0)
