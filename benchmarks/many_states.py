@@ -7,6 +7,11 @@ share weights, spectra and starting weights, so the ratio measures the per-state
 Median of 5, warm JIT and caches, in one process.  The floor column is n full-length FFT
 convolutions (one per state's history), batched in one scipy.fft call with the step's number of
 threads (:func:`frachybrid.timesim.fft.threads`).
+
+The column "bound" is the lowest ratio to the scalar run that any scheme can reach which gives each
+state its own history: the scalar run plus, for each of the n - 1 extra states, its share of the
+floor and nothing else (no near-field sums, no steps, no online levels): ``1 + (n - 1)/n · floor /
+scalar``.  The last line says what a ratio of 5 leaves the extra states for all the rest.
 """
 
 from __future__ import annotations
@@ -66,11 +71,23 @@ def main() -> None:
     print(f"N = {n_steps:.0e}, order {ALPHA}: one state {1e3 * t1:.1f} ms")
     print(
         f"{'states':>7} {'time ms':>9} {'x scalar':>9} {'per state':>10} {'n FFT convs ms':>15} {'x floor':>8}"
+        f" {'bound':>6}"
     )
     for n in (2, 5, 10, 20):
         t = run(n, n_steps)
         fl = floor(n, n_steps)
-        print(f"{n:7d} {1e3 * t:9.1f} {t / t1:9.1f} {t / t1 / n:10.2f} {1e3 * fl:15.1f} {t / fl:8.1f}")
+        bound = 1 + (n - 1) / n * fl / t1
+        print(
+            f"{n:7d} {1e3 * t:9.1f} {t / t1:9.1f} {t / t1 / n:10.2f} {1e3 * fl:15.1f} {t / fl:8.1f} {bound:6.1f}"
+        )
+    # n = 20: what "at most 5x a scalar" leaves the 19 extra states beyond their convolutions
+    left = 5 * t1 - t1 - 19 / 20 * fl
+    now = t - t1 - 19 / 20 * fl
+    print(
+        f"5x a scalar leaves the 19 extra states {1e3 * left:.1f} ms beyond their convolutions for their"
+        f" near-field sums, steps and online levels ({1e3 * left / 19:.2f} ms each); they take"
+        f" {1e3 * now:.1f} ms ({1e3 * now / 19:.2f} ms each)"
+    )
 
 
 if __name__ == "__main__":
