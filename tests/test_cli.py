@@ -3,6 +3,8 @@ from __future__ import annotations
 import subprocess
 import sys
 
+import pytest
+
 from frachybrid.cli import main
 
 
@@ -39,9 +41,8 @@ def test_parse_error_exit_code(capsys):
     assert "column" in capsys.readouterr().err
 
 
-def test_console_script_help():
-    r = subprocess.run(
-        [sys.executable, "-m", "frachybrid.cli", "--help"], capture_output=True, text=True, check=False
-    )
+@pytest.mark.parametrize("module", ["frachybrid", "frachybrid.cli"])
+def test_console_script_help(module):
+    r = subprocess.run([sys.executable, "-m", module, "--help"], capture_output=True, text=True, check=False)
     assert r.returncode == 0
     assert "info" in r.stdout
