@@ -77,3 +77,41 @@ def test_fractional_plant_keeps_its_memory_through_samples_by_default():
     assert r.settings["memory"] == "keep"
     cont = fh.simulate(fh.Loop("1/(s^0.6+1)", fh.pid(1.0, 1.0)), 2.0, 0.01, memory="keep")
     assert np.max(np.abs(np.interp(cont.t, r.t, r.y) - cont.y)) < 0.05
+
+
+@pytest.mark.parametrize(("Ts", "dt", "most"), [(2.5e-3, 2.5e-3, 0), (2.5e-3, 1e-3, 1)])
+def test_the_sample_intervals_reuse_their_steps_at_late_times(monkeypatch, Ts, dt, most):
+    """The sample instants ``k Ts`` and the grid carry an ulp of ``t`` each; that is not a shorter
+    step.  At t = 60 s it was 3e-12 of ``dt`` and made one matrix exponential per sample; a genuinely
+    shorter last step (``Ts`` not a multiple of ``dt``) is made once and kept."""
+    from frachybrid.hybrid import flows
+
+    made: list[float] = []
+    real = flows.foh_step
+
+    def counting(A, B, h):
+        made.append(h)
+        return real(A, B, h)
+
+    monkeypatch.setattr(flows, "foh_step", counting)
+    C = fh.discretize(fh.fpi(0.138, 0.0673, 0.71), Ts, "oustaloup-tustin")
+    r = fh.simulate(fh.Loop("4.39/(s+0.1746)", C, reference=20.0), 60.0, dt)
+    assert len(made) - 1 <= most  # dt's step, and at most the one short step
+    assert r.t[-1] == 60.0
+
+
+def test_a_sampled_linear_controller_runs_the_arithmetic_of_its_step():
+    """The runner's Python-float sections give what :meth:`DiscreteController.step` gives, bit for
+    bit, and what ``scipy.signal.sosfilt`` gives to rounding."""
+    C = fh.discretize(fh.fpi(0.138, 0.0673, 0.71), 2.5e-3, "oustaloup-tustin")
+    e = np.random.default_rng(3).standard_normal(500)
+    run = C.runner()
+    got = np.array([run.update(k * C.Ts, float(x), 0.0, np.zeros(0))[0] for k, x in enumerate(e)])
+    state, want = None, []
+    for x in e:
+        u, state = C.step(float(x), state)
+        want.append(u)
+    assert np.array_equal(got, want)
+    np.testing.assert_allclose(got, C.simulate(e), rtol=0, atol=1e-12 * np.max(np.abs(got)))
+    u32, _ = C.step(0.5, None, np.float32)  # other dtypes keep numpy's scalars
+    assert u32 == pytest.approx(C.step(0.5)[0], rel=1e-6)

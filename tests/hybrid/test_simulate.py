@@ -456,3 +456,18 @@ def test_restart_segments_against_piecewise_mittag_leffler(alpha, bound):
     exact = np.where(s > 0, 1.0 - ml(alpha, 1.0, -(np.maximum(s, 1e-300) ** alpha)), 0.0)
     assert len(r.reset_times) == 3
     assert np.max(np.abs(x - exact)) < bound
+
+
+@pytest.mark.parametrize(
+    ("bad", "first"), [(None, None), ((3, np.nan), 3), ((2, np.inf), 2), ((4, 2e100), 4), ((0, -np.nan), 0)]
+)
+def test_divergence_is_the_first_sample_beyond_the_bound_or_not_finite(bad, first):
+    from frachybrid.hybrid.flows import Chunk
+    from frachybrid.hybrid.simulate import _diverged
+
+    Z = np.ones((6, 3))
+    if bad is not None:
+        Z[bad[0], 1] = bad[1]
+        Z[5, 2] = np.nan  # a later one does not move the first
+    chunk = Chunk(np.arange(6.0), Z, np.zeros((6, 3)), 0, True)
+    assert _diverged(chunk, 1e100) == first

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from functools import cached_property
 from typing import Any
 
 import numpy as np
@@ -272,6 +273,10 @@ class DiscreteController:
         Pure: the given state is not modified.  For streaming, :meth:`stream` keeps it for you.
         """
         dt_ = np.dtype(dtype)
+        if self.sos is not None and dt_ == np.float64:  # Python floats: the same IEEE operations
+            z = [0.0] * self.n_states if state is None else np.asarray(state, dtype=float).tolist()
+            u = _sos_step(self._sections, float(e_k), z)
+            return u, np.array(z)
         s = self.initial_state(dt_) if state is None else np.array(state, dtype=dt_)
         x = dt_.type(e_k)
         if self.sos is not None:
@@ -295,6 +300,12 @@ class DiscreteController:
         if na:
             uh = np.concatenate([[u], uh[:-1]])
         return float(u), np.concatenate([eh, uh]).astype(dt_)
+
+    @cached_property
+    def _sections(self) -> tuple[tuple[float, float, float, float, float], ...]:
+        """``(b0, b1, b2, a1, a2)`` of each section as Python floats (``a0 = 1``)."""
+        assert self.sos is not None
+        return tuple((b0, b1, b2, a1, a2) for b0, b1, b2, _, a1, a2 in self.sos.tolist())
 
     def stream(self, dtype: Any = np.float64) -> ControllerStream:
         """A streaming evaluator: ``st.step(e_k) -> u_k`` one sample at a time."""
@@ -390,12 +401,29 @@ class ControllerStream:
         self.state = self.ctrl.initial_state(self.dtype)
 
 
+def _sos_step(
+    sections: tuple[tuple[float, float, float, float, float], ...], x: float, z: list[float]
+) -> float:
+    """One sample through the sections (transposed direct form II, float64); ``z`` (two numbers per
+    section) is updated in place.  The arithmetic of :meth:`DiscreteController.step` in numpy scalars,
+    in Python floats: a sample of 12 sections costs about 3 µs instead of 20."""
+    for i, (b0, b1, b2, a1, a2) in enumerate(sections):
+        y = b0 * x + z[2 * i]
+        z[2 * i] = b1 * x - a1 * y + z[2 * i + 1]
+        z[2 * i + 1] = b2 * x - a2 * y
+        x = y
+    return x
+
+
 class _LinearRunner:
     def __init__(self, ctrl: DiscreteController) -> None:
         self.ctrl = ctrl
-        self.state = ctrl.initial_state()
+        self.state = ctrl.initial_state()  # the taps form's; sections keep theirs in _z
+        self._z = [0.0] * ctrl.n_states if ctrl.sos is not None else None
 
     def update(self, t: float, e: float, r: float, xp: NDArray[np.float64]) -> tuple[float, bool]:
+        if self._z is not None:
+            return _sos_step(self.ctrl._sections, e, self._z), False
         u, self.state = self.ctrl.step(e, self.state)
         return u, False
 

@@ -198,10 +198,14 @@ class LTIFlow(Flow):
     """Exact integer-order flow (see the module docstring)."""
 
     CHUNK = 2048
+    #: Shortened last steps kept per mode (a sampling period that is not a multiple of ``dt`` ends
+    #: every sample interval on the same short step).
+    SHORT_STEPS = 8
 
     def __init__(self, systems: list[ModeSystem], exogenous: Exogenous, dt: float) -> None:
         super().__init__(systems, exogenous, dt)
         self._steps: dict[int, FOHStep] = {}
+        self._short: dict[int, list[FOHStep]] = {}
         self.t = 0.0
         self.Z = np.zeros(systems[0].A.shape[0])
 
@@ -210,6 +214,27 @@ class LTIFlow(Flow):
         if st is None:
             st = self._steps[mode] = foh_step(self.systems[mode].A, self.systems[mode].B, self.dt)
         return st
+
+    def _last_step(self, mode: int, h: float, t_stop: float) -> FOHStep:
+        """The step of ``h`` seconds that ends a chunk on ``t_stop``: ``dt``'s or a kept shortened one
+        when ``h`` differs from its length by no more than the rounding of the times (the sample
+        instants ``k Ts`` and the grid ``t + j dt`` carry up to an ulp of ``t`` each: at ``t = 60 s``
+        and ``dt = 2.5 ms`` that is 3e-12 of the step, which made one matrix exponential per sample
+        interval); else a new one, kept."""
+        tol = 1e-12 * h + 4.0 * math.ulp(abs(t_stop))
+        st = self._step(mode)
+        if abs(h - st.h) <= tol:
+            return st
+        kept = self._short.setdefault(mode, [])
+        for short in kept:
+            if abs(h - short.h) <= tol:
+                return short
+        sys = self.systems[mode]
+        short = foh_step(sys.A, sys.B, h)
+        kept.append(short)
+        if len(kept) > self.SHORT_STEPS:
+            kept.pop(0)
+        return short
 
     def start(self, t: float, Z: NDArray[np.float64], mode: int) -> None:
         """The state ``Z`` at ``t`` (s) in ``mode``."""
@@ -251,8 +276,7 @@ class LTIFlow(Flow):
                 )
             )
         if k == n_uniform and complete:
-            h_last = float(times[-1] - times[-2])
-            last = foh_step(sys.A, sys.B, h_last) if abs(h_last - self.dt) > 1e-12 * self.dt else st
+            last = self._last_step(self.mode, float(times[-1] - times[-2]), t_stop)
             Z[n] = last.Ad @ Z[n - 1] + last.G0 @ W[n - 1] + last.G1 @ W[n]
             k = n
         self.solved += k

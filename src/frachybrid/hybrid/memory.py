@@ -37,6 +37,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from functools import cached_property
 from typing import Any, ClassVar
 
 import numpy as np
@@ -91,14 +92,22 @@ class Coordinates:
     ) -> NDArray[np.float64]:
         """Working state after ``X`` changes to ``X_new`` in the components ``changed``."""
         out = Z.copy()
-        expanded = {i: (sl, zd) for (i, sl), zd in zip(self.blocks, self.z_dc, strict=True)}
-        for i in np.nonzero(changed)[0].tolist():
+        expanded, column = self._targets
+        for i in changed.nonzero()[0].tolist():
             if i in expanded:
                 sl, zd = expanded[i]
                 out[sl] = X_new[i] * zd
             else:
-                out[int(np.nonzero(self.L[i])[0][0])] = X_new[i]
+                out[column[i]] = X_new[i]
         return out
+
+    @cached_property
+    def _targets(self) -> tuple[dict[int, tuple[slice, NDArray[np.float64]]], dict[int, int]]:
+        """Where a changed ``X_i`` goes (made once: :meth:`state` runs at every event and sample):
+        the filter states and DC shape of an expanded state, else the one working state it is."""
+        expanded = {i: (sl, zd) for (i, sl), zd in zip(self.blocks, self.z_dc, strict=True)}
+        column = {i: int(np.flatnonzero(row)[0]) for i, row in enumerate(self.L) if i not in expanded}
+        return expanded, column
 
     @classmethod
     def identity(cls, alpha: NDArray[np.float64]) -> Coordinates:

@@ -109,7 +109,11 @@ class _Recorder:
         self.kept += hi - lo
 
     def point(self, t: float, Z: NDArray[np.float64], W: NDArray[np.float64], mode: int) -> None:
-        self.samples(Chunk(np.array([t]), Z[None, :], W[None, :], mode, False), 0, 1)
+        self.t.append(np.array([t]))
+        self.Z.append(Z[None, :])
+        self.W.append(W[None, :])
+        self.mode.append(np.array([mode], dtype=np.int64))
+        self.kept += 1
 
 
 class _ZenoMonitor:
@@ -157,9 +161,13 @@ def _flow(problem: _Problem, policy: MemoryPolicy, method: Method, dt: float, t_
 
 
 def _diverged(chunk: Chunk, bound: float) -> int | None:
+    """The first sample whose state is non-finite or beyond ``bound`` in magnitude, or None."""
+    top = np.max(np.abs(chunk.Z))  # NaN when any state is NaN
+    if top <= bound:  # the common case: one reduction, no error-state context
+        return None
     with np.errstate(invalid="ignore"):
         bad = ~np.all(np.abs(chunk.Z) <= bound, axis=1)
-    return int(np.argmax(bad)) if np.any(bad) else None
+    return int(np.argmax(bad))
 
 
 def simulate(
@@ -252,6 +260,7 @@ def simulate(
         if not 0 <= mode < loop.plant.n_modes:
             raise ModelError(f"initial mode {mode} out of range for {loop.plant.n_modes} subsystems")
         coords = problem.coords
+        jumps = bool(loop.breakpoints)
         Z = np.zeros(coords.L.shape[1])
         W0 = loop.exogenous(np.array([0.0]))
         for src in sources:  # events that also act at t = 0 (the first sample of a sampled-data loop)
@@ -341,8 +350,9 @@ def simulate(
                 t_now = float(chunk.t[-1])
                 continue
             # ---------------------------------------------------------------- apply
-            w_minus = loop.exogenous(np.array([tau]), left_end=True)[0]
             w_plus = loop.exogenous(np.array([tau]))[0]
+            # the left limit differs only where an exogenous signal jumps
+            w_minus = loop.exogenous(np.array([tau]), left_end=True)[0] if jumps else w_plus
             X_new, Z_new = coords.L @ Zm, Zm
             applied: list[tuple[int, str]] = []
             for i_src, payload in todo:
