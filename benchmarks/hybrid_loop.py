@@ -11,6 +11,11 @@
    per event is (time with events - time without) / events (best of 7 below 1000 events; a
    difference below the timing noise prints as ``< noise``).
 4. ``reset-restart`` against ``restart`` + ``oustaloup`` on the same loop (goal: no slower than their sum).
+5. A sampled-data loop: the vehicle's throttle subsystem with the FPI discretised
+   (oustaloup-tustin, 12 sections) at Ts = dt = 2.5 ms, 60 s (24000 samples), against the peer: the
+   same loop as one discrete-time system (python-control: ``c2d`` of the plant with a zero-order
+   hold, the controller's ``to_control("ss")``, ``feedback``, ``forced_response``), with the largest
+   difference of ``y`` at the sample instants.
 """
 
 from __future__ import annotations
@@ -18,6 +23,8 @@ from __future__ import annotations
 import argparse
 import time
 from typing import Any
+
+import numpy as np
 
 import frachybrid as fh
 
@@ -95,6 +102,34 @@ def main() -> None:
             # a difference below the timing noise (a few ms) is shown as such, not as a negative cost
             row.append(f"{per:>14.1f}" if not per < 0 else f"{'< noise':>14}")
         print("".join(row))
+    sampled(scale)
+
+
+def sampled(scale: int) -> None:
+    """Part 5: one sampled-data loop against the same loop as one discrete-time system."""
+    import control
+
+    Ts, T = 2.5e-3, 60.0 / scale
+    plant = "4.39/(s+0.1746)"
+    C = fh.discretize(fh.fpi(0.138, 0.0673, 0.71), Ts, "oustaloup-tustin")
+    loop = fh.Loop(plant, C, reference=20.0)
+    n = round(T / Ts)
+    t_ours, r = best(lambda: fh.simulate(loop, T, Ts))
+    cl = control.feedback(C.to_control("ss") * control.c2d(control.ss(control.tf([4.39], [1.0, 0.1746])), Ts))
+    tk = Ts * np.arange(n)
+    t_peer, out = best(lambda: control.forced_response(cl, tk, np.full(n, 20.0)))
+    # ours at the sample instants (their left limits: the plant output is continuous)
+    idx = np.searchsorted(r.t, tk, side="left")
+    diff = float(np.max(np.abs(r.y[idx] - np.asarray(out.outputs))))
+    print(
+        f"\nsampled-data loop: vehicle throttle, FPI oustaloup-tustin (12 sections), Ts = dt = {Ts:g} s, {n} samples"
+    )
+    print(f"{'':<34}{'time s':>9}{'us/sample':>11}")
+    print(f"{'frachybrid simulate':<34}{t_ours:>9.3f}{1e6 * t_ours / n:>11.1f}")
+    print(f"{'python-control forced_response':<34}{t_peer:>9.3f}{1e6 * t_peer / n:>11.1f}")
+    print(
+        f"ratio {t_ours / t_peer:.2f}; largest |y - y_peer| at the samples: {diff:.2e} (y up to {np.max(np.abs(r.y)):.3g})"
+    )
 
 
 if __name__ == "__main__":

@@ -115,3 +115,114 @@ def test_a_sampled_linear_controller_runs_the_arithmetic_of_its_step():
     np.testing.assert_allclose(got, C.simulate(e), rtol=0, atol=1e-12 * np.max(np.abs(got)))
     u32, _ = C.step(0.5, None, np.float32)  # other dtypes keep numpy's scalars
     assert u32 == pytest.approx(C.step(0.5)[0], rel=1e-6)
+
+
+VEHICLE = "4.39/(s+0.1746)"
+_FPI_25 = fh.discretize(fh.fpi(0.138, 0.0673, 0.71), 2.5e-3, "oustaloup-tustin")
+
+
+@pytest.mark.parametrize(
+    ("loop", "t_final", "dt"),
+    [
+        (fh.Loop(VEHICLE, _FPI_25, reference=20.0), 60.0, 2.5e-3),
+        (fh.Loop(VEHICLE, _FPI_25, reference=("steps", [0.0, 5.0, 65.0], [0.0, 20.0, 0.0])), 120.0, 1e-3),
+        (fh.Loop(VEHICLE, _FPI_25, reference=("steps", [0.0, 5.0013], [0.0, 20.0])), 20.0, 1e-3),
+        (fh.Loop(SERVO, fh.discretize(fh.pid(0.5, 0.2), 2.5, "tustin-cfe")), 30.0, 1e-3),
+        (
+            fh.Loop(SERVO, fh.discretize(fh.fpi(0.067, 13.4, 0.75), 4e-3, GrunwaldLetnikov(memory=500))),
+            4.0,
+            1e-4,
+        ),
+        (
+            fh.Loop(
+                SERVO,
+                fh.discretize(fh.pid(1.6, 18.5), 1e-3, "tustin-cfe"),
+                disturbance=0.3,
+                noise=("steps", [0.0, 1.0], [0.0, 0.01]),
+            ),
+            4.0,
+            1e-4,
+        ),
+        (fh.Loop(PZT, fh.discretize(fh.pid(0.4, 1200.0), 1e-5, "tustin-cfe")), 4e-3, 1e-6),
+    ],
+    ids=["Ts = dt", "reference steps", "step between samples", "Ts > one chunk", "GL taps", "d and n", "PZT"],
+)
+def test_the_compiled_sampled_loop_is_the_event_loop(monkeypatch, loop, t_final, dt):
+    """A qualifying sampled-data loop runs in one compiled pass; the event loop, sample by sample,
+    gives the same grid and records, and the same signals to rounding."""
+    from frachybrid.hybrid import sampling
+    from frachybrid.hybrid import simulate as sim
+
+    ran = []
+    real = sampling.compiled_run
+    monkeypatch.setattr(sampling, "compiled_run", lambda *a: ran.append(real(*a)) or ran[-1])
+    fast = fh.simulate(loop, t_final, dt)
+    assert ran[-1] is not None
+    monkeypatch.setattr(sim, "COMPILED_SAMPLING", False)
+    slow = fh.simulate(loop, t_final, dt)
+    assert np.array_equal(fast.t, slow.t)
+    assert np.array_equal(fast.r, slow.r)
+    for name in ("y", "u", "e", "x_plant", "x_controller"):
+        a, b = getattr(fast, name), getattr(slow, name)
+        np.testing.assert_allclose(
+            a, b, rtol=0, atol=1e-11 * max(1.0, float(np.max(np.abs(b)))), err_msg=name
+        )
+    assert fast.settings == slow.settings
+    assert fast.events == slow.events == ()
+    assert fast.diverged is slow.diverged is None
+
+
+def test_a_diverging_compiled_sampled_loop_stops_where_the_event_loop_does(monkeypatch):
+    from frachybrid.hybrid import simulate as sim
+
+    loop = fh.Loop("1/(s-1)", fh.discretize(fh.pid(-50.0, -10.0), 1e-2, "tustin-cfe"))
+    with pytest.warns(fh.DivergenceWarning):
+        fast = fh.simulate(loop, 1000.0, 1e-2, max_state=1e6)
+    monkeypatch.setattr(sim, "COMPILED_SAMPLING", False)
+    with pytest.warns(fh.DivergenceWarning):
+        slow = fh.simulate(loop, 1000.0, 1e-2, max_state=1e6)
+    assert fast.diverged == slow.diverged
+    assert np.array_equal(fast.t, slow.t)
+    np.testing.assert_allclose(fast.y, slow.y, rtol=1e-13)
+
+
+@pytest.mark.parametrize(
+    ("loop", "t_final", "dt"),
+    [
+        (fh.Loop("1/(s^0.5+1)", _FPI_25), 0.1, 2.5e-3),  # a fractional plant: the keep-memory flow
+        (
+            fh.Loop(
+                PZT, fh.discretize(fh.paper.general_reset(0.08, 8 / 3 * 1e-4, 1 / 3), 1e-5, "tustin-cfe")
+            ),
+            2e-3,
+            1e-5,
+        ),
+        (
+            fh.Loop(fh.SwitchedPlant([VEHICLE, "4.45/(s+0.445)"], fh.Schedule((1.0,), (1,))), _FPI_25),
+            2.0,
+            1e-2,
+        ),
+    ],
+    ids=["fractional plant", "reset controller", "scheduled switching"],
+)
+def test_other_sampled_loops_take_the_event_loop(monkeypatch, loop, t_final, dt):
+    from frachybrid.hybrid import sampling
+
+    ran = []
+    real = sampling.compiled_run
+    monkeypatch.setattr(sampling, "compiled_run", lambda *a: ran.append(real(*a)) or ran[-1])
+    fh.simulate(loop, t_final, dt)
+    assert ran == [None]
+
+
+@pytest.mark.parametrize("per_sample", [1, 2, 4])
+def test_a_fractional_plant_sampled_within_its_start_up_steps_converges(per_sample):
+    """Samples inside the first steps (the starting weights' block) used to fail ("cannot roll back
+    into the start-up block") with two or more steps per sample, and were 7.5e-3 off with one; those
+    steps now take the plain rule and the run converges to a fine grid's."""
+    loop = fh.Loop("1/(s^0.5+1)", _FPI_25)
+    ref = fh.simulate(loop, 0.5, 2.5e-3 / 64)
+    r = fh.simulate(loop, 0.5, 2.5e-3 / per_sample)
+    tk = 2.5e-3 * np.arange(1, 200)
+    err = np.max(np.abs(r.y[np.searchsorted(r.t, tk)] - ref.y[np.searchsorted(ref.t, tk)]))
+    assert err < 6e-5 / per_sample

@@ -91,3 +91,15 @@ def test_time_is_monotone_and_repeats_only_at_events():
         assert np.all(np.diff(r.t) >= 0)
         dup = r.t[1:][np.diff(r.t) == 0]
         np.testing.assert_allclose(np.sort(dup), np.sort(r.reset_times))
+
+
+@pytest.mark.parametrize("dt", [1e-2, 5e-3])
+def test_a_keep_memory_reset_inside_the_start_up_steps(dt):
+    """A reset at a fixed instant inside the starting weights' block (0.015 s < 3 dt): those steps are
+    solved again with the plain rule, the reset is applied inside its step, and the run converges."""
+    C = fh.ResetController(-1.0, 1.0, 1.0, 0.0, 0.5, fh.FixedInstants(times=(0.015,)), fh.ToZero())
+    loop = fh.Loop("1/(s^0.5+1)", C)
+    ref = fh.simulate(loop, 1.0, 1e-4, memory="keep")
+    r = fh.simulate(loop, 1.0, dt, memory="keep")
+    assert r.reset_times.tolist() == [0.015]
+    assert abs(r.y[-1] - ref.y[-1]) < 0.2 * dt

@@ -427,6 +427,25 @@ class _LinearRunner:
         u, self.state = self.ctrl.step(e, self.state)
         return u, False
 
+    def compiled(
+        self,
+    ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+        """``(sections, taps_b, taps_a, state)`` for :func:`frachybrid.timesim.kernels.sampled_lti`: the
+        sections' ``b0, b1, b2, a1, a2`` rows (none for the taps form), the taps (empty for sections)
+        and a copy of the current state in the kernel's layout."""
+        c = self.ctrl
+        if self._z is not None:
+            assert c.sos is not None
+            return (
+                np.ascontiguousarray(c.sos[:, [0, 1, 2, 4, 5]]),
+                np.zeros(1),
+                np.zeros(1),
+                np.array(self._z),
+            )
+        assert c.b is not None
+        assert c.a is not None
+        return np.zeros((0, 5)), np.asarray(c.b, float), np.asarray(c.a, float), np.array(self.state, float)
+
 
 # ----------------------------------------------------------------------------- discretize
 def _split(beta: float) -> tuple[int, float]:

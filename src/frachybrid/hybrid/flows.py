@@ -517,6 +517,11 @@ class CQKeepFlow(_CQFlow):
         if t_stop >= self.t_final * (1 - 1e-15) or not self._recent:
             return np.asarray(chunk.Z[-1])
         k = self._index_of(t_stop)
+        if st.m and k <= st.m:  # an instant inside the start-up block: the plain rule up to it
+            self._plain_until(k - 1, None)
+            st = self.st
+            assert st is not None
+            self._recent = [(float(st.time(j)), st.x[j].copy()) for j in range(max(0, k - 3), k)]
         pts = list(self._recent)
         if k <= st.n_max and st.n == k - 1 and not (st.m and k <= st.m):
             st.set_indicator(None)
@@ -541,20 +546,32 @@ class CQKeepFlow(_CQFlow):
         assert self.st is not None
         step = self.done - (chunk.t.size - 1 - k)
         if self.st.m and step <= self.st.m:
-            self.start(0.0, self.Z0, self.mode, starting=False)
+            self._plain_until(step, watch)
             st = self.st
             assert st is not None
-            self._arm(watch)
-            st.set_indicator(None)
-            while st.n < step:
-                st.advance(step, self._fill)
-            self.solved += st.solved
-            self.done = step
             lo = max(0, step - 2)
             tt = np.asarray(st.time(np.arange(lo, step + 1)), dtype=float)
             sub = Chunk(tt, st.x[lo : step + 1].copy(), self.W[lo : step + 1].copy(), self.mode, False)
             return self._interp(sub, sub.t.size - 1, watch)
         return self._interp(chunk, k, watch)
+
+    def _plain_until(self, step: int, watch: Watch | None) -> None:
+        """Solve the run again from ``t = 0`` up to grid point ``step`` without starting weights.
+
+        The starting weights correct the first steps for the powers of ``t`` a smooth problem's
+        solution starts with; an event inside those steps (a located crossing, a sample or a reset
+        at a fixed instant before ``m dt``) breaks that expansion, and their steps are solved
+        together, so the event could not be applied inside them.  The plain rule steps one at a
+        time from ``x_0``."""
+        self.start(0.0, self.Z0, self.mode, starting=False)
+        st = self.st
+        assert st is not None
+        self._arm(watch)
+        st.set_indicator(None)
+        while st.n < step:
+            st.advance(step, self._fill)
+        self.solved += st.solved
+        self.done = step
 
     def _chord(self, k: int, tau: float, second: bool) -> NDArray[np.float64] | None:
         """``f(τ-)`` on the scheme's own chord: the linear interpolant, at ``τ``, of ``f`` between the

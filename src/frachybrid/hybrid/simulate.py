@@ -38,6 +38,7 @@ from numpy.typing import NDArray
 
 from frachybrid import _checks
 from frachybrid.errors import DivergenceWarning, ModelError, SolverError, ZenoError, ZenoWarning
+from frachybrid.hybrid import sampling
 from frachybrid.hybrid.events import Crossing, EventContext, EventSource, Watcher
 from frachybrid.hybrid.flows import Chunk, CQKeepFlow, CQRestartFlow, Flow, LTIFlow, ModeSystem
 from frachybrid.hybrid.loop import Loop
@@ -58,6 +59,10 @@ ZENO_WINDOW = 12
 #: flow's limit while no event comes): bounds the steps solved past an event.
 SMALL_CHUNK = 8
 ON_ZENO = ("regularize", "stop", "raise")
+#: Run a qualifying sampled-data loop (exact integer-order plant, linear discrete controller, no
+#: state events: :func:`frachybrid.hybrid.sampling.compiled_run`) in one compiled pass instead of
+#: sample by sample through the event loop; False forces the event loop (the tests compare them).
+COMPILED_SAMPLING = True
 
 
 @dataclass
@@ -107,6 +112,15 @@ class _Recorder:
         self.W.append(chunk.W[lo:hi])
         self.mode.append(np.full(hi - lo, chunk.mode, dtype=np.int64))
         self.kept += hi - lo
+
+    def block(
+        self, t: NDArray[np.float64], Z: NDArray[np.float64], W: NDArray[np.float64], mode: int
+    ) -> None:
+        self.t.append(t)
+        self.Z.append(Z)
+        self.W.append(W)
+        self.mode.append(np.full(t.size, mode, dtype=np.int64))
+        self.kept += t.size
 
     def point(self, t: float, Z: NDArray[np.float64], W: NDArray[np.float64], mode: int) -> None:
         self.t.append(np.array([t]))
@@ -288,6 +302,24 @@ def simulate(
         t_now = 0.0
         events_on = True
         max_steps = SMALL_CHUNK
+        if loop.sampled and COMPILED_SAMPLING:
+            whole = sampling.compiled_run(
+                loop,
+                problem.systems,
+                coords,
+                flow,
+                sources,
+                watcher.watches,
+                schedule,
+                Z,
+                t_final,
+                dt,
+                max_state,
+            )
+            if whole is not None:  # the whole run in one pass: the loop below has nothing left to do
+                t_c, Z_c, W_c, diverged = whole
+                rec.block(t_c, Z_c, W_c, mode)
+                t_now = t_final
         while t_now < t_final - eps_t:
             while si < len(schedule) and schedule[si][0] <= t_now + eps_t:
                 si += 1

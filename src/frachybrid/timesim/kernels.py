@@ -540,6 +540,190 @@ def lti_scan(
 
 
 @njit(cache=True)
+def sampled_grid(
+    bounds: NDArray[np.float64], dt: float, chunk: int
+) -> tuple[NDArray[np.float64], NDArray[np.int64]]:  # pragma: no cover - compiled
+    """The time grid of an exact LTI flow between consecutive ``bounds`` (``[0, τ_1, ..., t_final]``):
+    steps of ``dt`` from each bound, in chunks of at most ``chunk`` steps that restart from their
+    last time, the last step shortened to end on the next bound (the arithmetic of
+    :meth:`frachybrid.hybrid.flows.LTIFlow.advance`).  Returns the times, segment after segment,
+    each from its first bound to its last (both included), and the offsets of the segments."""
+    n_seg = bounds.shape[0] - 1
+    offsets = np.zeros(n_seg + 1, dtype=np.int64)
+    for pass_ in range(2):
+        times = np.empty(offsets[n_seg] if pass_ else 0)
+        pos = 0
+        for i in range(n_seg):
+            t, t_stop = bounds[i], bounds[i + 1]
+            if pass_:
+                times[pos] = t
+            pos += 1
+            while True:
+                n_need = max(1, math.ceil((t_stop - t) / dt - 1e-9))
+                n = min(n_need, chunk)
+                if pass_:
+                    for j in range(1, n + 1):
+                        times[pos + j - 1] = t + dt * j
+                    if n == n_need:
+                        times[pos + n - 1] = t_stop
+                pos += n
+                if n == n_need:
+                    break
+                t = t + dt * n
+            if not pass_:
+                offsets[i + 1] = pos
+    return times, offsets
+
+
+@njit(cache=True)
+def sampled_lti(
+    offsets: NDArray[np.int64],
+    times: NDArray[np.float64],
+    W: NDArray[np.float64],
+    W_left: NDArray[np.float64],
+    samples: NDArray[np.bool_],
+    short: NDArray[np.int64],
+    Ad: NDArray[np.float64],
+    G0: NDArray[np.float64],
+    G1: NDArray[np.float64],
+    As: NDArray[np.float64],
+    G0s: NDArray[np.float64],
+    G1s: NDArray[np.float64],
+    z0: NDArray[np.float64],
+    e_row: NDArray[np.float64],
+    e_w: NDArray[np.float64],
+    u_col: int,
+    sections: NDArray[np.float64],
+    taps_b: NDArray[np.float64],
+    taps_a: NDArray[np.float64],
+    cstate: NDArray[np.float64],
+    bound: float,
+    out_t: NDArray[np.float64],
+    out_Z: NDArray[np.float64],
+    out_W: NDArray[np.float64],
+) -> tuple[int, float, int]:  # pragma: no cover - compiled
+    """A sampled-data loop of an exact integer-order flow and a linear discrete controller.
+
+    On the grid of :func:`sampled_grid` (segment ``i``: points ``offsets[i]..offsets[i+1]-1``,
+    exogenous ``W`` there, the last row of a segment its left limit ``W_left``), ``Z`` steps by
+    ``Ad, G0, G1`` (``x_{k+1} = Ad x_k + G0 w_k + G1 w_{k+1}``); a segment's last step by the
+    shortened step ``short[i]`` of ``As, G0s, G1s`` when ``short[i] >= 0``.  At the end of a
+    segment that is a sample, the controller reads ``e = e_row · Z + e_w · w`` (the right limit
+    ``w``) and its output becomes ``Z[u_col]`` (held until the next sample).  The controller is
+    ``sections`` (rows ``b0, b1, b2, a1, a2``, transposed direct form II, two states each in
+    ``cstate``) or, with no sections, the taps ``taps_b``, ``taps_a`` (``cstate``: the past errors,
+    then the past outputs, most recent first).
+
+    Writes what :func:`frachybrid.simulate` records after its first point: each segment's inner
+    points, then at its end the left and the right point (the last segment: all its points).
+    Returns the points written, the time of the first state that is not finite or beyond
+    ``bound`` in magnitude (NaN: none; the run stops there) and the steps taken.
+    """
+    n_seg = offsets.shape[0] - 1
+    d = z0.shape[0]
+    nw = W.shape[1]
+    z = z0.copy()
+    zn = np.empty(d)
+    n_sec = sections.shape[0]
+    nb = taps_b.shape[0] - 1
+    na = taps_a.shape[0] - 1
+    pos = 0
+    steps = 0
+    for i in range(n_seg):
+        lo, hi = offsets[i], offsets[i + 1]
+        last_seg = i == n_seg - 1
+        for k in range(lo, hi - 1):
+            j = k + 1
+            use_short = j == hi - 1 and short[i] >= 0
+            wj = W_left[i] if j == hi - 1 else W[j]
+            wk = W[k]
+            top = 0.0
+            for r in range(d):
+                acc = 0.0
+                if use_short:
+                    q = short[i]
+                    for c in range(d):
+                        acc += As[q, r, c] * z[c]
+                    for c in range(nw):
+                        acc += G0s[q, r, c] * wk[c] + G1s[q, r, c] * wj[c]
+                else:
+                    for c in range(d):
+                        acc += Ad[r, c] * z[c]
+                    for c in range(nw):
+                        acc += G0[r, c] * wk[c] + G1[r, c] * wj[c]
+                zn[r] = acc
+                a = abs(acc)
+                if not a <= top:  # NaN stays
+                    top = a
+            steps += 1
+            if not top <= bound:
+                return pos, times[j], steps
+            for r in range(d):
+                z[r] = zn[r]
+            if j < hi - 1 or last_seg:
+                out_t[pos] = times[j]
+                for r in range(d):
+                    out_Z[pos, r] = z[r]
+                for c in range(nw):
+                    out_W[pos, c] = wj[c]
+                pos += 1
+        if last_seg:
+            break
+        # the boundary: left point, the sample (if any), right point
+        tau = times[hi - 1]
+        out_t[pos] = tau
+        for r in range(d):
+            out_Z[pos, r] = z[r]
+        for c in range(nw):
+            out_W[pos, c] = W_left[i, c]
+        pos += 1
+        w_plus = W[hi]  # the next segment's first point: the right limit
+        if samples[i]:
+            x = 0.0
+            for r in range(d):
+                x += e_row[r] * z[r]
+            for c in range(nw):
+                x += e_w[c] * w_plus[c]
+            if n_sec:
+                for s_ in range(n_sec):
+                    b0 = sections[s_, 0]
+                    y = b0 * x + cstate[2 * s_]
+                    cstate[2 * s_] = sections[s_, 1] * x - sections[s_, 3] * y + cstate[2 * s_ + 1]
+                    cstate[2 * s_ + 1] = sections[s_, 2] * x - sections[s_, 4] * y
+                    x = y
+                u = x
+            else:
+                u = taps_b[0] * x
+                for m in range(nb):
+                    u += taps_b[m + 1] * cstate[m]
+                for m in range(na):
+                    u -= taps_a[m + 1] * cstate[nb + m]
+                for m in range(nb - 1, 0, -1):
+                    cstate[m] = cstate[m - 1]
+                if nb:
+                    cstate[0] = x
+                for m in range(na - 1, 0, -1):
+                    cstate[nb + m] = cstate[nb + m - 1]
+                if na:
+                    cstate[nb] = u
+            z[u_col] = u
+        out_t[pos] = tau
+        for r in range(d):
+            out_Z[pos, r] = z[r]
+        for c in range(nw):
+            out_W[pos, c] = w_plus[c]
+        pos += 1
+        top = 0.0
+        for r in range(d):
+            a = abs(z[r])
+            if not a <= top:
+                top = a
+        if not top <= bound:
+            return pos, tau, steps
+    return pos, math.nan, steps
+
+
+@njit(cache=True)
 def crossing_scan(
     values: NDArray[np.float64],
     scales: NDArray[np.float64],
