@@ -15,7 +15,8 @@
    (oustaloup-tustin, 12 sections) at Ts = dt = 2.5 ms, 60 s (24000 samples), against the peer: the
    same loop as one discrete-time system (python-control: ``c2d`` of the plant with a zero-order
    hold, the controller's ``to_control("ss")``, ``feedback``, ``forced_response``), with the largest
-   difference of ``y`` at the sample instants.
+   difference of ``y`` at the sample instants; and the same loop through the event loop, sample
+   by sample (``frachybrid.hybrid.simulate.COMPILED_SAMPLING = False``).
 """
 
 from __future__ import annotations
@@ -115,6 +116,11 @@ def sampled(scale: int) -> None:
     loop = fh.Loop(plant, C, reference=20.0)
     n = round(T / Ts)
     t_ours, r = best(lambda: fh.simulate(loop, T, Ts))
+    from frachybrid.hybrid import simulate as sim
+
+    sim.COMPILED_SAMPLING = False  # the same loop sample by sample through the event loop
+    t_events, _ = best(lambda: fh.simulate(loop, T, Ts), repeat=1)
+    sim.COMPILED_SAMPLING = True
     cl = control.feedback(C.to_control("ss") * control.c2d(control.ss(control.tf([4.39], [1.0, 0.1746])), Ts))
     tk = Ts * np.arange(n)
     t_peer, out = best(lambda: control.forced_response(cl, tk, np.full(n, 20.0)))
@@ -126,6 +132,7 @@ def sampled(scale: int) -> None:
     )
     print(f"{'':<34}{'time s':>9}{'us/sample':>11}")
     print(f"{'frachybrid simulate':<34}{t_ours:>9.3f}{1e6 * t_ours / n:>11.1f}")
+    print(f"{'  the event loop, sample by sample':<34}{t_events:>9.3f}{1e6 * t_events / n:>11.1f}")
     print(f"{'python-control forced_response':<34}{t_peer:>9.3f}{1e6 * t_peer / n:>11.1f}")
     print(
         f"ratio {t_ours / t_peer:.2f}; largest |y - y_peer| at the samples: {diff:.2e} (y up to {np.max(np.abs(r.y)):.3g})"
