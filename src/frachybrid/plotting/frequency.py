@@ -48,14 +48,16 @@ def two_axes(
     labels: tuple[str, str, str],
     label: str | None,
     plot: str = "plot",
+    x_bottom: Any = None,
 ) -> Any:
-    """Draw ``top`` and ``bottom`` against ``x`` on a two-axis figure (new if ``fig`` is None)."""
+    """Draw ``top`` and ``bottom`` against ``x`` (``bottom`` against ``x_bottom`` when given) on a
+    two-axis figure (new if ``fig`` is None)."""
     if fig is None:
         fig, axes = _figure(2, figsize=(6, 5))
     else:
         axes = fig.axes
     getattr(axes[0], plot)(x, top, label=label)
-    getattr(axes[1], plot)(x, bottom, label=label)
+    getattr(axes[1], plot)(x if x_bottom is None else x_bottom, bottom, label=label)
     axes[0].set_ylabel(labels[0])
     axes[1].set_ylabel(labels[1])
     axes[1].set_xlabel(labels[2])

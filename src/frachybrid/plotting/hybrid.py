@@ -5,6 +5,7 @@ from __future__ import annotations
 from typing import TYPE_CHECKING, Any
 
 from frachybrid.plotting.frequency import _figure
+from frachybrid.plotting.lines import envelope
 
 if TYPE_CHECKING:
     from frachybrid.hybrid.result import SimulationResult
@@ -29,10 +30,10 @@ def simulation_plot(
     else:
         axes = fig.axes
     t = res.t * time_scale
-    (line,) = axes[0].plot(t, res.y, label=label)
+    (line,) = axes[0].plot(*envelope(t, res.y), label=label)
     if label is None or not any(lbl.get_label() == "reference" for lbl in axes[0].lines):
-        axes[0].plot(t, res.r, "k--", linewidth=0.8, label="reference")
-    axes[1].plot(t, res.u, color=line.get_color(), label=label)
+        axes[0].plot(*envelope(t, res.r), "k--", linewidth=0.8, label="reference")
+    axes[1].plot(*envelope(t, res.u), color=line.get_color(), label=label)
     rt = res.reset_times
     if rt.size:
         import numpy as np

@@ -5,6 +5,7 @@ from __future__ import annotations
 from typing import TYPE_CHECKING, Any
 
 from frachybrid.plotting.frequency import two_axes
+from frachybrid.plotting.lines import envelope
 
 if TYPE_CHECKING:
     from frachybrid.timesim.api import TimeResponse
@@ -12,4 +13,6 @@ if TYPE_CHECKING:
 
 def time_response_plot(resp: TimeResponse, *, label: str | None = None, fig: Any = None) -> Any:
     """Output (top) and input (bottom) against time in seconds."""
-    return two_axes(fig, resp.t, resp.y, resp.u, ("y", "u", "time (s)"), label)
+    ty, y = envelope(resp.t, resp.y)  # thinned to the figure's resolution (see plotting.lines)
+    tu, u = envelope(resp.t, resp.u)
+    return two_axes(fig, ty, y, u, ("y", "u", "time (s)"), label, x_bottom=tu)

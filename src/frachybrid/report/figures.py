@@ -7,6 +7,7 @@ from typing import Any
 import numpy as np
 
 from frachybrid.plotting.frequency import _figure
+from frachybrid.plotting.lines import envelope
 from frachybrid.report.examples.common import ExampleResult
 
 __all__ = ["CAPTIONS", "example_figures", "phase_difference_figure", "responses_figure", "sweep_figure"]
@@ -71,16 +72,15 @@ def responses_figure(
     n_sims = len(sims)
     for k_sim, (key, r) in enumerate(sims.items()):
         t = r.t * time_scale
-        (line,) = axes[0].plot(t, r.y, label=label_fmt.format(key), linewidth=1)
+        (line,) = axes[0].plot(*envelope(t, r.y), label=label_fmt.format(key), linewidth=1)
         if first:
-            axes[0].plot(t, r.r, "k--", linewidth=0.8, label="reference")
+            axes[0].plot(*envelope(t, r.r), "k--", linewidth=0.8, label="reference")
             first = False
-        axes[1].plot(t, r.u, color=line.get_color(), linewidth=1)
+        axes[1].plot(*envelope(t, r.u), color=line.get_color(), linewidth=1)
         if show_mode:  # offset each controller's mode trace so that none hides another
             off = 0.12 * (k_sim - (n_sims - 1) / 2)
             axes[2].step(
-                t,
-                r.mode + off,
+                *envelope(t, r.mode + off),
                 where="post",
                 color=line.get_color(),
                 linewidth=1.2,
