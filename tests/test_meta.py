@@ -64,3 +64,26 @@ def test_import_loads_no_heavy_module():
     code = f"import sys, frachybrid; print([m for m in {heavy!r} if m in sys.modules])"
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
     assert out.strip() == "[]"
+
+
+def test_a_non_model_is_refused_without_importing_python_control():
+    """Whether an object is a python-control model needs python-control only when it is already
+    imported (it took 1.1 s to say that ``None`` is not a transfer function)."""
+    import subprocess
+    import sys
+
+    code = (
+        "import sys, frachybrid as fh\n"
+        "for bad in (None, object(), [1, 2]):\n"
+        "    try:\n"
+        "        fh.tf(bad)\n"
+        "    except fh.ModelError:\n"
+        "        pass\n"
+        "try:\n"
+        "    fh.tf('1/(s+1)') * object()\n"
+        "except TypeError:\n"
+        "    pass\n"
+        "print('control' in sys.modules)"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
+    assert out.strip() == "False"

@@ -16,7 +16,7 @@ import threading
 from types import ModuleType
 from typing import Any
 
-__all__ = ["lazy_module"]
+__all__ = ["control_types", "lazy_module"]
 
 
 class _LazyModule(ModuleType):
@@ -51,3 +51,16 @@ def lazy_module(name: str) -> ModuleType:
     if importlib.util.find_spec(name) is None:  # pragma: no cover - a missing dependency
         raise ImportError(f"no module named {name!r}")
     return _LazyModule(name)
+
+
+def control_types() -> tuple[type, ...]:
+    """python-control's ``(TransferFunction, StateSpace)`` if python-control is imported, else ``()``.
+
+    An object can only be a python-control model when python-control is already imported, so a
+    type check that finds nothing there costs nothing (importing it takes about a second); use
+    this before ``import control`` where only the check needs it.
+    """
+    control = sys.modules.get("control")  # lazy_module's proxies are never put there
+    if control is None:
+        return ()
+    return (control.TransferFunction, control.StateSpace)

@@ -31,6 +31,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from frachybrid._checks import integer, omega_grid, positive, real, show
+from frachybrid._lazy import control_types
 from frachybrid.errors import ModelError
 from frachybrid.frequency.response import as_ftf
 from frachybrid.models.transfer import FractionalTransferFunction
@@ -280,13 +281,13 @@ def ss_freqresp(sys: Any, omega: ArrayLike) -> NDArray[np.complex128]:
     ``C (jωI - A)^{-1} B + D`` is solved at each frequency (no conversion to
     polynomials), which keeps wide-band filters accurate.
     """
-    import control
-
-    w = omega_grid(omega)
-    if not isinstance(sys, (control.StateSpace, control.TransferFunction)):
+    if not isinstance(sys, control_types()):
         raise ModelError(
             f"expected a python-control StateSpace or TransferFunction, got {type(sys).__name__}"
         )
+    import control
+
+    w = omega_grid(omega)
     if not isinstance(sys, control.StateSpace):
         sys = control.ss(sys)
     A, B, C, D = (np.asarray(m, dtype=float) for m in (sys.A, sys.B, sys.C, sys.D))

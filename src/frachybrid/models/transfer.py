@@ -17,6 +17,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from frachybrid._checks import is_number, real
+from frachybrid._lazy import control_types
 from frachybrid.errors import ModelError
 from frachybrid.models import quasipoly as qp
 
@@ -122,6 +123,8 @@ class FractionalTransferFunction:
     @classmethod
     def from_control(cls, sys: Any) -> FractionalTransferFunction:
         """Build from a SISO python-control ``TransferFunction`` or ``StateSpace``."""
+        if not isinstance(sys, control_types()):  # not imported: not one of its models
+            raise ModelError(f"expected a python-control TransferFunction, got {type(sys).__name__}")
         import control
 
         if isinstance(sys, control.StateSpace):
@@ -245,13 +248,8 @@ class FractionalTransferFunction:
             return other
         if is_number(other):
             return FractionalTransferFunction(((real(other, "operand"), 0.0),))
-        try:
-            import control
-
-            if isinstance(other, (control.TransferFunction, control.StateSpace)):
-                return FractionalTransferFunction.from_control(other)
-        except ImportError:  # pragma: no cover
-            pass
+        if isinstance(other, control_types()):
+            return FractionalTransferFunction.from_control(other)
         return None
 
     def _operand(self, other: object) -> FractionalTransferFunction:
