@@ -571,6 +571,8 @@ def main() -> None:
     t0 = time.perf_counter()
     fh.step("1/(s^0.5+1)", 1.0, 0.01)  # compile the kernels outside the timed calls
     fh.simulate(fh.Loop("1/(s^0.5+1)", fh.clegg(1.0, 0.5)), 1.0, 0.01)
+    import control  # noqa: F401 - its first import (about 1 s, import_time.py's business) is not a slow input
+
     fuzz_parser(rec, args.parser, rng)
     fuzz_factories(rec)
     fuzz_time(rec)
