@@ -306,3 +306,19 @@ def test_a_singular_implicit_step_is_a_solver_error_naming_the_step(d):
     A = np.diag([lam] + [-1.0] * (d - 1))
     with pytest.raises(fh.SolverError, match=r"singular at h=0\.01"):
         fh.solve_fde(A, 0.5, np.ones(d), 1.0, 0.01, method="trapezoidal")
+
+
+@pytest.mark.parametrize("m", [0.1, 1.0, 1.7])
+def test_two_virtual_samples_of_a_constant_kernel_are_the_least_squares_ones(m):
+    """α = 1: the 2x2 matrix of the two virtual samples is singular (four equal weights); the
+    closed-form rank-one pseudo-inverse gives lstsq's solution (half of the least-squares sum each)."""
+    from fractions import Fraction
+
+    for c0, c1 in [(1.0, 1.0), (0.3, -0.7), (-2.5, 1e-3)]:
+        v = history._two_samples(m, m, m, m, c0, c1)
+        exact = float((Fraction(c0) + Fraction(c1)) / (4 * Fraction(m)))
+        ref = np.linalg.lstsq(np.full((2, 2), m), np.array([c0, c1]), rcond=1e-10)[0]
+        scale = (abs(c0) + abs(c1)) / (4 * m)
+        assert abs(v[0] - exact) <= 4e-16 * scale
+        assert abs(v[1] - exact) <= 4e-16 * scale
+        np.testing.assert_allclose(v, ref, rtol=0, atol=4e-15 * scale)

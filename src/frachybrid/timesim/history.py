@@ -976,11 +976,18 @@ def _two_samples(m00: float, m01: float, m10: float, m11: float, c0: float, c1: 
     """The two virtual history samples ``(v_k, v_k1)`` with ``[[m00, m01], [m10, m11]] v = c``: Cramer's
     rule when the matrix is well conditioned (a 2x2 solve in Python, 20 µs less per event than
     ``lstsq``), else the least-squares solution with ``rcond = 1e-10`` (for α = 1 the kernel is
-    constant, the matrix singular, and one sample suffices)."""
+    constant, the matrix singular, and one sample suffices).  An exactly singular matrix (α = 1:
+    all four entries equal) is rank one, whose pseudo-inverse is ``M^T / ||M||_F^2``: the
+    least-squares solution without the call (30 µs per event of every integer-order state)."""
     det = m00 * m11 - m01 * m10
     scale = max(abs(m00), abs(m01), abs(m10), abs(m11))
     if abs(det) > 1e-8 * scale * scale:
         return (c0 * m11 - m01 * c1) / det, (m00 * c1 - m10 * c0) / det
+    if det == 0.0:
+        n2 = m00 * m00 + m01 * m01 + m10 * m10 + m11 * m11
+        if n2 == 0.0:
+            return 0.0, 0.0
+        return (m00 * c0 + m10 * c1) / n2, (m01 * c0 + m11 * c1) / n2
     sol = np.linalg.lstsq(np.array([[m00, m01], [m10, m11]]), np.array([c0, c1]), rcond=1e-10)[0]
     return float(sol[0]), float(sol[1])
 
