@@ -322,3 +322,21 @@ def test_two_virtual_samples_of_a_constant_kernel_are_the_least_squares_ones(m):
         assert abs(v[0] - exact) <= 4e-16 * scale
         assert abs(v[1] - exact) <= 4e-16 * scale
         np.testing.assert_allclose(v, ref, rtol=0, atol=4e-15 * scale)
+
+
+def test_kept_sub_step_moments_change_no_result_beyond_rounding(monkeypatch):
+    """A sampled loop on a fractional plant puts every sample on a grid point: one set of sub-step
+    moments serves them all (made in steps, without the absolute times' rounding)."""
+    import frachybrid as fh
+
+    C = fh.discretize(fh.fpi(0.138, 0.0673, 0.71), 2.5e-3, "oustaloup-tustin")
+    loop = fh.Loop("1/(s^0.5+1)", C)
+    made = []
+    real = CQStepper._moments
+    monkeypatch.setattr(CQStepper, "_moments", lambda self, *a: made.append(1) or real(self, *a))
+    kept = fh.simulate(loop, 5.0, 1.25e-3)
+    assert len(made) == 1  # every sample on a grid point
+    monkeypatch.setattr(history, "MOMENTS_KEPT", 0)
+    fresh = fh.simulate(loop, 5.0, 1.25e-3)
+    assert len(made) > 1000
+    np.testing.assert_allclose(kept.y, fresh.y, rtol=0, atol=1e-13)

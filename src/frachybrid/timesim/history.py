@@ -76,6 +76,8 @@ BANK_BYTES = 512 * 2**20
 #: Rows a stepper allocates at first when its forcing is filled leaf by leaf (it doubles as needed,
 #: so a segment that ends early at an event costs what it used, not its whole horizon).
 INITIAL_CAPACITY = 4096
+#: Placements of events in a step whose sub-step moments a stepper keeps (see ``_split_moments``).
+MOMENTS_KEPT = 16
 
 
 class WeightBank:
@@ -442,6 +444,7 @@ class CQStepper:
         self._stiff_check = self.method.stiff_check and bool(np.all(self.alpha < 1.0))
         self._f0_start = np.zeros(d)
         self._vpow: NDArray[np.float64] | None = None  # see _start_powers
+        self._moment_cache: dict[tuple[float, ...], NDArray[np.float64]] = {}
         self._vpow_from = 0
 
     # ------------------------------------------------------------------ set-up
@@ -811,15 +814,15 @@ class CQStepper:
     ) -> NDArray[np.float64]:
         """``(2, P, M, d)``: for each piece ``p`` from ``a = starts[p]`` to ``b = ends[p]``, the
         integrals ``(1/Γ(α)) ∫ (t - s)^{α-1} ds`` and ``(1/Γ(α)) ∫ (t - s)^{α-1} (s - a)/(b - a) ds``
-        at the ``M`` times ``t >= b`` (zero for a piece shorter than ``1e-14 h``), all pieces in one
-        set of numpy calls.  A linear ``L_p`` from ``fl`` to ``fr`` integrates to
-        ``fl · first + (fr - fl) · second``."""
+        at the ``M`` times ``t >= b`` (zero for a piece shorter than ``1e-14``), all pieces in one
+        set of numpy calls; times in steps (``h = 1``: multiply by ``h^α`` for seconds).  A linear
+        ``L_p`` from ``fl`` to ``fr`` integrates to ``fl · first + (fr - fl) · second``."""
         if self._inv_gamma is None:
             from scipy.special import gamma
 
             self._inv_gamma = 1.0 / gamma(self.alpha)
         out = np.zeros((2, starts.size, t.size, self.d))
-        used = np.nonzero(ends - starts > 1e-14 * self.h)[0]
+        used = np.nonzero(ends - starts > 1e-14)[0]
         if not used.size:
             return out
         # (pieces, times, states)
@@ -836,6 +839,30 @@ class CQStepper:
         out[1, used] = ta ** (al + 1) * (e_a / al - e_a1 / (al + 1)) / width
         out *= self._inv_gamma
         return out
+
+    def _split_moments(self, k: int, taus: list[float], n_times: int) -> NDArray[np.float64]:
+        """:meth:`_moments` (in seconds) of step ``k``'s pieces split at ``taus`` and of the plain step
+        (the last piece), at ``t_k`` and the ``n_times - 1`` steps after it.
+
+        They depend on the events' places in the step, not on ``k``: an event within ``1e-9`` of a
+        step from ``t_k`` sits on it (as :meth:`frachybrid.hybrid.flows.CQKeepFlow.event` decides),
+        and the moments of recent placements are kept (a sampled loop with ``Ts`` a multiple of
+        ``dt`` reuses one set for every sample).  Made in steps from ``t_{k-1}``, they carry no
+        rounding of the absolute times (at ``t = 60 s`` and ``h = 2.5 ms`` that was 3e-12 of each)."""
+        t_prev = self.t0 + (k - 1) * self.h
+        theta = [(tau - t_prev) / self.h for tau in taus]
+        key = tuple(1.0 if abs(x - 1.0) <= 1e-9 else x for x in theta)
+        mom = self._moment_cache.get(key)
+        if mom is None:  # at t_k and the 2 NEAR steps after it (fewer are used at the horizon)
+            knots = np.array([0.0, *key, 1.0])
+            starts = np.append(knots[:-1], 0.0)
+            ends = np.append(knots[1:], 1.0)
+            mom = self._moments(np.arange(1.0, 2.0 * NEAR + 2.0), starts, ends) * self.ha
+            while self._moment_cache and len(self._moment_cache) >= MOMENTS_KEPT:
+                self._moment_cache.pop(next(iter(self._moment_cache)))  # the oldest placement
+            if MOMENTS_KEPT:
+                self._moment_cache[key] = mom
+        return mom[:, :, :n_times]
 
     @staticmethod
     def _pieces(
@@ -858,7 +885,6 @@ class CQStepper:
         for ev in events:
             self.c0 = self.c0 + ev.jump
         fill(self, k, k + 1)
-        tk = float(self.time(k))
         if not self.method.product_integration:
             # first-order methods: the jump enters T, the step is solved again as usual
             self._solve_step(k, np.zeros(self.d), np.zeros(self.d))
@@ -866,18 +892,11 @@ class CQStepper:
         self.reserve(k + 2 * NEAR + 2)
         self._ensure_near()
         f_prev = self.physical_f(k - 1)
-        knots = [float(self.time(k - 1))] + [ev.tau for ev in events] + [tk]
         left = [f_prev] + [ev.f_plus for ev in events]
         right_known = [ev.f_minus for ev in events]
-        # the exact integrals of the pieces split at the events, and of the plain step (what the
-        # product trapezoid integrates), at t_k and the next 2 NEAR steps: computed once
         last = min(k + 2 * NEAR, self.n_max)
         m = np.arange(k + 1, last + 1)
-        tm = self.time(m)
-        times = np.concatenate(([tk], tm))
-        # the split pieces and the plain step in one call: the moments of pieces (knots[p], knots[p+1])
-        # and of (knots[0], knots[-1])
-        mom = self._moments(times, np.array([*knots[:-1], knots[0]]), np.array([*knots[1:], knots[-1]]))
+        mom = self._split_moments(k, [ev.tau for ev in events], last - k + 1)
         # the correction (split pieces minus the plain step: the plain piece enters with its
         # values negated); at t_k, the part independent of f_k and the coefficient of f_k
         zero = np.zeros(self.d)
