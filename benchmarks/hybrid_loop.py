@@ -137,6 +137,11 @@ def sampled(scale: int) -> None:
     print(
         f"ratio {t_ours / t_peer:.2f}; largest |y - y_peer| at the samples: {diff:.2e} (y up to {np.max(np.abs(r.y)):.3g})"
     )
+    frac = fh.Loop("1/(s^0.5+1)", C, reference=1.0)  # a fractional plant: memory kept through the samples
+    t_frac, _ = best(lambda: fh.simulate(frac, T / 6, Ts), repeat=1)
+    print(
+        f"the same controller on 1/(s^0.5+1) (keep memory, the event loop): {1e6 * t_frac / (n / 6):.0f} us/sample"
+    )
 
 
 if __name__ == "__main__":
