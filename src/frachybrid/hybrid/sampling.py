@@ -91,6 +91,9 @@ def compiled_run(
         and all(sources[i].kind in ("sample", "break") for _, _, i, _ in schedule)
     ):
         return None
+    sos = sampler.runner.ctrl.sos
+    if sos is not None and sos.shape[0] == 0:  # no sections: the kernel would read it as taps
+        return None
     expanded, column = coords._targets
     n_p = loop.n_plant
     if n_p in expanded:
