@@ -8,6 +8,11 @@ until the next sample.  The plant flows in continuous time in between, with ever
 event (switching, exogenous jumps) and memory policy of :func:`frachybrid.simulate`.  Samples are
 not listed in ``result.events``, except those at which a sampled reset controller reset (recorded
 as ``"reset"``); they do not count toward ``max_events`` and are not Zeno candidates.
+
+When nothing else can interrupt the flow (an exact integer-order plant in one mode, a linear
+controller, no state events), every sample interval is known in advance and
+:func:`compiled_run` makes the whole run in one compiled pass with the same grid, steps and
+records (0.7 µs per sample against about 50 through the event loop; ``benchmarks/hybrid_loop.py``).
 """
 
 from __future__ import annotations
