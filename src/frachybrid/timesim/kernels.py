@@ -634,23 +634,17 @@ def sampled_lti(
         last_seg = i == n_seg - 1
         for k in range(lo, hi - 1):
             j = k + 1
-            use_short = j == hi - 1 and short[i] >= 0
+            q = short[i] if j == hi - 1 else -1  # the segment's shortened last step, if any
+            M, P0, P1 = (As[q], G0s[q], G1s[q]) if q >= 0 else (Ad, G0, G1)
             wj = W_left[i] if j == hi - 1 else W[j]
             wk = W[k]
             top = 0.0
             for r in range(d):
                 acc = 0.0
-                if use_short:
-                    q = short[i]
-                    for c in range(d):
-                        acc += As[q, r, c] * z[c]
-                    for c in range(nw):
-                        acc += G0s[q, r, c] * wk[c] + G1s[q, r, c] * wj[c]
-                else:
-                    for c in range(d):
-                        acc += Ad[r, c] * z[c]
-                    for c in range(nw):
-                        acc += G0[r, c] * wk[c] + G1[r, c] * wj[c]
+                for c in range(d):
+                    acc += M[r, c] * z[c]
+                for c in range(nw):
+                    acc += P0[r, c] * wk[c] + P1[r, c] * wj[c]
                 zn[r] = acc
                 a = abs(acc)
                 if not a <= top:  # NaN stays
