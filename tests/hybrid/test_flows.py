@@ -103,3 +103,15 @@ def test_a_keep_memory_reset_inside_the_start_up_steps(dt):
     r = fh.simulate(loop, 1.0, dt, memory="keep")
     assert r.reset_times.tolist() == [0.015]
     assert abs(r.y[-1] - ref.y[-1]) < 0.2 * dt
+
+
+@pytest.mark.parametrize("tau", [0.05, 0.0437])
+def test_a_keep_memory_run_records_every_grid_point(tau):
+    """The global grid's point just before a scheduled event is a sample like any other (it was
+    dropped: the event loop took a chunk's last point for the event's own instant)."""
+    C = fh.ResetController(-1.0, 1.0, 1.0, 0.0, 0.5, fh.FixedInstants(times=(tau,)), fh.ToZero())
+    r = fh.simulate(fh.Loop("1/(s^0.5+1)", C), 0.1, 0.01, memory="keep")
+    grid = np.arange(11) * 0.01
+    assert np.all(np.min(np.abs(r.t[:, None] - grid[None, :]), axis=0) < 1e-12)
+    assert np.count_nonzero(np.isclose(r.t, tau, rtol=0, atol=1e-12)) == 2  # the event's two points
+    assert r.t.size == 11 + (2 if not np.any(np.isclose(grid, tau)) else 1)

@@ -30,7 +30,7 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, ClassVar
 
 import numpy as np
 from numpy.typing import NDArray
@@ -153,6 +153,10 @@ class Flow:
     """Base class of flows (see the module docstring for the contract)."""
 
     solved: int = 0
+    #: A complete chunk's last sample is the stop instant itself (recorded as the event's left
+    #: point, so not as a sample); False for a global grid, whose chunks end on the last grid point
+    #: before the stop (a sample like any other).
+    ends_on_stop: ClassVar[bool] = True
 
     def __init__(self, systems: list[ModeSystem], exogenous: Exogenous, dt: float) -> None:
         self.systems, self.exogenous, self.dt = systems, exogenous, float(dt)
@@ -448,6 +452,8 @@ class CQRestartFlow(_CQFlow):
 
 class CQKeepFlow(_CQFlow):
     """Fractional flow with the whole history kept through events (see the module docstring)."""
+
+    ends_on_stop: ClassVar[bool] = False
 
     def __init__(
         self,

@@ -368,7 +368,10 @@ def simulate(
                 rec.samples(chunk, 1, k)
                 todo = [(watcher.watches.index(watch), None)]
             elif chunk.complete:
-                rec.samples(chunk, 1, chunk.t.size - (0 if t_next >= t_final - eps_t else 1))
+                # the stop instant is recorded below as the event's two points (a chunk of a global
+                # grid ends before it: all its samples are kept)
+                at_stop = flow.ends_on_stop and t_next < t_final - eps_t
+                rec.samples(chunk, 1, chunk.t.size - (1 if at_stop else 0))
                 if t_next >= t_final - eps_t:
                     break
                 tau = t_next
