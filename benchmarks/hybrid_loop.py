@@ -16,7 +16,8 @@
    same loop as one discrete-time system (python-control: ``c2d`` of the plant with a zero-order
    hold, the controller's ``to_control("ss")``, ``feedback``, ``forced_response``), with the largest
    difference of ``y`` at the sample instants; and the same loop through the event loop, sample
-   by sample (``frachybrid.hybrid.simulate.COMPILED_SAMPLING = False``).
+   by sample (``frachybrid.hybrid.simulate.COMPILED_SAMPLING = False``).  Then the same
+   controller on a fractional plant: superposition against the event loop, with their errors.
 """
 
 from __future__ import annotations
@@ -137,11 +138,23 @@ def sampled(scale: int) -> None:
     print(
         f"ratio {t_ours / t_peer:.2f}; largest |y - y_peer| at the samples: {diff:.2e} (y up to {np.max(np.abs(r.y)):.3g})"
     )
-    frac = fh.Loop("1/(s^0.5+1)", C, reference=1.0)  # a fractional plant: memory kept through the samples
-    t_frac, _ = best(lambda: fh.simulate(frac, T / 6, Ts), repeat=1)
-    print(
-        f"the same controller on 1/(s^0.5+1) (keep memory, the event loop): {1e6 * t_frac / (n / 6):.0f} us/sample"
-    )
+    # a fractional plant: memory kept through the samples, by superposition or through the event loop
+    frac = fh.Loop("1/(s^0.5+1)", C, reference=1.0)
+    t_sup, r_sup = best(lambda: fh.simulate(frac, T / 6, Ts))
+    sim.COMPILED_SAMPLING = False
+    t_frac, r_ev = best(lambda: fh.simulate(frac, T / 6, Ts), repeat=1)
+    sim.COMPILED_SAMPLING = True
+    fine = fh.simulate(frac, T / 6, Ts / 64)
+    tk = Ts * np.arange(1, n // 6)
+
+    def error(res: Any) -> float:
+        return float(np.max(np.abs(res.y[np.searchsorted(res.t, tk)] - fine.y[np.searchsorted(fine.t, tk)])))
+
+    print(f"\nthe same controller on 1/(s^0.5+1) (memory kept), {n // 6} samples at dt = Ts:")
+    print(f"{'':<34}{'time s':>9}{'us/sample':>11}{'max err':>10}")
+    for name, t_run, res in (("superposition", t_sup, r_sup), ("the event loop", t_frac, r_ev)):
+        print(f"{name:<34}{t_run:>9.3f}{1e6 * t_run / (n / 6):>11.1f}{error(res):>10.1e}")
+    print("(error against the superposition at dt = Ts/64, at the sample instants)")
 
 
 if __name__ == "__main__":

@@ -216,13 +216,92 @@ def test_other_sampled_loops_take_the_event_loop(monkeypatch, loop, t_final, dt)
 
 
 @pytest.mark.parametrize("per_sample", [1, 2, 4])
-def test_a_fractional_plant_sampled_within_its_start_up_steps_converges(per_sample):
-    """Samples inside the first steps (the starting weights' block) used to fail ("cannot roll back
-    into the start-up block") with two or more steps per sample, and were 7.5e-3 off with one; those
-    steps now take the plain rule and the run converges to a fine grid's."""
+def test_a_fractional_plant_sampled_within_its_start_up_steps_converges(monkeypatch, per_sample):
+    """Through the event loop, samples inside the first steps (the starting weights' block) used to
+    fail ("cannot roll back into the start-up block") with two or more steps per sample, and were
+    7.5e-3 off with one; those steps now take the plain rule and the run converges to a fine grid's."""
+    from frachybrid.hybrid import simulate as sim
+
+    monkeypatch.setattr(sim, "COMPILED_SAMPLING", False)
     loop = fh.Loop("1/(s^0.5+1)", _FPI_25)
     ref = fh.simulate(loop, 0.5, 2.5e-3 / 64)
     r = fh.simulate(loop, 0.5, 2.5e-3 / per_sample)
     tk = 2.5e-3 * np.arange(1, 200)
     err = np.max(np.abs(r.y[np.searchsorted(r.t, tk)] - ref.y[np.searchsorted(ref.t, tk)]))
     assert err < 6e-5 / per_sample
+
+
+def _spy(monkeypatch, name):
+    from frachybrid.hybrid import sampling
+
+    ran: list[object] = []
+    real = getattr(sampling, name)
+    monkeypatch.setattr(sampling, name, lambda *a: ran.append(real(*a)) or ran[-1])
+    return ran
+
+
+_FRACTIONAL = {
+    "1/(s^0.5+1)": fh.Loop("1/(s^0.5+1)", _FPI_25),
+    "reference steps": fh.Loop("1/(s^0.5+1)", _FPI_25, reference=("steps", [0.0, 0.5], [1.0, -0.5])),
+    "1/(s^1.3+0.5 s^0.5+1)": fh.Loop("1/(s^1.3+0.5*s^0.5+1)", _FPI_25),
+}
+
+
+@pytest.mark.parametrize("name", list(_FRACTIONAL))
+def test_a_sampled_fractional_plant_by_superposition_converges_at_second_order(monkeypatch, name):
+    """The free response plus one step response per change of the held output: each starts at a
+    solve's t = 0, with its start-up corrections, so the run keeps the scheme's order (measured
+    2.6-2.9) where the event loop's jumps inside the history give about 1 + α; at one step per sample
+    it is about 100x closer to the fine grid (3.7e-7 against 5.0e-5 for 1/(s^0.5+1))."""
+    loop = _FRACTIONAL[name]
+    ran = _spy(monkeypatch, "superposed_run")
+    Ts = 2.5e-3
+    ref = fh.simulate(loop, 1.0, Ts / 64)
+    tk = Ts * np.arange(1, 400)
+
+    def err(r):
+        return np.max(np.abs(r.y[np.searchsorted(r.t, tk)] - ref.y[np.searchsorted(ref.t, tk)]))
+
+    errs = [err(fh.simulate(loop, 1.0, Ts / per)) for per in (1, 2, 4)]
+    assert all(r is not None for r in ran)
+    assert min(_order(errs)) > 2.3
+    assert errs[0] < 1e-6
+    from frachybrid.hybrid import simulate as sim
+
+    monkeypatch.setattr(sim, "COMPILED_SAMPLING", False)
+    assert err(fh.simulate(loop, 1.0, Ts)) > 5 * errs[0]  # the event loop, for the record
+
+
+def test_superposition_records_what_the_event_loop_records(monkeypatch):
+    from frachybrid.hybrid import simulate as sim
+
+    loop = _FRACTIONAL["reference steps"]
+    fast = fh.simulate(loop, 2.0, 1.25e-3)
+    monkeypatch.setattr(sim, "COMPILED_SAMPLING", False)
+    slow = fh.simulate(loop, 2.0, 1.25e-3)
+    assert np.array_equal(fast.t, slow.t)
+    assert np.array_equal(fast.r, slow.r)
+    for name in ("y", "u", "e", "x_plant", "x_controller"):
+        np.testing.assert_allclose(getattr(fast, name), getattr(slow, name), rtol=0, atol=1e-4, err_msg=name)
+    fs, ss = dict(fast.settings), dict(slow.settings)
+    assert fs.pop("solved_steps") == 2 * round(2.0 / 1.25e-3)  # two solves of the grid
+    ss.pop("solved_steps")
+    assert fs == ss
+
+
+@pytest.mark.parametrize(
+    ("loop", "dt"),
+    [
+        (fh.Loop("1/(s^0.5+1)", _FPI_25), 1e-3),  # samples between grid points
+        (
+            fh.Loop("1/(s^0.5+1)", _FPI_25, reference=("steps", [0.0, 0.3], [1.0, 0.5]), feedforward=0.5),
+            1.25e-3,
+        ),
+        (fh.Loop("1/(s^0.5+1)", fh.discretize(fh.clegg(1.0, 0.5), 2.5e-3, "tustin-cfe")), 1.25e-3),
+    ],
+    ids=["off the grid", "a jump in the plant's input", "reset controller"],
+)
+def test_other_fractional_sampled_loops_take_the_event_loop(monkeypatch, loop, dt):
+    ran = _spy(monkeypatch, "superposed_run")
+    fh.simulate(loop, 0.6, dt)
+    assert ran == [None]

@@ -328,7 +328,9 @@ def test_kept_sub_step_moments_change_no_result_beyond_rounding(monkeypatch):
     """A sampled loop on a fractional plant puts every sample on a grid point: one set of sub-step
     moments serves them all (made in steps, without the absolute times' rounding)."""
     import frachybrid as fh
+    from frachybrid.hybrid import simulate as sim
 
+    monkeypatch.setattr(sim, "COMPILED_SAMPLING", False)  # the event loop (not the superposition)
     C = fh.discretize(fh.fpi(0.138, 0.0673, 0.71), 2.5e-3, "oustaloup-tustin")
     loop = fh.Loop("1/(s^0.5+1)", C)
     made = []

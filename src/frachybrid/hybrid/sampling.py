@@ -9,10 +9,18 @@ event (switching, exogenous jumps) and memory policy of :func:`frachybrid.simula
 not listed in ``result.events``, except those at which a sampled reset controller reset (recorded
 as ``"reset"``); they do not count toward ``max_events`` and are not Zeno candidates.
 
-When nothing else can interrupt the flow (an exact integer-order plant in one mode, a linear
-controller, no state events), every sample interval is known in advance and
-:func:`compiled_run` makes the whole run in one compiled pass with the same grid, steps and
-records (0.7 µs per sample against about 50 through the event loop; ``benchmarks/hybrid_loop.py``).
+When nothing else can interrupt the flow (one plant mode, a linear controller, no state events),
+every sample interval is known in advance:
+
+* an exact integer-order plant: :func:`compiled_run` makes the whole run in one compiled pass with
+  the same grid, steps and records as the event loop (0.7 µs per sample against about 50);
+* a fractional plant with its memory kept, samples on the grid: :func:`superposed_run` adds one
+  step response per change of the held output to the free response (2.4 µs per sample against
+  about 200, and about 100x closer to a fine grid at one step per sample: the event loop's jumps
+  inside the history converge at about 1 + α, the superposition at the scheme's order).
+
+``benchmarks/hybrid_loop.py`` measures both; ``frachybrid.hybrid.simulate.COMPILED_SAMPLING = False``
+sends every sampled loop through the event loop.
 """
 
 from __future__ import annotations
@@ -162,3 +170,159 @@ def compiled_run(
     )  # fmt: skip
     flow.solved += int(solved)
     return out_t[:n], out_Z[:n], out_W[:n], None if math.isnan(t_bad) else float(t_bad)
+
+
+#: Fewest samples per block of :func:`superposed_run`'s online sums (direct inside a block; what a
+#: finished block owes the later samples is one FFT convolution).  Blocks grow as ``8 sqrt(K)`` for
+#: ``K`` samples, which balances the two: ``K B / 2`` products against ``K / B`` convolutions of
+#: up to ``K`` points.
+SUPERPOSED_BLOCK = 1024
+
+
+def superposed_run(
+    loop: Any,
+    systems: list[Any],
+    coords: Any,
+    flow: Any,
+    sources: list[EventSource],
+    watches: list[Any],
+    schedule: list[tuple[float, int, int, Any]],
+    Z: NDArray[np.float64],
+    t_final: float,
+    max_state: float,
+) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64], float | None] | None:
+    """A sampled-data loop on a fractional plant with its memory kept, by superposition; or None
+    when it does not qualify.
+
+    The plant is linear and the held output piecewise constant, so the state is the free response
+    plus one step response per change of the output: ``Z(t) = Z_free(t) + Σ_k S(t - t_k) Δu_k``
+    (the memory kept exactly: this is what ``memory="keep"`` means).  ``Z_free`` (from the state
+    after the sample at ``t = 0``, with the exogenous forcing) and ``S`` (from a unit held output)
+    are two linear solves on the flow's global grid, each with its start-up corrections at
+    ``t = 0``, where a step response starts; the samples then only sum ``S`` at their lags
+    (:func:`~frachybrid.timesim.kernels.superposed_samples`, blocks of :data:`SUPERPOSED_BLOCK`),
+    and the recorded states are one FFT convolution per state.  The event loop treats every sample
+    as a jump inside the history instead (order about 1 + α after each), at about 200 µs per
+    sample.
+
+    It qualifies when the flow is :class:`~frachybrid.hybrid.flows.CQKeepFlow` in one mode with a
+    linear controller, nothing but samples and exogenous jumps interrupts it, every such instant is
+    a grid point (within 1e-9 of a step, as the event loop decides), the samples are every ``m``
+    steps, and the signals that jump do not enter the flow's forcing.
+    """
+    from scipy.signal import oaconvolve
+
+    from frachybrid.discrete.controller import _LinearRunner
+    from frachybrid.hybrid.flows import CQKeepFlow
+    from frachybrid.timesim.solver import solve_linear
+
+    sampler = sources[0] if sources else None
+    if not (
+        isinstance(sampler, Sampler)
+        and isinstance(sampler.runner, _LinearRunner)
+        and isinstance(flow, CQKeepFlow)
+        and len(systems) == 1
+        and all(w.indicator is None for w in watches)
+        and all(sources[i].kind in ("sample", "break") for _, _, i, _ in schedule)
+    ):
+        return None
+    sos = sampler.runner.ctrl.sos
+    if sos is not None and sos.shape[0] == 0:
+        return None
+    expanded, column = coords._targets
+    n_p = loop.n_plant
+    if n_p in expanded:
+        return None
+    sys = systems[0]
+    jumpy = [k for k, sig in enumerate((loop.reference, loop.disturbance, loop.noise)) if sig.breakpoints]
+    if any(np.any(sys.B[:, k] != 0.0) for k in jumpy):
+        return None  # a jump in the forcing: the event loop
+    h, N = float(flow.h), int(flow.N)
+    eps_t = 1e-12 * t_final
+    ts = np.array([e[0] for e in schedule])
+    is_sample = np.array([sources[e[2]] is sampler for e in schedule], dtype=bool)
+    if ts.size:
+        first = np.flatnonzero(np.r_[True, np.diff(ts) > eps_t])
+        ends = np.r_[first[1:], ts.size] - 1
+        if np.any(ts[ends] - ts[first] > eps_t) or ts[0] <= eps_t or ts[-1] >= t_final - eps_t:
+            return None
+        taus, sample_at = ts[first], np.logical_or.reduceat(is_sample, first)
+    else:
+        taus, sample_at = ts, is_sample
+    idx = np.rint(taus / h).astype(np.int64)
+    if np.any(np.abs(taus - idx * h) > 1e-9 * h) or np.any(idx < 1) or np.any(idx >= N):
+        return None  # an instant between grid points
+    j = idx[sample_at]
+    K = j.size
+    m = int(j[0]) if K else 1
+    if K and not np.array_equal(j, m * np.arange(1, K + 1)):
+        return None  # samples not every m steps
+    col = int(column[n_p])
+    d = Z.size
+    grid: NDArray[np.float64] = h * np.arange(N + 1, dtype=np.float64)
+    W = loop.exogenous(grid)
+    alpha = coords.alpha
+    free = solve_linear(sys.A, alpha, np.ascontiguousarray(W @ sys.B.T), Z, h, N, flow.method).x
+    unit = np.zeros(d)
+    unit[col] = 1.0
+    S = solve_linear(sys.A, alpha, np.zeros((N + 1, d)), unit, h, N, flow.method).x
+    flow.solved += 2 * N
+    # the samples: the controller reads e(t_k) (the held output before the sample, the right limit
+    # of w) and changes its output by du[k]
+    w_plus = loop.exogenous(taus[sample_at]) if K else np.zeros((0, 3))
+    base = free[j] @ sys.E + w_plus @ sys.Ew
+    g = S[::m][: K + 1] @ sys.E if K else np.zeros(1)
+    du = np.zeros(K)
+    past = np.zeros(K)
+    sections, taps_b, taps_a, cstate = sampler.runner.compiled()
+    u = float(Z[col])
+    block = max(SUPERPOSED_BLOCK, int(8 * math.sqrt(K)))
+    for lo in range(0, K, block):
+        hi = min(K, lo + block)
+        u = kernels.superposed_samples(
+            base, g, past, lo, hi, du, u, sections, taps_b, taps_a, cstate
+        )  # fmt: skip
+        if hi < K:  # what this block owes the later samples
+            past[hi:] += oaconvolve(du[lo:hi], g[: K - lo])[hi - lo : K - lo]
+    # the states on the grid: the free response and every change's step response from its sample on
+    jumps = np.zeros(N + 1)
+    jumps[j] = du
+    Zg = free.copy()
+    if K:
+        for r in range(d):
+            if r != col:
+                Zg[:, r] += oaconvolve(jumps, S[:, r])[: N + 1]
+        Zg[:, col] = Z[col] + np.cumsum(jumps)  # the held output itself, exactly
+    # what the event loop records: every grid point after t = 0, each instant as its left and right
+    # point (at the instant's own time, with the exogenous signals' left and right limits)
+    at = np.zeros(N + 1, dtype=bool)
+    at[idx] = True
+    rows = np.repeat(np.arange(1, N + 1), 1 + at[1:])
+    pair = np.flatnonzero(at[rows])  # the two rows of each instant, in order
+    left, right = pair[0::2], pair[1::2]
+    out_t = grid[rows]
+    out_Z = Zg[rows]
+    out_W = W[rows]
+    out_t[left] = taus
+    out_t[right] = taus
+    if K:
+        held_before = Z[col] + np.cumsum(jumps)[idx] - jumps[idx]
+        out_Z[left, col] = held_before
+    out_W[right] = loop.exogenous(taus) if taus.size else out_W[right]
+    out_W[left] = out_W[right]
+    last = out_W[-1:].copy()
+    for k in jumpy:  # left limits: before each instant, and at t_final
+        sig = (loop.reference, loop.disturbance, loop.noise)[k]
+        if taus.size:
+            out_W[left, k] = sig.left(taus)
+        last[0, k] = sig.left(grid[-1:])[0]
+    out_W[-1] = last[0]
+    # a state beyond max_state (or not finite) ends the run there, as in the event loop
+    with np.errstate(invalid="ignore"):
+        bad = ~np.all(np.abs(out_Z) <= max_state, axis=1)
+    if np.any(bad):
+        b = int(np.argmax(bad))
+        if np.any(right == b):  # an instant's right point: recorded, the run stops at the instant
+            return out_t[: b + 1], out_Z[: b + 1], out_W[: b + 1], float(out_t[b])
+        return out_t[:b], out_Z[:b], out_W[:b], float(out_t[b])
+    return out_t, out_Z, out_W, None

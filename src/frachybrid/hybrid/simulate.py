@@ -59,9 +59,11 @@ ZENO_WINDOW = 12
 #: flow's limit while no event comes): bounds the steps solved past an event.
 SMALL_CHUNK = 8
 ON_ZENO = ("regularize", "stop", "raise")
-#: Run a qualifying sampled-data loop (exact integer-order plant, linear discrete controller, no
-#: state events: :func:`frachybrid.hybrid.sampling.compiled_run`) in one compiled pass instead of
-#: sample by sample through the event loop; False forces the event loop (the tests compare them).
+#: Run a qualifying sampled-data loop with a linear discrete controller and no state events in one
+#: pass instead of sample by sample through the event loop: an exact integer-order plant compiled
+#: (:func:`frachybrid.hybrid.sampling.compiled_run`), a fractional plant with its memory kept by
+#: superposition of step responses (:func:`frachybrid.hybrid.sampling.superposed_run`).  False
+#: forces the event loop (the tests compare them).
 COMPILED_SAMPLING = True
 
 
@@ -303,19 +305,10 @@ def simulate(
         events_on = True
         max_steps = SMALL_CHUNK
         if loop.sampled and COMPILED_SAMPLING:
-            whole = sampling.compiled_run(
-                loop,
-                problem.systems,
-                coords,
-                flow,
-                sources,
-                watcher.watches,
-                schedule,
-                Z,
-                t_final,
-                dt,
-                max_state,
-            )
+            args = (loop, problem.systems, coords, flow, sources, watcher.watches, schedule, Z, t_final)
+            whole = sampling.compiled_run(*args, dt, max_state)
+            if whole is None:
+                whole = sampling.superposed_run(*args, max_state)
             if whole is not None:  # the whole run in one pass: the loop below has nothing left to do
                 t_c, Z_c, W_c, diverged = whole
                 rec.block(t_c, Z_c, W_c, mode)

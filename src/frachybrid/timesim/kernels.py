@@ -540,6 +540,75 @@ def lti_scan(
 
 
 @njit(cache=True)
+def controller_sample(
+    sections: NDArray[np.float64],
+    taps_b: NDArray[np.float64],
+    taps_a: NDArray[np.float64],
+    cstate: NDArray[np.float64],
+    x: float,
+) -> float:  # pragma: no cover - compiled
+    """One sample ``u`` of a linear discrete controller for the input ``x``; ``cstate`` advances.
+
+    ``sections`` (rows ``b0, b1, b2, a1, a2``, transposed direct form II, two states each) or, with
+    no sections, the taps ``taps_b``, ``taps_a`` (``cstate``: the past inputs, then the past
+    outputs, most recent first): the arithmetic of :meth:`frachybrid.discrete.DiscreteController.step`.
+    """
+    n_sec = sections.shape[0]
+    if n_sec:
+        for s_ in range(n_sec):
+            y = sections[s_, 0] * x + cstate[2 * s_]
+            cstate[2 * s_] = sections[s_, 1] * x - sections[s_, 3] * y + cstate[2 * s_ + 1]
+            cstate[2 * s_ + 1] = sections[s_, 2] * x - sections[s_, 4] * y
+            x = y
+        return x
+    nb = taps_b.shape[0] - 1
+    na = taps_a.shape[0] - 1
+    u = taps_b[0] * x
+    for m in range(nb):
+        u += taps_b[m + 1] * cstate[m]
+    for m in range(na):
+        u -= taps_a[m + 1] * cstate[nb + m]
+    for m in range(nb - 1, 0, -1):
+        cstate[m] = cstate[m - 1]
+    if nb:
+        cstate[0] = x
+    for m in range(na - 1, 0, -1):
+        cstate[nb + m] = cstate[nb + m - 1]
+    if na:
+        cstate[nb] = u
+    return u
+
+
+@njit(cache=True)
+def superposed_samples(
+    base: NDArray[np.float64],
+    g: NDArray[np.float64],
+    past: NDArray[np.float64],
+    lo: int,
+    hi: int,
+    du: NDArray[np.float64],
+    u_prev: float,
+    sections: NDArray[np.float64],
+    taps_b: NDArray[np.float64],
+    taps_a: NDArray[np.float64],
+    cstate: NDArray[np.float64],
+) -> float:  # pragma: no cover - compiled
+    """Samples ``lo <= k < hi`` of a sampled loop by superposition: the controller reads
+    ``x_k = base[k] + past[k] + Σ_{lo <= i < k} g[k - i] du[i]`` (``past``: what the samples before
+    ``lo`` contribute), its output changes by ``du[k]``; returns the last output (``u_prev``: the
+    one held before ``lo``)."""
+    u = u_prev
+    for k in range(lo, hi):
+        x = base[k] + past[k]
+        for i in range(lo, k):
+            x += g[k - i] * du[i]
+        v = controller_sample(sections, taps_b, taps_a, cstate, x)
+        du[k] = v - u
+        u = v
+    return u
+
+
+@njit(cache=True)
 def sampled_grid(
     bounds: NDArray[np.float64], dt: float, chunk: int
 ) -> tuple[NDArray[np.float64], NDArray[np.int64]]:  # pragma: no cover - compiled
@@ -624,9 +693,6 @@ def sampled_lti(
     nw = W.shape[1]
     z = z0.copy()
     zn = np.empty(d)
-    n_sec = sections.shape[0]
-    nb = taps_b.shape[0] - 1
-    na = taps_a.shape[0] - 1
     pos = 0
     steps = 0
     for i in range(n_seg):
@@ -678,29 +744,7 @@ def sampled_lti(
                 x += e_row[r] * z[r]
             for c in range(nw):
                 x += e_w[c] * w_plus[c]
-            if n_sec:
-                for s_ in range(n_sec):
-                    b0 = sections[s_, 0]
-                    y = b0 * x + cstate[2 * s_]
-                    cstate[2 * s_] = sections[s_, 1] * x - sections[s_, 3] * y + cstate[2 * s_ + 1]
-                    cstate[2 * s_ + 1] = sections[s_, 2] * x - sections[s_, 4] * y
-                    x = y
-                u = x
-            else:
-                u = taps_b[0] * x
-                for m in range(nb):
-                    u += taps_b[m + 1] * cstate[m]
-                for m in range(na):
-                    u -= taps_a[m + 1] * cstate[nb + m]
-                for m in range(nb - 1, 0, -1):
-                    cstate[m] = cstate[m - 1]
-                if nb:
-                    cstate[0] = x
-                for m in range(na - 1, 0, -1):
-                    cstate[nb + m] = cstate[nb + m - 1]
-                if na:
-                    cstate[nb] = u
-            z[u_col] = u
+            z[u_col] = controller_sample(sections, taps_b, taps_a, cstate, x)
         out_t[pos] = tau
         for r in range(d):
             out_Z[pos, r] = z[r]
