@@ -91,41 +91,12 @@ def compiled_run(
     sample at ``t = 0``.  Returns the recorded ``t, Z, W`` after the first point and the time of
     divergence (None: none).
     """
-    from frachybrid.discrete.controller import _LinearRunner
     from frachybrid.hybrid.flows import LTIFlow
 
-    sampler = sources[0] if sources else None
-    if not (
-        isinstance(sampler, Sampler)
-        and isinstance(sampler.runner, _LinearRunner)
-        and isinstance(flow, LTIFlow)
-        and len(systems) == 1
-        and all(w.indicator is None for w in watches)
-        and all(sources[i].kind in ("sample", "break") for _, _, i, _ in schedule)
-    ):
+    found = _linear_sampled(loop, systems, coords, flow, LTIFlow, sources, watches, schedule, t_final)
+    if found is None:
         return None
-    sos = sampler.runner.ctrl.sos
-    if sos is not None and sos.shape[0] == 0:  # no sections: the kernel would read it as taps
-        return None
-    expanded, column = coords._targets
-    n_p = loop.n_plant
-    if n_p in expanded:
-        return None
-    eps_t = 1e-12 * t_final
-    ts = np.array([e[0] for e in schedule])
-    is_sample = np.array([sources[e[2]] is sampler for e in schedule], dtype=bool)
-    if ts.size:
-        # the event loop's instants: the first entry past the last instant (+ eps_t), with every entry
-        # within eps_t of it; coincident entries (a sample on a reference step) are one instant
-        start = np.r_[True, np.diff(ts) > eps_t]
-        first = np.flatnonzero(start)
-        ends = np.r_[first[1:], ts.size] - 1
-        if np.any(ts[ends] - ts[first] > eps_t) or ts[0] <= eps_t or ts[-1] >= t_final - eps_t:
-            return None  # chains of near-coincident entries, or instants at the ends: the event loop
-        taus = ts[first]
-        sample_at = np.logical_or.reduceat(is_sample, first)
-    else:
-        taus, sample_at = ts, is_sample
+    sampler, col, taus, sample_at = found
     bounds = np.r_[0.0, taus, t_final]
     times, offsets = kernels.sampled_grid(bounds, float(dt), int(flow.CHUNK))
     W = loop.exogenous(times)
@@ -165,7 +136,7 @@ def compiled_run(
         offsets, times, W, W_left, sample_at, short,
         st.Ad, st.G0, st.G1, As, G0s, G1s,
         np.ascontiguousarray(Z, dtype=float), np.ascontiguousarray(sys.E, dtype=float),
-        np.ascontiguousarray(sys.Ew, dtype=float), int(column[n_p]),
+        np.ascontiguousarray(sys.Ew, dtype=float), col,
         sections, taps_b, taps_a, cstate, float(max_state), out_t, out_Z, out_W,
     )  # fmt: skip
     flow.solved += int(solved)
@@ -212,43 +183,18 @@ def superposed_run(
     """
     from scipy.signal import oaconvolve
 
-    from frachybrid.discrete.controller import _LinearRunner
     from frachybrid.hybrid.flows import CQKeepFlow
     from frachybrid.timesim.solver import solve_linear
 
-    sampler = sources[0] if sources else None
-    if not (
-        isinstance(sampler, Sampler)
-        and isinstance(sampler.runner, _LinearRunner)
-        and isinstance(flow, CQKeepFlow)
-        and len(systems) == 1
-        and all(w.indicator is None for w in watches)
-        and all(sources[i].kind in ("sample", "break") for _, _, i, _ in schedule)
-    ):
+    found = _linear_sampled(loop, systems, coords, flow, CQKeepFlow, sources, watches, schedule, t_final)
+    if found is None:
         return None
-    sos = sampler.runner.ctrl.sos
-    if sos is not None and sos.shape[0] == 0:
-        return None
-    expanded, column = coords._targets
-    n_p = loop.n_plant
-    if n_p in expanded:
-        return None
+    sampler, col, taus, sample_at = found
     sys = systems[0]
     jumpy = [k for k, sig in enumerate((loop.reference, loop.disturbance, loop.noise)) if sig.breakpoints]
     if any(np.any(sys.B[:, k] != 0.0) for k in jumpy):
         return None  # a jump in the forcing: the event loop
     h, N = float(flow.h), int(flow.N)
-    eps_t = 1e-12 * t_final
-    ts = np.array([e[0] for e in schedule])
-    is_sample = np.array([sources[e[2]] is sampler for e in schedule], dtype=bool)
-    if ts.size:
-        first = np.flatnonzero(np.r_[True, np.diff(ts) > eps_t])
-        ends = np.r_[first[1:], ts.size] - 1
-        if np.any(ts[ends] - ts[first] > eps_t) or ts[0] <= eps_t or ts[-1] >= t_final - eps_t:
-            return None
-        taus, sample_at = ts[first], np.logical_or.reduceat(is_sample, first)
-    else:
-        taus, sample_at = ts, is_sample
     idx = np.rint(taus / h).astype(np.int64)
     if np.any(np.abs(taus - idx * h) > 1e-9 * h) or np.any(idx < 1) or np.any(idx >= N):
         return None  # an instant between grid points
@@ -257,7 +203,6 @@ def superposed_run(
     m = int(j[0]) if K else 1
     if K and not np.array_equal(j, m * np.arange(1, K + 1)):
         return None  # samples not every m steps
-    col = int(column[n_p])
     d = Z.size
     grid: NDArray[np.float64] = h * np.arange(N + 1, dtype=np.float64)
     W = loop.exogenous(grid)
@@ -326,3 +271,52 @@ def superposed_run(
             return out_t[: b + 1], out_Z[: b + 1], out_W[: b + 1], float(out_t[b])
         return out_t[:b], out_Z[:b], out_W[:b], float(out_t[b])
     return out_t, out_Z, out_W, None
+
+
+def _linear_sampled(
+    loop: Any,
+    systems: list[Any],
+    coords: Any,
+    flow: Any,
+    flow_type: type,
+    sources: list[EventSource],
+    watches: list[Any],
+    schedule: list[tuple[float, int, int, Any]],
+    t_final: float,
+) -> tuple[Sampler, int, NDArray[np.float64], NDArray[np.bool_]] | None:
+    """What the one-pass runs share: ``(sampler, held output's working column, instants, which are
+    samples)`` when the flow is a ``flow_type`` in one mode, the controller linear (with sections
+    or taps), and only samples and exogenous jumps interrupt it; else None.
+
+    The instants are the event loop's: the first schedule entry past the last instant (+ ``1e-12
+    t_final``) with every entry within that of it (a sample on a reference step is one instant);
+    chains of near-coincident entries, or entries within it of either end, are left to the event
+    loop."""
+    from frachybrid.discrete.controller import _LinearRunner
+
+    sampler = sources[0] if sources else None
+    if not (
+        isinstance(sampler, Sampler)
+        and isinstance(sampler.runner, _LinearRunner)
+        and isinstance(flow, flow_type)
+        and len(systems) == 1
+        and all(w.indicator is None for w in watches)
+        and all(sources[i].kind in ("sample", "break") for _, _, i, _ in schedule)
+    ):
+        return None
+    sos = sampler.runner.ctrl.sos
+    if sos is not None and sos.shape[0] == 0:  # no sections: the kernels would read it as taps
+        return None
+    expanded, column = coords._targets
+    if loop.n_plant in expanded:
+        return None
+    eps_t = 1e-12 * t_final
+    ts = np.array([e[0] for e in schedule], dtype=float)
+    is_sample = np.array([sources[e[2]] is sampler for e in schedule], dtype=bool)
+    if not ts.size:
+        return sampler, int(column[loop.n_plant]), ts, is_sample
+    first = np.flatnonzero(np.r_[True, np.diff(ts) > eps_t])
+    ends = np.r_[first[1:], ts.size] - 1
+    if np.any(ts[ends] - ts[first] > eps_t) or ts[0] <= eps_t or ts[-1] >= t_final - eps_t:
+        return None
+    return sampler, int(column[loop.n_plant]), ts[first], np.logical_or.reduceat(is_sample, first)
