@@ -305,3 +305,25 @@ def test_other_fractional_sampled_loops_take_the_event_loop(monkeypatch, loop, d
     ran = _spy(monkeypatch, "superposed_run")
     fh.simulate(loop, 0.6, dt)
     assert ran == [None]
+
+
+@pytest.mark.parametrize(
+    ("plant", "K"),
+    [("1/(s^0.5-1)", fh.pid(-5.0, -1.0)), ("1/(s^0.5+1)", fh.pid(-50.0, -10.0))],
+    ids=["unstable plant", "unstable loop"],
+)
+def test_a_growing_fractional_sampled_loop_takes_the_event_loop(monkeypatch, plant, K):
+    """FFT sums spread the rounding of their largest terms to every output, so a step response or a
+    run that grows by more than 1e8 goes through the event loop, which also finds where it diverges."""
+    from frachybrid.hybrid import simulate as sim
+
+    loop = fh.Loop(plant, fh.discretize(K, 1e-2, "tustin-cfe"))
+    ran = _spy(monkeypatch, "superposed_run")
+    with pytest.warns(fh.DivergenceWarning):
+        fast = fh.simulate(loop, 20.0, 1e-2)
+    assert ran == [None]
+    monkeypatch.setattr(sim, "COMPILED_SAMPLING", False)
+    with pytest.warns(fh.DivergenceWarning):
+        slow = fh.simulate(loop, 20.0, 1e-2)
+    assert fast.diverged == slow.diverged
+    assert np.array_equal(fast.t, slow.t)

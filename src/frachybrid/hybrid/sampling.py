@@ -143,6 +143,10 @@ def compiled_run(
     return out_t[:n], out_Z[:n], out_W[:n], None if math.isnan(t_bad) else float(t_bad)
 
 
+#: Largest growth :func:`superposed_run` accepts: of the plant's step response, and of the run's
+#: states over its initial state and exogenous signals (FFT sums spread the rounding of their largest
+#: terms, about ``1e-16`` of them, to every output).
+GROWTH = 1e8
 #: Fewest samples per block of :func:`superposed_run`'s online sums (direct inside a block; what a
 #: finished block owes the later samples is one FFT convolution).  Blocks grow as ``8 sqrt(K)`` for
 #: ``K`` samples, which balances the two: ``K B / 2`` products against ``K / B`` convolutions of
@@ -211,7 +215,8 @@ def superposed_run(
     unit = np.zeros(d)
     unit[col] = 1.0
     S = solve_linear(sys.A, alpha, np.zeros((N + 1, d)), unit, h, N, flow.method).x
-    flow.solved += 2 * N
+    if not np.all(np.isfinite(S)) or np.max(np.abs(S)) > GROWTH or not np.all(np.isfinite(free)):
+        return None  # a step response that grows (an unstable plant): the event loop
     # the samples: the controller reads e(t_k) (the held output before the sample, the right limit
     # of w) and changes its output by du[k]
     w_plus = loop.exogenous(taus[sample_at]) if K else np.zeros((0, 3))
@@ -238,6 +243,13 @@ def superposed_run(
             if r != col:
                 Zg[:, r] += oaconvolve(jumps, S[:, r])[: N + 1]
         Zg[:, col] = Z[col] + np.cumsum(jumps)  # the held output itself, exactly
+    # FFT sums carry the rounding of their largest terms to every output: a run that grows by more
+    # than GROWTH would lose its small early values, so it goes through the event loop (which also
+    # finds where it diverges)
+    scale = max(1.0, float(np.max(np.abs(Z))), float(np.max(np.abs(W))))
+    if not np.all(np.isfinite(Zg)) or np.max(np.abs(Zg)) > GROWTH * scale:
+        return None
+    flow.solved += 2 * N
     # what the event loop records: every grid point after t = 0, each instant as its left and right
     # point (at the instant's own time, with the exogenous signals' left and right limits)
     at = np.zeros(N + 1, dtype=bool)
