@@ -471,3 +471,29 @@ def test_divergence_is_the_first_sample_beyond_the_bound_or_not_finite(bad, firs
         Z[5, 2] = np.nan  # a later one does not move the first
     chunk = Chunk(np.arange(6.0), Z, np.zeros((6, 3)), 0, True)
     assert _diverged(chunk, 1e100) == first
+
+
+_GRID_CONTROLLERS = {
+    "Clegg CI^0.5": fh.clegg(1.0, 0.5),
+    "fixed instants": fh.ResetController(
+        -1.0, 1.0, 1.0, 0.0, 0.5, fh.FixedInstants(times=(0.004, 0.013, 0.5)), fh.ToZero()
+    ),
+    "sampled FPI": fh.discretize(fh.fpi(1.0, 0.5, 0.6), 3e-3, "tustin-cfe"),
+    "sampled reset": fh.discretize(fh.clegg(1.0, 0.5), 1e-2, "tustin-cfe"),
+}
+
+
+@pytest.mark.parametrize("memory", ["restart", "keep", "oustaloup"])
+@pytest.mark.parametrize("name", list(_GRID_CONTROLLERS))
+@pytest.mark.parametrize("plant", ["1/(s^0.5+1)", "3/(s+2)"])
+def test_the_records_cover_the_horizon_without_gaps(plant, name, memory):
+    """Every run starts at 0, ends at t_final, never goes back, and leaves no gap wider than dt
+    (the keep-memory flow dropped the grid point before each scheduled event)."""
+    loop = fh.Loop(plant, _GRID_CONTROLLERS[name], reference=("steps", [0.0, 0.3, 0.6], [1.0, -1.0, 0.5]))
+    dt = 1e-2
+    r = fh.simulate(loop, 1.0, dt, memory=memory, oustaloup=(1e-2, 1e3, 5) if memory == "oustaloup" else None)
+    assert r.t[0] == 0.0
+    assert r.t[-1] == pytest.approx(1.0, abs=1e-12)
+    steps = np.diff(r.t)
+    assert np.all(steps >= 0)
+    assert np.max(steps) <= dt * (1 + 1e-9)
