@@ -645,6 +645,68 @@ def sampled_grid(
 
 
 @njit(cache=True)
+def lti_segment(
+    i: int,
+    offsets: NDArray[np.int64],
+    times: NDArray[np.float64],
+    W: NDArray[np.float64],
+    W_left: NDArray[np.float64],
+    short: NDArray[np.int64],
+    Ad: NDArray[np.float64],
+    G0: NDArray[np.float64],
+    G1: NDArray[np.float64],
+    As: NDArray[np.float64],
+    G0s: NDArray[np.float64],
+    G1s: NDArray[np.float64],
+    z: NDArray[np.float64],
+    zn: NDArray[np.float64],
+    bound: float,
+    out_t: NDArray[np.float64],
+    out_Z: NDArray[np.float64],
+    out_W: NDArray[np.float64],
+    pos: int,
+) -> tuple[int, float, int]:  # pragma: no cover - compiled
+    """Segment ``i`` of :func:`sampled_lti`'s grid: ``z`` (in place; ``zn`` scratch of its size) from
+    its first point to its last; writes its inner points, then its last (the left point of the
+    instant that ends it; for the last segment, ``t_final``).  Returns the next write position, the
+    time of the first state not finite or beyond ``bound`` (NaN: none; nothing is written from
+    there) and the steps taken."""
+    d = z.shape[0]
+    nw = W.shape[1]
+    lo, hi = offsets[i], offsets[i + 1]
+    steps = 0
+    for k in range(lo, hi - 1):
+        j = k + 1
+        q = short[i] if j == hi - 1 else -1  # the segment's shortened last step, if any
+        M, P0, P1 = (As[q], G0s[q], G1s[q]) if q >= 0 else (Ad, G0, G1)
+        wj = W_left[i] if j == hi - 1 else W[j]
+        wk = W[k]
+        top = 0.0
+        for r in range(d):
+            acc = 0.0
+            for c in range(d):
+                acc += M[r, c] * z[c]
+            for c in range(nw):
+                acc += P0[r, c] * wk[c] + P1[r, c] * wj[c]
+            zn[r] = acc
+            a = abs(acc)
+            if not a <= top:  # NaN stays
+                top = a
+        steps += 1
+        if not top <= bound:
+            return pos, times[j], steps
+        for r in range(d):
+            z[r] = zn[r]
+        out_t[pos] = times[j]
+        for r in range(d):
+            out_Z[pos, r] = z[r]
+        for c in range(nw):
+            out_W[pos, c] = wj[c]
+        pos += 1
+    return pos, math.nan, steps
+
+
+@njit(cache=True)
 def sampled_lti(
     offsets: NDArray[np.int64],
     times: NDArray[np.float64],
@@ -696,47 +758,35 @@ def sampled_lti(
     pos = 0
     steps = 0
     for i in range(n_seg):
-        lo, hi = offsets[i], offsets[i + 1]
         last_seg = i == n_seg - 1
-        for k in range(lo, hi - 1):
-            j = k + 1
-            q = short[i] if j == hi - 1 else -1  # the segment's shortened last step, if any
-            M, P0, P1 = (As[q], G0s[q], G1s[q]) if q >= 0 else (Ad, G0, G1)
-            wj = W_left[i] if j == hi - 1 else W[j]
-            wk = W[k]
-            top = 0.0
-            for r in range(d):
-                acc = 0.0
-                for c in range(d):
-                    acc += M[r, c] * z[c]
-                for c in range(nw):
-                    acc += P0[r, c] * wk[c] + P1[r, c] * wj[c]
-                zn[r] = acc
-                a = abs(acc)
-                if not a <= top:  # NaN stays
-                    top = a
-            steps += 1
-            if not top <= bound:
-                return pos, times[j], steps
-            for r in range(d):
-                z[r] = zn[r]
-            if j < hi - 1 or last_seg:
-                out_t[pos] = times[j]
-                for r in range(d):
-                    out_Z[pos, r] = z[r]
-                for c in range(nw):
-                    out_W[pos, c] = wj[c]
-                pos += 1
+        pos, t_bad, taken = lti_segment(
+            i,
+            offsets,
+            times,
+            W,
+            W_left,
+            short,
+            Ad,
+            G0,
+            G1,
+            As,
+            G0s,
+            G1s,
+            z,
+            zn,
+            bound,
+            out_t,
+            out_Z,
+            out_W,
+            pos,
+        )
+        steps += taken
+        if not math.isnan(t_bad):
+            return pos, t_bad, steps
         if last_seg:
             break
-        # the boundary: left point, the sample (if any), right point
+        hi = offsets[i + 1]
         tau = times[hi - 1]
-        out_t[pos] = tau
-        for r in range(d):
-            out_Z[pos, r] = z[r]
-        for c in range(nw):
-            out_W[pos, c] = W_left[i, c]
-        pos += 1
         w_plus = W[hi]  # the next segment's first point: the right limit
         if samples[i]:
             x = 0.0
