@@ -327,3 +327,51 @@ def test_a_growing_fractional_sampled_loop_takes_the_event_loop(monkeypatch, pla
         slow = fh.simulate(loop, 20.0, 1e-2)
     assert fast.diverged == slow.diverged
     assert np.array_equal(fast.t, slow.t)
+
+
+def _reset_loops() -> dict[str, fh.Loop]:
+    from frachybrid.report.examples.microactuator import microactuator_controllers
+
+    loops = {
+        name: fh.Loop(PZT, fh.discretize(C, 1e-5, "tustin-cfe"))
+        for name, C in microactuator_controllers().items()
+        if name != "PI"
+    }
+    loops["servo PCI, reference steps"] = fh.Loop(
+        SERVO,
+        fh.discretize(fh.clegg(1.0, 0.5), 1e-2, "tustin-cfe"),
+        reference=("steps", [0.0, 1.0], [1.0, -1.0]),
+    )
+    return loops
+
+
+@pytest.mark.parametrize("name", list(_reset_loops()))
+def test_a_stepped_sampled_reset_loop_is_the_event_loop(monkeypatch, name):
+    """A sampled reset controller (Python reset maps) on an exact integer-order plant: the plant is one
+    compiled call per sample interval, the controller runs as in the event loop; the same grid,
+    records and reset events."""
+    from frachybrid.hybrid import simulate as sim
+
+    loop = _reset_loops()[name]
+    T, dt = (0.02, 1e-6) if "servo" not in name else (4.0, 1e-3)
+    ran = _spy(monkeypatch, "stepped_run")
+    fast = fh.simulate(loop, T, dt)
+    assert ran[-1] is not None
+    monkeypatch.setattr(sim, "COMPILED_SAMPLING", False)
+    slow = fh.simulate(loop, T, dt)
+    assert np.array_equal(fast.t, slow.t)
+    for sig in ("y", "u", "e", "x_plant", "x_controller"):
+        a, b = getattr(fast, sig), getattr(slow, sig)
+        np.testing.assert_allclose(a, b, rtol=0, atol=1e-11 * max(1.0, float(np.max(np.abs(b)))), err_msg=sig)
+    assert len(fast.events) == len(slow.events) > 0
+    for e1, e2 in zip(fast.events, slow.events, strict=True):
+        assert (e1.time, e1.kind, e1.mode_before, e1.mode_after) == (
+            e2.time,
+            e2.kind,
+            e2.mode_before,
+            e2.mode_after,
+        )
+        scale = max(1.0, float(np.max(np.abs(e2.state_before))))
+        np.testing.assert_allclose(e1.state_before, e2.state_before, rtol=0, atol=1e-11 * scale)
+        np.testing.assert_allclose(e1.state_after, e2.state_after, rtol=0, atol=1e-11 * scale)
+    assert fast.settings == slow.settings

@@ -78,7 +78,7 @@ def compiled_run(
     t_final: float,
     dt: float,
     max_state: float,
-) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64], float | None] | None:
+) -> OnePass | None:
     """The whole run of a sampled-data loop in one compiled pass, or None when it does not qualify.
 
     It qualifies when the flow is the exact integer-order one (:class:`~frachybrid.hybrid.flows.LTIFlow`)
@@ -93,54 +93,22 @@ def compiled_run(
     """
     from frachybrid.hybrid.flows import LTIFlow
 
-    found = _linear_sampled(loop, systems, coords, flow, LTIFlow, sources, watches, schedule, t_final)
+    found = _one_pass(loop, systems, coords, flow, LTIFlow, sources, watches, schedule, t_final)
     if found is None:
         return None
     sampler, col, taus, sample_at = found
-    bounds = np.r_[0.0, taus, t_final]
-    times, offsets = kernels.sampled_grid(bounds, float(dt), int(flow.CHUNK))
-    W = loop.exogenous(times)
-    last = offsets[1:] - 1
-    W_left = W[last].copy()
-    if loop.breakpoints:  # the left limits at the segments' ends
-        for k, sig in enumerate((loop.reference, loop.disturbance, loop.noise)):
-            if sig.breakpoints:
-                W_left[:, k] = sig.left(times[last])
-    # the shortened last steps: dt's when they differ from it only by the rounding of the times,
-    # else the flow's kept step of that length (LTIFlow._last_step, once per distinct length)
-    h_last = times[last] - times[last - 1]
-    short = np.full(h_last.size, -1, dtype=np.int64)
-    other = np.flatnonzero(np.abs(h_last - dt) > 1e-12 * h_last + 4.0 * np.spacing(np.abs(times[last])))
-    steps: list[Any] = []
-    if other.size:
-        lengths, seen, which = np.unique(h_last[other], return_index=True, return_inverse=True)
-        for q in np.argsort(seen).tolist():  # in the order of the run, as the event loop meets them
-            h = float(lengths[q])
-            made = flow._last_step(0, h, float(np.max(times[last[other[which == q]]])))
-            k = next((i for i, s in enumerate(steps) if s is made), len(steps))
-            if k == len(steps):
-                steps.append(made)
-            short[other[which == q]] = k
-    st = flow._step(0)
-    d, nw = st.Ad.shape[0], st.G0.shape[1]
-    As = np.array([s.Ad for s in steps]) if steps else np.zeros((0, d, d))
-    G0s = np.array([s.G0 for s in steps]) if steps else np.zeros((0, d, nw))
-    G1s = np.array([s.G1 for s in steps]) if steps else np.zeros((0, d, nw))
+    plan = _LTIPlan.make(loop, flow, taus, t_final, dt)
     sys = systems[0]
     sections, taps_b, taps_a, cstate = sampler.runner.compiled()
-    n_out = int(offsets[-1]) - 1  # every grid point after the first, one more per inner boundary
-    out_t = np.empty(n_out)
-    out_Z = np.empty((n_out, d))
-    out_W = np.empty((n_out, nw))
+    out_t, out_Z, out_W = plan.outputs(Z.size)
     n, t_bad, solved = kernels.sampled_lti(
-        offsets, times, W, W_left, sample_at, short,
-        st.Ad, st.G0, st.G1, As, G0s, G1s,
+        plan.offsets, plan.times, plan.W, plan.W_left, sample_at, plan.short, *plan.steps,
         np.ascontiguousarray(Z, dtype=float), np.ascontiguousarray(sys.E, dtype=float),
         np.ascontiguousarray(sys.Ew, dtype=float), col,
         sections, taps_b, taps_a, cstate, float(max_state), out_t, out_Z, out_W,
     )  # fmt: skip
     flow.solved += int(solved)
-    return out_t[:n], out_Z[:n], out_W[:n], None if math.isnan(t_bad) else float(t_bad)
+    return OnePass(out_t[:n], out_Z[:n], out_W[:n], None if math.isnan(t_bad) else float(t_bad))
 
 
 #: Largest growth :func:`superposed_run` accepts: of the plant's step response, and of the run's
@@ -165,7 +133,7 @@ def superposed_run(
     Z: NDArray[np.float64],
     t_final: float,
     max_state: float,
-) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64], float | None] | None:
+) -> OnePass | None:
     """A sampled-data loop on a fractional plant with its memory kept, by superposition; or None
     when it does not qualify.
 
@@ -190,7 +158,7 @@ def superposed_run(
     from frachybrid.hybrid.flows import CQKeepFlow
     from frachybrid.timesim.solver import solve_linear
 
-    found = _linear_sampled(loop, systems, coords, flow, CQKeepFlow, sources, watches, schedule, t_final)
+    found = _one_pass(loop, systems, coords, flow, CQKeepFlow, sources, watches, schedule, t_final)
     if found is None:
         return None
     sampler, col, taus, sample_at = found
@@ -280,12 +248,12 @@ def superposed_run(
     if np.any(bad):
         b = int(np.argmax(bad))
         if np.any(right == b):  # an instant's right point: recorded, the run stops at the instant
-            return out_t[: b + 1], out_Z[: b + 1], out_W[: b + 1], float(out_t[b])
-        return out_t[:b], out_Z[:b], out_W[:b], float(out_t[b])
-    return out_t, out_Z, out_W, None
+            return OnePass(out_t[: b + 1], out_Z[: b + 1], out_W[: b + 1], float(out_t[b]))
+        return OnePass(out_t[:b], out_Z[:b], out_W[:b], float(out_t[b]))
+    return OnePass(out_t, out_Z, out_W, None)
 
 
-def _linear_sampled(
+def _one_pass(
     loop: Any,
     systems: list[Any],
     coords: Any,
@@ -295,10 +263,12 @@ def _linear_sampled(
     watches: list[Any],
     schedule: list[tuple[float, int, int, Any]],
     t_final: float,
+    linear: bool = True,
 ) -> tuple[Sampler, int, NDArray[np.float64], NDArray[np.bool_]] | None:
     """What the one-pass runs share: ``(sampler, held output's working column, instants, which are
     samples)`` when the flow is a ``flow_type`` in one mode, the controller linear (with sections
-    or taps), and only samples and exogenous jumps interrupt it; else None.
+    or taps; ``linear=False``: any sampled controller), and only samples and exogenous jumps
+    interrupt it; else None.
 
     The instants are the event loop's: the first schedule entry past the last instant (+ ``1e-12
     t_final``) with every entry within that of it (a sample on a reference step is one instant);
@@ -309,14 +279,14 @@ def _linear_sampled(
     sampler = sources[0] if sources else None
     if not (
         isinstance(sampler, Sampler)
-        and isinstance(sampler.runner, _LinearRunner)
+        and (isinstance(sampler.runner, _LinearRunner) or not linear)
         and isinstance(flow, flow_type)
         and len(systems) == 1
         and all(w.indicator is None for w in watches)
         and all(sources[i].kind in ("sample", "break") for _, _, i, _ in schedule)
     ):
         return None
-    sos = sampler.runner.ctrl.sos
+    sos = sampler.runner.ctrl.sos if linear else None
     if sos is not None and sos.shape[0] == 0:  # no sections: the kernels would read it as taps
         return None
     expanded, column = coords._targets
@@ -332,3 +302,135 @@ def _linear_sampled(
     if np.any(ts[ends] - ts[first] > eps_t) or ts[0] <= eps_t or ts[-1] >= t_final - eps_t:
         return None
     return sampler, int(column[loop.n_plant]), ts[first], np.logical_or.reduceat(is_sample, first)
+
+
+@dataclass(frozen=True, eq=False)
+class OnePass:
+    """What a one-pass run records after its first point (``t``, working states ``Z``, exogenous
+    ``W``), the time it diverged (None: it did not) and the events it made (sampled resets)."""
+
+    t: NDArray[np.float64]
+    Z: NDArray[np.float64]
+    W: NDArray[np.float64]
+    diverged: float | None
+    events: tuple[Any, ...] = ()
+
+
+@dataclass(frozen=True, eq=False)
+class _LTIPlan:
+    """The exact flow's grid between the instants (:func:`~frachybrid.timesim.kernels.sampled_grid`),
+    the exogenous signals on it (left limits at the segments' ends), and the steps: ``dt``'s and the
+    shortened last steps (``short[i]``: segment ``i``'s, -1 for ``dt``'s)."""
+
+    times: NDArray[np.float64]
+    offsets: NDArray[np.int64]
+    W: NDArray[np.float64]
+    W_left: NDArray[np.float64]
+    short: NDArray[np.int64]
+    steps: tuple[NDArray[np.float64], ...]  # Ad, G0, G1, then the shortened ones stacked
+
+    @classmethod
+    def make(cls, loop: Any, flow: Any, taus: NDArray[np.float64], t_final: float, dt: float) -> _LTIPlan:
+        bounds = np.r_[0.0, taus, t_final]
+        times, offsets = kernels.sampled_grid(bounds, float(dt), int(flow.CHUNK))
+        W = loop.exogenous(times)
+        last = offsets[1:] - 1
+        W_left = W[last].copy()
+        if loop.breakpoints:  # the left limits at the segments' ends
+            for k, sig in enumerate((loop.reference, loop.disturbance, loop.noise)):
+                if sig.breakpoints:
+                    W_left[:, k] = sig.left(times[last])
+        # the shortened last steps: dt's when they differ from it only by the rounding of the times,
+        # else the flow's kept step of that length (LTIFlow._last_step, once per distinct length)
+        h_last = times[last] - times[last - 1]
+        short = np.full(h_last.size, -1, dtype=np.int64)
+        other = np.flatnonzero(np.abs(h_last - dt) > 1e-12 * h_last + 4.0 * np.spacing(np.abs(times[last])))
+        kept: list[Any] = []
+        if other.size:
+            lengths, seen, which = np.unique(h_last[other], return_index=True, return_inverse=True)
+            for q in np.argsort(seen).tolist():  # in the order of the run, as the event loop meets them
+                h = float(lengths[q])
+                made = flow._last_step(0, h, float(np.max(times[last[other[which == q]]])))
+                k = next((i for i, s in enumerate(kept) if s is made), len(kept))
+                if k == len(kept):
+                    kept.append(made)
+                short[other[which == q]] = k
+        st = flow._step(0)
+        d, nw = st.Ad.shape[0], st.G0.shape[1]
+        As = np.array([s.Ad for s in kept]) if kept else np.zeros((0, d, d))
+        G0s = np.array([s.G0 for s in kept]) if kept else np.zeros((0, d, nw))
+        G1s = np.array([s.G1 for s in kept]) if kept else np.zeros((0, d, nw))
+        return cls(times, offsets, W, W_left, short, (st.Ad, st.G0, st.G1, As, G0s, G1s))
+
+    def outputs(self, d: int) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+        """Empty records: every grid point after the first, one more per instant."""
+        n_out = int(self.offsets[-1]) - 1
+        return np.empty(n_out), np.empty((n_out, d)), np.empty((n_out, self.W.shape[1]))
+
+
+def stepped_run(
+    loop: Any,
+    systems: list[Any],
+    coords: Any,
+    flow: Any,
+    sources: list[EventSource],
+    watches: list[Any],
+    schedule: list[tuple[float, int, int, Any]],
+    Z: NDArray[np.float64],
+    t_final: float,
+    dt: float,
+    max_state: float,
+) -> OnePass | None:
+    """A sampled-data loop whose controller runs in Python (a sampled reset controller, whose reset
+    maps are Python) on an exact integer-order plant, or None when it does not qualify.
+
+    The plant between two instants is one compiled call (:func:`~frachybrid.timesim.kernels.lti_segment`
+    on the grid of :func:`compiled_run`); at each sample the controller's ``update`` runs as in the
+    event loop, and a sample at which it reset is recorded as a ``"reset"`` event.  About 4x fewer
+    microseconds per sample than the event loop (``benchmarks/hybrid_loop.py``); the same grid,
+    records and events (tested against it)."""
+    from frachybrid.hybrid.flows import LTIFlow
+    from frachybrid.hybrid.result import Event
+
+    found = _one_pass(loop, systems, coords, flow, LTIFlow, sources, watches, schedule, t_final, linear=False)
+    if found is None:
+        return None
+    sampler, _, taus, sample_at = found
+    plan = _LTIPlan.make(loop, flow, taus, t_final, dt)
+    sys = systems[0]
+    runner, n_p, L = sampler.runner, loop.n_plant, coords.L
+    z = np.array(Z, dtype=float)
+    zn = np.empty(z.size)
+    out_t, out_Z, out_W = plan.outputs(z.size)
+    events: list[Any] = []
+    pos, solved, n_seg = 0, 0, plan.offsets.size - 1
+    for i in range(n_seg):
+        pos, t_bad, taken = kernels.lti_segment(
+            i, plan.offsets, plan.times, plan.W, plan.W_left, plan.short, *plan.steps,
+            z, zn, float(max_state), out_t, out_Z, out_W, pos,
+        )  # fmt: skip
+        solved += taken
+        if not math.isnan(t_bad):
+            flow.solved += solved
+            return OnePass(out_t[:pos], out_Z[:pos], out_W[:pos], float(t_bad), tuple(events))
+        if i == n_seg - 1:
+            break
+        hi = int(plan.offsets[i + 1])
+        tau = float(plan.times[hi - 1])
+        w_plus = plan.W[hi]
+        if sample_at[i]:
+            X = L @ z
+            e = float(z @ sys.E + w_plus @ sys.Ew)
+            u, fired = runner.update(tau, e, float(w_plus[0]), np.asarray(X[:n_p]))
+            X_after = X.copy()
+            X_after[n_p] = u
+            z = coords.state(z, X_after, X_after != X)
+            if fired:
+                events.append(Event(tau, "reset", X, L @ z, 0, 0))
+        out_t[pos], out_Z[pos], out_W[pos] = tau, z, w_plus
+        pos += 1
+        if not np.max(np.abs(z)) <= max_state:
+            flow.solved += solved
+            return OnePass(out_t[:pos], out_Z[:pos], out_W[:pos], tau, tuple(events))
+    flow.solved += solved
+    return OnePass(out_t[:pos], out_Z[:pos], out_W[:pos], None, tuple(events))

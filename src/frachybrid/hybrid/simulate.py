@@ -309,9 +309,12 @@ def simulate(
             whole = sampling.compiled_run(*args, dt, max_state)
             if whole is None:
                 whole = sampling.superposed_run(*args, max_state)
+            if whole is None:
+                whole = sampling.stepped_run(*args, dt, max_state)
             if whole is not None:  # the whole run in one pass: the loop below has nothing left to do
-                t_c, Z_c, W_c, diverged = whole
-                rec.block(t_c, Z_c, W_c, mode)
+                rec.block(whole.t, whole.Z, whole.W, mode)
+                rec.events.extend(whole.events)
+                diverged = whole.diverged
                 t_now = t_final
         while t_now < t_final - eps_t:
             while si < len(schedule) and schedule[si][0] <= t_now + eps_t:
