@@ -17,7 +17,8 @@
    hold, the controller's ``to_control("ss")``, ``feedback``, ``forced_response``), with the largest
    difference of ``y`` at the sample instants; and the same loop through the event loop, sample
    by sample (``frachybrid.hybrid.simulate.COMPILED_SAMPLING = False``).  Then the same
-   controller on a fractional plant: superposition against the event loop, with their errors.
+   controller on a fractional plant: superposition against the event loop, with their errors; and a
+   sampled reset controller (Python reset maps) on the micro-actuator, stepped against the event loop.
 """
 
 from __future__ import annotations
@@ -155,6 +156,22 @@ def sampled(scale: int) -> None:
     for name, t_run, res in (("superposition", t_sup, r_sup), ("the event loop", t_frac, r_ev)):
         print(f"{name:<34}{t_run:>9.3f}{1e6 * t_run / (n / 6):>11.1f}{error(res):>10.1e}")
     print("(error against the superposition at dt = Ts/64, at the sample instants)")
+    # a sampled reset controller: its reset maps run in Python at each sample
+    pzt = fh.Loop(
+        "3e6/(s^2+1810*s+1e6)",
+        fh.discretize(fh.paper.general_reset(0.08, 8 / 3 * 1e-4, 1 / 3), 1e-5, "tustin-cfe"),
+    )
+    k = round(0.02 / scale / 1e-5)
+    t_st, r_st = best(lambda: fh.simulate(pzt, 0.02 / scale, 1e-6))
+    sim.COMPILED_SAMPLING = False
+    t_ev, _ = best(lambda: fh.simulate(pzt, 0.02 / scale, 1e-6), repeat=1)
+    sim.COMPILED_SAMPLING = True
+    print(
+        f"\nsampled general reset on the micro-actuator, Ts = 10 us, dt = 1 us, {k} samples ({len(r_st.events)} resets):"
+    )
+    print(f"{'':<34}{'time s':>9}{'us/sample':>11}")
+    print(f"{'stepped (plant compiled)':<34}{t_st:>9.3f}{1e6 * t_st / k:>11.1f}")
+    print(f"{'the event loop':<34}{t_ev:>9.3f}{1e6 * t_ev / k:>11.1f}")
 
 
 if __name__ == "__main__":

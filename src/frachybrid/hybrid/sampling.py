@@ -13,13 +13,18 @@ When nothing else can interrupt the flow (one plant mode, a linear controller, n
 every sample interval is known in advance:
 
 * an exact integer-order plant: :func:`compiled_run` makes the whole run in one compiled pass with
-  the same grid, steps and records as the event loop (0.7 µs per sample against about 50);
+  the same grid, steps and records as the event loop (0.7–1.1 µs per sample against about 50);
 * a fractional plant with its memory kept, samples on the grid: :func:`superposed_run` adds one
   step response per change of the held output to the free response (2.4 µs per sample against
   about 200, and about 100x closer to a fine grid at one step per sample: the event loop's jumps
   inside the history converge at about 1 + α, the superposition at the scheme's order).
 
-``benchmarks/hybrid_loop.py`` measures both; ``frachybrid.hybrid.simulate.COMPILED_SAMPLING = False``
+* an exact integer-order plant with a controller that runs in Python (a sampled reset controller,
+  whose reset maps are Python): :func:`stepped_run` makes each sample interval one compiled call
+  and runs the controller as the event loop does (about 4x faster per sample, same records and
+  events).
+
+``benchmarks/hybrid_loop.py`` measures them; ``frachybrid.hybrid.simulate.COMPILED_SAMPLING = False``
 sends every sampled loop through the event loop.
 """
 
