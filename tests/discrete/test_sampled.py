@@ -297,9 +297,8 @@ def test_superposition_records_what_the_event_loop_records(monkeypatch):
             fh.Loop("1/(s^0.5+1)", _FPI_25, reference=("steps", [0.0, 0.3], [1.0, 0.5]), feedforward=0.5),
             1.25e-3,
         ),
-        (fh.Loop("1/(s^0.5+1)", fh.discretize(fh.clegg(1.0, 0.5), 2.5e-3, "tustin-cfe")), 1.25e-3),
     ],
-    ids=["off the grid", "a jump in the plant's input", "reset controller"],
+    ids=["off the grid", "a jump in the plant's input"],
 )
 def test_other_fractional_sampled_loops_take_the_event_loop(monkeypatch, loop, dt):
     ran = _spy(monkeypatch, "superposed_run")
@@ -375,3 +374,35 @@ def test_a_stepped_sampled_reset_loop_is_the_event_loop(monkeypatch, name):
         np.testing.assert_allclose(e1.state_before, e2.state_before, rtol=0, atol=1e-11 * scale)
         np.testing.assert_allclose(e1.state_after, e2.state_after, rtol=0, atol=1e-11 * scale)
     assert fast.settings == slow.settings
+
+
+@pytest.mark.parametrize(
+    "K", [fh.clegg(1.0, 0.5), fh.pi_ci(1.0, 1.0, 1.0), fh.clegg(1.0)], ids=["CI^0.5", "PCI", "CI"]
+)
+def test_a_sampled_reset_controller_on_a_fractional_plant_by_superposition(monkeypatch, K):
+    """The controller's reset maps run in Python and read the plant's state at each sample (the free
+    response plus the step responses at the samples' lags); the resets are the event loop's, and
+    the run converges at the scheme's order (measured 2.7) where the event loop's is about 1.7
+    (measured 7.2e-4 against 1.9e-5 at one step per sample for CI^0.5)."""
+    from frachybrid.hybrid import simulate as sim
+
+    Ts = 1e-2
+    loop = fh.Loop(
+        "1/(s^0.5+1)", fh.discretize(K, Ts, "tustin-cfe"), reference=("steps", [0.0, 2.0], [1.0, -1.0])
+    )
+    ran = _spy(monkeypatch, "superposed_run")
+    ref = fh.simulate(loop, 4.0, Ts / 64)
+    tk = Ts * np.arange(1, 400)
+
+    def err(r):
+        return np.max(np.abs(r.y[np.searchsorted(r.t, tk)] - ref.y[np.searchsorted(ref.t, tk)]))
+
+    runs = [fh.simulate(loop, 4.0, Ts / per) for per in (1, 2, 4)]
+    assert all(r is not None for r in ran)
+    assert min(_order([err(r) for r in runs])) > 2.3
+    monkeypatch.setattr(sim, "COMPILED_SAMPLING", False)
+    slow = fh.simulate(loop, 4.0, Ts)
+    assert np.array_equal(runs[0].t, slow.t)
+    assert [e.time for e in runs[0].events] == [e.time for e in slow.events]
+    assert len(slow.events) >= 1
+    assert err(slow) > 10 * err(runs[0])

@@ -16,8 +16,9 @@ every sample interval is known in advance:
   the same grid, steps and records as the event loop (0.7–1.1 µs per sample against about 50);
 * a fractional plant with its memory kept, samples on the grid: :func:`superposed_run` adds one
   step response per change of the held output to the free response (2.4 µs per sample against
-  about 200, and about 100x closer to a fine grid at one step per sample: the event loop's jumps
-  inside the history converge at about 1 + α, the superposition at the scheme's order).
+  about 200 with a linear controller, 15 against 300 with a sampled reset controller; and 30-100x
+  closer to a fine grid at one step per sample: the event loop's jumps inside the history
+  converge at about 1 + α, the superposition at the scheme's order).
 
 * an exact integer-order plant with a controller that runs in Python (a sampled reset controller,
   whose reset maps are Python): :func:`stepped_run` makes each sample interval one compiled call
@@ -153,17 +154,23 @@ def superposed_run(
     as a jump inside the history instead (order about 1 + α after each), at about 200 µs per
     sample.
 
-    It qualifies when the flow is :class:`~frachybrid.hybrid.flows.CQKeepFlow` in one mode with a
-    linear controller, nothing but samples and exogenous jumps interrupts it, every such instant is
-    a grid point (within 1e-9 of a step, as the event loop decides), the samples are every ``m``
-    steps, and the signals that jump do not enter the flow's forcing.
+    It qualifies when the flow is :class:`~frachybrid.hybrid.flows.CQKeepFlow` in one mode,
+    nothing but samples and exogenous jumps interrupts it, every such instant is a grid point
+    (within 1e-9 of a step, as the event loop decides), the samples are every ``m`` steps, and the
+    signals that jump do not enter the flow's forcing.  A linear controller runs compiled; one
+    that runs in Python (a sampled reset controller, whose reset maps may read the plant's state)
+    runs sample by sample on the state the superposition gives there (about 15 µs per sample
+    against about 300 through the event loop), its resets recorded as events.
     """
     from scipy.signal import oaconvolve
 
+    from frachybrid.discrete.controller import _LinearRunner
     from frachybrid.hybrid.flows import CQKeepFlow
     from frachybrid.timesim.solver import solve_linear
 
-    found = _one_pass(loop, systems, coords, flow, CQKeepFlow, sources, watches, schedule, t_final)
+    found = _one_pass(
+        loop, systems, coords, flow, CQKeepFlow, sources, watches, schedule, t_final, linear=False
+    )
     if found is None:
         return None
     sampler, col, taus, sample_at = found
@@ -196,17 +203,12 @@ def superposed_run(
     base = free[j] @ sys.E + w_plus @ sys.Ew
     g = S[::m][: K + 1] @ sys.E if K else np.zeros(1)
     du = np.zeros(K)
-    past = np.zeros(K)
-    sections, taps_b, taps_a, cstate = sampler.runner.compiled()
-    u = float(Z[col])
-    block = max(SUPERPOSED_BLOCK, int(8 * math.sqrt(K)))
-    for lo in range(0, K, block):
-        hi = min(K, lo + block)
-        u = kernels.superposed_samples(
-            base, g, past, lo, hi, du, u, sections, taps_b, taps_a, cstate
-        )  # fmt: skip
-        if hi < K:  # what this block owes the later samples
-            past[hi:] += oaconvolve(du[lo:hi], g[: K - lo])[hi - lo : K - lo]
+    events: list[Any] = []
+    if isinstance(sampler.runner, _LinearRunner):
+        _linear_samples(sampler.runner, base, g, du, float(Z[col]))
+    else:  # a controller in Python (a sampled reset controller): it reads the plant's state too
+        _python_samples(loop, coords, sampler.runner, taus[sample_at], free[j], w_plus, S[::m][: K + 1],
+                        sys.E, sys.Ew, du, float(Z[col]), events)  # fmt: skip
     # the states on the grid: the free response and every change's step response from its sample on
     jumps = np.zeros(N + 1)
     jumps[j] = du
@@ -252,10 +254,10 @@ def superposed_run(
         bad = ~np.all(np.abs(out_Z) <= max_state, axis=1)
     if np.any(bad):
         b = int(np.argmax(bad))
-        if np.any(right == b):  # an instant's right point: recorded, the run stops at the instant
-            return OnePass(out_t[: b + 1], out_Z[: b + 1], out_W[: b + 1], float(out_t[b]))
-        return OnePass(out_t[:b], out_Z[:b], out_W[:b], float(out_t[b]))
-    return OnePass(out_t, out_Z, out_W, None)
+        end = b + 1 if np.any(right == b) else b  # an instant's right point is recorded
+        kept = tuple(ev for ev in events if ev.time <= out_t[b])
+        return OnePass(out_t[:end], out_Z[:end], out_W[:end], float(out_t[b]), kept)
+    return OnePass(out_t, out_Z, out_W, None, tuple(events))
 
 
 def _one_pass(
@@ -439,3 +441,69 @@ def stepped_run(
             return OnePass(out_t[:pos], out_Z[:pos], out_W[:pos], tau, tuple(events))
     flow.solved += solved
     return OnePass(out_t[:pos], out_Z[:pos], out_W[:pos], None, tuple(events))
+
+
+def _blocks(K: int) -> list[tuple[int, int]]:
+    """The online sums' blocks of :func:`superposed_run` (see :data:`SUPERPOSED_BLOCK`)."""
+    block = max(SUPERPOSED_BLOCK, int(8 * math.sqrt(K)))
+    return [(lo, min(K, lo + block)) for lo in range(0, K, block)]
+
+
+def _linear_samples(
+    runner: Any, base: NDArray[np.float64], g: NDArray[np.float64], du: NDArray[np.float64], u: float
+) -> None:
+    """The samples of a linear controller, compiled: ``du`` filled (see :func:`superposed_run`)."""
+    from scipy.signal import oaconvolve
+
+    K = du.size
+    past = np.zeros(K)
+    sections, taps_b, taps_a, cstate = runner.compiled()
+    for lo, hi in _blocks(K):
+        u = kernels.superposed_samples(base, g, past, lo, hi, du, u, sections, taps_b, taps_a, cstate)
+        if hi < K:  # what this block owes the later samples
+            past[hi:] += oaconvolve(du[lo:hi], g[: K - lo])[hi - lo : K - lo]
+
+
+def _python_samples(
+    loop: Any,
+    coords: Any,
+    runner: Any,
+    times: NDArray[np.float64],
+    free: NDArray[np.float64],
+    w_plus: NDArray[np.float64],
+    S: NDArray[np.float64],
+    E: NDArray[np.float64],
+    Ew: NDArray[np.float64],
+    du: NDArray[np.float64],
+    u: float,
+    events: list[Any],
+) -> None:
+    """The samples of a controller that runs in Python (``update(t, e, r, x_p) -> (u, reset)``): the
+    working state at each sample (``free`` there plus the step responses ``S`` at the samples'
+    lags, in the blocks of the linear case) gives it the error and the plant's state; ``du``
+    filled, a sample at which it reset recorded as a ``"reset"`` event (see :func:`superposed_run`)."""
+    from scipy.signal import oaconvolve
+
+    from frachybrid.hybrid.result import Event
+
+    K, d = free.shape
+    L, n_p = coords.L, loop.n_plant
+    past = np.zeros((K, d))
+    for lo, hi in _blocks(K):
+        for k in range(lo, hi):
+            z = free[k] + past[k]
+            if k > lo:
+                z = z + du[lo:k][::-1] @ S[1 : k - lo + 1]
+            X = L @ z
+            v, fired = runner.update(
+                float(times[k]), float(z @ E + w_plus[k] @ Ew), float(w_plus[k, 0]), X[:n_p]
+            )
+            du[k] = v - u
+            u = v
+            if fired:
+                X_after = X.copy()
+                X_after[n_p] = v
+                events.append(Event(float(times[k]), "reset", X, X_after, 0, 0))
+        if hi < K:  # what this block owes the later samples
+            for r in range(d):
+                past[hi:, r] += oaconvolve(du[lo:hi], S[: K - lo, r])[hi - lo : K - lo]
