@@ -43,3 +43,11 @@ def test_a_long_run_is_drawn_with_at_most_display_points(n):
     assert tt.size <= 8000
     after = np.searchsorted(tt, 0.5, side="right")  # the first kept sample past the jump
     assert yy[after] - yy[after - 1] > 0.9
+
+
+@pytest.mark.parametrize(("t", "y"), [(np.arange(5.0), np.arange(4.0)), (np.zeros((2, 3)), np.zeros((2, 3)))])
+def test_series_of_other_shapes_are_refused(t, y):
+    import frachybrid as fh
+
+    with pytest.raises(fh.ModelError, match="1-D of one length"):
+        envelope(t, y)

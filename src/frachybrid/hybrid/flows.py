@@ -44,7 +44,7 @@ from frachybrid.timesim.lti import FOHStep, foh_state, foh_step
 from frachybrid.timesim.methods import Method
 
 kernels = lazy_module("frachybrid.timesim.kernels")
-__all__ = ["CQKeepFlow", "CQRestartFlow", "Chunk", "Flow", "LTIFlow", "ModeSystem"]
+__all__ = ["CQKeepFlow", "CQRestartFlow", "Chunk", "Flow", "LTIFlow", "ModeSystem", "step_tolerance"]
 
 Exogenous = Callable[..., NDArray[np.float64]]
 
@@ -198,6 +198,13 @@ class Flow:
         )
 
 
+def step_tolerance(h: Any, t_stop: Any) -> Any:
+    """How far a step ending on ``t_stop`` may differ from ``h`` seconds and still be that step: the
+    rounding of the times (the sample instants ``k Ts`` and the grid ``t + j dt`` carry up to an
+    ulp of ``t`` each) plus ``1e-12 h``; scalars or arrays."""
+    return 1e-12 * np.asarray(h) + 4.0 * np.spacing(np.abs(np.asarray(t_stop, dtype=float)))
+
+
 class LTIFlow(Flow):
     """Exact integer-order flow (see the module docstring)."""
 
@@ -225,7 +232,7 @@ class LTIFlow(Flow):
         instants ``k Ts`` and the grid ``t + j dt`` carry up to an ulp of ``t`` each: at ``t = 60 s``
         and ``dt = 2.5 ms`` that is 3e-12 of the step, which made one matrix exponential per sample
         interval); else a new one, kept."""
-        tol = 1e-12 * h + 4.0 * math.ulp(abs(t_stop))
+        tol = float(step_tolerance(h, t_stop))
         st = self._step(mode)
         if abs(h - st.h) <= tol:
             return st

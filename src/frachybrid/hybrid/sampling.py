@@ -40,6 +40,7 @@ from numpy.typing import NDArray
 
 from frachybrid._lazy import lazy_module
 from frachybrid.hybrid.events import EventContext, EventSource, Outcome
+from frachybrid.hybrid.flows import CQKeepFlow, LTIFlow, step_tolerance
 
 kernels = lazy_module("frachybrid.timesim.kernels")
 
@@ -72,19 +73,33 @@ class Sampler(EventSource):
         return Outcome(out, ctx.mode, "reset" if reset else "")
 
 
-def compiled_run(
-    loop: Any,
-    systems: list[Any],
-    coords: Any,
-    flow: Any,
-    sources: list[EventSource],
-    watches: list[Any],
-    schedule: list[tuple[float, int, int, Any]],
-    Z: NDArray[np.float64],
-    t_final: float,
-    dt: float,
-    max_state: float,
-) -> OnePass | None:
+@dataclass(frozen=True, eq=False)
+class SampledRun:
+    """A sampled-data loop's run as :func:`frachybrid.simulate` has set it up: the loop, its modes
+    in working coordinates (``systems``, ``coords``), the flow, the event sources with their watches
+    and schedule (``(t, k, source, payload)``), the working state ``Z`` after the sample at
+    ``t = 0``, the horizon, the step and the divergence bound."""
+
+    loop: Any
+    systems: list[Any]
+    coords: Any
+    flow: Any
+    sources: list[EventSource]
+    watches: list[Any]
+    schedule: list[tuple[float, int, int, Any]]
+    Z: NDArray[np.float64]
+    t_final: float
+    dt: float
+    max_state: float
+
+
+def one_pass(run: SampledRun) -> OnePass | None:
+    """The whole run in one pass by the first path that qualifies (:func:`compiled_run`,
+    :func:`superposed_run`, :func:`stepped_run`), or None: the event loop runs it."""
+    return compiled_run(run) or superposed_run(run) or stepped_run(run)
+
+
+def compiled_run(run: SampledRun) -> OnePass | None:
     """The whole run of a sampled-data loop in one compiled pass, or None when it does not qualify.
 
     It qualifies when the flow is the exact integer-order one (:class:`~frachybrid.hybrid.flows.LTIFlow`)
@@ -97,21 +112,20 @@ def compiled_run(
     sample at ``t = 0``.  Returns the recorded ``t, Z, W`` after the first point and the time of
     divergence (None: none).
     """
-    from frachybrid.hybrid.flows import LTIFlow
-
-    found = _one_pass(loop, systems, coords, flow, LTIFlow, sources, watches, schedule, t_final)
+    found = _one_pass(run, LTIFlow)
     if found is None:
         return None
+    loop, flow, Z, dt = run.loop, run.flow, run.Z, run.dt
     sampler, col, taus, sample_at = found
-    plan = _LTIPlan.make(loop, flow, taus, t_final, dt)
-    sys = systems[0]
+    plan = _LTIPlan.make(loop, flow, taus, run.t_final, dt)
+    sys = run.systems[0]
     sections, taps_b, taps_a, cstate = sampler.runner.compiled()
     out_t, out_Z, out_W = plan.outputs(Z.size)
     n, t_bad, solved = kernels.sampled_lti(
         plan.offsets, plan.times, plan.W, plan.W_left, sample_at, plan.short, *plan.steps,
         np.ascontiguousarray(Z, dtype=float), np.ascontiguousarray(sys.E, dtype=float),
         np.ascontiguousarray(sys.Ew, dtype=float), col,
-        sections, taps_b, taps_a, cstate, float(max_state), out_t, out_Z, out_W,
+        sections, taps_b, taps_a, cstate, float(run.max_state), out_t, out_Z, out_W,
     )  # fmt: skip
     flow.solved += int(solved)
     return OnePass(out_t[:n], out_Z[:n], out_W[:n], None if math.isnan(t_bad) else float(t_bad))
@@ -128,18 +142,7 @@ GROWTH = 1e8
 SUPERPOSED_BLOCK = 1024
 
 
-def superposed_run(
-    loop: Any,
-    systems: list[Any],
-    coords: Any,
-    flow: Any,
-    sources: list[EventSource],
-    watches: list[Any],
-    schedule: list[tuple[float, int, int, Any]],
-    Z: NDArray[np.float64],
-    t_final: float,
-    max_state: float,
-) -> OnePass | None:
+def superposed_run(run: SampledRun) -> OnePass | None:
     """A sampled-data loop on a fractional plant with its memory kept, by superposition; or None
     when it does not qualify.
 
@@ -165,16 +168,14 @@ def superposed_run(
     from scipy.signal import oaconvolve
 
     from frachybrid.discrete.controller import _LinearRunner
-    from frachybrid.hybrid.flows import CQKeepFlow
     from frachybrid.timesim.solver import solve_linear
 
-    found = _one_pass(
-        loop, systems, coords, flow, CQKeepFlow, sources, watches, schedule, t_final, linear=False
-    )
+    found = _one_pass(run, CQKeepFlow, linear=False)
     if found is None:
         return None
+    loop, coords, flow, Z = run.loop, run.coords, run.flow, run.Z
     sampler, col, taus, sample_at = found
-    sys = systems[0]
+    sys = run.systems[0]
     jumpy = [k for k, sig in enumerate((loop.reference, loop.disturbance, loop.noise)) if sig.breakpoints]
     if any(np.any(sys.B[:, k] != 0.0) for k in jumpy):
         return None  # a jump in the forcing: the event loop
@@ -251,7 +252,7 @@ def superposed_run(
     out_W[-1] = last[0]
     # a state beyond max_state (or not finite) ends the run there, as in the event loop
     with np.errstate(invalid="ignore"):
-        bad = ~np.all(np.abs(out_Z) <= max_state, axis=1)
+        bad = ~np.all(np.abs(out_Z) <= run.max_state, axis=1)
     if np.any(bad):
         b = int(np.argmax(bad))
         end = b + 1 if np.any(right == b) else b  # an instant's right point is recorded
@@ -261,16 +262,7 @@ def superposed_run(
 
 
 def _one_pass(
-    loop: Any,
-    systems: list[Any],
-    coords: Any,
-    flow: Any,
-    flow_type: type,
-    sources: list[EventSource],
-    watches: list[Any],
-    schedule: list[tuple[float, int, int, Any]],
-    t_final: float,
-    linear: bool = True,
+    run: SampledRun, flow_type: type, linear: bool = True
 ) -> tuple[Sampler, int, NDArray[np.float64], NDArray[np.bool_]] | None:
     """What the one-pass runs share: ``(sampler, held output's working column, instants, which are
     samples)`` when the flow is a ``flow_type`` in one mode, the controller linear (with sections
@@ -283,20 +275,21 @@ def _one_pass(
     loop."""
     from frachybrid.discrete.controller import _LinearRunner
 
+    loop, sources, schedule, t_final = run.loop, run.sources, run.schedule, run.t_final
     sampler = sources[0] if sources else None
     if not (
         isinstance(sampler, Sampler)
         and (isinstance(sampler.runner, _LinearRunner) or not linear)
-        and isinstance(flow, flow_type)
-        and len(systems) == 1
-        and all(w.indicator is None for w in watches)
+        and isinstance(run.flow, flow_type)
+        and len(run.systems) == 1
+        and all(w.indicator is None for w in run.watches)
         and all(sources[i].kind in ("sample", "break") for _, _, i, _ in schedule)
     ):
         return None
     sos = sampler.runner.ctrl.sos if linear else None
     if sos is not None and sos.shape[0] == 0:  # no sections: the kernels would read it as taps
         return None
-    expanded, column = coords._targets
+    expanded, column = run.coords._targets
     if loop.n_plant in expanded:
         return None
     eps_t = 1e-12 * t_final
@@ -351,7 +344,7 @@ class _LTIPlan:
         # else the flow's kept step of that length (LTIFlow._last_step, once per distinct length)
         h_last = times[last] - times[last - 1]
         short = np.full(h_last.size, -1, dtype=np.int64)
-        other = np.flatnonzero(np.abs(h_last - dt) > 1e-12 * h_last + 4.0 * np.spacing(np.abs(times[last])))
+        other = np.flatnonzero(np.abs(h_last - dt) > step_tolerance(h_last, times[last]))
         kept: list[Any] = []
         if other.size:
             lengths, seen, which = np.unique(h_last[other], return_index=True, return_inverse=True)
@@ -375,19 +368,7 @@ class _LTIPlan:
         return np.empty(n_out), np.empty((n_out, d)), np.empty((n_out, self.W.shape[1]))
 
 
-def stepped_run(
-    loop: Any,
-    systems: list[Any],
-    coords: Any,
-    flow: Any,
-    sources: list[EventSource],
-    watches: list[Any],
-    schedule: list[tuple[float, int, int, Any]],
-    Z: NDArray[np.float64],
-    t_final: float,
-    dt: float,
-    max_state: float,
-) -> OnePass | None:
+def stepped_run(run: SampledRun) -> OnePass | None:
     """A sampled-data loop whose controller runs in Python (a sampled reset controller, whose reset
     maps are Python) on an exact integer-order plant, or None when it does not qualify.
 
@@ -396,17 +377,17 @@ def stepped_run(
     event loop, and a sample at which it reset is recorded as a ``"reset"`` event.  About 4x fewer
     microseconds per sample than the event loop (``benchmarks/hybrid_loop.py``); the same grid,
     records and events (tested against it)."""
-    from frachybrid.hybrid.flows import LTIFlow
     from frachybrid.hybrid.result import Event
 
-    found = _one_pass(loop, systems, coords, flow, LTIFlow, sources, watches, schedule, t_final, linear=False)
+    found = _one_pass(run, LTIFlow, linear=False)
     if found is None:
         return None
+    loop, coords, flow, max_state = run.loop, run.coords, run.flow, run.max_state
     sampler, _, taus, sample_at = found
-    plan = _LTIPlan.make(loop, flow, taus, t_final, dt)
-    sys = systems[0]
+    plan = _LTIPlan.make(loop, flow, taus, run.t_final, run.dt)
+    sys = run.systems[0]
     runner, n_p, L = sampler.runner, loop.n_plant, coords.L
-    z = np.array(Z, dtype=float)
+    z = np.array(run.Z, dtype=float)
     zn = np.empty(z.size)
     out_t, out_Z, out_W = plan.outputs(z.size)
     events: list[Any] = []

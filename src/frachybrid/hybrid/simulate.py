@@ -107,13 +107,8 @@ class _Recorder:
     kept: int = 0
 
     def samples(self, chunk: Chunk, lo: int, hi: int) -> None:
-        if hi <= lo:
-            return
-        self.t.append(chunk.t[lo:hi])
-        self.Z.append(chunk.Z[lo:hi])
-        self.W.append(chunk.W[lo:hi])
-        self.mode.append(np.full(hi - lo, chunk.mode, dtype=np.int64))
-        self.kept += hi - lo
+        if hi > lo:
+            self.block(chunk.t[lo:hi], chunk.Z[lo:hi], chunk.W[lo:hi], chunk.mode)
 
     def block(
         self, t: NDArray[np.float64], Z: NDArray[np.float64], W: NDArray[np.float64], mode: int
@@ -125,11 +120,7 @@ class _Recorder:
         self.kept += t.size
 
     def point(self, t: float, Z: NDArray[np.float64], W: NDArray[np.float64], mode: int) -> None:
-        self.t.append(np.array([t]))
-        self.Z.append(Z[None, :])
-        self.W.append(W[None, :])
-        self.mode.append(np.array([mode], dtype=np.int64))
-        self.kept += 1
+        self.block(np.array([t]), Z[None, :], W[None, :], mode)
 
 
 class _ZenoMonitor:
@@ -305,12 +296,21 @@ def simulate(
         events_on = True
         max_steps = SMALL_CHUNK
         if loop.sampled and COMPILED_SAMPLING:
-            args = (loop, problem.systems, coords, flow, sources, watcher.watches, schedule, Z, t_final)
-            whole = sampling.compiled_run(*args, dt, max_state)
-            if whole is None:
-                whole = sampling.superposed_run(*args, max_state)
-            if whole is None:
-                whole = sampling.stepped_run(*args, dt, max_state)
+            whole = sampling.one_pass(
+                sampling.SampledRun(
+                    loop,
+                    problem.systems,
+                    coords,
+                    flow,
+                    sources,
+                    watcher.watches,
+                    schedule,
+                    Z,
+                    t_final,
+                    dt,
+                    max_state,
+                )
+            )
             if whole is not None:  # the whole run in one pass: the loop below has nothing left to do
                 rec.block(whole.t, whole.Z, whole.W, mode)
                 rec.events.extend(whole.events)

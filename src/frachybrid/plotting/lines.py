@@ -14,6 +14,8 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import NDArray
 
+from frachybrid.errors import ModelError
+
 __all__ = ["DISPLAY_POINTS", "envelope"]
 
 #: Samples drawn per line at most (four per bucket).
@@ -35,6 +37,8 @@ def envelope(
     """
     t = np.asarray(t)
     y = np.asarray(y)
+    if t.ndim != 1 or t.shape != y.shape:
+        raise ModelError(f"t and y must be 1-D of one length, got shapes {t.shape} and {y.shape}")
     n = t.size
     if n <= points or points < 4:
         return t, y
