@@ -406,3 +406,18 @@ def test_a_sampled_reset_controller_on_a_fractional_plant_by_superposition(monke
     assert [e.time for e in runs[0].events] == [e.time for e in slow.events]
     assert len(slow.events) >= 1
     assert err(slow) > 10 * err(runs[0])
+
+
+def test_the_compiled_sampled_loop_is_python_controls_discrete_closed_loop():
+    """Independent reference: the same loop as one discrete-time system in python-control (the plant
+    by ``c2d`` with a zero-order hold, the controller's ``to_control("ss")``, ``feedback``): ``y``
+    at the samples agrees to rounding."""
+    import control
+
+    Ts, T = 2.5e-3, 6.0
+    r = fh.simulate(fh.Loop(VEHICLE, _FPI_25, reference=20.0), T, Ts)
+    plant = control.c2d(control.ss(control.tf([4.39], [1.0, 0.1746])), Ts)
+    cl = control.feedback(_FPI_25.to_control("ss") * plant)
+    tk = Ts * np.arange(round(T / Ts))
+    ref = np.asarray(control.forced_response(cl, tk, np.full(tk.size, 20.0)).outputs)
+    np.testing.assert_allclose(r.y[np.searchsorted(r.t, tk)], ref, rtol=0, atol=1e-11)
