@@ -23,6 +23,7 @@ from frachybrid.design.specs import (
     QuadraticStability,
     SensitivityBound,
     SteadyStateError,
+    spec_table,
 )
 from frachybrid.design.tuning import TuningResult, tune_switching
 from frachybrid.discrete.controller import DiscreteController, discretize
@@ -37,11 +38,13 @@ from frachybrid.errors import (
     ReportError,
     ScenarioError,
     SolverError,
+    SpecUndefinedError,
     TuningError,
     ZenoError,
     ZenoWarning,
 )
 from frachybrid.frequency.margins import Margins, gain_crossovers, margins
+from frachybrid.frequency.peaks import Peak, closed_loop_peak, peak_gain
 from frachybrid.frequency.response import (
     BodeData,
     NyquistData,
@@ -50,7 +53,12 @@ from frachybrid.frequency.response import (
     nyquist,
     sensitivity,
 )
-from frachybrid.frequency.stability import StabilityReport, stability
+from frachybrid.frequency.stability import (
+    ClosedLoopStability,
+    StabilityReport,
+    closed_loop_stability,
+    stability,
+)
 from frachybrid.hybrid.events import BecomesTrue, Crossing, EventContext, EventSource, Outcome
 from frachybrid.hybrid.loop import Loop, LoopMatrices
 from frachybrid.hybrid.memory import Keep, MemoryPolicy, Oustaloup, ResetRestart, Restart
@@ -93,6 +101,7 @@ __all__ = [
     "BecomesTrue",
     "BodeData",
     "CallableValue",
+    "ClosedLoopStability",
     "ClosedLoopStable",
     "Crossing",
     "DiscreteController",
@@ -122,6 +131,7 @@ __all__ = [
     "Oustaloup",
     "Outcome",
     "ParseError",
+    "Peak",
     "PhaseMargin",
     "PoincareCycle",
     "PredicateReset",
@@ -142,6 +152,7 @@ __all__ = [
     "SignalRule",
     "SimulationResult",
     "SolverError",
+    "SpecUndefinedError",
     "StabilityReport",
     "StateFeedbackValue",
     "SteadyStateError",
@@ -167,6 +178,8 @@ __all__ = [
     "cialpha_df",
     "clegg",
     "clegg_df",
+    "closed_loop_peak",
+    "closed_loop_stability",
     "complementary_sensitivity",
     "describing_function",
     "discretize",
@@ -184,6 +197,7 @@ __all__ = [
     "oustaloup",
     "paper",
     "parse",
+    "peak_gain",
     "pi_ci",
     "pid",
     "poincare_limit_cycle",
@@ -193,6 +207,7 @@ __all__ = [
     "sensitivity",
     "simulate",
     "solve_fde",
+    "spec_table",
     "stability",
     "step",
     "step_metrics",

@@ -21,6 +21,7 @@ __all__ = [
     "ReportError",
     "ScenarioError",
     "SolverError",
+    "SpecUndefinedError",
     "TuningError",
     "ZenoError",
     "ZenoWarning",
@@ -74,6 +75,11 @@ class ZenoError(SolverError):
 
 class TuningError(FrachybridError, ValueError):
     """A controller design problem is ill-posed."""
+
+
+class SpecUndefinedError(TuningError):
+    """A design specification is not defined for this loop, e.g. a phase margin or a sensitivity
+    bound of a closed loop that is unstable (the message gives the Nyquist count)."""
 
 
 class AnalysisError(FrachybridError, ValueError):

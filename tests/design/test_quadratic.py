@@ -123,11 +123,22 @@ def test_all_pairs_and_plot():
 
 @pytest.mark.parametrize(
     ("args", "kwargs"),
-    [((["1/(s+1)"], "1"), {}), ((VEHICLE, "1"), {"pairs": "some"}), ((VEHICLE, "1"), {"form": "x"})],
+    [(([], "1"), {}), ((VEHICLE, "1"), {"pairs": "some"}), ((VEHICLE, "1"), {"form": "x"})],
 )
 def test_errors(args, kwargs):
     with pytest.raises(fh.ModelError):
         quadratic_stability(*args, **kwargs)
+
+
+@pytest.mark.parametrize(("plant", "stable"), [("1/(s+1)", True), ("1/(s-3)", False)])
+def test_one_subsystem_holds_trivially(plant, stable):
+    """One plant: no pair, maximum 0, a note saying so, and the verdict is the loop's own stability."""
+    rep = quadratic_stability([plant], fh.pid(1.0, 1.0))
+    assert rep.pairs == ()
+    assert rep.max_phase_difference == 0.0
+    assert "trivially" in rep.note
+    assert rep.is_quadratically_stable is stable
+    assert rep.loop_stability[0].is_stable is stable
 
 
 def test_the_bound_is_90_degrees_exactly():

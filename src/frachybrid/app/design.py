@@ -359,13 +359,16 @@ class DesignApp:
             return "<p>no specs in this scenario</p>"
         if is_reset:
             return "<p>specs apply to linear controllers (the base design)</p>"
+        from frachybrid.design.specs import spec_table
+
         rows = []
-        for spec in build.build_specs(s.specs):
-            v = spec.evaluate(K, plants)
+        for v in spec_table(build.build_specs(s.specs), K, plants):
+            result = "pass" if v.passed else ("undefined" if not v.defined else "FAIL")
+            note = f"<br><small>{html.escape(v.note)}</small>" if v.note else ""
             rows.append(
                 f"<tr><td>{html.escape(v.name)}</td><td>{_fmt(v.target)}</td><td>{_fmt(v.achieved)}</td>"
                 f"<td>{html.escape(v.unit)}</td><td class='{'pass' if v.passed else 'fail'}'>"
-                f"{'pass' if v.passed else 'FAIL'}</td></tr>"
+                f"{result}{note}</td></tr>"
             )
         return (
             "<table class='fh-spec-table'><tr><th>spec</th><th>target</th><th>achieved</th><th>unit</th>"

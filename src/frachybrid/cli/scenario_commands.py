@@ -132,12 +132,17 @@ def _cmd_tune(args: argparse.Namespace) -> int:
         for r in summary["specs"]:
             print(
                 f"  {r['spec']:<22}{_num(r['target']):>12}{_num(r['achieved']):>12} {r['unit']:<5} "
-                f"{'pass' if r['passed'] else 'FAIL'}"
+                f"{'pass' if r['passed'] else 'FAIL'}" + (f"  ({r['note']})" if r["note"] else "")
             )
-        print(
-            f"max phase difference {_num(summary['max_phase_difference_deg'])} deg (bound 90): "
-            f"{'quadratically stable' if summary['quadratically_stable'] else 'NOT quadratically stable'}"
-        )
+        if summary["quadratically_stable"] is None:
+            print("quadratic stability: not computed (delayed plants)")
+        elif summary["quadratic_note"]:
+            print(f"quadratic stability: {summary['quadratic_note']}")
+        else:
+            print(
+                f"max phase difference {_num(summary['max_phase_difference_deg'])} deg (bound 90): "
+                f"{'quadratically stable' if summary['quadratically_stable'] else 'NOT quadratically stable'}"
+            )
         if args.write:
             print(f"wrote {args.write}")
     return 0 if summary["feasible"] else 1

@@ -90,6 +90,9 @@ class QuadraticStabilityReport:
         Each closed loop's own stability (from the zeros of ``c_i``).
     form : str
         Which polynomial was used (see the module docstring).
+    note : str
+        A remark on the verdict: with one subsystem there is no pair, the maximum is ``0`` and the
+        condition holds trivially (the verdict is then the loop's own stability).
     """
 
     max_phase_difference: float
@@ -97,6 +100,7 @@ class QuadraticStabilityReport:
     pairs: tuple[PairPhase, ...]
     loop_stability: tuple[StabilityReport, ...]
     form: str
+    note: str = ""
 
     def to_pandas(self) -> Any:
         """One row per pair of subsystems: its maximum phase difference (deg) and where (rad/s)."""
@@ -116,6 +120,7 @@ class QuadraticStabilityReport:
         return summary_html(
             "Quadratic stability: " + ("yes" if self.is_quadratically_stable else "no"),
             [
+                *([("note", self.note)] if self.note else []),
                 ("max phase difference (deg)", self.max_phase_difference),
                 ("bound (deg)", 90.0),
                 ("every closed loop stable", all(r.is_stable for r in self.loop_stability)),
@@ -349,7 +354,9 @@ def quadratic_stability(
     Parameters
     ----------
     plants : sequence of models
-        Subsystems ``G_1..G_L`` (transfer functions, strings or python-control models).
+        Subsystems ``G_1..G_L`` (transfer functions, strings or python-control models).  With one
+        subsystem there is no pair: the maximum is ``0``, ``note`` says the condition holds
+        trivially, and the verdict is that loop's own stability.
     controller : model
         The controller ``K``.
     pairs : {"adjacent", "all"}
@@ -368,7 +375,7 @@ def quadratic_stability(
     >>> rep.is_quadratically_stable
     True
     """
-    gs = [as_ftf(g, f"plants[{i}]") for i, g in enumerate(_checks.models(plants, "plants", minimum=2))]
+    gs = [as_ftf(g, f"plants[{i}]") for i, g in enumerate(_checks.models(plants, "plants", minimum=1))]
     if not isinstance(pairs, str) or pairs not in ("adjacent", "all"):
         raise ModelError(f"pairs must be 'adjacent' or 'all', got {_checks.show(pairs)}")
     if not isinstance(form, str) or form not in ("characteristic", "return_difference"):
@@ -381,8 +388,9 @@ def quadratic_stability(
         curves = _Curves.of_polynomials(chars)
     else:
         curves = _Curves.of_return_differences(k, gs)
-    results = _pair_phases(curves, _grid(chars, n_omega), n_omega, pairs, refine)
+    results = _pair_phases(curves, _grid(chars, n_omega), n_omega, pairs, refine) if len(gs) > 1 else []
     loops = tuple(stability_of_terms(c) for c in chars)
-    max_diff = max(p.max_deg for p in results)
+    max_diff = max((p.max_deg for p in results), default=0.0)
     ok = max_diff < 90.0 and all(r.verdict == "stable" for r in loops)
-    return QuadraticStabilityReport(max_diff, ok, tuple(results), loops, form)
+    note = "" if len(gs) > 1 else "one subsystem: no pair to compare, so the condition holds trivially"
+    return QuadraticStabilityReport(max_diff, ok, tuple(results), loops, form, note)

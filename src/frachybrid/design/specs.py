@@ -1,19 +1,35 @@
 """Design specifications for controllers of switching systems (the paper's eqs. (SPe1)-(rL)).
 
-Each spec is a small frozen object.  ``evaluate(K, plants)`` returns a
-:class:`SpecValue`: the achieved value on the *worst* subsystem, the target,
-and a residual that is ``>= 0`` when the spec holds (inequalities) or ``0``
-(equalities).  Any spec can serve as the objective of a tuning problem: its
-``objective`` is the squared residual normalised by ``scale`` (equality-like:
-attain the target, as in Monje et al. 2008), or, for ``maximize=True`` specs,
-the negative achieved value.
+Each spec is a small frozen object with two ways to be asked:
+
+``evaluate(K, plants)``
+    The exact value on the *worst* subsystem, as a :class:`SpecValue`: the achieved value, the
+    target and a residual that is ``>= 0`` when the spec holds (inequalities) or ``0``
+    (equalities).  Each value restates an analysis function and equals it wherever both are
+    defined: the phase margin is ``fh.margins``' convention ``(arg L mod 360°) - 180°`` at the
+    given frequency, the sensitivity and noise bounds are the exact peaks of ``|S|`` and ``|T|``
+    (:func:`~frachybrid.frequency.peaks.closed_loop_peak`), the quadratic-stability value is
+    :func:`~frachybrid.quadratic_stability`'s refined maximum.  Where a spec is not defined, it
+    raises :class:`~frachybrid.SpecUndefinedError` saying why: a phase margin, a sensitivity or
+    noise bound and a steady-state error are margins of a *stable* closed loop, so an unstable or
+    marginal closed loop is refused with its Nyquist count.
+``measure(K, plants)``
+    The value a tuner iterates on: the same quantity, never refused (an optimiser needs a number
+    on both sides of the stability boundary; the tuner checks stability itself) and, for the
+    peak and quadratic specs, sampled on a fixed grid for speed.
+
+:func:`spec_table` evaluates a list of specs for a report: a spec that is undefined becomes a row
+with ``defined=False`` and the reason in ``note``.  Any spec can serve as the objective of a
+tuning problem: its ``objective`` is the squared residual normalised by ``scale``
+(equality-like: attain the target, as in Monje et al. 2008), or, for ``maximize=True`` specs, the
+negative achieved value.
 """
 
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
-from dataclasses import dataclass, fields
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, fields, replace
 from functools import lru_cache
 from typing import ClassVar, Literal
 
@@ -22,7 +38,7 @@ from numpy.typing import NDArray
 
 from frachybrid._checks import integer, real, show
 from frachybrid.design.quadratic import max_phase_difference
-from frachybrid.errors import TuningError
+from frachybrid.errors import FrachybridError, SpecUndefinedError, TuningError
 from frachybrid.models.transfer import FractionalTransferFunction
 
 __all__ = [
@@ -36,6 +52,7 @@ __all__ = [
     "Spec",
     "SpecValue",
     "SteadyStateError",
+    "spec_table",
 ]
 
 FTF = FractionalTransferFunction
@@ -43,7 +60,25 @@ FTF = FractionalTransferFunction
 
 @dataclass(frozen=True)
 class SpecValue:
-    """Achieved value of a spec: ``achieved`` and ``target`` (in ``unit``), ``residual``, ``subsystem``."""
+    """Achieved value of a spec.
+
+    Attributes
+    ----------
+    name : str
+        The spec's name.
+    achieved, target : float
+        Achieved value and target, in ``unit``.
+    residual : float
+        ``>= 0`` when an inequality holds; ``0`` when an equality holds.
+    kind : {"ineq", "eq"}
+    unit : str
+    subsystem : int or None
+        The worst subsystem (0-based), where one decides the value.
+    defined : bool
+        ``False`` when the spec is not defined for this loop (``note`` says why); it then fails.
+    note : str
+        Why it is undefined, or a remark (one subsystem: quadratic stability holds trivially).
+    """
 
     name: str
     achieved: float
@@ -52,48 +87,50 @@ class SpecValue:
     kind: Literal["ineq", "eq"]
     unit: str
     subsystem: int | None
+    defined: bool = True
+    note: str = ""
 
     @property
     def passed(self) -> bool:
-        """Residual within ``1e-3`` (in the spec's unit): ``|r| <= 1e-3`` or ``r >= -1e-3``."""
+        """Defined, and the residual within ``1e-3`` (in the spec's unit): ``|r| <= 1e-3`` or
+        ``r >= -1e-3``."""
+        if not self.defined:
+            return False
         if self.kind == "eq":
             return abs(self.residual) <= 1e-3
         return self.residual >= -1e-3
 
+    def to_dict(self) -> dict[str, object]:
+        """The row as plain Python values (``passed`` included)."""
+        return {
+            "spec": self.name,
+            "target": self.target,
+            "achieved": self.achieved,
+            "unit": self.unit,
+            "passed": self.passed,
+            "subsystem": self.subsystem,
+            "defined": self.defined,
+            "note": self.note,
+        }
+
 
 @lru_cache(maxsize=4096)
-def _response(G: FTF, omega: float) -> tuple[complex, float]:
-    """``G(jω)`` and its continuous phase (rad) at ``ω``, unwrapped over 600 points from ``1e-6 ω``
-    and anchored to the exact low-frequency asymptote (cached: a plant's is computed once)."""
-    from frachybrid.frequency.response import unwrapped_phase
-
-    w = np.geomspace(omega * 1e-6, omega, 600)
-    return complex(G.freqresp(w[-1:])[0]), float(unwrapped_phase(G, w)[-1])
+def _plant_value(G: FTF, omega: float) -> complex:
+    """``G(jω)`` (cached: a plant's is computed once per frequency)."""
+    return complex(G.freqresp(np.array([omega]))[0])
 
 
-def _anchor(G: FTF) -> float:
-    (cn, _), (cd, _) = G.num[-1], G.den[-1]
-    return math.atan2(0.0, cn / cd)
+def _loop_value(K: FTF, G: FTF, omega: float) -> complex:
+    return complex(K.freqresp(np.array([omega]))[0]) * _plant_value(G, omega)
 
 
-def _loop(K: FTF, G: FTF, omega: float) -> tuple[complex, float]:
-    """``L(jω) = K(jω) G(jω)`` and the continuous phase (rad) of ``L`` as :func:`unwrapped_phase`
-    gives it on the 600-point sweep, from the phases of ``K`` and ``G`` (the plant's is cached).
-
-    The phases add; the anchor of ``L`` (the sign of its lowest coefficients, in ``{0, π}``) may
-    differ from the sum of the two anchors by ``2π``, which is corrected here.
-    """
-    vk, pk = _response(K, omega)
-    vg, pg = _response(G, omega)
-    (cnk, _), (cdk, _) = K.num[-1], K.den[-1]
-    (cng, _), (cdg, _) = G.num[-1], G.den[-1]
-    shift = math.atan2(0.0, (cnk * cng) / (cdk * cdg)) - _anchor(K) - _anchor(G)
-    return vk * vg, pk + pg + 2 * math.pi * round(shift / (2 * math.pi))
+def _margin_deg(v: complex) -> float:
+    """``fh.margins``' phase margin of a crossing with value ``v``: ``(arg v mod 360°) - 180°``."""
+    return float(np.remainder(math.degrees(math.atan2(v.imag, v.real)), 360.0) - 180.0)
 
 
-def _phase_deg(K: FTF, G: FTF, omega: float) -> float:
-    """Continuous phase (degrees) of ``K(jω) G(jω)``, unwrapped from the low-frequency asymptote."""
-    return math.degrees(_loop(K, G, omega)[1])
+def _phase_margins(K: FTF, plants: list[FTF], omega: float) -> list[float]:
+    return [_margin_deg(_loop_value(K, g, omega)) for g in plants]
 
 
 @lru_cache(maxsize=1024)
@@ -106,20 +143,43 @@ def _worst(values: list[float], lower_is_worse: bool = True) -> tuple[float, int
     return values[idx], idx
 
 
-def _peak_db(
+def _sampled_peak_db(
     K: FTF, plants: list[FTF], band: tuple[float, float], closed: Callable[[np.ndarray], np.ndarray]
 ) -> tuple[float, int]:
     """Largest ``|closed(L(jω))|`` in dB over 200 log-spaced ``ω`` in ``band`` and the subsystems."""
     kv = K.freqresp(np.geomspace(band[0], band[1], 200))
-    vals = [float(np.max(20 * np.log10(np.abs(closed(kv * _plant_sweep(g, *band, 200)))))) for g in plants]
+    with np.errstate(divide="ignore"):
+        vals = [
+            float(np.max(20 * np.log10(np.abs(closed(kv * _plant_sweep(g, *band, 200)))))) for g in plants
+        ]
     return _worst(vals, lower_is_worse=False)
+
+
+def _require_stable(spec: Spec, K: FTF, plants: list[FTF]) -> None:
+    """Raise :class:`SpecUndefinedError` when a closed loop ``K G_i`` is not stable."""
+    from frachybrid.frequency.stability import closed_loop_stability
+
+    for i, g in enumerate(plants):
+        r = closed_loop_stability(K, g)
+        if not r.is_stable:
+            raise SpecUndefinedError(
+                f"{spec.name}: undefined for subsystem {i}: its closed loop is {r.verdict}, so it has no "
+                f"{spec.what}; {r.explain()}"
+            )
 
 
 @dataclass(frozen=True)
 class Spec:
-    """Base class.  Subclasses set ``name``, ``kind``, ``unit``, ``scale`` and ``evaluate``."""
+    """Base class of the design specifications.
+
+    Subclasses set the class variables and implement :meth:`measure`; :meth:`evaluate` defaults to
+    it.  Override :meth:`evaluate` where the exact value differs from the optimiser's (a refined
+    peak) or where the spec is undefined for some loops (raise :class:`SpecUndefinedError`).
+    """
 
     name: ClassVar[str] = "spec"
+    #: What the spec measures, for messages ("phase margin").
+    what: ClassVar[str] = "value"
     kind: ClassVar[Literal["ineq", "eq"]] = "ineq"
     unit: ClassVar[str] = ""
     #: Normalisation of the residual (in ``unit``) for constraints and objectives.
@@ -144,9 +204,13 @@ class Spec:
                 if not isinstance(v, str) or v not in options:
                     raise TuningError(f"{label} must be one of {options}, got {show(v)}")
 
-    def evaluate(self, K: FTF, plants: list[FTF]) -> SpecValue:
-        """Achieved value on the worst subsystem."""
+    def measure(self, K: FTF, plants: list[FTF]) -> SpecValue:
+        """The value an optimiser iterates on (never refused for being undefined)."""
         raise NotImplementedError
+
+    def evaluate(self, K: FTF, plants: list[FTF]) -> SpecValue:
+        """Exact value on the worst subsystem; :class:`SpecUndefinedError` where it is not defined."""
+        return self.measure(K, plants)
 
     def objective(self, value: SpecValue) -> float:
         """Scalar to minimise when this spec is the objective."""
@@ -157,19 +221,37 @@ class Spec:
 
 @dataclass(frozen=True)
 class PhaseMargin(Spec):
-    """``arg(K G_n(jω_cp)) + 180° >= phi_m`` on the worst subsystem (eq. (SPe1)); degrees, rad/s."""
+    """``arg(K G_n(jω_cp)) + 180° >= phi_m`` on the worst subsystem (eq. (SPe1)); degrees, rad/s.
+
+    The margin at ``ω_cp`` is ``(arg L(jω_cp) mod 360°) - 180°``, ``fh.margins``' convention: at a
+    gain crossover it equals ``fh.margins(K*G).phase_margin``.  It is a margin of a stable closed
+    loop only: :meth:`evaluate` refuses a loop that is not (Nyquist: ``N != -P``).
+
+    Examples
+    --------
+    >>> import frachybrid as fh
+    >>> K, G = fh.pid(1.6, 18.5), fh.tf("1/(s-1)")
+    >>> wc = fh.margins(K * G).gain_crossover
+    >>> round(fh.PhaseMargin(45, wc).evaluate(K, [G]).achieved, 3)
+    7.978
+    """
 
     phi_m: float
     omega_cp: float
     name: ClassVar[str] = "phase_margin"
+    what: ClassVar[str] = "phase margin"
     unit: ClassVar[str] = "deg"
     scale: ClassVar[float] = 1.0
 
-    def evaluate(self, K: FTF, plants: list[FTF]) -> SpecValue:
+    def measure(self, K: FTF, plants: list[FTF]) -> SpecValue:
         """Phase margin at ``omega_cp`` (not at the actual crossover; see :class:`GainCrossover`)."""
-        pms = [180.0 + _phase_deg(K, g, self.omega_cp) for g in plants]
-        pm, i = _worst(pms)
+        pm, i = _worst(_phase_margins(K, plants, self.omega_cp))
         return SpecValue(self.name, pm, self.phi_m, pm - self.phi_m, self.kind, self.unit, i)
+
+    def evaluate(self, K: FTF, plants: list[FTF]) -> SpecValue:
+        """As :meth:`measure`, refused for a closed loop that is not stable."""
+        _require_stable(self, K, plants)
+        return self.measure(K, plants)
 
 
 @dataclass(frozen=True)
@@ -178,46 +260,72 @@ class GainCrossover(Spec):
 
     omega_cp: float
     name: ClassVar[str] = "gain_crossover"
+    what: ClassVar[str] = "gain at the crossover"
     kind: ClassVar[Literal["ineq", "eq"]] = "eq"
     unit: ClassVar[str] = "dB"
     scale: ClassVar[float] = 1.0
 
-    def evaluate(self, K: FTF, plants: list[FTF]) -> SpecValue:
-        """Gain (dB) at ``omega_cp`` on the subsystem with the least phase there."""
-        pms = [180.0 + _phase_deg(K, g, self.omega_cp) for g in plants]
-        _, i = _worst(pms)
-        mag = abs(_loop(K, plants[i], self.omega_cp)[0])
+    def measure(self, K: FTF, plants: list[FTF]) -> SpecValue:
+        """Gain (dB) at ``omega_cp`` on the subsystem with the least phase margin there."""
+        _, i = _worst(_phase_margins(K, plants, self.omega_cp))
+        mag = abs(_loop_value(K, plants[i], self.omega_cp))
         db = 20 * math.log10(mag) if mag > 0 else -math.inf
         return SpecValue(self.name, db, 0.0, db, self.kind, self.unit, i)
 
 
 @dataclass(frozen=True)
 class SensitivityBound(Spec):
-    """``|S(jω)| <= M`` dB for all ``ω <= ω_s`` on every subsystem (eq. (SPe3))."""
+    """``|S(jω)| <= M`` dB for all ``0 <= ω <= ω_s`` on every subsystem (eq. (SPe3)).
+
+    :meth:`evaluate` gives the exact ``sup |S|`` over ``[0, ω_s]`` (the ``ω → 0`` limit
+    included); :meth:`measure`, for the optimiser, samples 200 points of ``[1e-4 ω_s, ω_s]``.
+    """
 
     m_db: float
     omega_s: float
     name: ClassVar[str] = "sensitivity"
+    what: ClassVar[str] = "sensitivity peak"
     unit: ClassVar[str] = "dB"
 
+    def measure(self, K: FTF, plants: list[FTF]) -> SpecValue:
+        """Largest ``|S|`` (dB) over 200 points of ``[ω_s 1e-4, ω_s]`` and the subsystems."""
+        v, i = _sampled_peak_db(K, plants, (self.omega_s * 1e-4, self.omega_s), lambda L: 1 / (1 + L))
+        return SpecValue(self.name, v, self.m_db, self.m_db - v, self.kind, self.unit, i)
+
     def evaluate(self, K: FTF, plants: list[FTF]) -> SpecValue:
-        """Largest ``|S|`` (dB) over ``[ω_s 1e-4, ω_s]`` and subsystems."""
-        v, i = _peak_db(K, plants, (self.omega_s * 1e-4, self.omega_s), lambda L: 1 / (1 + L))
+        """Exact ``sup |S|`` (dB) over ``[0, ω_s]`` on the worst subsystem (stable loops only)."""
+        from frachybrid.frequency.peaks import closed_loop_peak
+
+        _require_stable(self, K, plants)
+        v, i = _worst([closed_loop_peak(K * g, "S", (0.0, self.omega_s)).gain_db for g in plants], False)
         return SpecValue(self.name, v, self.m_db, self.m_db - v, self.kind, self.unit, i)
 
 
 @dataclass(frozen=True)
 class NoiseRejection(Spec):
-    """``|T(jω)| <= N`` dB for all ``ω >= ω_t`` on every subsystem."""
+    """``|T(jω)| <= N`` dB for all ``ω >= ω_t`` on every subsystem.
+
+    :meth:`evaluate` gives the exact ``sup |T|`` over ``[ω_t, ∞)``; :meth:`measure` samples 200
+    points of ``[ω_t, 1e4 ω_t]``.
+    """
 
     n_db: float
     omega_t: float
     name: ClassVar[str] = "noise_rejection"
+    what: ClassVar[str] = "complementary-sensitivity peak"
     unit: ClassVar[str] = "dB"
 
+    def measure(self, K: FTF, plants: list[FTF]) -> SpecValue:
+        """Largest ``|T|`` (dB) over 200 points of ``[ω_t, ω_t 1e4]`` and the subsystems."""
+        v, i = _sampled_peak_db(K, plants, (self.omega_t, self.omega_t * 1e4), lambda L: L / (1 + L))
+        return SpecValue(self.name, v, self.n_db, self.n_db - v, self.kind, self.unit, i)
+
     def evaluate(self, K: FTF, plants: list[FTF]) -> SpecValue:
-        """Largest ``|T|`` (dB) over ``[ω_t, ω_t 1e4]`` and subsystems."""
-        v, i = _peak_db(K, plants, (self.omega_t, self.omega_t * 1e4), lambda L: L / (1 + L))
+        """Exact ``sup |T|`` (dB) over ``[ω_t, ∞)`` on the worst subsystem (stable loops only)."""
+        from frachybrid.frequency.peaks import closed_loop_peak
+
+        _require_stable(self, K, plants)
+        v, i = _worst([closed_loop_peak(K * g, "T", (self.omega_t, math.inf)).gain_db for g in plants], False)
         return SpecValue(self.name, v, self.n_db, self.n_db - v, self.kind, self.unit, i)
 
 
@@ -227,13 +335,13 @@ class FlatPhase(Spec):
 
     omega_cp: float
     name: ClassVar[str] = "flat_phase"
+    what: ClassVar[str] = "phase slope"
     kind: ClassVar[Literal["ineq", "eq"]] = "eq"
     unit: ClassVar[str] = "deg/(rad/s)"
 
-    def evaluate(self, K: FTF, plants: list[FTF]) -> SpecValue:
+    def measure(self, K: FTF, plants: list[FTF]) -> SpecValue:
         """Central difference of the exact phase (relative step 1e-5) on the worst-phase subsystem."""
-        pms = [180.0 + _phase_deg(K, g, self.omega_cp) for g in plants]
-        _, i = _worst(pms)
+        _, i = _worst(_phase_margins(K, plants, self.omega_cp))
         h = self.omega_cp * 1e-5
         pair = np.array([self.omega_cp - h, self.omega_cp + h])
         v = K.freqresp(pair) * _plant_sweep(plants[i], pair[0], pair[1], 2)
@@ -243,65 +351,125 @@ class FlatPhase(Spec):
 
 @dataclass(frozen=True)
 class SteadyStateError(Spec):
-    """Unit-step steady-state error ``|1/(1 + L(0))| <= max_error`` on every subsystem."""
+    """Unit-step steady-state error ``|1/(1 + L(0))| <= max_error`` on every subsystem (stable loops)."""
 
     max_error: float = 0.0
     name: ClassVar[str] = "steady_state_error"
+    what: ClassVar[str] = "steady state"
 
-    def evaluate(self, K: FTF, plants: list[FTF]) -> SpecValue:
+    def measure(self, K: FTF, plants: list[FTF]) -> SpecValue:
         """``1/(1 + L(0))`` with an integrator (``L(0) = inf``) giving exactly 0."""
         errs = []
         for g in plants:
             dc = (K * g).dcgain()
-            errs.append(0.0 if math.isinf(dc) else abs(1.0 / (1.0 + dc)))
+            errs.append(0.0 if math.isinf(dc) else (math.inf if dc == -1 else abs(1.0 / (1.0 + dc))))
         v, i = _worst(errs, lower_is_worse=False)
         return SpecValue(self.name, v, self.max_error, self.max_error - v, self.kind, "", i)
+
+    def evaluate(self, K: FTF, plants: list[FTF]) -> SpecValue:
+        """As :meth:`measure`, refused for a closed loop that is not stable (it has no steady state)."""
+        _require_stable(self, K, plants)
+        return self.measure(K, plants)
+
+
+_ONE_SUBSYSTEM = "one subsystem: no pair to compare, so quadratic stability holds trivially"
 
 
 @dataclass(frozen=True)
 class QuadraticStability(Spec):
-    """Max phase difference of the characteristic polynomials ``<= 90° - margin_deg`` (eq. (rL))."""
+    """Max phase difference of the characteristic polynomials ``<= 90° - margin_deg`` (eq. (rL)).
+
+    With one subsystem there is no pair: the value is ``0`` and the note says the condition holds
+    trivially.  :meth:`evaluate` is :func:`~frachybrid.quadratic_stability`'s refined maximum;
+    :meth:`measure` samples ``n_omega`` points without the refinement.
+    """
 
     margin_deg: float = 0.0
     pairs: Literal["adjacent", "all"] = "adjacent"
     n_omega: int = 600
     name: ClassVar[str] = "quadratic_stability"
+    what: ClassVar[str] = "phase difference"
     unit: ClassVar[str] = "deg"
 
-    def evaluate(self, K: FTF, plants: list[FTF]) -> SpecValue:
-        """Max phase difference (degrees); closed-loop stability is checked by :class:`ClosedLoopStable`."""
-        worst = max_phase_difference(plants, K, self.pairs, n_omega=self.n_omega)
+    def _value(self, worst: float, n_plants: int) -> SpecValue:
         bound = 90.0 - self.margin_deg
-        return SpecValue(
-            self.name,
-            worst,
-            bound,
-            bound - worst,
-            self.kind,
-            self.unit,
-            None,
-        )
+        note = _ONE_SUBSYSTEM if n_plants == 1 else ""
+        return SpecValue(self.name, worst, bound, bound - worst, self.kind, self.unit, None, note=note)
+
+    def measure(self, K: FTF, plants: list[FTF]) -> SpecValue:
+        """Max phase difference (degrees) on the ``n_omega`` grid; closed-loop stability is
+        :class:`ClosedLoopStable`'s."""
+        if len(plants) < 2:
+            return self._value(0.0, len(plants))
+        return self._value(max_phase_difference(plants, K, self.pairs, n_omega=self.n_omega), len(plants))
+
+    def evaluate(self, K: FTF, plants: list[FTF]) -> SpecValue:
+        """The refined supremum of :func:`~frachybrid.quadratic_stability` (degrees)."""
+        from frachybrid.design.quadratic import quadratic_stability
+
+        if len(plants) < 2:
+            return self._value(0.0, len(plants))
+        return self._value(quadratic_stability(plants, K, self.pairs).max_phase_difference, len(plants))
 
 
 @dataclass(frozen=True)
 class ClosedLoopStable(Spec):
-    """Every closed loop ``K G_i`` stable (zeros of ``c_i``); achieved = count of loops not stable."""
+    """Every closed loop ``K G_i`` stable; achieved = count of loops not stable.
+
+    Each loop is :func:`~frachybrid.closed_loop_stability` of ``K`` and ``G_i`` (no common factor
+    cancelled; a delayed loop by the argument principle).
+    """
 
     name: ClassVar[str] = "closed_loop_stable"
+    what: ClassVar[str] = "stability"
 
-    def evaluate(self, K: FTF, plants: list[FTF]) -> SpecValue:
+    def measure(self, K: FTF, plants: list[FTF]) -> SpecValue:
         """Count of loops whose verdict is not ``"stable"``."""
-        from frachybrid.design.quadratic import characteristic_polynomial
-        from frachybrid.frequency.stability import stability_of_terms
+        from frachybrid.frequency.stability import closed_loop_stability
 
-        bad = [
-            i
-            for i, g in enumerate(plants)
-            if stability_of_terms(characteristic_polynomial(K, g)).verdict != "stable"
-        ]
+        bad = [i for i, g in enumerate(plants) if not closed_loop_stability(K, g).is_stable]
         return SpecValue(
             self.name, float(len(bad)), 0.0, -float(len(bad)), self.kind, "", bad[0] if bad else None
         )
+
+
+def spec_table(specs: Sequence[Spec], K: FTF, plants: Sequence[FTF]) -> tuple[SpecValue, ...]:
+    """Every spec evaluated exactly, for a report: an undefined spec becomes a failing row.
+
+    Parameters
+    ----------
+    specs : sequence of Spec
+    K : FractionalTransferFunction
+        The controller.
+    plants : sequence of FractionalTransferFunction
+        The subsystems.
+
+    Returns
+    -------
+    tuple of SpecValue
+        One row per spec, in order; a spec that is undefined for this loop (or cannot be computed)
+        has ``defined=False``, its :meth:`Spec.measure` value where one exists, and the reason in
+        ``note``.
+
+    Examples
+    --------
+    >>> import frachybrid as fh
+    >>> rows = fh.spec_table([fh.PhaseMargin(45, 1.0)], fh.tf("0.5"), [fh.tf("1/(s-1)")])
+    >>> rows[0].defined, rows[0].passed
+    (False, False)
+    """
+    gs = list(plants)
+    out: list[SpecValue] = []
+    for s in specs:
+        try:
+            out.append(s.evaluate(K, gs))
+        except FrachybridError as exc:
+            try:
+                v = s.measure(K, gs)
+            except FrachybridError:
+                v = SpecValue(s.name, math.nan, math.nan, math.nan, s.kind, s.unit, None)
+            out.append(replace(v, defined=False, note=str(exc)))
+    return tuple(out)
 
 
 def check_specs(specs: list[Spec]) -> None:

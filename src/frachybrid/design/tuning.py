@@ -36,6 +36,7 @@ from frachybrid.design.specs import (
     SpecValue,
     SteadyStateError,
     check_specs,
+    spec_table,
 )
 from frachybrid.errors import FrachybridError, TuningError
 from frachybrid.frequency.response import as_ftf
@@ -58,6 +59,7 @@ class Family:
 _GAIN = (1e-3, 10.0)
 _ORDER = (0.05, 1.95)
 FAMILIES: dict[str, Family] = {
+    "pi": Family("pi", ("kp", "ki"), (_GAIN, _GAIN), ctl.pid),
     "pid": Family("pid", ("kp", "ki", "kd"), (_GAIN, _GAIN, _GAIN), ctl.pid),
     "fpi": Family("fpi", ("kp", "ki", "lam"), (_GAIN, _GAIN, _ORDER), ctl.fpi),
     "fpd": Family("fpd", ("kp", "kd", "mu"), (_GAIN, _GAIN, _ORDER), ctl.fpd),
@@ -76,9 +78,12 @@ class TuningResult:
     parameters : dict
         Parameter name -> value.
     table : tuple of SpecValue
-        Every spec (objective first) with target, achieved value and pass/fail.
-    quadratic : QuadraticStabilityReport
-        Full (refined) quadratic-stability report of the returned controller.
+        Every spec (objective first) evaluated exactly (:func:`~frachybrid.spec_table`), with
+        target, achieved value and pass/fail, then ``closed_loop_stable``.
+    quadratic : QuadraticStabilityReport or None
+        Full (refined) quadratic-stability report of the returned controller; with one subsystem
+        its ``note`` says the condition holds trivially.  ``None`` for delayed plants, whose
+        characteristic quasi-polynomials have no phase-difference test here.
     feasible : bool
         Every spec met and every closed loop stable.
     unmet : tuple of str
@@ -92,7 +97,7 @@ class TuningResult:
     controller: FractionalTransferFunction
     parameters: dict[str, float]
     table: tuple[SpecValue, ...]
-    quadratic: QuadraticStabilityReport
+    quadratic: QuadraticStabilityReport | None
     feasible: bool
     unmet: tuple[str, ...]
     diagnostics: dict[str, Any] = field(default_factory=dict)
@@ -136,7 +141,7 @@ class TuningResult:
         for r in self.table:
             lines.append(
                 f"  {r.name:<20} target {r.target:>10.4g}  achieved {r.achieved:>10.4g} {r.unit:<6}"
-                f" {'pass' if r.passed else 'FAIL'}"
+                f" {'pass' if r.passed else 'FAIL'}" + (f"  ({r.note})" if r.note else "")
             )
         lines.append(
             f"feasible: {self.feasible}" + (f" (unmet: {', '.join(self.unmet)})" if self.unmet else "")
@@ -178,6 +183,23 @@ def _resolve_family(
                 raise TuningError(f"bounds for {name} must be finite with lower < upper, got ({lo}, {hi})")
         fam = Family(fam.name, fam.parameters, b, fam.build)
     return fam
+
+
+def _start_point(x0: Sequence[float], fam: Family) -> NDArray[np.float64]:
+    """``x0`` checked against the family's parameters and bounds (each parameter named)."""
+    p0 = np.atleast_1d(real_array(x0, "x0", TuningError))
+    if p0.ndim != 1 or p0.size != len(fam.parameters):
+        raise TuningError(
+            f"x0: need {len(fam.parameters)} values ({', '.join(fam.parameters)}) for {fam.name}, "
+            f"got {p0.tolist()}"
+        )
+    for name, v, (lo, hi) in zip(fam.parameters, p0.tolist(), fam.bounds, strict=True):
+        if not lo <= v <= hi:
+            raise TuningError(
+                f"x0: {name} = {v:g} is outside its bound [{lo:g}, {hi:g}]; widen it with "
+                f"bounds= (a scenario's [tuning] bounds = {{ {name} = [low, high] }})"
+            )
+    return p0
 
 
 def _shortcut_specs(kwargs: dict[str, Any]) -> list[Spec]:
@@ -233,9 +255,9 @@ def tune_switching(
     ----------
     plants : sequence of models
         Subsystems ``G_1..G_L``.
-    family : {"pid", "fpi", "fpd", "npid", "fpid"}, Family or callable
-        Controller family (the paper's Table I) or ``callable(*params) -> controller``
-        (then ``bounds`` is required).
+    family : {"pi", "pid", "fpi", "fpd", "npid", "fpid"}, Family or callable
+        Controller family (the paper's Table I, and the PI ``K_p + K_i/s``) or
+        ``callable(*params) -> controller`` (then ``bounds`` is required).
     specs : sequence of Spec, optional
         Specifications; if omitted they are built from the shortcuts.  The
         quadratic-stability condition is part of the shortcut set; with explicit
@@ -327,8 +349,8 @@ def tune_switching(
         nfev[0] += 1
         try:
             K = fam.build(*to_params(np.asarray(u, dtype=float)))
-            ov = obj_spec.evaluate(K, gs)
-            vals = [s.evaluate(K, gs) for s in cons]
+            ov = obj_spec.measure(K, gs)
+            vals = [s.measure(K, gs) for s in cons]
             f = obj_spec.objective(ov)
             ineq = np.array(
                 [v.residual / s.scale for v, s in zip(vals, cons, strict=True) if s.kind == "ineq"]
@@ -360,10 +382,7 @@ def tune_switching(
         constraints.append({"type": "eq", "fun": lambda u: evaluate(u)[2]})
     starts = list(qmc.Sobol(len(lo), scramble=True, seed=seed).random(n_starts))
     if x0 is not None:
-        p0 = np.atleast_1d(real_array(x0, "x0", TuningError))
-        if p0.shape != lo.shape or np.any(p0 < lo) or np.any(p0 > hi):
-            raise TuningError(f"x0 must have {lo.size} values inside the bounds, got {p0.tolist()}")
-        starts.insert(0, to_unit(p0))
+        starts.insert(0, to_unit(_start_point(x0, fam)))
     messages: list[str] = []
     candidates: list[NDArray[np.float64]] = []
     successes = 0
@@ -402,7 +421,7 @@ def tune_switching(
 
     def rank(u: NDArray[np.float64]) -> tuple[int, float, float]:
         K = fam.build(*to_params(u))
-        unstable = stable_spec.evaluate(K, gs).achieved
+        unstable = stable_spec.measure(K, gs).achieved
         v = violation(u)
         feasible = v <= tol and unstable == 0
         return (0 if feasible else 1, evaluate(u)[0] if feasible else v + unstable, v)
@@ -411,16 +430,14 @@ def tune_switching(
     best = ranked[0]
     params = to_params(best)
     K = fam.build(*params)
-    table = tuple(
-        [obj_spec.evaluate(K, gs)] + [s.evaluate(K, gs) for s in cons] + [stable_spec.evaluate(K, gs)]
-    )
+    table = spec_table([obj_spec, *cons, stable_spec], K, gs)
     unmet = tuple(r.name for r in table if not r.passed)
-    q = quadratic_stability(gs, K) if len(gs) >= 2 else None
+    q = None if any(g.delay for g in gs) else quadratic_stability(gs, K)
     return TuningResult(
         controller=K,
         parameters=dict(zip(fam.parameters, (float(p) for p in params), strict=True)),
         table=table,
-        quadratic=q,  # type: ignore[arg-type]
+        quadratic=q,
         feasible=not unmet,
         unmet=unmet,
         diagnostics={

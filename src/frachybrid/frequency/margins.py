@@ -124,7 +124,21 @@ def phase_at(L: FractionalTransferFunction, omega: float, ref_omega: float, ref_
 
 
 def gain_crossovers(L: Any, omega: ArrayLike | None = None) -> NDArray[np.float64]:
-    """All frequencies (rad/s) where ``|L(j omega)| = 1``."""
+    """All frequencies (rad/s) where ``|L(j omega)| = 1``.
+
+    Parameters
+    ----------
+    L : FractionalTransferFunction or python-control model or str
+        Open loop.
+    omega : array_like, optional
+        Increasing grid (rad/s) for bracketing, as in :func:`margins`.
+
+    Examples
+    --------
+    >>> from frachybrid import tf, gain_crossovers
+    >>> gain_crossovers(tf("2/(s+1)")).round(6).tolist()
+    [1.732051]
+    """
     g = as_ftf(L, "L")
     w = _grid(g, omega)
     with np.errstate(divide="ignore"):
@@ -134,36 +148,64 @@ def gain_crossovers(L: Any, omega: ArrayLike | None = None) -> NDArray[np.float6
     off = np.nonzero(np.abs(lm) > 1e-13)[0]
     idx = off[:-1][np.sign(lm[off[:-1]]) != np.sign(lm[off[1:]])]
     nxt = off[1:][np.sign(lm[off[:-1]]) != np.sign(lm[off[1:]])]
-    out: list[float] = []
 
-    def f(x: float) -> float:
-        return float(np.log(np.abs(g.freqresp(np.array([math.exp(x)]))[0])))
+    def f(x: NDArray[np.float64], sel: NDArray[np.intp]) -> NDArray[np.float64]:
+        with np.errstate(divide="ignore"):
+            return np.asarray(np.log(np.abs(g.freqresp(np.exp(x)))))
 
-    for i, j in zip(idx.tolist(), nxt.tolist(), strict=True):
-        root = _bracketed_root(f, math.log(w[i]), math.log(w[j]))
-        if root is not None:
-            out.append(math.exp(root))
-    return np.sort(np.asarray(out, dtype=float))
+    roots = _bracketed_roots(f, np.log(w[idx]), np.log(w[nxt]))
+    return np.sort(np.exp(roots[np.isfinite(roots)]))
 
 
-def _bracketed_root(f: Any, a: float, b: float) -> float | None:
-    """Brent root of ``f`` on ``[a, b]``; ``None`` if the scalar values do not change sign.
+def _bracketed_roots(
+    f: Any, a: NDArray[np.float64], b: NDArray[np.float64], xtol: float = 1e-14
+) -> NDArray[np.float64]:
+    """Roots of a vectorised ``f(x, sel)`` in each bracket ``[a_i, b_i]`` (NaN where none), all at once.
 
-    Grid brackets come from vectorised evaluations; a crossing that exists only in
-    round-off (``|L| = 1`` to 1e-16 along a flat stretch) is not a crossing.
+    ``f`` is called with points ``x`` and the indices ``sel`` of the brackets they belong to.
+
+    The Illinois variant of regula falsi (superlinear, never leaves its bracket) runs on every
+    bracket together, one call of ``f`` per iteration, until each bracket is narrower than
+    ``xtol (1 + |x|)``.  A bracket whose end values do not change sign has no crossing, unless an
+    end lies on the level to round-off (``|f| < 1e-12``): then that end is the root (a crossing
+    that exists only in round-off along a flat stretch is not a crossing).
     """
-    from scipy.optimize import brentq
-
-    fa, fb = f(a), f(b)
-    if fa * fb > 0:
-        # a grid point lying on the level to round-off is the root; otherwise no crossing
-        near = min((abs(fa), a), (abs(fb), b))
-        return near[1] if near[0] < 1e-12 else None
-    if fa == 0:
-        return a
-    if fb == 0:
-        return b
-    return float(brentq(f, a, b, xtol=1e-14, rtol=1e-14))
+    a = np.asarray(a, dtype=float).copy()
+    b = np.asarray(b, dtype=float).copy()
+    out = np.full(a.shape, np.nan)
+    if a.size == 0:
+        return out
+    every = np.arange(a.size)
+    fa, fb = f(a, every), f(b, every)
+    same = fa * fb > 0
+    near = np.where(np.abs(fa) <= np.abs(fb), a, b)
+    on_level = same & (np.minimum(np.abs(fa), np.abs(fb)) < 1e-12)
+    out[on_level] = near[on_level]
+    out[~same & (fa == 0)] = a[~same & (fa == 0)]
+    out[~same & (fa != 0) & (fb == 0)] = b[~same & (fa != 0) & (fb == 0)]
+    live = np.nonzero(~same & (fa != 0) & (fb != 0))[0]
+    a, b, fa, fb = a[live], b[live], fa[live], fb[live]
+    side = np.zeros(live.size, dtype=np.int8)
+    for _ in range(200):
+        if live.size == 0:
+            break
+        c = (a * fb - b * fa) / (fb - fa)
+        # a step that lands on an end (or outside, in round-off) falls back to bisection
+        bad = ~((c > np.minimum(a, b)) & (c < np.maximum(a, b)))
+        c[bad] = 0.5 * (a[bad] + b[bad])
+        fc = f(c, live)
+        flip = fc * fb < 0
+        # Illinois: halve the retained end's value when the same end is kept twice in a row
+        a = np.where(flip, b, a)
+        fa = np.where(flip, fb, np.where(side == -1, fa * 0.5, fa))
+        side = np.where(flip, 1, -1).astype(np.int8)
+        b, fb = c, fc
+        done = (fc == 0) | (np.abs(b - a) <= xtol * (1.0 + np.abs(b)))
+        out[live[done]] = b[done]
+        keep = ~done
+        live, a, b, fa, fb, side = live[keep], a[keep], b[keep], fa[keep], fb[keep], side[keep]
+    out[live] = b
+    return out
 
 
 def _zero_frequency_crossing(L: FractionalTransferFunction) -> tuple[float, float] | None:
@@ -199,31 +241,28 @@ def margins(L: Any, omega: ArrayLike | None = None) -> Margins:
     w = _grid(g, omega)
     ph = unwrapped_phase(g, w)
 
-    def ph_cont(x: float, i: int) -> float:
-        return phase_at(g, x, float(w[i]), float(ph[i]))
-
-    # gain crossovers
-    gcs: list[tuple[float, float]] = []
-    for wc in gain_crossovers(g, w):
-        i = max(0, int(np.searchsorted(w, wc)) - 1)
-        phc = math.degrees(ph_cont(wc, i))
-        gcs.append((float(wc), float(np.remainder(phc, 360.0) - 180.0)))
-    # phase crossovers: arg L = -180 (mod 360)
+    # gain crossovers, each phase continued from the grid point below it
+    wcs = gain_crossovers(g, w)
+    below = np.maximum(0, np.searchsorted(w, wcs) - 1)
+    phc = np.degrees(ph[below] + np.angle(g.freqresp(wcs) / g.freqresp(w[below])))
+    gcs = [(float(a), float(b)) for a, b in zip(wcs, np.remainder(phc, 360.0) - 180.0, strict=True)]
+    # phase crossovers: arg L = -180 (mod 360), each continued from the grid point below it
     k = np.floor((ph + math.pi) / (2 * math.pi))
     idx = np.nonzero(np.diff(k) != 0)[0]
-    pcs: list[tuple[float, float]] = []
-    for i in idx.tolist():
-        target = -math.pi + 2 * math.pi * max(k[i], k[i + 1])
+    target = -math.pi + 2 * math.pi * np.maximum(k[idx], k[idx + 1])
+    ref = g.freqresp(w[idx])
 
-        def fp(x: float, i: int = i, target: float = float(target)) -> float:
-            return ph_cont(math.exp(x), i) - target
+    def fp(x: NDArray[np.float64], sel: NDArray[np.intp]) -> NDArray[np.float64]:
+        v = g.freqresp(np.exp(x))
+        return np.asarray(ph[idx[sel]] + np.angle(v / ref[sel]) - target[sel])
 
-        x = _bracketed_root(fp, math.log(w[i]), math.log(w[i + 1]))
-        if x is None:
-            continue
-        wp = math.exp(x)
-        mag = abs(complex(g.freqresp(np.array([wp]))[0]))
-        pcs.append((wp, -20 * math.log10(mag) if mag > 0 else math.inf))
+    roots = _bracketed_roots(fp, np.log(w[idx]), np.log(w[idx + 1]))
+    found = np.isfinite(roots)
+    wp = np.exp(roots[found])
+    mag = np.abs(g.freqresp(wp))
+    with np.errstate(divide="ignore"):
+        gms = np.where(mag > 0, -20 * np.log10(np.where(mag > 0, mag, 1.0)), np.inf)
+    pcs: list[tuple[float, float]] = [(float(a), float(b)) for a, b in zip(wp, gms, strict=True)]
     zero = _zero_frequency_crossing(g)
     if zero is not None:
         pcs.insert(0, zero)

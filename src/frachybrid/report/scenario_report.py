@@ -118,16 +118,18 @@ def scenario_report(
 
         K = build.build_controller(s.controller)
         plants = build.build_plants(s.plant)
+        from frachybrid.design.specs import spec_table
+
         rows = []
-        for spec in build.build_specs(s.specs):
-            v = spec.evaluate(K, plants)
+        for v in spec_table(build.build_specs(s.specs), K, plants):
             rows.append(
                 {
                     "spec": v.name,
                     "target": v.target,
                     "achieved": v.achieved,
                     "unit": v.unit,
-                    "status": "pass" if v.passed else "FAIL",
+                    "status": "pass" if v.passed else ("undefined" if not v.defined else "FAIL"),
+                    "note": v.note,
                 }
             )
         tables["specs (this controller)"] = {"columns": list(rows[0]), "rows": rows}

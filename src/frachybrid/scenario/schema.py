@@ -386,6 +386,9 @@ ControllerSpec = Annotated[
 ]
 
 FAMILY_KINDS = ("pid", "fpi", "fpd", "npid", "fpid")
+#: Families ``[tuning] family`` may name: the controller families and the PI (tuned as a ``pid``
+#: controller with ``kd = 0``).
+TUNING_FAMILIES = ("pi", *FAMILY_KINDS)
 RESET_KINDS = ("clegg", "pi_ci", "reset_pi", "reset")
 
 
@@ -527,7 +530,7 @@ SpecItem = Annotated[
 class TuningSpec(_Base):
     """Settings of :func:`frachybrid.tune_switching`; ``family`` defaults to the controller's kind."""
 
-    family: Literal["pid", "fpi", "fpd", "npid", "fpid"] | None = None
+    family: Literal["pi", "pid", "fpi", "fpd", "npid", "fpid"] | None = None
     bounds: dict[str, tuple[Real, Real]] | None = None
     n_starts: Annotated[int, Field(ge=1, le=4096)] = 16
     seed: Annotated[int, Field(ge=0)] = 0

@@ -84,8 +84,9 @@ def _eval_specs(s: Any) -> dict[str, Any]:
     plants = build.build_plants(s.plant)
     out: dict[str, Any] = {}
     ok = True
-    for k, spec in enumerate(build.build_specs(s.specs)):
-        v = spec.evaluate(K, plants)
+    from frachybrid.design.specs import spec_table
+
+    for k, v in enumerate(spec_table(build.build_specs(s.specs), K, plants)):
         out[f"spec{k}_{v.name}"] = bool(v.passed)
         ok = ok and v.passed
     out["all_specs"] = ok

@@ -193,7 +193,7 @@ def run(fast: bool = False, progress: Progress = _noop) -> ExampleResult:
             computed(
                 f"vehicle.tuned_{fam}.max_phase_difference",
                 f"tuned {fam.upper()}: max phase difference",
-                tres.quadratic.max_phase_difference,
+                next(r.achieved for r in tres.table if r.name == "quadratic_stability"),
                 "deg",
             )
         )
