@@ -23,8 +23,10 @@ def test_delayed_loop_stable_exactly_below_its_critical_gain(tau, a):
     k_c = _critical_gain(tau, a)
     below = fh.closed_loop_stability(fh.tf(f"{0.999 * k_c}*exp(-{tau}*s)/(s+{a})"))
     above = fh.closed_loop_stability(fh.tf(f"{1.001 * k_c}*exp(-{tau}*s)/(s+{a})"))
-    assert below.verdict == "stable" and below.method == "argument"
-    assert above.verdict == "unstable" and above.closed_loop_unstable == 2  # a conjugate pair crosses
+    assert below.verdict == "stable"
+    assert below.method == "argument"
+    assert above.verdict == "unstable"
+    assert above.closed_loop_unstable == 2
     assert above.encirclements == 2
 
 
@@ -51,7 +53,8 @@ def test_neutral_and_advanced_delayed_loops():
     # |L(j∞)| = 0.5 < 1: counted; the loop is the delayed gain 0.5 e^{-s} (stable for |k| < 1)
     assert fh.closed_loop_stability(fh.tf("0.5*exp(-1*s)*(s+1)/(s+2)")).verdict == "stable"
     r = fh.closed_loop_stability(fh.tf("3*exp(-1*s)*(s+1)/(s+2)"))
-    assert r.verdict == "unstable" and r.closed_loop_unstable == -1
+    assert r.verdict == "unstable"
+    assert r.closed_loop_unstable == -1
     assert "infinitely many" in r.explain()
     assert fh.closed_loop_stability(fh.tf("exp(-1*s)*s^2/(s+2)")).closed_loop_unstable == -1
 
