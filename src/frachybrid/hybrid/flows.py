@@ -615,6 +615,11 @@ class CQKeepFlow(_CQFlow):
         st = self.st
         assert st is not None
         k = self._index_of(tau)
+        if st.n > k and not st.can_roll_back(k) and abs(float(st.time(k)) - tau) <= 2e-9 * self.h:
+            # on the grid point t_k (within _index_of's tolerance) whose leaf is already pushed: the
+            # crossing was seen in the next step, and it is the same event as the left end of step
+            # k + 1, which can still be solved again
+            k += 1
         old = self.systems[self.mode]
         new = self.systems[mode]
         w_minus = self.exogenous(np.array([tau]), left_end=True)[0]

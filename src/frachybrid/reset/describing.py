@@ -7,6 +7,10 @@ between resets, so ``N`` does not depend on the amplitude.
 
 Closed forms (``method="closed_form"``)
 ---------------------------------------
+Integer-order linear reset elements
+    Any ``A_r`` (coupled states), any partial reset ``x⁺ = A_R x`` and feedthrough ``D_r``:
+    :func:`linear_reset_hosidf`, from the half-period matrix exponential (the HOSIDF closed form of
+    Saikumar, Heinen and HosseinNia, CEP 2021).  Even harmonics vanish.
 Clegg integrator
     ``N(ω) = (1/(jω)) (1 + j 4/π)``: magnitude ``1.619/ω``, phase ``-38.15°``.
 CI^α (restart memory)
@@ -31,13 +35,18 @@ The paper's eq. (DF_FPICI)
     It differs from the restart-memory DF for ``α ≠ 1``: the paper's formula describes a CI^α
     whose state keeps its history through resets.
 
+Anything else (a fractional element with coupled states or a partial reset) has no closed form here,
+and ``"closed_form"`` refuses it rather than returning another element's value.
+
 Numerical (``method="numerical"``)
 ----------------------------------
-The reset controller is driven by ``e = sin(ωt)`` in the hybrid simulator for
-``periods`` periods and the last period is projected onto the harmonics.  A
-controller with independent states (diagonal ``A_r``) is split: its non-reset
-states are linear (their frequency response is exact) and each reset state is
-simulated alone, so non-reset fractional memory is never cut.
+The reset controller is driven by ``e = sin(ωt)`` in the hybrid simulator with its own ``A_R``,
+and a period of the periodic steady state is projected onto the harmonics; the run is doubled
+until the harmonics settle to ``tol`` (see :func:`_steady_harmonics`: a fractional state that keeps
+its memory has a start-up transient that decays only algebraically, extrapolated over the periods).
+A controller whose states are independent and each fully reset or never reset is split: its
+non-reset states are linear (their frequency response is exact) and each reset state is simulated
+alone, so non-reset fractional memory is never cut.
 """
 
 from __future__ import annotations
@@ -49,11 +58,11 @@ import numpy as np
 from numpy.polynomial.legendre import leggauss
 from numpy.typing import ArrayLike, NDArray
 
-from frachybrid._checks import frequencies, integer, order, show
+from frachybrid._checks import frequencies, integer, order, real, show
 from frachybrid.errors import ModelError
 from frachybrid.hybrid.reset_controllers import ResetController, ZeroCrossing
 
-__all__ = ["cialpha_df", "clegg_df", "describing_function", "paper_cialpha_df"]
+__all__ = ["cialpha_df", "clegg_df", "describing_function", "linear_reset_hosidf", "paper_cialpha_df"]
 
 _NODES, _WEIGHTS = leggauss(400)
 
@@ -147,19 +156,166 @@ def _harmonics(t: NDArray[np.float64], y: NDArray[np.float64], omega: float, k: 
     return complex(b, a)
 
 
-def _numerical_state(
-    alpha: float, a_rr: float, omega: float, harmonic: int, memory: Any, periods: int, points_per_period: int
-) -> complex:
-    """DF of one reset state ``D^α x = a x + e``, reset to 0 at zero crossings, ``u = x``."""
+#: Most periods a numerical describing function simulates while waiting for its harmonics to settle.
+MAX_PERIODS = 1536
+
+
+def _period_harmonics(
+    element: ResetController, omega: float, ks: list[int], memory: Any, periods: int, points_per_period: int
+) -> NDArray[np.complex128]:
+    """Harmonics ``ks`` of the element driven by ``e = sin(ωt)`` over each of ``periods`` periods
+    (its feedforward, an ``r`` path, excluded): shape ``(periods, len(ks))``."""
     from frachybrid.hybrid.loop import Loop
     from frachybrid.hybrid.simulate import simulate
 
-    el = ResetController(a_rr, 1.0, 1.0, 0.0, alpha, ZeroCrossing())
     T = 2 * math.pi / omega
-    loop = Loop("0", el, reference=lambda t: np.sin(omega * t))
+    loop = Loop("0", element, reference=lambda t: np.sin(omega * t))
     res = simulate(loop, periods * T, T / points_per_period, memory=memory)
-    sel = res.t >= (periods - 1) * T - 1e-12 * T
-    return _harmonics(res.t[sel], res.u[sel], omega, harmonic)
+    u = res.u - element.feedforward * np.sin(omega * res.t)
+    out = np.zeros((periods, len(ks)), dtype=complex)
+    for m in range(periods):
+        sel = (res.t >= m * T - 1e-12 * T) & (res.t <= (m + 1) * T + 1e-12 * T)
+        out[m] = [_harmonics(res.t[sel], u[sel], omega, k) for k in ks]
+    return out
+
+
+def _richardson(h: NDArray[np.complex128], m: int) -> NDArray[np.complex128]:
+    """Extrapolate the period-``m``, ``2m``, ``4m`` harmonics (0-based rows ``m-1``...) to infinitely
+    many periods, for an algebraically decaying start-up transient ``c m^{-p}`` (``p`` observed)."""
+    h1, h2, h4 = h[m - 1], h[2 * m - 1], h[4 * m - 1]
+    d1, d2 = h2 - h1, h4 - h2
+    with np.errstate(divide="ignore", invalid="ignore"):
+        r = np.abs(d1) / np.abs(d2)
+    good = np.isfinite(r) & (r > 1.0)
+    return np.where(good, h4 + d2 / np.where(good, r - 1.0, 1.0), h4)
+
+
+def _steady_harmonics(
+    element: ResetController,
+    omega: float,
+    ks: list[int],
+    memory: Any,
+    periods: int,
+    points_per_period: int,
+    tol: float,
+) -> NDArray[np.complex128]:
+    """The periodic steady state's harmonics, to the relative tolerance ``tol``.
+
+    The run is doubled from ``periods`` periods until the harmonics of its last period and of the
+    period half-way through agree within ``tol`` (a transient that has died by half the run), or,
+    for a transient that decays only algebraically (a fractional state that keeps its memory), until
+    two Richardson extrapolations over periods ``m, 2m, 4m`` and ``2m, 4m, 8m`` do.  (Two
+    consecutive periods are no test: an algebraic transient ``c m^{-p}`` changes by ``p/m`` of
+    itself from one period to the next.)  More than :data:`MAX_PERIODS` periods raise an
+    :class:`~frachybrid.AnalysisError`.
+    """
+    from frachybrid.errors import AnalysisError
+
+    n = max(periods, 2)
+    while True:
+        h = _period_harmonics(element, omega, ks, memory, n, points_per_period)
+        scale = max(float(np.max(np.abs(h[-1]))), 1e-300)
+        if float(np.max(np.abs(h[-1] - h[n // 2 - 1]))) <= tol * scale:
+            return h[-1]
+        if n >= 8:
+            m = n // 8
+            e1, e2 = _richardson(h, m), _richardson(h, 2 * m)
+            if float(np.max(np.abs(e2 - e1))) <= tol * scale:
+                return e2
+        if 2 * n > MAX_PERIODS:
+            raise AnalysisError(
+                f"the numerical describing function at omega = {omega:g} rad/s did not settle to "
+                f"tol = {tol:g} within {n} periods (periods {n // 2} and {n} differ by "
+                f"{float(np.max(np.abs(h[-1] - h[n // 2 - 1]))) / scale:.2g} relative); raise tol"
+            )
+        n *= 2
+
+
+def _splits_into_states(element: ResetController) -> bool:
+    """Independent states (diagonal ``A_r``), each either fully reset to zero (an ``A_R`` row of
+    zeros) or never reset (an identity row): then each reset state is a CI^α-like element alone."""
+    A, R = np.asarray(element.A_r), np.asarray(element.A_R)
+    diag = not np.any(A - np.diag(np.diag(A))) and not np.any(R - np.diag(np.diag(R)))
+    return bool(diag and np.all(np.isin(np.diag(R), (0.0, 1.0))))
+
+
+def linear_reset_hosidf(
+    element: ResetController, omega: ArrayLike, harmonics: int = 1
+) -> NDArray[np.complex128]:
+    """Closed-form HOSIDFs of an integer-order linear reset element (any ``A_r``, partial ``A_R``).
+
+    For ``x' = A x + B e``, ``u = C x + D e``, ``x⁺ = A_ρ x`` at every zero crossing of
+    ``e = sin(ωt)`` (``A_ρ = A_R``; the map resets to zero), the steady state is half-wave
+    antisymmetric.  On ``(0, π/ω)`` it is ``x = x_p(t) + e^{At} v`` with the sinusoidal response
+    ``x_p = Im[(jωI - A)^{-1} B e^{jωt}]`` and ``v = x⁺_0 - x_p(0)``, where the post-reset state
+    solves ``(I + A_ρ e^{Aπ/ω}) x⁺_0 = -A_ρ Γ``, ``Γ = x(π/ω⁻) - e^{Aπ/ω} x⁺_0`` the forced part
+    of the half period.  The odd harmonics ``b_n + j a_n`` of ``u`` are then
+
+    ``H_n = δ_{n1} (C (jωI - A)^{-1} B + D) + (2ω/π) j C (jnωI - A)^{-1} (e^{Aπ/ω} + I) v``
+
+    (the closed form of Saikumar, Heinen and HosseinNia, CEP 2021, written for this
+    convention); even harmonics vanish.
+
+    Parameters
+    ----------
+    element : ResetController
+        Integer-order (every ``alpha = 1``), reset to zero at every zero crossing of ``e``.
+    omega : array_like
+        Frequencies in rad/s.
+    harmonics : int
+        Highest odd harmonic; the result has shape ``(len(omega), (harmonics + 1) // 2)``.
+
+    Returns
+    -------
+    ndarray of complex
+
+    Examples
+    --------
+    >>> import frachybrid as fh
+    >>> N = linear_reset_hosidf(fh.clegg(), [2.0])[0, 0]
+    >>> bool(np.isclose(N, fh.clegg_df([2.0])[0]))
+    True
+    """
+    from scipy.linalg import expm
+
+    if not np.all(np.asarray(element.alpha) == 1.0):
+        raise ModelError(
+            "linear_reset_hosidf: the closed form is for integer-order elements (every alpha = 1)"
+        )
+    w = frequencies(omega)
+    harmonics = integer(harmonics, "harmonics", low=1)
+    A = np.asarray(element.A_r, dtype=float)
+    B = np.asarray(element.B_r, dtype=float)
+    C = np.asarray(element.C_r, dtype=float)
+    R = np.asarray(element.A_R, dtype=float)
+    eye = np.eye(A.shape[0])
+    ks = list(range(1, harmonics + 1, 2))
+    out = np.zeros((w.size, len(ks)), dtype=complex)
+    for m, wk in enumerate(w.tolist()):
+        E = expm(A * (math.pi / wk))
+        G = _solve(1j * wk * eye - A, B.astype(complex), f"jωI - A_r at ω = {wk:g}")
+        xp0 = G.imag  # Im[G e^{j0}]
+        # forced part of the half period: x(π/ω⁻) for x(0⁺) = 0 is x_p(π/ω) - e^{Aπ/ω} x_p(0) = -x_p0 - E x_p0
+        gamma = -xp0 - E @ xp0
+        x0 = np.real(_solve(eye + R @ E, (-R @ gamma).astype(complex), f"I + A_R e^(A_r π/ω) at ω = {wk:g}"))
+        v = x0 - xp0
+        tail = (E + eye) @ v
+        for col, k in enumerate(ks):
+            h = (
+                (2 * wk / math.pi)
+                * 1j
+                * (C @ _solve(1j * k * wk * eye - A, tail.astype(complex), "jnωI - A_r"))
+            )
+            if k == 1:
+                h += C @ G + element.D_r
+            out[m, col] = h
+    return out
+
+
+def _solve(M: NDArray[np.complex128], b: NDArray[np.complex128], what: str) -> NDArray[np.complex128]:
+    if np.linalg.cond(M) > 1e13:
+        raise ModelError(f"no periodic steady state: {what} is singular")
+    return np.asarray(np.linalg.solve(M, b))
 
 
 def describing_function(
@@ -171,16 +327,24 @@ def describing_function(
     *,
     periods: int = 6,
     points_per_period: int = 4000,
+    tol: float = 1e-4,
 ) -> NDArray[np.complex128]:
     """Describing function of a reset element or controller.
 
     Parameters
     ----------
     element : ResetController
-        Reset at zero crossings of ``e``; diagonal ``A_r`` for ``"closed_form"``.
+        Reset to zero at every zero crossing of ``e`` (its feedforward, a path from ``r``, is not
+        part of the ``e -> u`` describing function).
     omega : array_like
         Frequencies in rad/s.
     method : {"closed_form", "numerical"}
+        ``"closed_form"``: every integer-order element (any ``A_r``, partial resets ``A_R``; see
+        :func:`linear_reset_hosidf`), and fractional elements whose states are independent and
+        each fully reset or never reset (CI^α closed forms under ``"restart"`` or ``"keep"``).
+        Anything else is refused with the reason.  ``"numerical"``: the periodic steady state of
+        the element simulated with its own ``A_R`` (split into single states where they are
+        independent and fully reset or never reset, so that no other state's memory is cut).
     harmonics : int
         ``1`` for the describing function; ``k > 1`` returns an array of shape
         ``(len(omega), (k+1)//2)`` with the odd harmonics ``1, 3, ..., k`` (HOSIDF).
@@ -188,11 +352,23 @@ def describing_function(
         Memory semantics: for ``"closed_form"`` ``"restart"`` or ``"keep"``; for ``"numerical"``
         any policy of :func:`frachybrid.simulate`.
     periods, points_per_period : int
-        Simulation length and resolution for ``"numerical"``.
+        Starting simulation length (periods) and resolution for ``"numerical"``.
+    tol : float
+        ``"numerical"``: relative tolerance of the periodic steady state; the run is doubled until
+        the harmonics settle to it (algebraic start-up transients by Richardson extrapolation over
+        the periods), at most :data:`MAX_PERIODS` periods.
 
     Returns
     -------
     ndarray of complex
+
+    Examples
+    --------
+    >>> import frachybrid as fh
+    >>> half = fh.ResetController(-1.0, 1.0, 1.0, 0.0, 1.0, fh.ZeroCrossing(), A_R=0.5)
+    >>> N = fh.describing_function(half, [1.0])
+    >>> round(float(abs(N[0])), 4), round(float(np.degrees(np.angle(N[0]))), 2)
+    (0.7164, -35.77)
     """
     if not isinstance(element, ResetController):
         raise ModelError(f"element must be a ResetController, got {type(element).__name__}")
@@ -205,37 +381,69 @@ def describing_function(
         raise ModelError(f"harmonics must be an odd positive integer, got {harmonics!r}")
     periods = integer(periods, "periods", low=2, high=10_000)
     points_per_period = integer(points_per_period, "points_per_period", low=16, high=10**7)
-    A = np.asarray(element.A_r)
-    if np.any(A - np.diag(np.diag(A))):
-        raise ModelError("only independent controller states (diagonal A_r) are supported")
     from frachybrid.hybrid.reset_controllers import ToZero
 
     if not isinstance(element.reset_map, ToZero):
-        raise ModelError("describing functions need reset to zero (ToZero)")
+        raise ModelError(
+            "describing functions need reset to zero (ToZero): a reset to a value set by r or the "
+            "plant makes the e -> u map depend on more than e"
+        )
+    tol = real(tol, "tol", low=0.0, low_open=True)
     w = frequencies(omega)
     ks = list(range(1, harmonics + 1, 2))
-    out = np.zeros((w.size, len(ks)), dtype=complex)
-    reset_rows = np.any(np.eye(element.nstates) != element.A_R, axis=1) | (element.B_R != 0)
-    for col, k in enumerate(ks):
-        if k == 1:
-            out[:, col] += element.D_r
-        for i in range(element.nstates):
-            gain = element.C_r[i] * element.B_r[i]
-            if gain == 0:
-                continue
-            a, aii = float(element.alpha[i]), float(A[i, i])
-            if not reset_rows[i]:
-                if k == 1:
-                    out[:, col] += gain / ((1j * w) ** a - aii)
-                continue
-            if method == "closed_form":
-                if aii != 0:
-                    raise ModelError(
-                        "closed forms exist for pure (CI^α) reset integrators only (A_r[i,i] = 0)"
-                    )
-                out[:, col] += gain * cialpha_df(w, a, k, memory)
-            else:
-                out[:, col] += gain * np.array(
-                    [_numerical_state(a, aii, float(wk), k, memory, periods, points_per_period) for wk in w]
+    if not _splits_into_states(element):
+        if method == "closed_form":
+            if not np.all(np.asarray(element.alpha) == 1.0):
+                raise ModelError(
+                    "no closed form for a fractional reset element with coupled states or a partial "
+                    "reset (A_R not 0/1 on its diagonal); use method='numerical'"
                 )
+            out = linear_reset_hosidf(element, w, harmonics)
+        else:
+            out = np.array(
+                [
+                    _steady_harmonics(element, float(wk), ks, memory, periods, points_per_period, tol)
+                    for wk in w
+                ]
+            )
+        return out[:, 0] if harmonics == 1 else out
+    out = np.zeros((w.size, len(ks)), dtype=complex)
+    out[:, 0] += element.D_r
+    for i in range(element.nstates):
+        gain = element.C_r[i] * element.B_r[i]
+        if gain != 0:
+            out += gain * _state_harmonics(element, i, w, ks, method, memory, periods, points_per_period, tol)
     return out[:, 0] if harmonics == 1 else out
+
+
+def _state_harmonics(
+    element: ResetController,
+    i: int,
+    w: NDArray[np.float64],
+    ks: list[int],
+    method: str,
+    memory: Any,
+    periods: int,
+    points_per_period: int,
+    tol: float,
+) -> NDArray[np.complex128]:
+    """Harmonics of state ``i`` alone (``D^α x = a x + e``, ``u = x``), shape ``(len(w), len(ks))``:
+    the frequency response for a state that is never reset, else its reset element's harmonics."""
+    a, aii = float(element.alpha[i]), float(element.A_r[i, i])
+    out = np.zeros((w.size, len(ks)), dtype=complex)
+    if not element.reset_mask[i]:
+        out[:, 0] = 1.0 / ((1j * w) ** a - aii)
+        return out
+    one = ResetController(aii, 1.0, 1.0, 0.0, a, ZeroCrossing())
+    if method == "numerical":
+        return np.array(
+            [_steady_harmonics(one, float(wk), ks, memory, periods, points_per_period, tol) for wk in w]
+        )
+    if a == 1.0:
+        return linear_reset_hosidf(one, w, ks[-1])
+    if aii != 0:
+        raise ModelError(
+            "closed forms exist for fractional pure (CI^α) reset integrators only (A_r[i,i] = 0); "
+            "use method='numerical'"
+        )
+    return np.stack([cialpha_df(w, a, k, memory) for k in ks], axis=1)

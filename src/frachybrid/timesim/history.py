@@ -787,6 +787,11 @@ class CQStepper:
         self.n = last
         return last
 
+    def can_roll_back(self, k: int) -> bool:
+        """Whether steps ``>= k`` can be forgotten: ``k`` is after the start-up block and its leaf
+        is not pushed yet (the blocks of a leaf are pushed when the next leaf's first step runs)."""
+        return not (self.m and k <= self.m) and (k - 1) // self.leaf >= self._pushed
+
     def rollback(self, k: int) -> None:
         """Forget steps ``>= k`` (they must lie in the current, not yet pushed leaf)."""
         if k <= self.m and self.m:
@@ -850,7 +855,9 @@ class CQStepper:
         ``dt`` reuses one set for every sample).  Made in steps from ``t_{k-1}``, they carry no
         rounding of the absolute times (at ``t = 60 s`` and ``h = 2.5 ms`` that was 3e-12 of each)."""
         t_prev = self.t0 + (k - 1) * self.h
-        theta = [(tau - t_prev) / self.h for tau in taus]
+        # an event on the step's left end (moved there from the previous step's right end, see
+        # CQKeepFlow.event) may lie before it by the times' rounding
+        theta = [min(1.0, max(0.0, (tau - t_prev) / self.h)) for tau in taus]
         key = tuple(1.0 if abs(x - 1.0) <= 1e-9 else x for x in theta)
         mom = self._moment_cache.get(key)
         if mom is None:  # at t_k and the 2 NEAR steps after it (fewer are used at the horizon)
