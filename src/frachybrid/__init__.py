@@ -30,6 +30,7 @@ from frachybrid.discrete.controller import DiscreteController, discretize
 from frachybrid.discrete.reset import DiscreteResetController
 from frachybrid.errors import (
     AnalysisError,
+    DiscretizationWarning,
     DivergenceWarning,
     FrachybridError,
     FrachybridWarning,
@@ -106,6 +107,7 @@ __all__ = [
     "Crossing",
     "DiscreteController",
     "DiscreteResetController",
+    "DiscretizationWarning",
     "DivergenceWarning",
     "Event",
     "EventContext",

@@ -13,6 +13,7 @@ from typing import Any
 
 __all__ = [
     "AnalysisError",
+    "DiscretizationWarning",
     "DivergenceWarning",
     "FrachybridError",
     "FrachybridWarning",
@@ -118,6 +119,11 @@ class ScenarioError(FrachybridError, ValueError):
 
 class FrachybridWarning(UserWarning):
     """Base class of the warnings frachybrid issues (filter them with this class)."""
+
+
+class DiscretizationWarning(FrachybridWarning):
+    """A discrete controller does not follow ``K(jω)`` to the stated accuracy over a requested band
+    (the message names the worst frequency)."""
 
 
 class DivergenceWarning(FrachybridWarning):

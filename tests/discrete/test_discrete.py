@@ -31,7 +31,7 @@ class Claim:
 CLAIMS = [
     Claim("tustin-cfe", (WN / 20, WN / 4), 0.5, 4.2),
     Claim("al-alaoui-cfe", (WN / 20, WN / 4), 0.15, 17.5),
-    Claim("oustaloup-tustin", (WN * 1e-3, WN / 4), 0.5, 3.6),
+    Claim("oustaloup-tustin", (WN * 1e-4, WN / 4), 0.55, 1.3),
     Claim("gl", (WN * 1e-3, WN / 4), 0.9, 22.6),
 ]
 
@@ -66,10 +66,27 @@ def test_error_report_clips_at_the_stated_fraction_of_nyquist():
         Kd.error_report(band=(WN, 2 * WN))
 
 
+@pytest.mark.parametrize("q", [0.3, 0.5, 1.2, 1.5, 1.8])
+@pytest.mark.parametrize("L", [1, 10, 500])
+def test_gl_memory_bound_is_the_exact_sum_of_the_dropped_taps(q, L):
+    """The bound is the largest error an input held at ±M on the dropped lags can make: M T^-q Σ_{j>L} |w_j|.
+    The sum is taken here directly over 4e6 taps plus the asymptotic tail j^(-q)/(q |Γ(-q)|)."""
+    Ts, M = 1e-3, 2.0
+    j = np.arange(1, 4_000_001, dtype=float)
+    w = np.cumprod(1.0 - (q + 1.0) / j)  # w_1, w_2, ...
+    J = j[-1]
+    tail = J**-q / (q * abs(math.gamma(-q)))
+    direct = M * Ts**-q * (float(np.sum(np.abs(w[L:]))) + tail)
+    assert GrunwaldLetnikov(memory=L).memory_bound(q, Ts, M) == pytest.approx(direct, rel=1e-6)
+    if 1 < q < 2 and L == 1:  # the issue's case: the old asymptotic bound was 1.77x too small at q = 1.5
+        old = M * (L * Ts) ** -q / abs(math.gamma(1 - q))
+        assert GrunwaldLetnikov(memory=L).memory_bound(q, Ts, M) > old
+
+
 def test_gl_memory_bound_and_taps():
     m = GrunwaldLetnikov(memory=500)
-    assert m.memory_bound(0.5, 1e-3, 2.0) == pytest.approx(2.0 * (500 * 1e-3) ** -0.5 / math.gamma(0.5))
     assert m.memory_bound(-0.5, 1e-3) == math.inf  # no finite bound for integrals
+    assert GrunwaldLetnikov(memory=3).memory_bound(2.0, 1e-3) == 0.0  # D^2 has three taps
     Kd = discretize(fh.tf("s^0.5"), 1e-3, m)
     assert Kd.form == "taps"
     assert Kd.b.size == 501
@@ -216,3 +233,25 @@ def test_generated_c_matches_reset_simulate(tmp_path, dtype, name):
     assert fired.size >= 4  # the input sequence includes resets
     tol = 1e-12 if dtype == "double" else 1e-5
     assert np.max(np.abs(uc - u)) <= tol * np.max(np.abs(u))
+
+
+@pytest.mark.parametrize("method", ["gl", "tustin-cfe", "oustaloup-tustin"])
+def test_restart_and_keep_of_an_integer_order_reset_state(method):
+    """The docstring's claim: equal sequences under "gl" only; the Tustin-based methods differ by
+    g·e_k after the reset at sample k until the next (g = Ts/2, or tan(pT/2)/p prewarped at p: the
+    half of the trapezoid the cleared filter state held)."""
+    Ts = 1e-2
+    e = np.concatenate([np.linspace(1, 0.2, 40), -np.linspace(0.3, 1, 40), np.linspace(0.5, 0.1, 40)])
+    Cr = discretize(fh.clegg(1.0, 1.0), Ts, method, memory="restart")
+    u_r, fired = Cr.simulate(e)
+    u_k, fired_k = discretize(fh.clegg(1.0, 1.0), Ts, method, memory="keep").simulate(e)
+    assert fired.tolist() == fired_k.tolist() == [40, 80]
+    if method == "gl":
+        np.testing.assert_allclose(u_k, u_r, rtol=0, atol=1e-12)
+    else:
+        g = float(Cr.filters[0].sos[0, 0])  # the trapezoid's weight: Ts/2, or tan(pT/2)/p prewarped
+        assert g == pytest.approx(Ts / 2, rel=1e-3)
+        d = u_k - u_r
+        np.testing.assert_allclose(d[:41], 0.0, atol=1e-12)
+        np.testing.assert_allclose(d[41:80], g * e[40], rtol=1e-9)  # after the first reset
+        np.testing.assert_allclose(d[81:], g * e[80], rtol=1e-9)  # after the second

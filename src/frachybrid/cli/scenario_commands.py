@@ -322,21 +322,38 @@ def _cmd_export(args: argparse.Namespace) -> int:
         "files": sorted(files),
         "directory": str(out),
     }
-    if hasattr(ctrl, "error_report"):
-        rep = ctrl.error_report()
-        doc["error_report"] = {
-            "band": list(rep.band),
-            "gain_db": rep.gain_db,
-            "phase_deg": rep.phase_deg,
-        }
+    reports = _error_reports(ctrl)
+    if reports:
+        doc["error_report"] = [
+            {
+                "filter": label,
+                "band": list(rep.band),
+                "gain_db": rep.gain_db,
+                "phase_deg": rep.phase_deg,
+                "omega_gain": rep.omega_gain,
+                "omega_phase": rep.omega_phase,
+            }
+            for label, rep in reports
+        ]
     if args.json:
         _print_json(doc)
     else:
         print(f"{ctrl!r}")
-        if "error_report" in doc:
-            print(f"against the exact K(jω) {ctrl.error_report()}")
+        for label, rep in reports:
+            print(f"against the exact {label}: {rep}")
         print(f"wrote {', '.join(sorted(files))} to {out}/ (compile: cc -std=c99 main.c {name}.c)")
     return 0
+
+
+def _error_reports(ctrl: Any) -> list[tuple[str, Any]]:
+    """The achieved error over the controller's band (its own, or ``[ω_N·1e-4, ω_N/4]``): one
+    report for a linear controller, one per state filter of a sampled reset controller."""
+    if hasattr(ctrl, "error_report"):
+        return [("K(jω)", ctrl.error_report(fraction=1.0))]
+    return [
+        (f"filter of state {i} (1/(s^α - a))", f.error_report(fraction=1.0))
+        for i, f in enumerate(getattr(ctrl, "filters", ()))
+    ]
 
 
 # ----------------------------------------------------------------------------- scenarios, schema

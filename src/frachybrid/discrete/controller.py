@@ -28,7 +28,7 @@ from frachybrid.discrete.methods import (
 )
 from frachybrid.errors import ModelError
 
-__all__ = ["DiscreteController", "ErrorReport", "discretize"]
+__all__ = ["BAND_TOLERANCE", "DiscreteController", "ErrorReport", "check_band", "discretize"]
 
 SS = tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]
 
@@ -81,48 +81,70 @@ def _scaled(x: SS, c: float) -> SS:
     return x[0], x[1], x[2] * c, x[3] * c
 
 
-def _cancel(z: NDArray[np.complex128], p: NDArray[np.complex128], tol: float = 1e-7) -> tuple[Any, Any]:
-    """Drop zero/pole pairs closer than ``tol`` (relative): the non-minimal parts of the realisation."""
-    zs, ps = list(z), list(p)
+def _cancel(w_z: NDArray[np.complex128], w_p: NDArray[np.complex128], tol: float = 1e-7) -> tuple[Any, Any]:
+    """Drop zero/pole pairs of the delta-domain sets that coincide to rounding: the non-minimal
+    parts of the realisation (terms in parallel that share a pole).
+
+    Two values coincide when they are closer than ``tol (|w_p| + 1e-3 S)``, ``S`` the largest
+    ``|w|`` (the realisation's scale, ``~2/T`` for a Tustin derivative): relative to the pole, with
+    a floor for poles at or near ``w = 0`` (the integrator, ``z = 1``).  In the ``z`` domain a fixed
+    tolerance cancelled genuine zeros near ``z = 1`` once ``T`` was small (a PID at ``T = 0.1 µs``
+    lost one of its complex pair)."""
+    scale = max([abs(v) for v in (*w_z, *w_p)], default=1.0)
+    zs, ps = list(w_z), list(w_p)
     for zi in list(zs):
         if not ps:
             break
         d = [abs(zi - pj) for pj in ps]
         j = int(np.argmin(d))
-        if d[j] <= tol * max(1.0, abs(ps[j])):
+        if d[j] <= tol * (abs(ps[j]) + 1e-3 * scale):
             zs.remove(zi)
             ps.pop(j)
     return np.array(zs, dtype=complex), np.array(ps, dtype=complex)
 
 
-def _zpk(x: SS) -> tuple[NDArray[np.complex128], NDArray[np.complex128], float]:
-    """Zeros, poles and gain of a SISO state space, without forming polynomials (well-conditioned):
-    poles = eig(A), zeros = finite generalised eigenvalues of the system pencil, gain at a test point."""
-    from scipy.linalg import eigvals
+def _zpk(x: SS, Ts: float) -> tuple[NDArray[np.complex128], NDArray[np.complex128], float]:
+    """Zeros, poles and gain of a SISO state space, without forming polynomials (well-conditioned).
+
+    Poles and zeros are computed in the delta operator ``w = (z - 1)/T``: poles are ``eig((A - I)/T)``
+    and zeros the finite generalised eigenvalues of the pencil ``[[(A - I)/T, B/T], [C, D]]``, then
+    ``z = 1 + T w``.  A fast-sampled controller has its poles and zeros crowded near ``z = 1`` (at
+    ``1 + T s`` for the continuous ones), where they are lost: a PID at ``T = 10 µs`` had its complex
+    zero pair returned as two real zeros, one of which then cancelled the integrator's pole (1.3 dB
+    and 3° off at 31 rad/s, the integral action gone below).  In ``w`` they sit near the continuous
+    values, and the pencil is balanced by a diagonal similarity (which leaves ``N`` as it is) so
+    that the large feedthrough of a Tustin derivative does not swamp them.  The gain comes from a
+    test point.
+    """
+    from scipy.linalg import eigvals, matrix_balance
 
     A, B, C, D = x
     n = A.shape[0]
-    p = np.linalg.eigvals(A)
-    M = np.block([[A, B], [C, D]])
+    Ad = (A - np.eye(n)) / Ts
+    w_p = np.linalg.eigvals(Ad)
+    M = np.block([[Ad, B / Ts], [C, D]])
+    _, (scale, _) = matrix_balance(M, permute=False, separate=True)
+    M = M / scale[:, None] * scale[None, :]
     N = np.zeros_like(M)
     N[:n, :n] = np.eye(n)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        z = eigvals(M, N)
-    z = z[np.isfinite(z) & (np.abs(z) < 1e10)]
-    z, p = _cancel(np.asarray(z, dtype=complex), np.asarray(p, dtype=complex))
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+        w = eigvals(M, N)
+    w = w[np.isfinite(w) & (np.abs(w) < 1e10 / Ts)]
+    w_z, w_p = _cancel(np.asarray(w, dtype=complex), np.asarray(w_p, dtype=complex))
+    z, p = 1.0 + Ts * w_z, 1.0 + Ts * w_p
     z0 = 1.7 + 0.3j
     h = complex((C @ np.linalg.solve(z0 * np.eye(n) - A, B) + D)[0, 0])
     k = h * np.prod(z0 - p) / np.prod(z0 - z)
     return z, p, float(k.real)
 
 
-def _sos_from_ss(x: SS) -> NDArray[np.float64]:
+def _sos_from_ss(x: SS, Ts: float) -> NDArray[np.float64]:
     from scipy.signal import zpk2sos
 
     A, _, _, D = x
     if A.shape[0] == 0:
         return np.array([[float(D[0, 0]), 0.0, 0.0, 1.0, 0.0, 0.0]])
-    z, p, k = _zpk(x)
+    z, p, k = _zpk(x, Ts)
     # zeros at z = 0 to make the filter causal in z⁻¹ (as many zeros as poles)
     if z.size < p.size:
         z = np.concatenate([z, np.zeros(p.size - z.size)])
@@ -198,6 +220,9 @@ class DiscreteController:
         Second-order sections (``"sos"`` form).
     b, a : ndarray or None
         Taps (``"taps"`` form, Grünwald–Letnikov), ascending in ``z⁻¹``, ``a[0] = 1``.
+    band : (float, float) or None
+        The band (rad/s) the controller was asked to follow ``K(jω)`` over (``discretize(band=)``);
+        :meth:`error_report` checks it by default.
     """
 
     model: Any
@@ -206,6 +231,7 @@ class DiscreteController:
     sos: NDArray[np.float64] | None = None
     b: NDArray[np.float64] | None = None
     a: NDArray[np.float64] | None = None
+    band: tuple[float, float] | None = None
 
     @property
     def form(self) -> str:
@@ -240,12 +266,15 @@ class DiscreteController:
     ) -> ErrorReport:
         """Worst gain (dB) and phase (deg) error against the exact ``K(jω)`` over ``band`` (rad/s).
 
-        ``band`` defaults to ``(ω_N·1e-3, fraction·ω_N)``; its upper edge is clipped to
-        ``fraction·ω_N`` (``ω_N = π/Ts``) and the clipping is visible in ``report.band``.
+        ``band`` defaults to the controller's own :attr:`band`, else ``(ω_N·1e-4, ω_N/4)``; its upper
+        edge is clipped to ``fraction·ω_N`` (``ω_N = π/Ts``) and the clipping is visible in
+        ``report.band``.
         """
         wn = math.pi / self.Ts
         fraction = _checks.real(fraction, "fraction", low=0.0, high=1.0, low_open=True)
-        lo, hi = band if band is not None else (wn * 1e-3, fraction * wn)
+        if band is None:
+            band = self.band if self.band is not None else (wn * 1e-4, wn / 4)
+        lo, hi = band
         lo = _checks.positive(lo, "band[0] (rad/s)")
         hi = min(_checks.positive(hi, "band[1] (rad/s)"), fraction * wn)
         if lo >= hi:
@@ -506,11 +535,17 @@ def _structured_ss(K: Any, meth: Any, Ts: float) -> SS:
     return _series(_inverse(total(K.den)), total(K.num))
 
 
+#: The accuracy :func:`discretize` checks over a requested band: gain (dB) and phase (deg) errors.
+BAND_TOLERANCE = (1.0, 3.0)
+
+
 def discretize(
     K: Any,
     Ts: float,
-    method: str | DiscretizationMethod = "tustin-cfe",
+    method: str | DiscretizationMethod = "oustaloup-tustin",
     order: int | None = None,
+    *,
+    band: tuple[float, float] | None = None,
     **kwargs: Any,
 ) -> Any:
     """A discrete-time implementation of ``K`` with sampling period ``Ts`` (s).
@@ -523,10 +558,20 @@ def discretize(
         :class:`~frachybrid.discrete.reset.DiscreteResetController`).
     Ts : float
         Sampling period (s).
-    method : {"tustin-cfe", "al-alaoui-cfe", "oustaloup-tustin", "gl"} or DiscretizationMethod
-        See :mod:`frachybrid.discrete.methods` for each one's accuracy.
+    method : {"oustaloup-tustin", "tustin-cfe", "al-alaoui-cfe", "gl"} or DiscretizationMethod
+        See :mod:`frachybrid.discrete.methods` for each one's accuracy.  The default,
+        ``"oustaloup-tustin"``, follows every Table I controller within 1 dB and 3° over
+        ``[ω_N·1e-4, ω_N/4]`` (``ω_N = π/Ts``).
     order : int, optional
-        CFE degree / Oustaloup order (default 5) or GL memory in samples (default 1000).
+        CFE degree (default 5), Oustaloup order (default 6) or GL memory in samples (default 1000).
+    band : (float, float), optional
+        ``(omega_low, omega_high)`` in rad/s over which ``K_d`` must follow ``K(jω)`` (below
+        ``ω_N``).  For ``"oustaloup-tustin"`` it places the filters (two decades below
+        ``omega_low`` up to ``10 ω_N``) and the prewarp frequency (the band's geometric centre, at
+        most ``ω_N/10``), unless the method instance sets them.  The achieved error over the band
+        is checked: beyond :data:`BAND_TOLERANCE` (1 dB, 3°) a
+        :class:`~frachybrid.DiscretizationWarning` names the worst frequency.  The controller keeps
+        the band (:attr:`DiscreteController.band`) for its :meth:`~DiscreteController.error_report`.
     **kwargs
         For reset controllers: ``memory`` ("restart" or "keep"); see :func:`discretize_reset`.
 
@@ -541,10 +586,15 @@ def discretize(
 
     Ts = _checks.positive(Ts, "Ts (s)")
     meth = get_method(method, order)
+    wanted = None if band is None else _band(band, Ts)
+    if wanted is not None and isinstance(meth, OustaloupTustin) and meth.band is None:
+        lo, hi = wanted
+        pw = meth.prewarp if meth.prewarp is not None else min(math.sqrt(lo * hi), math.pi / Ts / 10)
+        meth = OustaloupTustin(meth.order, (lo / 100, 10 * math.pi / Ts), pw)
     if isinstance(K, ResetController):
         from frachybrid.discrete.reset import discretize_reset
 
-        return discretize_reset(K, Ts, meth, **kwargs)
+        return discretize_reset(K, Ts, meth, band=wanted, **kwargs)
     if kwargs:
         raise ModelError(f"unknown keyword argument(s) for a linear controller: {', '.join(sorted(kwargs))}")
     from frachybrid.frequency.response import as_ftf
@@ -556,5 +606,43 @@ def discretize(
         b = sum(c * meth.weights(q, Ts) for c, q in g.num)
         a = sum(c * meth.weights(q, Ts) for c, q in g.den)
         b, a = np.asarray(b, dtype=float), np.asarray(a, dtype=float)
-        return DiscreteController(g, Ts, meth, b=b / a[0], a=a / a[0])
-    return DiscreteController(g, Ts, meth, sos=_sos_from_ss(_structured_ss(g, meth, Ts)))
+        out = DiscreteController(g, Ts, meth, b=b / a[0], a=a / a[0], band=wanted)
+    else:
+        out = DiscreteController(g, Ts, meth, sos=_sos_from_ss(_structured_ss(g, meth, Ts), Ts), band=wanted)
+    if wanted is not None:
+        check_band(out, wanted)
+    return out
+
+
+def _band(band: Any, Ts: float) -> tuple[float, float]:
+    if not isinstance(band, (tuple, list)) or len(band) != 2:
+        raise ModelError(f"band: expected (omega_low, omega_high) in rad/s, got {_checks.show(band)}")
+    lo = _checks.positive(band[0], "band[0] (rad/s)")
+    hi = _checks.positive(band[1], "band[1] (rad/s)")
+    wn = math.pi / Ts
+    if not lo < hi:
+        raise ModelError(f"band: need omega_low < omega_high, got ({lo:g}, {hi:g}) rad/s")
+    if hi >= wn:
+        raise ModelError(f"band: omega_high = {hi:g} rad/s is at or past Nyquist π/Ts = {wn:g} rad/s")
+    return lo, hi
+
+
+def check_band(ctrl: DiscreteController, band: tuple[float, float]) -> ErrorReport:
+    """The error report over ``band``; a :class:`~frachybrid.DiscretizationWarning` naming the worst
+    frequency when it exceeds :data:`BAND_TOLERANCE`."""
+    import warnings
+
+    from frachybrid.errors import DiscretizationWarning
+
+    rep = ctrl.error_report(band, fraction=1.0, n=800)
+    gain_tol, phase_tol = BAND_TOLERANCE
+    if rep.gain_db > gain_tol or rep.phase_deg > phase_tol:
+        worst = rep.omega_gain if rep.gain_db / gain_tol >= rep.phase_deg / phase_tol else rep.omega_phase
+        warnings.warn(
+            f"{ctrl.method.name} does not follow K(jω) to {gain_tol:g} dB / {phase_tol:g} deg over the "
+            f"requested band [{band[0]:.4g}, {band[1]:.4g}] rad/s: {rep} (worst at {worst:.4g} rad/s); "
+            "use 'oustaloup-tustin', a higher order, or a smaller Ts",
+            DiscretizationWarning,
+            stacklevel=3,
+        )
+    return rep

@@ -5,14 +5,22 @@ Every method is a small frozen dataclass, chosen by instance or by its registere
 :meth:`DiscreteController.error_report` for α ∈ {0.3, 0.5, 0.71, 1.5} at the default order and
 asserted by ``tests/discrete`` (``ω_N = π/T``; the errors grow in proportion to α):
 
-================== =========================== ============== ===============
-method             band                        gain error     phase error
-================== =========================== ============== ===============
-``tustin-cfe``     ``[ω_N/20, ω_N/4]``          ≤ 0.5 α dB     ≤ 4.2 α deg
-``al-alaoui-cfe``  ``[ω_N/20, ω_N/4]``          ≤ 0.15 α dB    ≤ 17.5 α deg
-``oustaloup-tustin`` ``[ω_N·1e-3, ω_N/4]``      ≤ 0.5 α dB     ≤ 3.6 α deg
-``gl``             ``[ω_N·1e-3, ω_N/4]``        ≤ 0.9 α dB     ≤ 22.6 α deg
-================== =========================== ============== ===============
+==================== =========================== ============== ===============
+method               band                        gain error     phase error
+==================== =========================== ============== ===============
+``oustaloup-tustin`` ``[ω_N·1e-4, ω_N/4]``        ≤ 0.55 α dB    ≤ 1.3 α deg
+``tustin-cfe``       ``[ω_N/20, ω_N/4]``          ≤ 0.5 α dB     ≤ 4.2 α deg
+``al-alaoui-cfe``    ``[ω_N/20, ω_N/4]``          ≤ 0.15 α dB    ≤ 17.5 α deg
+``gl``               ``[ω_N·1e-3, ω_N/4]``        ≤ 0.9 α dB     ≤ 22.6 α deg
+==================== =========================== ============== ===============
+
+``oustaloup-tustin`` is :func:`~frachybrid.discretize`'s default: every Table I controller whose
+corner frequencies lie at or below ``ω_N/10`` follows ``K(jω)`` within 1 dB and 3° over
+``[ω_N·1e-4, ω_N/4]`` (asserted by ``tests/discrete`` over random controllers of every family,
+orders in (0, 2), gains over four decades and sampling periods over six: worst 0.998 dB, 2.7°).
+Faster corners meet Tustin's frequency warping: a PID whose zeros sit at ``ω_N/4`` is off by up
+to 8° there, whatever the method.  The CFE methods are accurate
+only near Nyquist (at ``ω_N·1e-4`` Tustin-CFE is 19 dB and 60° off for the vehicle's FPI).
 
 ``"tustin-cfe"`` (:class:`TustinCFE`)
     ``s ≈ (2/T)(1 - z⁻¹)/(1 + z⁻¹)``; the fractional power ``((1 - x)/(1 + x))^φ`` (``x = z⁻¹``) by its
@@ -25,7 +33,8 @@ method             band                        gain error     phase error
     The same with Al-Alaoui's operator ``s ≈ (8/(7T))(1 - z⁻¹)/(1 + z⁻¹/7)``: a better gain near
     Nyquist, a worse phase, a real pole at ``z = -1/7`` for the differentiators.
 ``"oustaloup-tustin"`` (:class:`OustaloupTustin`)
-    The Oustaloup filter of each fractional power over a band (default ``(ω_N·1e-5, 10 ω_N)``),
+    The Oustaloup filter of each fractional power over a band (default ``(ω_N·1e-6, 100 ω_N)``: two
+    decades past each end of the accuracy band, where the filter's edges no longer bend the phase),
     mapped with the bilinear transform prewarped at ``prewarp`` rad/s; integer powers by the same
     prewarped operator.  Accurate from the band's lower edge up to about ``ω_N/4``, where Tustin's
     frequency warping (a gain error, no phase error for a pure power) takes over.
@@ -136,12 +145,16 @@ class AlAlaouiCFE(_CFE):
 class OustaloupTustin(DiscretizationMethod):
     """Oustaloup filters of order ``order`` on ``band`` (rad/s), then Tustin prewarped at ``prewarp``.
 
-    ``band`` defaults to ``(ω_N·1e-5, 10 ω_N)`` (``ω_N = π/T``: the filter's edge effects stay above
-    Nyquist, where the bilinear map compresses them) and ``prewarp`` to the band's geometric centre
-    or ``ω_N/10``, whichever is lower; a prewarp frequency at or past Nyquist is an error.
+    ``band`` defaults to ``(ω_N·1e-6, 100 ω_N)`` (``ω_N = π/T``: both filter edges two decades past
+    the accuracy band ``[ω_N·1e-4, ω_N/4]``, where they no longer bend its phase; the upper edge
+    lies above Nyquist, where the bilinear map compresses it), ``order`` to 6 (13 poles over the
+    eight decades) and ``prewarp`` to the band's geometric centre
+    or ``ω_N/10``, whichever is lower (Tustin is then exact to ``(ωT)²/12`` well below Nyquist,
+    where a controller's zeros make the relative error sensitive); a prewarp frequency at or past
+    Nyquist is an error.
     """
 
-    order: int = 5
+    order: int = 6
     band: tuple[float, float] | None = None
     prewarp: float | None = None
     name: ClassVar[str] = "oustaloup-tustin"
@@ -160,7 +173,7 @@ class OustaloupTustin(DiscretizationMethod):
     def resolved(self, Ts: float) -> tuple[float, float, float]:
         """``(w_b, w_h, prewarp)`` for this sampling period."""
         wn = math.pi / Ts
-        lo, hi = self.band if self.band is not None else (wn * 1e-5, wn * 10)
+        lo, hi = self.band if self.band is not None else (wn * 1e-6, wn * 100)
         pw = self.prewarp if self.prewarp is not None else min(math.sqrt(lo * hi), wn / 10)
         if pw >= wn:
             raise ModelError(f"prewarp {pw:g} rad/s is at or past Nyquist π/Ts = {wn:g} rad/s")
@@ -187,11 +200,20 @@ class GrunwaldLetnikov(DiscretizationMethod):
         return w * Ts ** (-q)
 
     def memory_bound(self, q: float, Ts: float, bound: float = 1.0) -> float:
-        """Truncation error bound of ``D^q`` (``q > 0``) for ``|e| <= bound``: ``M (L T)^{-q}/|Γ(1-q)|``."""
+        """Truncation error bound of ``D^q`` (``q > 0``) for ``|e| <= bound``.
+
+        The dropped taps are ``w_j``, ``j > L``; for ``q > 0`` they all have one sign and sum to
+        ``-Σ_{j<=L} w_j = -(-1)^L binom(q - 1, L)`` (the partial sums of ``(1 - x)^q`` at ``x = 1``),
+        so the error is at most ``M T^{-q} |binom(q - 1, L)|``: exact for an error signal held at
+        ``±M`` on the dropped lags.  (The asymptote ``(L T)^{-q}/|Γ(1 - q)|`` is below it: 1.77 times
+        for ``1 < q < 2`` at ``L = 1``.)  Integer ``q`` has finitely many taps: the bound is 0 once
+        ``L >= q``.
+        """
+        from scipy.special import binom
+
         if q <= 0:
             return math.inf
-        g = math.gamma(1.0 - q) if (1.0 - q) % 1 != 0 else math.inf
-        return bound * (self.memory * Ts) ** (-q) / abs(g)
+        return float(bound * Ts ** (-q) * abs(binom(q - 1.0, self.memory)))
 
 
 METHODS: dict[str, type[DiscretizationMethod]] = {
@@ -201,7 +223,13 @@ METHODS: dict[str, type[DiscretizationMethod]] = {
 
 def get_method(method: Any, order: int | None = None) -> DiscretizationMethod:
     """A method from an instance or a registered name (``order`` sets the CFE/Oustaloup order or the
-    GL memory)."""
+    GL memory).
+
+    Examples
+    --------
+    >>> get_method("oustaloup-tustin")
+    OustaloupTustin(order=6, band=None, prewarp=None)
+    """
     if isinstance(method, DiscretizationMethod):
         return method
     if not isinstance(method, str) or method not in METHODS:

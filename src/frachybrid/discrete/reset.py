@@ -22,7 +22,12 @@ At every sample ``k``:
        the filter state (its memory of past errors) is kept and ``o_i`` absorbs the jump,
        ``o_i += x⁺_i - x_i``: the counterpart of ``memory="keep"``.
 
-   For an integer-order state (``α = 1``) both give the same sequence;
+   For an integer-order state (``α = 1``) both give the same sequence under ``"gl"`` only (its
+   integrator is a running sum of ``T e_k``).  The Tustin-based methods (``"tustin-cfe"``,
+   ``"oustaloup-tustin"``) integrate by ``g (e_k + e_{k-1})`` (``g = T/2``, or ``tan(pT/2)/p``
+   prewarped at ``p``): the filter state cleared by ``"restart"`` holds the pending ``g e_k``, so
+   until the next reset the two differ by ``g·e_k``, ``k`` the last reset sample (the reset
+   sample's half of the trapezoid);
 4. ``u_k = C_r x + D_r e_k + K_ff r_k``.
 """
 
@@ -167,9 +172,14 @@ class _ResetRunner:
 
 
 def discretize_reset(
-    C: Any, Ts: float, method: DiscretizationMethod, memory: str = "restart"
+    C: Any,
+    Ts: float,
+    method: DiscretizationMethod,
+    memory: str = "restart",
+    band: tuple[float, float] | None = None,
 ) -> DiscreteResetController:
-    """Sample a reset controller (see the module docstring); used by :func:`frachybrid.discretize`."""
+    """Sample a reset controller (see the module docstring); used by :func:`frachybrid.discretize`
+    (``band``: each state's filter is checked over it, see :func:`frachybrid.discretize`)."""
     from frachybrid.models.transfer import FractionalTransferFunction
 
     if not isinstance(memory, str) or memory not in DISCRETE_MEMORY:
@@ -180,5 +190,5 @@ def discretize_reset(
     filters = []
     for i in range(C.nstates):
         F = FractionalTransferFunction(((1.0, 0.0),), ((1.0, float(C.alpha[i])), (-float(A[i, i]), 0.0)))
-        filters.append(discretize(F, Ts, method))
+        filters.append(discretize(F, Ts, method, band=band))
     return DiscreteResetController(C, Ts, method, tuple(filters), memory)

@@ -164,9 +164,13 @@ def build_discrete(s: sc.Scenario) -> Any:
     if d is None:
         raise ScenarioError(s.name, ["discrete: missing (a [discrete] section with Ts, the sampling period)"])
     K = build_controller(s.controller)
-    if s.controller.kind in sc.RESET_KINDS:
-        return discretize(K, d.Ts, d.method, d.order, memory=d.memory)
-    return discretize(K, d.Ts, d.method, d.order)
+    band = None if d.band is None else (float(d.band[0]), float(d.band[1]))
+    try:
+        if s.controller.kind in sc.RESET_KINDS:
+            return discretize(K, d.Ts, d.method, d.order, band=band, memory=d.memory)
+        return discretize(K, d.Ts, d.method, d.order, band=band)
+    except ModelError as exc:
+        raise ScenarioError(s.name, [f"discrete: {exc}"]) from None
 
 
 def simulate_kwargs(sim: sc.SimulationSpec) -> dict[str, Any]:

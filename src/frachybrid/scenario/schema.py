@@ -541,9 +541,11 @@ class DiscreteSpec(_Base):
     """A discrete-time implementation of the controller (``frachybrid export``, ``simulate --sampled``)."""
 
     Ts: Positive
-    method: Literal["tustin-cfe", "al-alaoui-cfe", "oustaloup-tustin", "gl"] = "tustin-cfe"
+    method: Literal["tustin-cfe", "al-alaoui-cfe", "oustaloup-tustin", "gl"] = "oustaloup-tustin"
     order: Annotated[int, Field(ge=1, le=100000)] | None = None
     memory: Literal["restart", "keep"] = "restart"
+    #: ``(omega_low, omega_high)`` rad/s the discrete controller must follow ``K(jω)`` over.
+    band: tuple[Positive, Positive] | None = None
 
 
 class UnitsSpec(_Base):
