@@ -24,10 +24,18 @@ Definitions
 ``steady_state_error``
     Mean of ``r - y`` over the last 5 % of the window.
 ``limit_cycle``
-    A sustained oscillation: in the second half of the window the resets (or the
-    error's zero crossings) keep coming at a regular interval and the error's
-    amplitude does not decay.  Reports ``detected``, ``period`` (s) and ``amplitude``
-    (half the peak-to-peak output over the last period).
+    A sustained oscillation, a :class:`LimitCycle` with ``verdict`` ``"yes"``, ``"no"`` or
+    ``"undetermined"`` and the ``reason``.  A reset loop is judged from its reset map: the loop is
+    on a periodic orbit with ``k`` resets per period (``k = 1..4``, the smallest) when the
+    closed-loop states just after its last ``k`` resets equal those ``k`` resets earlier and so
+    do the intervals between them, to a tolerance tied to ``dt`` (:func:`cycle_tolerance`), and
+    the resets go on to the end of the run.  Resets that stop (the loop settles) give ``"no"``;
+    too few resets to compare two periods, or states still moving at the end, give
+    ``"undetermined"`` (the exact Poincaré map, :func:`frachybrid.poincare_limit_cycle`, decides
+    integer-order loops).  A loop without resets is judged from the error's zero crossings in the
+    second half of the window: a regular interval and an amplitude that does not decay.
+    ``period`` (s), ``resets_per_period`` and ``amplitude`` (half the peak-to-peak output over the
+    last period) describe a detected cycle.
 """
 
 from __future__ import annotations
@@ -42,7 +50,14 @@ from numpy.typing import NDArray
 
 from frachybrid.errors import AnalysisError
 
-__all__ = ["REACH_TOL", "LimitCycle", "StepMetrics", "detect_limit_cycle", "step_metrics"]
+__all__ = [
+    "REACH_TOL",
+    "LimitCycle",
+    "StepMetrics",
+    "cycle_tolerance",
+    "detect_limit_cycle",
+    "step_metrics",
+]
 
 #: Relative tolerance of "reaching" the reference in ``first_reach_time`` (far below any engineering
 #: significance, far above rounding: measured, a servo FPCI response that settles at r_f exactly was
@@ -70,11 +85,29 @@ class _Record(Mapping[str, Any]):
 
 @dataclass(frozen=True)
 class LimitCycle(_Record):
-    """A detected sustained oscillation: ``detected``, ``period`` (s), ``amplitude`` (output units)."""
+    """Whether the run ends on a sustained oscillation (see the module docstring).
+
+    Attributes
+    ----------
+    detected : bool
+        ``verdict == "yes"``.
+    period : float
+        Seconds (``nan`` when none is detected).
+    amplitude : float
+        Half the peak-to-peak output over the last period (output units).
+    verdict : {"yes", "no", "undetermined"}
+    resets_per_period : int
+        Resets in one period of a detected cycle of a reset loop (0 otherwise).
+    reason : str
+        What decided the verdict.
+    """
 
     detected: bool
     period: float
     amplitude: float
+    verdict: str = "no"
+    resets_per_period: int = 0
+    reason: str = ""
 
 
 @dataclass(frozen=True)
@@ -127,23 +160,117 @@ def _trapz(y: NDArray[np.float64], t: NDArray[np.float64]) -> float:
     return float(np.sum(0.5 * (y[1:] + y[:-1]) * np.diff(t)))
 
 
+def cycle_tolerance(dt: float, interval: float) -> float:
+    """Relative tolerance of "equal" post-reset states and intervals: ``100 (dt/τ)²`` (the local
+    error of a second-order scheme over an interval ``τ``, with room), within ``[1e-8, 1e-2]``."""
+    if not (dt > 0 and interval > 0):
+        return 1e-2
+    return float(min(1e-2, max(1e-8, 100.0 * (dt / interval) ** 2)))
+
+
+def _reset_cycle(
+    t: NDArray[np.float64],
+    y: NDArray[np.float64],
+    times: NDArray[np.float64],
+    states: NDArray[np.float64],
+    dt: float,
+) -> LimitCycle:
+    """The verdict of a reset loop from its post-reset states (see the module docstring)."""
+    n = times.size
+    end = float(t[-1])
+    if n == 0:
+        return LimitCycle(False, math.nan, 0.0, "no", 0, "no resets")
+    last_gap = end - float(times[-1])
+    intervals = np.diff(times)
+    scale = max(float(np.max(np.abs(states))), float(np.max(np.abs(y))), 1e-300)
+    for k in range(1, 5):
+        if n < 2 * k + 1:
+            break
+        period_intervals = intervals[-k:]
+        period = float(np.sum(period_intervals))
+        tol = cycle_tolerance(dt, float(np.min(period_intervals)))
+        d_state = float(np.max(np.abs(states[-k:] - states[-2 * k : -k]))) / scale
+        d_time = float(np.max(np.abs(intervals[-k:] - intervals[-2 * k : -k]))) / period
+        if d_state <= tol and d_time <= tol and last_gap <= 1.5 * float(np.max(period_intervals)):
+            tail = t >= end - period
+            return LimitCycle(
+                True,
+                period,
+                0.5 * float(np.ptp(y[tail])),
+                "yes",
+                k,
+                f"the states after the last {k} reset(s) repeat those {k} earlier to "
+                f"{max(d_state, d_time):.1g} relative (tolerance {tol:.1g}), and the resets go on to the end",
+            )
+    typical = float(np.max(intervals[-3:])) if intervals.size else float(times[-1])
+    if last_gap > 3.0 * typical:
+        return LimitCycle(
+            False, math.nan, 0.0, "no", 0, f"the resets stop: the last at t = {times[-1]:.6g} s, none after"
+        )
+    if n < 3:
+        return LimitCycle(
+            False, math.nan, 0.0, "undetermined", 0, f"too few resets ({n}) to compare two periods"
+        )
+    d = float(np.max(np.abs(states[-1] - states[-2]))) / scale
+    return LimitCycle(
+        False,
+        math.nan,
+        0.0,
+        "undetermined",
+        0,
+        f"the resets go on but no period of 1-4 resets repeats yet ({n} resets; the last two post-reset "
+        f"states differ by {d:.2g} relative): a longer run, or frachybrid.poincare_limit_cycle for an "
+        "integer-order loop, decides",
+    )
+
+
 def detect_limit_cycle(
     t: NDArray[np.float64],
     y: NDArray[np.float64],
     e: NDArray[np.float64],
     reset_times: NDArray[np.float64] | None = None,
     *,
+    reset_states: NDArray[np.float64] | None = None,
+    dt: float | None = None,
     rel_tol: float = 0.05,
     min_cycles: int = 3,
     amplitude_tol: float = 1e-6,
 ) -> LimitCycle:
-    """Detect a sustained oscillation in the second half of ``t``.
+    """Whether the run ends on a sustained oscillation (see the module docstring).
 
-    Events used: the resets if there are at least ``min_cycles + 1`` in the second
-    half, else the error's zero crossings.  The intervals between consecutive
-    events must agree within ``rel_tol`` and the error amplitude over the last
-    interval must be at least 50 % of that over the first one (no decay).
+    Parameters
+    ----------
+    t, y, e : ndarray
+        Time (s), output and error.
+    reset_times : ndarray, optional
+        Reset instants (s).
+    reset_states : ndarray, optional
+        Closed-loop states just after each reset (one row per reset): with them a reset loop is
+        judged from its reset map.
+    dt : float, optional
+        The run's step (s), for the tolerance (:func:`cycle_tolerance`); default the smallest
+        spacing of ``t``.
+    rel_tol, min_cycles, amplitude_tol
+        For a loop judged from its zero crossings: intervals that agree within ``rel_tol``, at
+        least ``min_cycles + 1`` crossings in the second half, an amplitude that stays above
+        ``amplitude_tol`` and half its first value.
+
+    Examples
+    --------
+    >>> import numpy as np, frachybrid as fh
+    >>> r = fh.simulate(fh.Loop("1/(s+1)", fh.clegg()), 20.0, 1e-3)
+    >>> lc = r.metrics()["limit_cycle"]
+    >>> lc.verdict, lc.resets_per_period, round(lc.period, 4)
+    ('yes', 1, 3.6276)
     """
+    if reset_states is not None and reset_times is not None:
+        times = np.asarray(reset_times, dtype=float)
+        states = np.asarray(reset_states, dtype=float).reshape(times.size, -1)
+        if times.size:
+            if dt is None:
+                steps = np.diff(t)
+                dt = float(np.min(steps[steps > 0])) if np.any(steps > 0) else 0.0
+            return _reset_cycle(t, y, times, states, float(dt))
     half = t[0] + 0.5 * (t[-1] - t[0])
     ev = np.asarray(reset_times if reset_times is not None else [], dtype=float)
     ev = ev[ev >= half]
@@ -151,7 +278,7 @@ def detect_limit_cycle(
         s = np.sign(e)
         idx = np.nonzero((s[1:] * s[:-1] < 0) & (t[1:] >= half))[0]
         ev = t[idx + 1]
-    none = LimitCycle(False, math.nan, 0.0)
+    none = LimitCycle(False, math.nan, 0.0, "no", 0, "no regular zero crossings in the second half")
     if ev.size < min_cycles + 1:
         return none
     d = np.diff(ev)
@@ -171,9 +298,11 @@ def detect_limit_cycle(
     a_first = float(np.ptp(e[first])) if np.any(first) else 0.0
     a_last = float(np.ptp(e[last])) if np.any(last) else 0.0
     if a_last < amplitude_tol or a_last < 0.5 * a_first:
-        return none
+        return LimitCycle(False, math.nan, 0.0, "no", 0, "the oscillation decays")
     tail = t >= t[-1] - period
-    return LimitCycle(True, period, 0.5 * float(np.ptp(y[tail])))
+    return LimitCycle(
+        True, period, 0.5 * float(np.ptp(y[tail])), "yes", 0, "regular zero crossings that do not decay"
+    )
 
 
 def step_metrics(
@@ -185,6 +314,8 @@ def step_metrics(
     *,
     window: tuple[float, float] | None = None,
     reset_times: NDArray[np.float64] | None = None,
+    reset_states: NDArray[np.float64] | None = None,
+    dt: float | None = None,
     settle_band: float = 0.02,
 ) -> StepMetrics:
     """Metrics of a (step) response; see the module docstring for the definitions.
@@ -194,14 +325,21 @@ def step_metrics(
     t, r, y, u, e : ndarray
     window : (t_start, t_end), optional
         Interval (s) of the metrics (default the whole simulation).
-    reset_times : ndarray, optional
-        For limit-cycle detection.
+    reset_times, reset_states : ndarray, optional
+        Reset instants and the closed-loop states just after them, for limit-cycle detection.
+    dt : float, optional
+        The run's step (s), for the limit-cycle tolerance.
     settle_band : float
         Settling band as a fraction of the final reference (default 2 %).
     """
     if window is not None:
         sel = (t >= window[0]) & (t <= window[1])
         t, r, y, u, e = t[sel], r[sel], y[sel], u[sel], e[sel]
+        if reset_times is not None:
+            keep = (np.asarray(reset_times) >= window[0]) & (np.asarray(reset_times) <= window[1])
+            reset_times = np.asarray(reset_times)[keep]
+            if reset_states is not None:
+                reset_states = np.asarray(reset_states)[keep]
     if t.size < 2:
         raise AnalysisError(f"the metrics window {window} holds fewer than two samples")
     rf = float(r[-1])
@@ -250,5 +388,5 @@ def step_metrics(
         )
     tail = t >= t[-1] - 0.05 * (t[-1] - t[0])
     out["steady_state_error"] = float(np.mean((r - y)[tail]))
-    out["limit_cycle"] = detect_limit_cycle(t, y, e, reset_times)
+    out["limit_cycle"] = detect_limit_cycle(t, y, e, reset_times, reset_states=reset_states, dt=dt)
     return StepMetrics(**out)

@@ -125,8 +125,19 @@ class SimulationResult:
         """Performance metrics, a :class:`~frachybrid.metrics.StepMetrics` (see ``step_metrics``)."""
         from frachybrid.metrics import step_metrics
 
+        resets = [ev for ev in self.events if ev.kind == "reset"]
+        states = np.array([ev.state_after for ev in resets]) if resets else None
+        kwargs.setdefault("dt", self.settings.get("dt"))
         return step_metrics(
-            self.t, self.r, self.y, self.u, self.e, window=window, reset_times=self.reset_times, **kwargs
+            self.t,
+            self.r,
+            self.y,
+            self.u,
+            self.e,
+            window=window,
+            reset_times=self.reset_times,
+            reset_states=states,
+            **kwargs,
         )
 
     def plot(self, **kwargs: Any) -> Any:

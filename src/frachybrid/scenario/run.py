@@ -221,8 +221,40 @@ def tuned_scenario(s: sc.Scenario, result: Any, family: str) -> sc.Scenario:
     return sc.Scenario.model_validate(data)
 
 
+def _poincare(s: sc.Scenario, is_reset: bool) -> dict[str, Any]:
+    """The exact reset-to-reset map's periodic orbit (integer-order loops with a constant reference),
+    from the scenario's own simulation as the guess; skipped, with the reason, where it does not apply."""
+    from frachybrid.errors import FrachybridError
+    from frachybrid.reset.limitcycle import poincare_limit_cycle
+
+    if not is_reset:
+        return {"skipped": "the Poincaré map is for reset controllers"}
+    if s.simulation is None:
+        return {"skipped": "needs a [simulation] section (its run gives the starting guess)"}
+    try:
+        pc = poincare_limit_cycle(build.build_loop(s), t_final=s.simulation.t_final, dt=s.simulation.dt)
+    except FrachybridError as exc:
+        return {"skipped": " ".join(str(exc).split())}
+    if not pc.found:
+        return {
+            "found": False,
+            "reason": "no fixed point of the one- or two-reset map near the run's last resets",
+        }
+    rho = float(max(abs(pc.multipliers))) if pc.multipliers.size else math.nan
+    return {
+        "found": True,
+        "period_s": pc.period,
+        "resets_per_period": pc.resets_per_period,
+        "amplitude": pc.amplitude,
+        "largest_multiplier": rho,
+        "attracting": rho < 1.0,
+        "residual": pc.residual,
+    }
+
+
 def analyze(s: sc.Scenario) -> dict[str, Any]:
-    """Margins per subsystem, stability, quadratic stability, DF margins, predicted limit cycles."""
+    """Margins per subsystem, stability, quadratic stability, DF margins, limit cycles predicted by
+    harmonic balance and found by the exact Poincaré map."""
     from frachybrid.frequency.margins import margins
     from frachybrid.frequency.stability import stability
 
@@ -311,8 +343,10 @@ def analyze(s: sc.Scenario) -> dict[str, Any]:
             for i, g in enumerate(plants):
                 try:
                     hb = harmonic_balance(K, g)
-                    rows.append({"subsystem": i, **hb})
+                    rows.append({"subsystem": i, "method": "harmonic balance (approximate)", **hb})
                 except Exception as exc:
                     rows.append({"subsystem": i, "skipped": " ".join(str(exc).split())})
             out["limit_cycle"] = rows
+        elif a == "poincare":
+            out["poincare"] = _poincare(s, is_reset)
     return clean(out)

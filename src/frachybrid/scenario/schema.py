@@ -555,9 +555,16 @@ class UnitsSpec(_Base):
     control: str = ""
 
 
-Analysis = Literal["margins", "stability", "quadratic_stability", "df_margins", "limit_cycle"]
+Analysis = Literal["margins", "stability", "quadratic_stability", "df_margins", "limit_cycle", "poincare"]
 DEFAULT_ANALYSES: tuple[Analysis, ...] = ("margins", "stability", "quadratic_stability")
-ANALYSES: tuple[str, ...] = ("margins", "stability", "quadratic_stability", "df_margins", "limit_cycle")
+ANALYSES: tuple[str, ...] = (
+    "margins",
+    "stability",
+    "quadratic_stability",
+    "df_margins",
+    "limit_cycle",
+    "poincare",
+)
 
 
 class Scenario(_Base):
