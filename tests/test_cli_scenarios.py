@@ -76,13 +76,17 @@ def test_a_user_scenario_is_simulated_and_tuned_from_the_shell(tmp_path):
     doc = json.loads(p.stdout)
     assert doc["feasible"] is True
     assert all(r["passed"] for r in doc["specs"])
+    # one quantity, one number: the spec table's phase difference is the report's (it printed 26.774
+    # in the table and 26.799 on the next line)
+    (q,) = [r for r in doc["specs"] if r["spec"] == "quadratic_stability"]
+    assert q["achieved"] == doc["max_phase_difference_deg"]
     tuned = tomllib.loads((tmp_path / "tuned.toml").read_text())
     assert tuned["controller"]["kp"] == pytest.approx(doc["parameters"]["kp"])
     p = run("simulate", str(tmp_path / "tuned.toml"), "--csv", "out.csv", "--plot", "out.svg", cwd=tmp_path)
     assert p.returncode == 0, p.stderr
     assert "switches" in p.stdout
     header = (tmp_path / "out.csv").read_text().splitlines()[0]
-    assert header.startswith("t,r,y,u,e,mode")
+    assert header.startswith("t,r,y,u,e,mode,after_event")
     assert "position (mm)" in (tmp_path / "out.svg").read_text()
 
 
@@ -187,3 +191,22 @@ def test_simulate_sampled_uses_the_discrete_controller():
     assert doc["settings"]["sampled"]["Ts"] == 1e-5
     assert len(doc["reset_times"]) == len(cont["reset_times"])
     assert abs(doc["metrics"]["overshoot_pct"] - cont["metrics"]["overshoot_pct"]) < 0.5
+
+
+@pytest.mark.parametrize(
+    ("plant", "controller", "message"),
+    [
+        ('model = "exp(-0.1*s)/(s+1)"', 'kind = "pid"\nkp = 1\nki = 1', "plant.model: .* has a delay of 0.1 s"),
+        ('model = "1/(s+1)"', 'kind = "reset_pi"\nkp = 1\nki = -5', "controller.ki: -5 gives the integral time"),
+    ],
+)
+def test_errors_met_while_building_name_the_file_and_the_field(tmp_path, plant, controller, message):
+    f = tmp_path / "s.toml"
+    f.write_text(
+        f'name = "s"\n[plant]\n{plant}\n[controller]\n{controller}\n[simulation]\nt_final = 1.0\ndt = 1e-3\n',
+        encoding="utf-8",
+    )
+    p = run("simulate", str(f))
+    assert p.returncode == 2
+    assert re.match(rf"frachybrid: error: {re.escape(str(f))}: {message}", p.stderr), p.stderr
+    assert p.stderr.count("\n") == 1

@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
+
 import pytest
 
 import frachybrid as fh
@@ -42,3 +44,14 @@ def test_pandas_and_plot(result):
     assert df.index.name == "t"
     assert {"r", "y", "u", "e", "mode", "xp0", "xc0"} <= set(df.columns)
     assert result.plot() is not None
+
+
+def test_events_are_marked_in_the_table():
+    """At an event t appears twice; the second row is marked, so the left limits have a unique t."""
+    r = fh.simulate(fh.Loop("1/(s+1)", fh.clegg(1.0)), 10.0, 1e-2)
+    df = r.to_pandas()
+    assert int(df["after_event"].sum()) == len(r.events)
+    left = df[~df["after_event"]]
+    assert left.index.is_unique
+    np.testing.assert_allclose(df[df["after_event"]].index.to_numpy(), [ev.time for ev in r.events])
+    np.testing.assert_allclose(df[df["after_event"]]["xc0"].to_numpy(), 0.0, atol=1e-12)  # reset to zero

@@ -32,6 +32,26 @@ def _load(name: str) -> Any:
     return load(name)
 
 
+def _on_scenario(cmd: Any) -> Any:
+    """Run a scenario command so that an error met while building or running the scenario's loop
+    (a model the simulator cannot realise, a parameter out of its domain) names the file, as the
+    schema's errors do: ``FILE: field: message``."""
+    import functools
+
+    from frachybrid.errors import FrachybridError, ScenarioError
+
+    @functools.wraps(cmd)
+    def run(args: argparse.Namespace) -> int:
+        try:
+            return int(cmd(args))
+        except ScenarioError:
+            raise
+        except FrachybridError as exc:
+            raise ScenarioError(str(args.scenario), [" ".join(str(exc).split())]) from None
+
+    return run
+
+
 def _progress(args: argparse.Namespace, desc: str) -> Any:
     """A tqdm spinner on stderr, only when stderr is a terminal and not ``--quiet``."""
     from tqdm import tqdm
@@ -56,6 +76,7 @@ METRIC_LABELS = {
 }
 
 
+@_on_scenario
 def _cmd_simulate(args: argparse.Namespace) -> int:
     from frachybrid.scenario import run
 
@@ -111,6 +132,7 @@ def _save_plot(result: Any, path: str, s: Any) -> None:
 
 
 # ----------------------------------------------------------------------------- tune
+@_on_scenario
 def _cmd_tune(args: argparse.Namespace) -> int:
     from frachybrid.scenario import dump, run
 
@@ -149,6 +171,7 @@ def _cmd_tune(args: argparse.Namespace) -> int:
 
 
 # ----------------------------------------------------------------------------- analyze
+@_on_scenario
 def _cmd_analyze(args: argparse.Namespace) -> int:
     from frachybrid.scenario import run
 
@@ -183,6 +206,7 @@ def _flat(v: Any) -> str:
 
 
 # ----------------------------------------------------------------------------- report
+@_on_scenario
 def _cmd_report(args: argparse.Namespace) -> int:
     from frachybrid.cli import output_dir
     from frachybrid.report.scenario_report import scenario_report
@@ -200,6 +224,7 @@ def _cmd_report(args: argparse.Namespace) -> int:
 
 
 # ----------------------------------------------------------------------------- sweep
+@_on_scenario
 def _cmd_sweep(args: argparse.Namespace) -> int:
     from frachybrid.cli import UsageError, output_dir
     from frachybrid.plotting.frequency import detached_figures
@@ -303,6 +328,7 @@ def _cmd_app(args: argparse.Namespace) -> int:
 
 
 # ----------------------------------------------------------------------------- export
+@_on_scenario
 def _cmd_export(args: argparse.Namespace) -> int:
     import re
 
@@ -397,7 +423,11 @@ def add_commands(sub: Any) -> None:
 
     sp = sub.add_parser("simulate", help="simulate a scenario's loop and print its metrics")
     common(sp)
-    sp.add_argument("--csv", help="write the time series (t as the index) to this CSV file")
+    sp.add_argument(
+        "--csv",
+        help="write the time series to this CSV file (t first; at an event t repeats, the second row "
+        "marked after_event)",
+    )
     sp.add_argument("--plot", help="write the figure to this .png/.svg/.pdf file")
     sp.add_argument(
         "--sampled",

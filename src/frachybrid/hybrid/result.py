@@ -170,17 +170,22 @@ class SimulationResult:
         )
 
     def to_pandas(self) -> Any:
-        """A DataFrame indexed by ``t`` (s) with columns r, y, u, e, mode and the states.
+        """A DataFrame indexed by ``t`` (s) with columns r, y, u, e, mode, ``after_event`` and the states.
 
-        At an event the time appears twice (the values just before and just after)."""
+        At an event the time appears twice, the values just before and just after; the second row
+        has ``after_event`` True, so ``df[~df.after_event]`` has a unique ``t`` (the left limits)
+        and ``df[df.after_event]`` lists the post-event values."""
         import pandas as pd
 
+        after = np.zeros(self.t.size, dtype=bool)
+        after[1:] = self.t[1:] == self.t[:-1]
         data: dict[str, Any] = {
             "r": self.r,
             "y": self.y,
             "u": self.u,
             "e": self.e,
             "mode": self.mode,
+            "after_event": after,
         }
         for i in range(self.x_plant.shape[1]):
             data[f"xp{i}"] = self.x_plant[:, i]

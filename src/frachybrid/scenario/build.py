@@ -142,6 +142,14 @@ def build_loop(s: sc.Scenario, controller: Any | None = None) -> Any:
     from frachybrid.hybrid.switching import SwitchedPlant
 
     plants = build_plants(s.plant)
+    for i, g in enumerate(plants):
+        if getattr(g, "delay", 0.0):
+            field = "plant.model" if s.plant.model is not None else f"plant.subsystems[{i}]"
+            raise ModelError(
+                f"{field}: {g} has a delay of {g.delay:g} s, which the time-domain simulator cannot "
+                "realise (a fractional state space holds no delay); give a Padé or Oustaloup "
+                "approximation of it in the model (frachybrid.approximate(G, delay_order=n) gives one)"
+            )
     plant = SwitchedPlant(plants, _rule(s.plant.rule)) if s.plant.rule is not None else plants[0]
     t_final = s.simulation.t_final if s.simulation is not None else None
     K = build_controller(s.controller) if controller is None else controller

@@ -256,7 +256,7 @@ def analyze(s: sc.Scenario) -> dict[str, Any]:
     """Margins per subsystem, stability, quadratic stability, DF margins, limit cycles predicted by
     harmonic balance and found by the exact Poincaré map."""
     from frachybrid.frequency.margins import margins
-    from frachybrid.frequency.stability import stability
+    from frachybrid.frequency.stability import closed_loop_stability
 
     plants = build.build_plants(s.plant)
     K = build.build_controller(s.controller)
@@ -293,9 +293,17 @@ def analyze(s: sc.Scenario) -> dict[str, Any]:
                 continue
             rows = []
             for i, g in enumerate(plants):
-                rep = stability((K * g).feedback())
+                rep = closed_loop_stability(K, g)
                 rows.append(
-                    {"subsystem": i, "stable": rep.is_stable, "verdict": rep.verdict, "reason": rep.reason}
+                    {
+                        "subsystem": i,
+                        "stable": rep.is_stable,
+                        "verdict": rep.verdict,
+                        "closed_loop_unstable": rep.closed_loop_unstable,
+                        "open_loop_unstable": rep.open_loop_unstable,
+                        "encirclements": rep.encirclements,
+                        "reason": rep.reason,
+                    }
                 )
             out["stability"] = rows
         elif a == "quadratic_stability":
@@ -305,7 +313,19 @@ def analyze(s: sc.Scenario) -> dict[str, Any]:
             from frachybrid.design.quadratic import quadratic_stability
 
             if len(plants) < 2:
-                out["quadratic_stability"] = {"skipped": "needs at least two subsystems"}
+                one = closed_loop_stability(K, plants[0])
+                out["quadratic_stability"] = {
+                    "note": "one subsystem: no pair to compare, so the condition holds trivially",
+                    "max_phase_difference_deg": 0.0,
+                    "bound_deg": 90.0,
+                    "quadratically_stable": one.is_stable,
+                }
+                continue
+            if any(g.delay for g in plants):
+                out["quadratic_stability"] = {
+                    "skipped": "delayed subsystems: the phase-difference test is for quasi-polynomials "
+                    "(approximate the delays first)"
+                }
                 continue
             q = quadratic_stability(plants, K)
             worst = max(q.pairs, key=lambda p: p.max_deg)

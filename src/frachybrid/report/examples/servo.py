@@ -451,7 +451,7 @@ def run(fast: bool = False, progress: Progress = _noop) -> ExampleResult:
         "t_final s": t_final,
         "dt s": dt,
         "PID/PCID derivative": f"roll-off 1/(1+s/{nf:g})",
-        "limit-cycle window": f"second half of [0, {t_final:g}] s",
+        "limit-cycle test": f"the reset map over [0, {t_final:g}] s: post-reset states and intervals that repeat",
         "FPCI sweep": f"K_p = 0.067, K_i = 13.4 fixed (Table III); an exact two-spec retuning per α needs K_p < 0 "
         f"below α = {boundary:.3f}",
         "memory": "restart (the semantics table repeats the FPCI sweep under keep and oustaloup)",
