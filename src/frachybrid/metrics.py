@@ -212,6 +212,7 @@ def _reset_cycle(
             False, math.nan, 0.0, "undetermined", 0, f"too few resets ({n}) to compare two periods"
         )
     d = float(np.max(np.abs(states[-1] - states[-2]))) / scale
+    di = float(abs(intervals[-1] - intervals[-2]) / intervals[-1])
     return LimitCycle(
         False,
         math.nan,
@@ -219,8 +220,9 @@ def _reset_cycle(
         "undetermined",
         0,
         f"the resets go on but no period of 1-4 resets repeats yet ({n} resets; the last two post-reset "
-        f"states differ by {d:.2g} relative): a longer run, or frachybrid.poincare_limit_cycle for an "
-        "integer-order loop, decides",
+        f"states differ by {d:.2g} and the last two intervals by {di:.2g} relative; a fractional state "
+        "that keeps its memory carries a history the states do not show): a longer run, or "
+        "frachybrid.poincare_limit_cycle for an integer-order loop, decides",
     )
 
 

@@ -18,21 +18,37 @@ def test_half_unit_of_the_last_printed_digit(text, half):
 
 def test_match_is_printed_precision_plus_uncertainty():
     p = Printed("10.57")
-    assert compare("k", "q", 10.574, p, uncertainty=0.0).status == "match"
-    assert compare("k", "q", 10.576, p, uncertainty=0.0, reason="r").status == "differs"
-    assert compare("k", "q", 10.576, p, uncertainty=0.002).status == "match"
+    assert compare("k", "q", 10.574, p, uncertainty=0.0, uncertainty_from="u").status == "match"
+    assert compare("k", "q", 10.576, p, uncertainty=0.0, uncertainty_from="u", reason="r").status == "differs"
+    assert compare("k", "q", 10.576, p, uncertainty=0.002, uncertainty_from="u").status == "match"
 
 
 def test_close_shows_its_relative_tolerance_and_needs_a_reason():
     p = Printed("24.56")
-    f = compare("k", "q", 24.16, p, uncertainty=0.0, close_rel=0.02, reason="sensitivity 24.45 %")
+    f = compare(
+        "k",
+        "q",
+        24.16,
+        p,
+        uncertainty=0.0,
+        uncertainty_from="u",
+        close_rel=0.02,
+        reason="sensitivity 24.45 %",
+    )
     assert f.status == "close"
     assert f.rel_tolerance == 0.02
     with pytest.raises(ReportError, match="reason"):
-        compare("k", "q", 24.16, p, uncertainty=0.0, close_rel=0.02)
-    far = compare("k", "q", 2.77, Printed("3.2"), uncertainty=0.0, close_rel=0.02, reason="r")
+        compare("k", "q", 24.16, p, uncertainty=0.0, uncertainty_from="u", close_rel=0.02)
+    far = compare(
+        "k", "q", 2.77, Printed("3.2"), uncertainty=0.0, uncertainty_from="u", close_rel=0.02, reason="r"
+    )
     assert far.status == "differs"
     assert far.rel_tolerance is None
+
+
+def test_an_uncertainty_needs_its_derivation():
+    with pytest.raises(ReportError, match="uncertainty_from"):
+        compare("k", "q", 10.574, Printed("10.57"), uncertainty=1e-9, uncertainty_from="")
 
 
 def test_claims_need_their_numbers():

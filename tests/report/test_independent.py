@@ -13,21 +13,8 @@ import numpy as np
 import pytest
 
 import frachybrid as fh
-from frachybrid.report.build import reproduce
 
-
-@pytest.fixture(scope="module")
-def doc(tmp_path_factory):
-    out = tmp_path_factory.mktemp("independent")
-    return reproduce(out, formats=("json",), fast=True, progress=False)
-
-
-def _finding(doc, key):
-    for ex in doc["examples"]:
-        for f in ex["findings"]:
-            if f["key"] == key:
-                return f
-    raise KeyError(key)
+from .conftest import finding as _finding
 
 
 def _half_unit(text: str) -> float:
@@ -121,8 +108,8 @@ def test_zheng_limit_is_the_simulated_value(doc):
         0.1,
         1e-6,
     )
-    k = int(np.searchsorted(r.t, r.reset_times[-1], side="right"))
-    assert f["computed"] == pytest.approx(float(r.u[k]), abs=1e-6)
+    k = int(np.nonzero(r.t == r.reset_times[-1])[0][-1])  # the sample just after the last reset
+    assert f["computed"] == pytest.approx(float(r.u[k]), abs=1e-9)
     assert not math.isclose(f["computed"], 0.336, abs_tol=1e-4)
 
 

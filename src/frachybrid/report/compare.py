@@ -6,8 +6,10 @@ known: half a unit of its last printed digit (``0.005`` for ``"10.57"``, ``0.5``
 
 ``match``
     ``|computed - printed| <= half a unit of the last printed digit + our numerical
-    uncertainty`` (stated per finding: the Brent tolerance for frequency-domain values, the
-    change when the time step is doubled for simulated ones).
+    uncertainty``.  Each finding states its uncertainty and how it was derived
+    (``uncertainty_from``): the change when the time step is doubled for simulated values, the
+    change on a four times denser frequency grid for margins and phase differences, a rounding
+    bound (16 ulp) for closed forms.
 ``close``
     Not a match, but within a stated relative tolerance; the finding shows that tolerance and
     a computed reason (a number that supports an explanation), never a bare assertion.
@@ -95,6 +97,7 @@ class Finding:
     uncertainty: float | None = None
     rel_tolerance: float | None = None
     where: str = ""
+    uncertainty_from: str = ""
 
     def as_dict(self) -> dict[str, Any]:
         """JSON-ready mapping (with the difference where both values are numbers)."""
@@ -111,6 +114,7 @@ class Finding:
             "unit": self.unit,
             "tolerance": self.tolerance,
             "uncertainty": self.uncertainty,
+            "uncertainty_from": self.uncertainty_from,
             "rel_tolerance": self.rel_tolerance,
             "status": self.status,
             "reason": self.reason,
@@ -132,6 +136,7 @@ def compare(
     printed: Printed,
     *,
     uncertainty: float,
+    uncertainty_from: str,
     close_rel: float | None = None,
     reason: str = "",
     reason_match: str = "",
@@ -148,6 +153,8 @@ def compare(
         The paper's value.
     uncertainty : float
         Our numerical uncertainty (absolute, same unit), stated and shown.
+    uncertainty_from : str
+        How the uncertainty was derived (``"dt vs 2 dt"``, ...): required, never a bare constant.
     close_rel : float, optional
         Relative tolerance for ``close``; without it a non-match ``differs``.
     reason : str
@@ -157,6 +164,8 @@ def compare(
     """
     if uncertainty < 0 or not math.isfinite(uncertainty):
         raise ReportError(f"{key}: the numerical uncertainty must be finite and >= 0, got {uncertainty!r}")
+    if not isinstance(uncertainty_from, str) or not uncertainty_from.strip():
+        raise ReportError(f"{key}: say how the uncertainty was derived (uncertainty_from)")
     tol = printed.half_unit + uncertainty
     diff = abs(computed_value - printed.value) if math.isfinite(computed_value) else math.inf
     if diff <= tol:
@@ -180,6 +189,7 @@ def compare(
         uncertainty,
         close_rel if status == "close" else None,
         printed.where,
+        uncertainty_from,
     )
 
 

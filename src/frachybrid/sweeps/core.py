@@ -47,7 +47,11 @@ def _eval_metrics(s: Any, r: Any) -> dict[str, Any]:
 
 def _eval_limit_cycle(s: Any, r: Any) -> dict[str, Any]:
     lc = r.metrics()["limit_cycle"]
-    return {"limit_cycle": bool(lc["detected"]), "limit_cycle_period": float(lc["period"])}
+    return {
+        "limit_cycle": bool(lc["detected"]),
+        "limit_cycle_verdict": str(lc["verdict"]),
+        "limit_cycle_period": float(lc["period"]),
+    }
 
 
 def _eval_margins(s: Any) -> dict[str, Any]:

@@ -16,13 +16,15 @@ import frachybrid as fh
 from frachybrid.report.compare import Finding, Printed
 
 __all__ = [
-    "EXACT",
     "PRINTED",
     "Example",
     "ExampleResult",
     "Progress",
+    "closed_form_uncertainty",
     "forced_pi",
     "grid_maximum",
+    "margins_uncertainty",
+    "phase_difference_uncertainty",
     "printed",
     "scenario",
 ]
@@ -85,7 +87,35 @@ def scenario(name: str) -> Any:
     return load(name)
 
 
-EXACT = 1e-9
+#: How the uncertainty of each kind of finding is derived (shown with every finding).
+DENSER_GRID = "the change on a 4x denser frequency grid"
+DT_HALVING = "the change when dt is doubled"
+CLOSED_FORM = "a closed form in double precision: 16 ulp"
+
+
+def closed_form_uncertainty(x: float) -> float:
+    """A rounding bound for a value computed in closed form: 16 ulp of ``x``."""
+    return 16.0 * math.ulp(abs(x)) if math.isfinite(x) else 0.0
+
+
+def margins_uncertainty(L: Any) -> tuple[float, float]:
+    """``(|Δω_c|, |ΔPM|)``: the change of the critical gain crossover (rad/s) and phase margin (deg)
+    when ``fh.margins`` brackets on a grid four times denser than its default."""
+    from frachybrid.frequency.margins import _grid
+
+    g = fh.tf(L) if not isinstance(L, fh.FractionalTransferFunction) else L
+    a = fh.margins(g)
+    w = _grid(g, None)
+    dense = np.geomspace(w[0], w[-1], 4 * w.size)
+    b = fh.margins(g, omega=dense)
+    return abs(a.gain_crossover - b.gain_crossover), abs(a.phase_margin - b.phase_margin)
+
+
+def phase_difference_uncertainty(plants: list[Any], K: Any) -> float:
+    """The change of ``fh.quadratic_stability``'s refined maximum (deg) on a 4x denser grid."""
+    a = fh.quadratic_stability(plants, K).max_phase_difference
+    b = fh.quadratic_stability(plants, K, n_omega=16_000).max_phase_difference
+    return abs(a - b)
 
 
 def grid_maximum(K: Any, plants: list[Any], lo: float, hi: float, n: int) -> float:

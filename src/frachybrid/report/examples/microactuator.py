@@ -12,6 +12,7 @@ import numpy as np
 import frachybrid as fh
 from frachybrid.report.compare import claim, compare
 from frachybrid.report.examples.common import (
+    DT_HALVING,
     PRINTED,
     Example,
     ExampleResult,
@@ -105,11 +106,21 @@ def run(fast: bool = False, progress: Progress = _noop) -> ExampleResult:
         )
         ratios["ISE"][name] = P[f"{name}.ise"].value / m["ise"]
         ratios["t_s"][name] = P[f"{name}.ts"].value / ts_ms
-    shared = [n for n in ZERO_CROSSING if max_u_info[n][1] < max_u_info[n][2]]
+    before = [n for n in ZERO_CROSSING if max_u_info[n][1] < max_u_info[n][2]]
+    # the strategies whose maximum comes before their first reset AND equals the PI's: the same value
+    u_pi = max_u_info["PI"][0]
+    shared = [n for n in before if abs(max_u_info[n][0] - u_pi) <= 1e-9 * abs(u_pi)]
     for name in microactuator_controllers():
         m, coarse = metrics[name]
         u_max, t_umax, t_reset = max_u_info[name]
-        if name in shared:
+        if name in before and name not in shared:
+            why_u = (
+                f"max |u| = {u_max:.6f} is reached at t = {1e3 * t_umax:.4f} ms, before the first reset at "
+                f"{1e3 * t_reset:.4f} ms, where the controller is still its linear base; it differs from the "
+                f"PI's {u_pi:.6f} by the base's own terms (here the feedforward K r), and the printed "
+                f"{P[f'{name}.max_u'].text} is not reproduced"
+            )
+        elif name in shared:
             why_u = (
                 f"max |u| = {u_max:.6f} is reached at t = {1e3 * t_umax:.4f} ms, before the first reset at "
                 f"{1e3 * t_reset:.4f} ms, so {', '.join(shared)} (same PI base) all have this value; the printed "
@@ -127,6 +138,7 @@ def run(fast: bool = False, progress: Progress = _noop) -> ExampleResult:
                 m["max_u"],
                 P[f"{name}.max_u"],
                 uncertainty=abs(m["max_u"] - coarse["max_u"]),
+                uncertainty_from=DT_HALVING,
                 reason=why_u,
             )
         )
@@ -158,6 +170,7 @@ def run(fast: bool = False, progress: Progress = _noop) -> ExampleResult:
                 m["overshoot_pct"],
                 P[f"{name}.overshoot"],
                 uncertainty=unc_mp,
+                uncertainty_from=DT_HALVING,
                 close_rel=0.02,
                 reason=why_mp,
             )
@@ -170,6 +183,7 @@ def run(fast: bool = False, progress: Progress = _noop) -> ExampleResult:
                     m["max_deviation_pct"],
                     P["PCI.overshoot"],
                     uncertainty=abs(m["max_deviation_pct"] - coarse["max_deviation_pct"]),
+                    uncertainty_from=DT_HALVING,
                     close_rel=0.005,
                     reason=f"{m['max_deviation_pct']:.2f} % against the printed 55.81 % "
                     f"({abs(m['max_deviation_pct'] / 55.81 - 1):.2%} apart): a number that supports reading the "
@@ -186,6 +200,7 @@ def run(fast: bool = False, progress: Progress = _noop) -> ExampleResult:
                 ts_ms,
                 P[f"{name}.ts"],
                 uncertainty=abs(ts_ms - 1e3 * coarse["first_reach_time"]),
+                uncertainty_from=DT_HALVING,
                 reason=f"printed/computed = {ratio:.3f}"
                 + (
                     "; interpretation: for all four zero-crossing strategies the ratio is 0.100 ± 0.005, as if the "
@@ -202,6 +217,7 @@ def run(fast: bool = False, progress: Progress = _noop) -> ExampleResult:
                 m["ise"],
                 P[f"{name}.ise"],
                 uncertainty=abs(m["ise"] - coarse["ise"]),
+                uncertainty_from=DT_HALVING,
                 reason=f"printed/computed = {ratios['ISE'][name]:.4g}; over the six strategies the ratio ranges "
                 f"{min(ratios['ISE'].values()):.3g}–{max(ratios['ISE'].values()):.3g}: no single unit maps ∫e²dt "
                 "onto the printed column",
@@ -285,7 +301,8 @@ def run(fast: bool = False, progress: Progress = _noop) -> ExampleResult:
     def zheng_steady(step: float) -> tuple[float, float, float, float]:
         """After 100 ms: u just after the last reset, u's range over the last period, and y at the end."""
         r = fh.simulate(fh.Loop(PZT, microactuator_controllers()["Zheng et al."]), 0.1, step)
-        k = int(np.searchsorted(r.t, r.reset_times[-1], side="right"))
+        # the sample just after the last reset: the second of the two at its instant
+        k = int(np.nonzero(r.t == r.reset_times[-1])[0][-1])
         last = r.t >= r.reset_times[-1]
         return float(r.u[k]), float(np.min(r.u[last])), float(np.max(r.u[last])), float(r.y[-1])
 
@@ -299,6 +316,7 @@ def run(fast: bool = False, progress: Progress = _noop) -> ExampleResult:
             u_after,
             P["Zheng.u_limit"],
             uncertainty=abs(u_after - u_after_coarse),
+            uncertainty_from=DT_HALVING,
             reason=f"the loop settles with y → {y_inf:.5f} r, not r (a steady offset of {100 * (y_inf - 1):.2f} %, "
             f"which is the whole 'overshoot' of this strategy), so u jumps to {u_after:.5f} at each reset and drifts "
             f"to {u_lo:.5f} before the next ({u_lo:.4f}–{u_hi:.4f}); the paper's (k_p/τ_i)(E_1 + G) r = "
@@ -330,6 +348,7 @@ def run(fast: bool = False, progress: Progress = _noop) -> ExampleResult:
             lm["overshoot_pct"],
             P["PCI.overshoot"],
             uncertainty=abs(lm["overshoot_pct"] - lm2["overshoot_pct"]),
+            uncertainty_from=DT_HALVING,
             reason=f"over 100 ms the overshoot stays {lm['overshoot_pct']:.2f} %: the limit cycle does not reach "
             f"55.81 % above r either (its largest deviation is {lm['max_deviation_pct']:.2f} %, below r)",
         )

@@ -13,7 +13,7 @@ import numpy as np
 import frachybrid as fh
 from frachybrid.report.compare import claim, compare, computed
 from frachybrid.report.examples.common import (
-    EXACT,
+    DENSER_GRID,
     PRINTED,
     Example,
     ExampleResult,
@@ -21,6 +21,7 @@ from frachybrid.report.examples.common import (
     _noop,
     discrete_comparison,
     grid_table,
+    margins_uncertainty,
     overshoot_shift_finding,
     scenario,
 )
@@ -64,6 +65,7 @@ def run(fast: bool = False, progress: Progress = _noop) -> ExampleResult:
     }
     for name, K in base.items():
         mg = fh.margins(K * P)
+        unc_wc, unc_pm = margins_uncertainty(K * P)
         rows.append(
             {
                 "controller": name,
@@ -77,7 +79,8 @@ def run(fast: bool = False, progress: Progress = _noop) -> ExampleResult:
                 f"{name}: gain crossover against the ≃{Pr['spec.omega_cg'].text} rad/s spec",
                 mg.gain_crossover,
                 Pr["spec.omega_cg"],
-                uncertainty=EXACT,
+                uncertainty=unc_wc,
+                uncertainty_from=DENSER_GRID,
                 reason=f"crosses at {mg.gain_crossover:.3f} rad/s",
             )
         )
@@ -87,7 +90,8 @@ def run(fast: bool = False, progress: Progress = _noop) -> ExampleResult:
                 f"{name}: phase margin against the ≃{Pr['spec.pm'].text}° spec",
                 mg.phase_margin,
                 Pr["spec.pm"],
-                uncertainty=EXACT,
+                uncertainty=unc_pm,
+                uncertainty_from=DENSER_GRID,
                 reason=f"the three printed base controllers give {pm_range}; meeting both specs exactly needs "
                 f"{exact[name]}",
             )
@@ -154,11 +158,12 @@ def run(fast: bool = False, progress: Progress = _noop) -> ExampleResult:
                 f"{name}: limit cycle (paper: {'yes' if expected else 'no'})",
                 bool(row["limit cycle"]),
                 expected,
-                f"over [{t_final / 2:g}, {t_final:g}] s: "
+                f"over [0, {t_final:g}] s, {row['resets']} resets: "
                 + (
-                    f"period {lc_m['period']:.4f} s, amplitude {lc_m['amplitude']:.4f}, {row['resets']} resets"
+                    f"period {lc_m['period']:.4f} s ({lc_m['resets_per_period']} reset(s) per period), "
+                    f"amplitude {lc_m['amplitude']:.4f}; {lc_m['reason']}"
                     if row["limit cycle"]
-                    else f"no sustained oscillation ({row['resets']} resets)"
+                    else f"{lc_m['verdict']}: {lc_m['reason']}"
                 ),
             )
         )
@@ -374,9 +379,10 @@ def run(fast: bool = False, progress: Progress = _noop) -> ExampleResult:
             C = fh.reset_pi(FPCI_KP, FPCI_KP / FPCI_KI, float(a), name="FPCI")
             r = fh.simulate(fh.Loop(SERVO, C), t_final, dt, memory=mem)
             m = r.metrics()
-            sweep_m.append((float(a), m["rise_time"], m["limit_cycle"]["detected"]))
+            sweep_m.append((float(a), m["rise_time"], m["limit_cycle"]["verdict"]))
         rises = [x[1] for x in sweep_m]
-        no_lc = [a for a, _, lc in sweep_m if not lc]
+        no_lc = [a for a, _, lc in sweep_m if lc == "no"]
+        open_lc = [a for a, _, lc in sweep_m if lc == "undetermined"]
         sem_rows.append(
             {
                 "memory": mem,
@@ -384,6 +390,7 @@ def run(fast: bool = False, progress: Progress = _noop) -> ExampleResult:
                 "FPCI rise s (α = 0.5 / 0.75 / 1)": f"{rises[0]:.3f} / {rises[5]:.3f} / {rises[-1]:.3f}",
                 "FPCI α = 0.75: no limit cycle": 0.75 in no_lc,
                 "α without limit cycle": ", ".join(f"{a:g}" for a in no_lc) or "none",
+                "α undetermined in the run": ", ".join(f"{a:g}" for a in open_lc) or "none",
             }
         )
     out.tables["the paper's fractional claims under each memory policy"] = {
@@ -397,9 +404,10 @@ def run(fast: bool = False, progress: Progress = _noop) -> ExampleResult:
             "FPCI (α = 0.75): no limit cycle (paper: no) — with the CI^α keeping its memory",
             bool(keep_row["FPCI α = 0.75: no limit cycle"]),
             True,
-            f"under memory keep the α without a limit cycle are {keep_row['α without limit cycle']}; under "
-            f"restart (and Oustaloup filters, which the reset clears) only "
-            f"{next(r for r in sem_rows if r['memory'] == 'restart')['α without limit cycle']}",
+            f"under memory keep the α without a limit cycle are {keep_row['α without limit cycle']} "
+            f"(undetermined in {t_final:g} s, the resets going on at drifting intervals: "
+            f"{keep_row['α undetermined in the run']}); under restart (and Oustaloup filters, which the "
+            f"reset clears) only {next(r for r in sem_rows if r['memory'] == 'restart')['α without limit cycle']}",
         )
     )
     progress("FPCI over α × P_reset (sweep)")

@@ -12,14 +12,18 @@ import numpy as np
 import frachybrid as fh
 from frachybrid.report.compare import claim, compare, computed
 from frachybrid.report.examples.common import (
-    EXACT,
+    CLOSED_FORM,
+    DENSER_GRID,
     PRINTED,
     Example,
     ExampleResult,
     Progress,
     _noop,
+    closed_form_uncertainty,
     discrete_comparison,
+    margins_uncertainty,
     overshoot_shift_finding,
+    phase_difference_uncertainty,
     scenario,
 )
 from frachybrid.report.examples.common import forced_pi as _forced_pi
@@ -55,6 +59,7 @@ def run(fast: bool = False, progress: Progress = _noop) -> ExampleResult:
                 }
             )
         m1 = fh.margins(K * G[0])
+        unc_wc, unc_pm = margins_uncertainty(K * G[0])
         v1 = complex((K * G[0]).freqresp(np.array([w_cp]))[0])
         at_spec = (
             f"at the specified {w_cp:g} rad/s, |L| = {20 * math.log10(abs(v1)):.2f} dB and "
@@ -66,7 +71,8 @@ def run(fast: bool = False, progress: Progress = _noop) -> ExampleResult:
                 f"{name} (paper): gain crossover on G1 against the {w_cp:g} rad/s spec",
                 m1.gain_crossover,
                 P["spec.omega_cp"],
-                uncertainty=EXACT,
+                uncertainty=unc_wc,
+                uncertainty_from=DENSER_GRID,
                 reason=f"the printed parameters cross at {m1.gain_crossover:.3f} rad/s; {at_spec}",
             )
         )
@@ -86,7 +92,8 @@ def run(fast: bool = False, progress: Progress = _noop) -> ExampleResult:
                 f"{name} (paper): phase margin on G1 against the {pm_spec:g}° spec",
                 m1.phase_margin,
                 P["spec.pm"],
-                uncertainty=EXACT,
+                uncertainty=unc_pm,
+                uncertainty_from=DENSER_GRID,
                 reason=why,
             )
         )
@@ -97,7 +104,8 @@ def run(fast: bool = False, progress: Progress = _noop) -> ExampleResult:
             "PID K_p forced by PM 80° and 0 dB at 0.8 rad/s on G1 (Re K(jω) = K_p)",
             k_target.real,
             P["PID.kp"],
-            uncertainty=EXACT,
+            uncertainty=closed_form_uncertainty(k_target.real),
+            uncertainty_from=CLOSED_FORM,
             reason=f"Re K(jω_cp) = K_p must be {k_target.real:.4f}: no K_i, K_d meet both specs with K_p = 0.1",
         )
     )
@@ -108,7 +116,8 @@ def run(fast: bool = False, progress: Progress = _noop) -> ExampleResult:
                 f"FPI {'K_p' if param == 'kp' else 'K_i'} for λ = 0.71 meeting both specs exactly",
                 val,
                 P[f"FPI.{param}"],
-                uncertainty=EXACT,
+                uncertainty=closed_form_uncertainty(val),
+                uncertainty_from=CLOSED_FORM,
                 reason=f"the unique (K_p, K_i) for λ = 0.71 is ({kp_fpi:.4f}, {ki_fpi:.4f}), not a rounding of "
                 "the printed pair",
             )
@@ -149,7 +158,8 @@ def run(fast: bool = False, progress: Progress = _noop) -> ExampleResult:
                 f"{name} (paper): max |arg c1 - arg c2|",
                 q.max_phase_difference,
                 pr,
-                uncertainty=1e-6,
+                uncertainty=phase_difference_uncertainty(G, K),
+                uncertainty_from=DENSER_GRID,
                 close_rel=0.002,
                 reason=f"the supremum over ω ≥ 0 is {q.max_phase_difference:.3f}° at "
                 f"{q.pairs[0].omega_at_max:.3f} rad/s; {grid_note}"
@@ -179,11 +189,11 @@ def run(fast: bool = False, progress: Progress = _noop) -> ExampleResult:
         tres = fh.tune_switching(G, fam, phase_margin=pm_spec, crossover=w_cp, n_starts=8 if fast else 16)
         tuned[fam.upper()] = tres
         out.findings.append(
-            claim(
+            computed(
                 f"vehicle.tuned_{fam}.feasible",
-                f"tuned {fam.upper()} meets every spec",
+                f"tuned {fam.upper()} meets every spec (frachybrid's own tuning: no printed counterpart)",
                 tres.feasible,
-                True,
+                "",
                 ", ".join(f"{k}={v:.4g}" for k, v in tres.parameters.items())
                 + "; "
                 + ", ".join(f"{r.name} {r.achieved:.4g} {r.unit}" for r in tres.table),
@@ -304,14 +314,17 @@ def run(fast: bool = False, progress: Progress = _noop) -> ExampleResult:
         )
         df = mc.data
         ok = df["quadratically_stable"].astype(bool) & (df["pm_min_deg"] >= 75.0)
+        ok60 = df["quadratically_stable"].astype(bool) & (df["pm_min_deg"] >= 60.0)
         rob[name] = mc
         rows_r.append(
             {
                 "controller": name,
                 "cases": n_mc,
+                "nominal PM min (deg)": min(fh.margins(printed[name] * g).phase_margin for g in G),
                 "P(quadratically stable)": float(df["quadratically_stable"].mean()),
                 "P(PM ≥ 75° on both)": float((df["pm_min_deg"] >= 75.0).mean()),
                 "P(both)": float(ok.mean()),
+                "P(QS and PM ≥ 60°)": float(ok60.mean()),
                 "PM min over cases (deg)": float(df["pm_min_deg"].min()),
                 "max phase difference over cases (deg)": float(df["max_phase_difference_deg"].max()),
             }
@@ -322,6 +335,9 @@ def run(fast: bool = False, progress: Progress = _noop) -> ExampleResult:
         "rows": rows_r,
     }
     p_fpi, p_pid = float(rows_r[0]["P(both)"]), float(rows_r[1]["P(both)"])
+    q_fpi, q_pid = float(rows_r[0]["P(QS and PM ≥ 60°)"]), float(rows_r[1]["P(QS and PM ≥ 60°)"])
+    nom_fpi, nom_pid = float(rows_r[0]["nominal PM min (deg)"]), float(rows_r[1]["nominal PM min (deg)"])
+    decided = (nom_fpi >= 75.0) != (nom_pid >= 75.0)
     out.findings.append(
         claim(
             "vehicle.robustness.fpi_vs_pid",
@@ -329,7 +345,14 @@ def run(fast: bool = False, progress: Progress = _noop) -> ExampleResult:
             p_fpi > p_pid,
             True,
             f"P = {p_fpi:.3f} (FPI) vs {p_pid:.3f} (PID) over {n_mc} draws each of the four gains and poles, "
-            f"uniform ±20 %; PM ≥ 75° fails for the printed PID already on the nominal G1 (68.4°)",
+            f"uniform ±20 %. The nominal worst PM is {nom_fpi:.1f}° (FPI) and {nom_pid:.1f}° (PID)"
+            + (
+                ": one controller fails the 75° criterion on the nominal plants, so this comparison is "
+                "decided before any draw; with a criterion both meet nominally (QS and PM ≥ 60°) "
+                f"P = {q_fpi:.3f} (FPI) vs {q_pid:.3f} (PID)"
+                if decided
+                else ""
+            ),
         )
     )
     progress("continuous vs sampled implementations")
