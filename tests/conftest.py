@@ -6,8 +6,14 @@ import matplotlib
 
 matplotlib.use("Agg")
 
+import os
+
 import numpy as np
 import pytest
+
+#: Set by mutmut while it runs the tests against mutants (``tools/mutation.py``): its trampolines add
+#: stack frames to every call, so a test of the recursion limits cannot run under it.
+UNDER_MUTMUT = bool(os.environ.get("MUTANT_UNDER_TEST"))
 
 
 @pytest.fixture(autouse=True)
@@ -20,3 +26,13 @@ def _no_global_state_leak():
     import matplotlib.pyplot as plt
 
     plt.close("all")
+
+
+def pytest_collection_modifyitems(config, items):
+    """Skip the tests marked ``deep_recursion`` under mutmut (see :data:`UNDER_MUTMUT`)."""
+    if not UNDER_MUTMUT:
+        return
+    skip = pytest.mark.skip(reason="recursion-limit test: mutmut's trampolines deepen the stack")
+    for item in items:
+        if "deep_recursion" in item.keywords:
+            item.add_marker(skip)

@@ -279,10 +279,20 @@ def test_predicate_reset_and_callable_map():
 def test_zero_crossing_direction(direction):
     C = fh.ResetController(0.0, 1.0, 1.0, 0.0, 1.0, fh.ZeroCrossing(direction))
     r = fh.simulate(fh.Loop("1/(s^2+0.2*s+1)", C, reference=("steps", [0.0], [1.0])), 40.0, 1e-2)
+    assert len(r.events) >= 5  # the test means nothing if no crossing fires
+    sign = 1.0 if direction == "rising" else -1.0
     for ev in r.events:
-        k = np.nonzero(r.t > ev.time)[0][0]
-        e_after = r.e[min(k + 2, r.t.size - 1)]
-        assert (e_after > 0) if direction == "rising" else (e_after < 0)
+        k = int(np.nonzero(r.t >= ev.time)[0][0])
+        e_before = r.e[k - 1]
+        e_after = r.e[min(k + 3, r.t.size - 1)]
+        assert sign * e_before < 0 < sign * e_after
+    # and every crossing of e in that direction fired: each sign change on the record is an event
+    left = r.to_pandas()
+    left = left[~left["after_event"]]
+    e, t = left["e"].to_numpy(), left.index.to_numpy()
+    wanted = np.nonzero((np.sign(e[:-1]) == -sign) & (np.sign(e[1:]) == sign))[0]
+    for i in wanted:
+        assert np.min(np.abs(r.reset_times - t[i + 1])) <= 1e-2 + 1e-12
 
 
 def test_python_control_plant_and_state_feedback_map():

@@ -62,6 +62,7 @@ def test_parse_errors_mark_the_column(text, column):
     assert str(err).splitlines()[-1].index("^") == column + 4
 
 
+@pytest.mark.deep_recursion
 def test_deep_nesting_is_a_parse_error():
     with pytest.raises(ParseError, match="nested"):
         tf("(" * 500 + "s" + ")" * 500)
