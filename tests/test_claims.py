@@ -63,7 +63,8 @@ def _test_names(path: Path) -> set[str]:
 def test_every_registered_test_exists(where):
     for fragment, evidence in CLAIMS[where]:
         if isinstance(evidence, str):
-            assert evidence.startswith(TERM) and len(evidence) > len(TERM) + 5, (where, fragment)
+            assert evidence.startswith(TERM), (where, fragment)
+            assert len(evidence) > len(TERM) + 5, (where, fragment)
             continue
         assert evidence, (where, fragment)
         for test_id in evidence:

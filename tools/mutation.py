@@ -130,7 +130,8 @@ def main(argv: list[str] | None = None) -> int:
         f"{total['timeout']:>9}{total['other']:>7}{rate:>8.1%}"
     )
     print(
-        f"\nelapsed {time.perf_counter() - t0:.0f} s; non-equivalent survivors (mutmut show NAME for the diff):"
+        f"\nelapsed {time.perf_counter() - t0:.0f} s; "
+        "non-equivalent survivors (mutmut show NAME for the diff):"
     )
     for mod in sorted(survivors):
         print(f"  {mod}: " + ", ".join(n.split(".")[-1] for n in survivors[mod]))
