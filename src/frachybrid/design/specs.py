@@ -31,7 +31,7 @@ import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, fields, replace
 from functools import lru_cache
-from typing import ClassVar, Literal
+from typing import Any, ClassVar, Literal
 
 import numpy as np
 from numpy.typing import NDArray
@@ -155,6 +155,18 @@ def _sampled_peak_db(
     return _worst(vals, lower_is_worse=False)
 
 
+def _coerce(K: Any, plants: Any) -> tuple[FTF, list[FTF]]:
+    """The controller and the plants as transfer functions (typed errors naming them otherwise)."""
+    from frachybrid._checks import models
+    from frachybrid.frequency.response import as_ftf
+
+    k = K if isinstance(K, FTF) else as_ftf(K, "K")
+    gs = [
+        g if isinstance(g, FTF) else as_ftf(g, f"plants[{i}]") for i, g in enumerate(models(plants, "plants"))
+    ]
+    return k, gs
+
+
 def _require_stable(spec: Spec, K: FTF, plants: list[FTF]) -> None:
     """Raise :class:`SpecUndefinedError` when a closed loop ``K G_i`` is not stable."""
     from frachybrid.frequency.stability import closed_loop_stability
@@ -172,9 +184,11 @@ def _require_stable(spec: Spec, K: FTF, plants: list[FTF]) -> None:
 class Spec:
     """Base class of the design specifications.
 
-    Subclasses set the class variables and implement :meth:`measure`; :meth:`evaluate` defaults to
-    it.  Override :meth:`evaluate` where the exact value differs from the optimiser's (a refined
-    peak) or where the spec is undefined for some loops (raise :class:`SpecUndefinedError`).
+    Extension contract: subclasses set the class variables and implement ``_measure(K, plants)``
+    (``K`` and ``plants`` already transfer functions); ``_evaluate`` defaults to it.  Override
+    ``_evaluate`` where the exact value differs from the optimiser's (a refined peak) or where the
+    spec is undefined for some loops (raise :class:`SpecUndefinedError`).  The public
+    :meth:`measure` and :meth:`evaluate` coerce their arguments first.
     """
 
     name: ClassVar[str] = "spec"
@@ -204,13 +218,35 @@ class Spec:
                 if not isinstance(v, str) or v not in options:
                     raise TuningError(f"{label} must be one of {options}, got {show(v)}")
 
-    def measure(self, K: FTF, plants: list[FTF]) -> SpecValue:
-        """The value an optimiser iterates on (never refused for being undefined)."""
+    def measure(self, K: Any, plants: Sequence[Any]) -> SpecValue:
+        """The value an optimiser iterates on (never refused for being undefined).
+
+        Parameters
+        ----------
+        K : model
+            The controller (a transfer function, a model string or a python-control model).
+        plants : sequence of models
+            The subsystems.
+        """
+        return self._measure(*_coerce(K, plants))
+
+    def evaluate(self, K: Any, plants: Sequence[Any]) -> SpecValue:
+        """Exact value on the worst subsystem; :class:`SpecUndefinedError` where it is not defined.
+
+        Parameters
+        ----------
+        K : model
+            The controller.
+        plants : sequence of models
+            The subsystems.
+        """
+        return self._evaluate(*_coerce(K, plants))
+
+    def _measure(self, K: FTF, plants: list[FTF]) -> SpecValue:
         raise NotImplementedError
 
-    def evaluate(self, K: FTF, plants: list[FTF]) -> SpecValue:
-        """Exact value on the worst subsystem; :class:`SpecUndefinedError` where it is not defined."""
-        return self.measure(K, plants)
+    def _evaluate(self, K: FTF, plants: list[FTF]) -> SpecValue:
+        return self._measure(K, plants)
 
     def objective(self, value: SpecValue) -> float:
         """Scalar to minimise when this spec is the objective."""
@@ -243,15 +279,15 @@ class PhaseMargin(Spec):
     unit: ClassVar[str] = "deg"
     scale: ClassVar[float] = 1.0
 
-    def measure(self, K: FTF, plants: list[FTF]) -> SpecValue:
+    def _measure(self, K: FTF, plants: list[FTF]) -> SpecValue:
         """Phase margin at ``omega_cp`` (not at the actual crossover; see :class:`GainCrossover`)."""
         pm, i = _worst(_phase_margins(K, plants, self.omega_cp))
         return SpecValue(self.name, pm, self.phi_m, pm - self.phi_m, self.kind, self.unit, i)
 
-    def evaluate(self, K: FTF, plants: list[FTF]) -> SpecValue:
+    def _evaluate(self, K: FTF, plants: list[FTF]) -> SpecValue:
         """As :meth:`measure`, refused for a closed loop that is not stable."""
         _require_stable(self, K, plants)
-        return self.measure(K, plants)
+        return self._measure(K, plants)
 
 
 @dataclass(frozen=True)
@@ -265,7 +301,7 @@ class GainCrossover(Spec):
     unit: ClassVar[str] = "dB"
     scale: ClassVar[float] = 1.0
 
-    def measure(self, K: FTF, plants: list[FTF]) -> SpecValue:
+    def _measure(self, K: FTF, plants: list[FTF]) -> SpecValue:
         """Gain (dB) at ``omega_cp`` on the subsystem with the least phase margin there."""
         _, i = _worst(_phase_margins(K, plants, self.omega_cp))
         mag = abs(_loop_value(K, plants[i], self.omega_cp))
@@ -287,12 +323,12 @@ class SensitivityBound(Spec):
     what: ClassVar[str] = "sensitivity peak"
     unit: ClassVar[str] = "dB"
 
-    def measure(self, K: FTF, plants: list[FTF]) -> SpecValue:
+    def _measure(self, K: FTF, plants: list[FTF]) -> SpecValue:
         """Largest ``|S|`` (dB) over 200 points of ``[ω_s 1e-4, ω_s]`` and the subsystems."""
         v, i = _sampled_peak_db(K, plants, (self.omega_s * 1e-4, self.omega_s), lambda L: 1 / (1 + L))
         return SpecValue(self.name, v, self.m_db, self.m_db - v, self.kind, self.unit, i)
 
-    def evaluate(self, K: FTF, plants: list[FTF]) -> SpecValue:
+    def _evaluate(self, K: FTF, plants: list[FTF]) -> SpecValue:
         """Exact ``sup |S|`` (dB) over ``[0, ω_s]`` on the worst subsystem (stable loops only)."""
         from frachybrid.frequency.peaks import closed_loop_peak
 
@@ -315,12 +351,12 @@ class NoiseRejection(Spec):
     what: ClassVar[str] = "complementary-sensitivity peak"
     unit: ClassVar[str] = "dB"
 
-    def measure(self, K: FTF, plants: list[FTF]) -> SpecValue:
+    def _measure(self, K: FTF, plants: list[FTF]) -> SpecValue:
         """Largest ``|T|`` (dB) over 200 points of ``[ω_t, ω_t 1e4]`` and the subsystems."""
         v, i = _sampled_peak_db(K, plants, (self.omega_t, self.omega_t * 1e4), lambda L: L / (1 + L))
         return SpecValue(self.name, v, self.n_db, self.n_db - v, self.kind, self.unit, i)
 
-    def evaluate(self, K: FTF, plants: list[FTF]) -> SpecValue:
+    def _evaluate(self, K: FTF, plants: list[FTF]) -> SpecValue:
         """Exact ``sup |T|`` (dB) over ``[ω_t, ∞)`` on the worst subsystem (stable loops only)."""
         from frachybrid.frequency.peaks import closed_loop_peak
 
@@ -339,7 +375,7 @@ class FlatPhase(Spec):
     kind: ClassVar[Literal["ineq", "eq"]] = "eq"
     unit: ClassVar[str] = "deg/(rad/s)"
 
-    def measure(self, K: FTF, plants: list[FTF]) -> SpecValue:
+    def _measure(self, K: FTF, plants: list[FTF]) -> SpecValue:
         """Central difference of the exact phase (relative step 1e-5) on the worst-phase subsystem."""
         _, i = _worst(_phase_margins(K, plants, self.omega_cp))
         h = self.omega_cp * 1e-5
@@ -357,7 +393,7 @@ class SteadyStateError(Spec):
     name: ClassVar[str] = "steady_state_error"
     what: ClassVar[str] = "steady state"
 
-    def measure(self, K: FTF, plants: list[FTF]) -> SpecValue:
+    def _measure(self, K: FTF, plants: list[FTF]) -> SpecValue:
         """``1/(1 + L(0))`` with an integrator (``L(0) = inf``) giving exactly 0."""
         errs = []
         for g in plants:
@@ -366,10 +402,10 @@ class SteadyStateError(Spec):
         v, i = _worst(errs, lower_is_worse=False)
         return SpecValue(self.name, v, self.max_error, self.max_error - v, self.kind, "", i)
 
-    def evaluate(self, K: FTF, plants: list[FTF]) -> SpecValue:
+    def _evaluate(self, K: FTF, plants: list[FTF]) -> SpecValue:
         """As :meth:`measure`, refused for a closed loop that is not stable (it has no steady state)."""
         _require_stable(self, K, plants)
-        return self.measure(K, plants)
+        return self._measure(K, plants)
 
 
 _ONE_SUBSYSTEM = "one subsystem: no pair to compare, so quadratic stability holds trivially"
@@ -396,14 +432,14 @@ class QuadraticStability(Spec):
         note = _ONE_SUBSYSTEM if n_plants == 1 else ""
         return SpecValue(self.name, worst, bound, bound - worst, self.kind, self.unit, None, note=note)
 
-    def measure(self, K: FTF, plants: list[FTF]) -> SpecValue:
+    def _measure(self, K: FTF, plants: list[FTF]) -> SpecValue:
         """Max phase difference (degrees) on the ``n_omega`` grid; closed-loop stability is
         :class:`ClosedLoopStable`'s."""
         if len(plants) < 2:
             return self._value(0.0, len(plants))
         return self._value(max_phase_difference(plants, K, self.pairs, n_omega=self.n_omega), len(plants))
 
-    def evaluate(self, K: FTF, plants: list[FTF]) -> SpecValue:
+    def _evaluate(self, K: FTF, plants: list[FTF]) -> SpecValue:
         """The refined supremum of :func:`~frachybrid.quadratic_stability` (degrees)."""
         from frachybrid.design.quadratic import quadratic_stability
 
@@ -423,7 +459,7 @@ class ClosedLoopStable(Spec):
     name: ClassVar[str] = "closed_loop_stable"
     what: ClassVar[str] = "stability"
 
-    def measure(self, K: FTF, plants: list[FTF]) -> SpecValue:
+    def _measure(self, K: FTF, plants: list[FTF]) -> SpecValue:
         """Count of loops whose verdict is not ``"stable"``."""
         from frachybrid.frequency.stability import closed_loop_stability
 
@@ -433,15 +469,15 @@ class ClosedLoopStable(Spec):
         )
 
 
-def spec_table(specs: Sequence[Spec], K: FTF, plants: Sequence[FTF]) -> tuple[SpecValue, ...]:
+def spec_table(specs: Sequence[Spec], K: Any, plants: Sequence[Any]) -> tuple[SpecValue, ...]:
     """Every spec evaluated exactly, for a report: an undefined spec becomes a failing row.
 
     Parameters
     ----------
     specs : sequence of Spec
-    K : FractionalTransferFunction
-        The controller.
-    plants : sequence of FractionalTransferFunction
+    K : model
+        The controller (a transfer function, a model string or a python-control model).
+    plants : sequence of models
         The subsystems.
 
     Returns
@@ -458,7 +494,11 @@ def spec_table(specs: Sequence[Spec], K: FTF, plants: Sequence[FTF]) -> tuple[Sp
     >>> rows[0].defined, rows[0].passed
     (False, False)
     """
-    gs = list(plants)
+    if isinstance(specs, (str, bytes)) or not isinstance(specs, (list, tuple)):
+        raise TuningError(f"specs: expected a list of Spec objects, got {type(specs).__name__}")
+    check_specs(list(specs))
+    k, gs = _coerce(K, plants)
+    K = k
     out: list[SpecValue] = []
     for s in specs:
         try:
