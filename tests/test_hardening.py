@@ -49,11 +49,13 @@ def test_long_unary_sign_chains_fold_without_recursion(sign, n):
     assert g == (fh.tf("-s") if negative else fh.tf("s"))
 
 
+@pytest.mark.deep_recursion
 def test_nested_exp_counts_toward_the_depth_limit():
     with pytest.raises(ParseError, match="nested deeper"):
         fh.tf("exp(" * 197 + "-s" + ")" * 197)
 
 
+@pytest.mark.deep_recursion
 def test_nested_parentheses_limit():
     assert fh.tf("(" * 100 + "s" + ")" * 100) == fh.tf("s")
     with pytest.raises(ParseError, match="nested deeper"):
