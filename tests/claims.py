@@ -424,5 +424,6 @@ CLAIMS: dict[str, list[tuple[str, tuple[str, ...] | str]]] = {
         ("exact LTI path", (T_LTI_PC,)),
         ("(exact CI^α, HOSIDF, numerical)", (T_CIA_QUAD, T_DF_SIM)),
         ("exact zeros dropped", (T_CANON,)),
+        ("With one subsystem there is no pair: the condition holds", (T_Q_ONE, T_TUNE_ONE)),
     ],
 }
