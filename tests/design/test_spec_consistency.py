@@ -2,7 +2,8 @@
 
 Over 240 random fractional-order loops (stable, open-loop unstable, integrating, delayed; one to three
 plants) each spec's value is compared with the function it restates, computed here independently:
-``fh.margins`` for the phase margin and the crossover gain, dense evaluations of ``fh.sensitivity`` /
+``fh.margins`` for the phase margin and the crossover gain, a five-point stencil of the unwrapped
+phase for the phase slope, dense evaluations of ``fh.sensitivity`` /
 ``fh.complementary_sensitivity`` (or of ``L(jω)`` for a delayed loop) polished by a bounded search for the
 peaks, ``fh.quadratic_stability`` for the phase difference, the closed loop's own DC gain for the
 steady-state error.  Where the closed loop is not stable the margins are not margins: the spec refuses
@@ -167,6 +168,13 @@ def test_specs_equal_the_analysis_they_restate(seed):
         else:
             with pytest.raises(fh.SpecUndefinedError, match=r"Nyquist|imaginary axis|infinitely many"):
                 pm.evaluate(K, [g])
+        # the phase slope at the crossover: a five-point stencil of the unwrapped phase (deg per rad/s)
+        h = 1e-4 * m.gain_crossover
+        pts = m.gain_crossover + h * np.array([-2.0, -1.0, 1.0, 2.0])
+        ph = np.degrees(np.unwrap(np.angle((K * g).freqresp(pts))))
+        slope = (ph[0] - 8 * ph[1] + 8 * ph[2] - ph[3]) / (12 * h)
+        flat = fh.FlatPhase(m.gain_crossover).measure(K, [g]).achieved
+        assert flat == pytest.approx(slope, rel=1e-5, abs=1e-7 * (1 + abs(slope)))
         # the worst subsystem decides the value over all plants
         worst = min(fh.PhaseMargin(45.0, m.gain_crossover).measure(K, [h]).achieved for h in plants)
         assert pm.measure(K, plants).achieved == worst
