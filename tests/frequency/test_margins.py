@@ -25,7 +25,13 @@ def open_loop(draw):
 def test_margins_match_python_control(L):
     from hypothesis import note
 
+    from hypothesis import assume
+
     note(f"num={list(map(float, L.num[0][0]))} den={list(map(float, L.den[0][0]))}")
+    # |L(0)| within 1e-9 of 1: the crossover sits near ω = 0 where log|L| departs from 0 by less than
+    # its round-off over decades (1 + 1e-14 crosses at 1e-7 rad/s); frachybrid reports no crossing
+    # that exists only in round-off, python-control solves |num|² = |den|² and does
+    assume(abs(abs(float(control.dcgain(L))) - 1.0) > 1e-9)
     gm, pm, wpc, wgc = control.margin(L)
     m = fh.margins(tf(L))
     if math.isfinite(pm) and not math.isnan(wgc):
@@ -90,3 +96,21 @@ def test_margins_errors():
         fh.margins(tf("0"))
     with pytest.raises(fh.ModelError):
         fh.margins(tf("1/s"), omega=[1.0, 0.5])
+
+
+@pytest.mark.parametrize("k", [1.0000001, 1.0000000001, 0.99])
+def test_a_crossover_close_to_zero_frequency_is_found(k):
+    """|L(0)| just above 1: |L| = k/(1 + ω²) crosses 1 at ω = sqrt(k - 1), below the default grid."""
+    m = fh.margins(tf(f"{k}/(s+1)^2"))
+    if k < 1:
+        assert math.isnan(m.gain_crossover)
+        return
+    assert m.gain_crossover == pytest.approx(math.sqrt(k - 1.0), rel=1e-5)
+    assert m.phase_margin == pytest.approx(180 - 2 * math.degrees(math.atan(math.sqrt(k - 1.0))), abs=1e-6)
+
+
+def test_a_crossover_close_to_infinite_frequency_is_found():
+    """A biproper loop with |L(∞)| just above 1: (1.0000001 s + 1)/(s + 2) crosses at ≈ 3873 rad/s."""
+    m = fh.margins(tf("(1.0000001*s+1)/(s+2)"))
+    c = control.margin(control.tf([1.0000001, 1], [1, 2]))
+    assert m.gain_crossover == pytest.approx(c[3], rel=1e-6)

@@ -94,7 +94,7 @@ def _grid(L: FractionalTransferFunction, omega: ArrayLike | None) -> NDArray[np.
         return w
     base = default_omega(L, 16)
     n = int(200 * math.log10(base[-1] / base[0] * 1e4)) + 1
-    w = np.geomspace(base[0] * 1e-2, base[-1] * 1e2, n)
+    w = _reach_end_crossings(L, np.geomspace(base[0] * 1e-2, base[-1] * 1e2, n))
     if L.delay:
         # the delay turns the phase by theta*d(omega): keep each step below 0.2 rad, and stop
         # where |L| < 1e-6 (gain margins beyond 120 dB are not reported for delayed loops) or
@@ -114,6 +114,46 @@ def _grid(L: FractionalTransferFunction, omega: ArrayLike | None) -> NDArray[np.
             break
         w = np.insert(w, bad + 1, np.sqrt(w[bad] * w[bad + 1]))
     return w
+
+
+def _end_gain(terms_num: tuple[float, float], terms_den: tuple[float, float]) -> float | None:
+    """``|L|`` in the limit where these leading (or lowest) terms dominate, if it is finite and not 0."""
+    (cn, qn), (cd, qd) = terms_num, terms_den
+    return abs(cn / cd) if qn == qd else None
+
+
+def _reach_end_crossings(L: FractionalTransferFunction, w: NDArray[np.float64]) -> NDArray[np.float64]:
+    """Extend the grid by decades below its first point (above its last) while ``|L|`` there lies
+    on the other side of 1 from its finite limit ``|L(0)|`` (``|L(∞)|``): a gain crossover can sit
+    arbitrarily close to ``ω = 0`` when ``|L(0)|`` is near 1 (``1.00000000000001/(s+1)²`` crosses at
+    1e-7 rad/s), and close to ``∞`` for a biproper loop.  At most 300 decades each way."""
+    if L.is_zero:
+        return w
+    lo = _end_gain(L.num[-1], L.den[-1])
+    hi = None if L.delay else _end_gain(L.num[0], L.den[0])
+    below: list[float] = []
+    above: list[float] = []
+    if lo is not None and lo != 1.0:
+        x = float(w[0])
+        for _ in range(300):
+            if (abs(complex(L.freqresp(np.array([x]))[0])) > 1.0) == (lo > 1.0) or x < 1e-300:
+                break
+            x /= 10.0
+            below.append(x)
+    if hi is not None and hi != 1.0:
+        x = float(w[-1])
+        for _ in range(300):
+            if (abs(complex(L.freqresp(np.array([x]))[0])) > 1.0) == (hi > 1.0) or x > 1e300:
+                break
+            x *= 10.0
+            above.append(x)
+    if not below and not above:
+        return w
+    pieces = [np.geomspace(below[-1], w[0], 40 * len(below) + 1)[:-1]] if below else []
+    pieces.append(w)
+    if above:
+        pieces.append(np.geomspace(w[-1], above[-1], 40 * len(above) + 1)[1:])
+    return np.concatenate(pieces)
 
 
 def phase_at(L: FractionalTransferFunction, omega: float, ref_omega: float, ref_phase: float) -> float:
