@@ -23,9 +23,7 @@ def open_loop(draw):
 @settings(max_examples=40, deadline=None)
 @given(open_loop())
 def test_margins_match_python_control(L):
-    from hypothesis import note
-
-    from hypothesis import assume
+    from hypothesis import assume, note
 
     note(f"num={list(map(float, L.num[0][0]))} den={list(map(float, L.den[0][0]))}")
     # |L(0)| within 1e-9 of 1: the crossover sits near ω = 0 where log|L| departs from 0 by less than
