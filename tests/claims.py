@@ -56,7 +56,7 @@ T_COMPILED_PC = (
     "tests/discrete/test_sampled.py::test_the_compiled_sampled_loop_is_python_controls_discrete_closed_loop"
 )
 T_STEPPED = "tests/discrete/test_sampled.py::test_a_stepped_sampled_reset_loop_is_the_event_loop"
-T_SUPERPOSED = "tests/discrete/test_sampled.py::test_a_sampled_fractional_plant_by_superposition_converges_at_second_order"
+T_SUPERPOSED = "tests/discrete/test_sampled.py::test_a_sampled_fractional_plant_by_superposition_converges_at_second_order"  # noqa: E501
 T_HELD = "tests/discrete/test_sampled.py::test_first_sample_at_zero_and_the_output_is_held"
 T_DIVERGE = "tests/hybrid/test_simulate.py::test_divergence_stops_the_run_with_a_flag"
 T_MAXDEV = "tests/report/test_rows.py::test_pci_max_deviation_and_limit_cycle_rows"
