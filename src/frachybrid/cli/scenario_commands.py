@@ -337,9 +337,15 @@ def _cmd_export(args: argparse.Namespace) -> int:
 
     s = _load(args.scenario)
     ctrl = build_discrete(s)
-    name = args.name or re.sub(r"\W", "_", s.name)
-    if name[:1].isdigit():
-        name = "c_" + name
+    from frachybrid.discrete.codegen import RESERVED
+
+    name = args.name
+    if name is None:  # the scenario's name, made a C identifier (ASCII letters, digits, underscores)
+        name = re.sub(r"[^A-Za-z0-9_]", "_", s.name)[:40].strip("_") or "controller"
+        if not name[:1].isalpha():
+            name = "c_" + name
+        if name in RESERVED:
+            name += "_ctl"
     out = output_dir(args.c)
     files = ctrl.to_c(name, args.dtype, out)
     doc: dict[str, Any] = {
