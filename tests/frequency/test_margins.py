@@ -112,3 +112,12 @@ def test_a_crossover_close_to_infinite_frequency_is_found():
     m = fh.margins(tf("(1.0000001*s+1)/(s+2)"))
     c = control.margin(control.tf([1.0000001, 1], [1, 2]))
     assert m.gain_crossover == pytest.approx(c[3], rel=1e-6)
+
+
+def test_margins_of_an_underflowing_loop_return_at_once():
+    """1e-300/(s+1) on the micro-actuator: its response underflows at high frequency, and the grid's
+    refinement (which divided neighbouring values) kept inserting points for more than 45 s."""
+    L = tf("1e-300/(s+1)") * tf("3e6/(s^2+1810*s+1e6)")
+    m = fh.margins(L)
+    assert math.isnan(m.gain_crossover)
+    assert m.gain_margin > 6000  # |L| ~ 3e-303 at the phase crossover

@@ -28,13 +28,15 @@ from numpy.typing import ArrayLike, NDArray
 
 from frachybrid._checks import real_array
 from frachybrid.errors import ModelError
-from frachybrid.frequency.response import as_ftf, default_omega, unwrapped_phase
+from frachybrid.frequency.response import as_ftf, default_omega, phase_steps, unwrapped_phase
 from frachybrid.models.transfer import FractionalTransferFunction
 
 __all__ = ["MAX_DELAY_STEPS", "Margins", "gain_crossovers", "margins", "phase_at"]
 
 #: Most linear grid steps (of 0.2 rad of delay phase each) searched for crossings of a delayed loop.
 MAX_DELAY_STEPS = 100_000
+#: The refinement of the bracketing grid stops adding points beyond this size.
+MAX_GRID_POINTS = 2_000_000
 
 
 @dataclass(frozen=True)
@@ -108,9 +110,8 @@ def _grid(L: FractionalTransferFunction, omega: ArrayLike | None) -> NDArray[np.
         w = np.union1d(w[w <= top], lin)
     for _ in range(30):
         v = L.freqresp(w)
-        step = np.abs(np.angle(v[1:] / v[:-1]))
-        bad = np.nonzero(step > 0.2)[0]
-        if bad.size == 0:
+        bad = np.nonzero(phase_steps(v) > 0.2)[0]
+        if bad.size == 0 or w.size > MAX_GRID_POINTS:
             break
         w = np.insert(w, bad + 1, np.sqrt(w[bad] * w[bad + 1]))
     return w

@@ -85,11 +85,13 @@ def _grid(a: float, b: float, delay: float) -> NDArray[np.float64]:
 
 
 def _refined(values: Values, w: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.complex128]]:
+    from frachybrid.frequency.response import phase_steps
+
     v = values(w)
     for _ in range(40):
+        turn = phase_steps(v)
         with np.errstate(divide="ignore", invalid="ignore"):
-            turn = np.abs(np.angle(v[1:] / v[:-1]))
-            jump = np.abs(np.diff(20 * np.log10(np.abs(v))))
+            jump = np.nan_to_num(np.abs(np.diff(20 * np.log10(np.abs(v)))), nan=0.0, posinf=0.0)
         bad = np.nonzero((turn > 0.2) | (jump > 0.5))[0]
         if bad.size == 0 or w.size > MAX_PEAK_POINTS:
             break

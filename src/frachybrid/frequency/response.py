@@ -22,6 +22,7 @@ __all__ = [
     "complementary_sensitivity",
     "default_omega",
     "nyquist",
+    "phase_steps",
     "sensitivity",
     "unwrapped_phase",
 ]
@@ -49,6 +50,16 @@ def default_omega(G: FractionalTransferFunction, n: int = 1000) -> NDArray[np.fl
     lo = min(scales, default=1.0)
     hi = max(scales, default=1.0)
     return np.geomspace(lo * 1e-3, hi * 1e3, n)
+
+
+def phase_steps(v: NDArray[np.complex128]) -> NDArray[np.float64]:
+    """``|arg v[k+1] - arg v[k]|`` wrapped to ``[0, π]``, from the angles (not the ratio, which
+    overflows or divides by zero when a response underflows): a step next to a zero or non-finite
+    value counts as 0 (its phase is undefined and refining around it cannot help)."""
+    ok = np.isfinite(v) & (v != 0)
+    a = np.angle(np.where(ok, v, 1.0))
+    d = np.abs((np.diff(a) + np.pi) % (2 * np.pi) - np.pi)
+    return np.where(ok[1:] & ok[:-1], d, 0.0)
 
 
 def unwrapped_phase(G: FractionalTransferFunction, omega: NDArray[np.float64]) -> NDArray[np.float64]:

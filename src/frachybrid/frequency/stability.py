@@ -230,7 +230,8 @@ def phase_track(
     if np.any(v == 0):
         return w, np.full(w.shape, np.nan), v
     for _ in range(40):
-        step = np.abs(np.angle(v[1:] / v[:-1]))
+        with np.errstate(over="ignore", invalid="ignore"):
+            step = np.nan_to_num(np.abs(np.angle(v[1:] / v[:-1])), nan=0.0)
         bad = np.nonzero(step > 0.2)[0]
         if bad.size == 0:
             break

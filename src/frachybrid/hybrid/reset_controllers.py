@@ -16,6 +16,7 @@ The paper's particular strategies (general reset, Zheng et al., ...) live in
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any, ClassVar, Literal
@@ -95,6 +96,10 @@ class ZeroCrossing(ResetCondition):
         return Crossing("e", direction=self.direction)
 
 
+#: Most reset instants a :class:`FixedInstants` condition may schedule in one run (a stated budget).
+MAX_SCHEDULED = 1_000_000
+
+
 @dataclass(frozen=True)
 class FixedInstants(ResetCondition):
     """Reset at ``t_k = offset + k·period`` seconds (``k >= 1``), or at explicit ``times``."""
@@ -117,14 +122,31 @@ class FixedInstants(ResetCondition):
         return [(t, None) for t in self.instants(t_final)]
 
     def instants(self, t_final: float) -> list[float]:
-        """All reset instants in ``(0, t_final)``."""
+        """All reset instants in ``(0, t_final)``.
+
+        Counted before they are made: more than :data:`MAX_SCHEDULED` instants (a period of 1e-300 s,
+        an offset of -1e308 s) raise a :class:`~frachybrid.ModelError` naming the period.
+        """
         out = [t for t in self.times if 0 < t < t_final]
         if self.period is not None:
-            k = 1
-            while (t := self.offset + k * self.period) < t_final - 1e-12 * t_final:
-                if t > 0:
-                    out.append(t)
-                k += 1
+            p, off = float(self.period), float(self.offset)
+            end = t_final - 1e-12 * t_final
+            x_lo, x_hi = -off / p, (end - off) / p
+            count = 0.0 if off + p >= end else math.inf
+            if count and math.isfinite(x_lo) and math.isfinite(x_hi):
+                k_lo = max(1.0, math.floor(x_lo) + 1.0)  # the first k with off + k p > 0
+                k_hi = math.ceil(x_hi) - 1.0  # the last k with off + k p < end
+                count = k_hi - k_lo + 1.0
+            if count > MAX_SCHEDULED:
+                many = f"{count:.3g}" if math.isfinite(count) else "too many"
+                raise ModelError(
+                    f"FixedInstants: period {p:g} s (offset {off:g} s) gives {many} reset instants "
+                    f"before t_final = {t_final:g} s, more than MAX_SCHEDULED = {MAX_SCHEDULED:.0e}"
+                )
+            if count > 0:
+                ks = np.arange(k_lo, k_hi + 1.0)
+                ts = off + ks * p
+                out.extend(ts[(ts > 0) & (ts < end)].tolist())
         return sorted(set(out))
 
 

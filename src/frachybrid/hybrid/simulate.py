@@ -152,6 +152,72 @@ class _ZenoMonitor:
         return None
 
 
+def _schedule_chatters(times: NDArray[np.float64], dt: float) -> int | None:
+    """The index of the scheduled instant at which :class:`_ZenoMonitor` would call these instants
+    chattering (the same test, on the schedule before the run), or None."""
+    if times.size < ZENO_WINDOW + 1:
+        return None
+    d = np.lib.stride_tricks.sliding_window_view(np.diff(times), ZENO_WINDOW)
+    bad = np.nonzero((d.mean(axis=1) <= 3.0 * dt) & (d.max(axis=1) <= 5.0 * dt))[0]
+    return int(bad[0]) + ZENO_WINDOW if bad.size else None
+
+
+def _thin(times: list[float], dwell: float) -> list[int]:
+    """Indices of the instants kept when each must follow the last kept one by ``dwell``."""
+    keep, last = [], -math.inf
+    for i, t in enumerate(times):
+        if t - last >= dwell * (1 - 1e-12):
+            keep.append(i)
+            last = t
+    return keep
+
+
+def _scheduled_zeno(
+    schedule: list[tuple[float, int, int, Any]],
+    sources: list[EventSource],
+    dt: float,
+    on_zeno: str,
+    z_dwell: float,
+) -> tuple[list[tuple[float, int, int, Any]], Zeno | None, float]:
+    """Scheduled events closer than the step allows (periodic resets faster than ``dt``) are Zeno
+    by construction: flagged before the run, as the run would flag them, and handled by ``on_zeno``
+    at once (``"regularize"`` thins them to ``z_dwell`` from the flagged instant, ``"stop"`` ends
+    the run there, ``"raise"`` raises) instead of stepping to each of them.  Returns the schedule,
+    the Zeno record and the time the run stops (``inf`` to run to the end)."""
+    for i_src, src in enumerate(sources):
+        if src.kind in ("sample", "break"):
+            continue
+        mine = [e for e in schedule if e[2] == i_src]
+        k = _schedule_chatters(np.array([e[0] for e in mine]), dt)
+        if k is None:
+            continue
+        t_z = mine[k][0]
+        msg = f"scheduled {src.kind} events chattering near t = {t_z:.6g} s ({k + 1} so far, closer than dt)"
+        if on_zeno == "raise":
+            raise ZenoError(msg + "; on_zeno='raise'")
+        warnings.warn(
+            msg
+            + (
+                f": a dwell of {z_dwell:.3g} s is imposed from here on"
+                if on_zeno == "regularize"
+                else ": stopped"
+            ),
+            ZenoWarning,
+            stacklevel=_checks.external_stacklevel(),
+        )
+        zeno = Zeno(
+            t_z, k + 1, "chattering", on_zeno, z_dwell if on_zeno == "regularize" else 0.0, math.nan, src.kind
+        )
+        if on_zeno == "stop":
+            return [e for e in schedule if e[2] != i_src or e[0] <= t_z], zeno, t_z
+        later = [e for e in mine if e[0] > t_z]
+        kept_idx = _thin([t_z] + [e[0] for e in later], z_dwell)[1:]  # index 0 is t_z itself
+        kept = {id(later[j - 1]) for j in kept_idx}
+        out = [e for e in schedule if e[2] != i_src or e[0] <= t_z or id(e) in kept]
+        return out, zeno, math.inf
+    return schedule, None, math.inf
+
+
 def _signals(system: ModeSystem, Z: NDArray[np.float64], W: NDArray[np.float64]) -> dict[str, float]:
     sig = system.signals(Z[None, :], W[None, :])
     return {k: float(v[0]) for k, v in sig.items()}
@@ -287,7 +353,9 @@ def simulate(
         rec = _Recorder()
         rec.point(0.0, Z, W0[0], mode)
         zeno_mon = _ZenoMonitor(dt, t_final)
-        zeno: Zeno | None = None
+        schedule, zeno, stop_at = _scheduled_zeno(schedule, sources, dt, on_zeno, z_dwell)
+        if zeno is not None:
+            zeno_mon.flagged.update(i for i, s in enumerate(sources) if s.kind == zeno.source)
         diverged: float | None = None
         truncated = False
         si = 0
@@ -456,7 +524,7 @@ def simulate(
                 if on_zeno == "regularize":
                     watcher.watches[i_src].set_dwell(max(z_dwell, watcher.watches[i_src].dwell))
                     watcher.dwells[i_src] = max(z_dwell, watcher.dwells[i_src])
-            if zeno is not None and zeno.action == "stop":
+            if zeno is not None and zeno.action == "stop" and t_now >= min(stop_at, zeno.time):
                 break
         if diverged is not None:
             warnings.warn(

@@ -122,6 +122,10 @@ def build_controller(c: Any) -> Any:
     )
 
 
+#: Most noise samples a scenario's measurement noise may draw (a stated budget; checked first).
+MAX_NOISE_SAMPLES = 10_000_000
+
+
 def _signal(v: Any, t_final: float | None) -> Any:
     if isinstance(v, sc.StepsSpec):
         return ("steps", v.times, v.values)
@@ -130,6 +134,12 @@ def _signal(v: Any, t_final: float | None) -> Any:
             raise ModelError("signals.noise: noise needs a [simulation] section (its t_final)")
         from frachybrid.hybrid.signals import PiecewiseConstant
 
+        count = t_final / v.sample_time + 1.0
+        if not count <= MAX_NOISE_SAMPLES:
+            raise ModelError(
+                f"signals.noise.sample_time: {v.sample_time:g} s over t_final = {t_final:g} s is "
+                f"{count:.3g} noise samples, more than MAX_NOISE_SAMPLES = {MAX_NOISE_SAMPLES:.0e}"
+            )
         n = int(np.ceil(t_final / v.sample_time)) + 1
         values = np.random.default_rng(v.seed).normal(0.0, v.std, n)
         return PiecewiseConstant(tuple((np.arange(n) * v.sample_time).tolist()), tuple(values.tolist()))

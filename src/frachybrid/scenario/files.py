@@ -7,6 +7,7 @@ scenario's name can be used wherever a file is expected.
 from __future__ import annotations
 
 import json
+import re
 import tomllib
 from importlib import resources
 from pathlib import Path
@@ -106,6 +107,8 @@ def parse(data: dict[str, Any], source: str = "scenario") -> Scenario:
     """Validate a scenario given as a dict (as read from TOML or JSON)."""
     from pydantic import ValidationError
 
+    if _depth(data) > MAX_NESTING:
+        raise ScenarioError(source, [f"nested deeper than MAX_NESTING = {MAX_NESTING} tables and arrays"])
     try:
         return Scenario.model_validate(data)
     except ValidationError as exc:
@@ -128,9 +131,10 @@ def shipped() -> dict[str, str]:
 
 
 def shipped_text(name: str) -> str:
-    """The TOML text of a shipped scenario."""
+    """The TOML text of a shipped scenario (a name, never a path: letters, digits, ``-`` and ``_``)."""
+    valid = isinstance(name, str) and re.fullmatch(r"[A-Za-z0-9][A-Za-z0-9_-]{0,63}", name) is not None
     f = _shipped_dir() / f"{name}.toml"
-    if not f.is_file():
+    if not valid or not f.is_file():
         from difflib import get_close_matches
 
         names = list(shipped())
@@ -176,19 +180,44 @@ def load(source: str | Path) -> Scenario:
     return parse(data, label)
 
 
+#: Deepest nesting of tables and arrays a scenario file may have (the schema needs 4).
+MAX_NESTING = 32
+#: Largest scenario file read, in bytes.
+MAX_FILE_BYTES = 1 << 20
+
+
+def _depth(data: Any) -> int:
+    """Nesting depth of dicts and lists, counted without recursion."""
+    deepest, stack = 0, [(data, 1)]
+    while stack:
+        v, d = stack.pop()
+        if isinstance(v, dict):
+            v = list(v.values())
+        if isinstance(v, list):
+            deepest = max(deepest, d)
+            if d > MAX_NESTING:
+                break
+            stack.extend((x, d + 1) for x in v)
+    return deepest
+
+
 def _read(text: str, is_json: bool, label: str) -> dict[str, Any]:
-    if is_json:
-        try:
-            data = json.loads(text)
-        except json.JSONDecodeError as exc:
-            raise ScenarioError(label, [f"line {exc.lineno}: invalid JSON: {exc.msg}"]) from None
-        if not isinstance(data, dict):
-            raise ScenarioError(label, [f"the top level must be an object, got {type(data).__name__}"])
-        return data
+    if len(text) > MAX_FILE_BYTES:
+        raise ScenarioError(label, [f"{len(text)} characters, more than MAX_FILE_BYTES = {MAX_FILE_BYTES}"])
+    too_deep = f"nested deeper than MAX_NESTING = {MAX_NESTING} tables and arrays"
     try:
-        return tomllib.loads(text)
+        data = json.loads(text) if is_json else tomllib.loads(text)
+    except json.JSONDecodeError as exc:
+        raise ScenarioError(label, [f"line {exc.lineno}: invalid JSON: {exc.msg}"]) from None
     except tomllib.TOMLDecodeError as exc:
         raise ScenarioError(label, [f"invalid TOML: {exc}"]) from None
+    except RecursionError:
+        raise ScenarioError(label, [too_deep]) from None
+    if not isinstance(data, dict):
+        raise ScenarioError(label, [f"the top level must be an object, got {type(data).__name__}"])
+    if _depth(data) > MAX_NESTING:
+        raise ScenarioError(label, [too_deep])
+    return data
 
 
 def dump(s: Scenario, fmt: str = "toml") -> str:
