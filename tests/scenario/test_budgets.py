@@ -76,7 +76,7 @@ def _noisy(sample_time: float) -> scenario.Scenario:
 
 @pytest.mark.parametrize("sample_time", [1e-10, 1e-300])
 def test_noise_samples_beyond_the_budget_name_the_field(sample_time):
-    with pytest.raises(fh.ModelError, match="signals.noise.sample_time: .* more than MAX_NOISE_SAMPLES"):
+    with pytest.raises(fh.ModelError, match=r"signals.noise.sample_time: .* more than MAX_NOISE_SAMPLES"):
         scenario.build_loop(_noisy(sample_time))
 
 
