@@ -215,10 +215,11 @@ def test_the_package_raises_only_its_own_error_classes():
     offenders = []
     for path in SRC.rglob("*.py"):
         tree = ast.parse(path.read_text())
-        protocol = {  # the mapping protocol requires KeyError from __getitem__
+        # the mapping protocol requires KeyError from __getitem__ (mutmut renames it x___getitem____mutmut_N)
+        protocol = {
             id(n)
             for f in ast.walk(tree)
-            if isinstance(f, ast.FunctionDef) and f.name == "__getitem__"
+            if isinstance(f, ast.FunctionDef) and "__getitem__" in f.name
             for n in ast.walk(f)
         }
         for node in ast.walk(tree):

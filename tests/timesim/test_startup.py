@@ -270,3 +270,33 @@ def test_a_block_beyond_double_double_is_an_error():
 
     with pytest.raises(fh.SolverError, match="max_terms"):
         fh.step("1/(s^0.1+1)", 1.0, 1e-3, method=ProductTrapezoidal(max_terms=9))
+
+
+@pytest.mark.parametrize("alpha", [1e-12, 1e-9, 1e-7, 1e-4, 0.02])
+def test_orders_down_to_the_schemas_bound_step_correctly(alpha):
+    """Orders the schema accepts (down to 1e-12): exponents found at once (the product of ranges took
+    1e7 steps at 1e-7), the start-up block falls back to the plain rule where its weights cannot be
+    formed, and the step response matches Mittag-Leffler."""
+    import frachybrid as fh
+    from frachybrid.timesim.weights import correction_exponents
+
+    assert correction_exponents(np.array([alpha]))[:2] == pytest.approx([alpha, 2 * alpha])
+    r = fh.step(f"1/(s^{alpha}+1)", 1.0, 1e-3)
+    exact = RelaxationStep(alpha, 1.0, 1.0, 0.0)(r.t[1:])
+    err = np.abs(r.y[1:] - exact)
+    # α = 1e-4 takes the plain rule (its exponents α, 2α, ... are too close for starting weights):
+    # first-step error ~ h^(1+α) · |u''| ≈ 2.5e-5, decaying to 1e-8 by t = 1 s
+    assert err[0] < 5e-5
+    assert np.max(err[r.t[1:] > 0.1]) < 1e-6
+
+
+@pytest.mark.parametrize("alpha", [1e-4, 0.02, 0.08])
+def test_a_small_order_reset_loop_runs(alpha):
+    """A CI^α beside an integer-order plant (exponents k α + l nearly equal) raised SolverError or
+    LinAlgError; its start-up block now takes the plain rule and the run converges in dt."""
+    import frachybrid as fh
+
+    loop = fh.Loop("0.93/(0.61*s+1)", fh.clegg(alpha=alpha))
+    a = fh.simulate(loop, 1.0, 1e-3).y[-1]
+    b = fh.simulate(loop, 1.0, 5e-4).y[-1]
+    assert abs(a - b) < 1e-4

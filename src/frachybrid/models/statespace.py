@@ -135,7 +135,7 @@ def realize(G: Any) -> FractionalStateSpace:
     levels = [0.0]
     for e in grid[1:]:
         gap = e - levels[-1]
-        k = math.ceil(gap / MAX_ORDER - 1e-12)
+        k = max(1, math.ceil(gap / MAX_ORDER - 1e-12))  # a gap of 1e-12 still is one state
         levels += [levels[-1] + gap * (i + 1) / k for i in range(k)]
     n = len(levels) - 1  # states x_1..x_n = D^{levels[0..n-1]} z
     pos = {round(e, 12): i for i, e in enumerate(levels)}

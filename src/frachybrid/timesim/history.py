@@ -76,6 +76,9 @@ BANK_BYTES = 512 * 2**20
 #: Rows a stepper allocates at first when its forcing is filled leaf by leaf (it doubles as needed,
 #: so a segment that ends early at an event costs what it used, not its whole horizon).
 INITIAL_CAPACITY = 4096
+#: ``max_terms`` of the methods' defaults: up to it a start-up block that cannot be solved falls back
+#: to the plain rule (``CQStepper.start_fallback``); above it, it is the caller's error.
+DEFAULT_MAX_TERMS = 6
 #: Placements of events in a step whose sub-step moments a stepper keeps (see ``_split_moments``).
 MOMENTS_KEPT = 16
 
@@ -334,6 +337,10 @@ class CQStepper:
 
     Attributes
     ----------
+    start_fallback : bool
+        After the first :meth:`advance`: the start-up block could not be solved even in
+        double-double with the method's default exponents (very small or many orders), so this
+        stepper takes the plain rule from ``t_0`` (order ``1 + min α`` near the start, 2 after).
     stiff_start : bool
         After the first :meth:`advance`: the starting weights were dropped for this stepper because
         its corrected first steps departed from the plain rule's by more than
@@ -403,7 +410,18 @@ class CQStepper:
         self.c0 = x0.copy()
         self.c1 = np.where(self.alpha > 1, 1.0, 0.0) * (np.zeros(d) if x1 is None else np.asarray(x1, float))
         # starting weights of the start-up block only: later rows get theirs from the virtual source
-        self._sdata = {a: self.bank.starting(a, self.gammas, m) for a in self.orders} if self.m else {}
+        self.stiff_start = False
+        self.start_fallback = False
+        try:
+            self._sdata = {a: self.bank.starting(a, self.gammas, m) for a in self.orders} if self.m else {}
+        except np.linalg.LinAlgError:  # exponents equal in double (orders ~1e-4): see _start_block
+            if self.method.max_terms > DEFAULT_MAX_TERMS:
+                raise SolverError(
+                    f"the starting exponents {self.gammas} are too close to form starting weights; "
+                    "use fewer correction exponents (the method's max_terms) or starting_weights=False"
+                ) from None
+            self._drop_starting_weights()
+            self.start_fallback = True
         self.start_exp = np.zeros(0)
         self.start_coef = np.zeros((d, 0))
         self._e_exp = np.zeros((len(self.orders), 0))
@@ -440,7 +458,6 @@ class CQStepper:
         self._start_upto = 0  # rows below have their start-up terms (see _ensure_start)
         #: True when the starting weights were dropped for this segment (a stiff start, see
         #: :data:`frachybrid.timesim.startup.STIFF_DEPARTURE`).
-        self.stiff_start = False
         self._stiff_check = self.method.stiff_check and bool(np.all(self.alpha < 1.0))
         self._f0_start = np.zeros(d)
         self._vpow: NDArray[np.float64] | None = None  # see _start_powers
@@ -581,14 +598,12 @@ class CQStepper:
             T = self.c0[None, :] + self.c1[None, :] * self.time(np.arange(m + 1))[:, None]
             blocks = {a: self.bank.block(a, self.gammas, m) for a in self.orders}
             per_block = [blocks[float(a)] for a in self.alpha]
-            if max(b.amplification for b in blocks.values()) > startup.AMPLIFICATION_LIMIT:
-                s_small = np.stack([self.bank.weights(float(a), m)[1] for a in self.alpha])
-                w_small = self.weight_rows(np.arange(m + 1))
-                ext = [self.bank.extended(float(a), self.gammas, m) for a in self.alpha]
-                block = startup.refined_solve(self.A, self.bu, w_small, s_small, ext, self.ha, T, self.f0, m)
-            else:
-                block = startup.float64_solve(self.A, self.bu, per_block, self.ha, T, self.f0, m)
-            if self._stiff_check and startup.step_stiffness(self.A, self.ha) >= startup.CHECK_FROM:
+            block = self._start_block(blocks, per_block, T, m)
+            if block is None:  # beyond double-double with the default exponents: the plain rule
+                self._drop_starting_weights()
+                self.start_fallback = True
+                m = 0
+            elif self._stiff_check and startup.step_stiffness(self.A, self.ha) >= startup.CHECK_FROM:
                 plain = startup.float64_solve(self.A, self.bu, per_block, self.ha, T, self.f0, m, plain=True)
                 if startup.departure(block.x, plain.x, self.x[0]) > startup.STIFF_DEPARTURE:
                     self._drop_starting_weights()
@@ -603,6 +618,23 @@ class CQStepper:
             self.n = m
             self.solved += m
         self._started = True
+
+    def _start_block(self, blocks: Any, per_block: Any, T: NDArray[np.float64], m: int) -> Any:
+        """The start-up block's solution, in double or double-double; ``None`` when it cannot be solved
+        with the method's default number of exponents (small or many orders make nearly equal
+        exponents ``Σ k_i α_i``: a clegg CI^0.08 beside an integer-order plant had weights beyond
+        double-double).  An explicitly raised ``max_terms`` keeps the error that names it."""
+        try:
+            if max(b.amplification for b in blocks.values()) > startup.AMPLIFICATION_LIMIT:
+                s_small = np.stack([self.bank.weights(float(a), m)[1] for a in self.alpha])
+                w_small = self.weight_rows(np.arange(m + 1))
+                ext = [self.bank.extended(float(a), self.gammas, m) for a in self.alpha]
+                return startup.refined_solve(self.A, self.bu, w_small, s_small, ext, self.ha, T, self.f0, m)
+            return startup.float64_solve(self.A, self.bu, per_block, self.ha, T, self.f0, m)
+        except (SolverError, np.linalg.LinAlgError):
+            if self.method.max_terms > DEFAULT_MAX_TERMS:
+                raise
+            return None
 
     def _drop_starting_weights(self) -> None:
         """This segment takes the plain rule (see :data:`frachybrid.timesim.startup.STIFF_DEPARTURE`):

@@ -11,10 +11,9 @@ with convolution weights ``w`` (the method), a first-point correction ``s``
 
 from __future__ import annotations
 
-import math
+import heapq
 from dataclasses import dataclass
 from functools import lru_cache
-from itertools import product
 
 import numpy as np
 from numpy.typing import NDArray
@@ -91,13 +90,24 @@ def correction_exponents(alphas: NDArray[np.float64], limit: float = 1.0, max_te
 def _exponents(uniq: tuple[float, ...], limit: float, max_terms: int) -> tuple[float, ...]:
     """:func:`correction_exponents` of the distinct orders ``uniq`` (cached: every new segment of a
     hybrid run asks again)."""
-    out: set[float] = set()
-    ranges = [range(math.ceil(limit / a) + 1) for a in uniq]
-    for ks in product(*ranges):
-        gam = sum(k * a for k, a in zip(ks, uniq, strict=True))
-        if 0 < gam < limit - 1e-12 and not float(round(gam, 12)).is_integer():
-            out.add(round(gam, 12))
-    return tuple(sorted(out)[:max_terms])
+    # the sums in increasing order from a heap: O(max_terms x orders) work, however small an order
+    # is (the product of ranges(limit/α) took 1e7 steps at α = 1e-7)
+    out: list[float] = []
+    seen: set[float] = set()
+    heap = [round(a, 12) for a in uniq if a > 0]
+    heapq.heapify(heap)
+    while heap and len(out) < max_terms:
+        gam = heapq.heappop(heap)
+        if gam in seen:
+            continue
+        seen.add(gam)
+        if gam >= limit - 1e-12:
+            break
+        if not float(gam).is_integer():
+            out.append(gam)
+        for a in uniq:
+            heapq.heappush(heap, round(gam + a, 12))
+    return tuple(out)
 
 
 def start_exponents(
