@@ -258,7 +258,10 @@ CLAIMS: dict[str, list[tuple[str, tuple[str, ...] | str]]] = {
         ("on an exact integer-order plant, or None", (T_STEPPED,)),
     ],
     "src/frachybrid/hybrid/simulate.py": [
-        ("``result.diverged`` holds the time", (T_DIVERGE,)),
+        (
+            "``result.diverged`` holds the",
+            (T_DIVERGE, "tests/hybrid/test_growth.py::test_the_stop_bound_is_relative_to_the_loops_scale"),
+        ),
         ("which are exact", (T_LIN_EXACT,)),
     ],
     "src/frachybrid/hybrid/switching.py": [
@@ -287,6 +290,12 @@ CLAIMS: dict[str, list[tuple[str, tuple[str, ...] | str]]] = {
     ],
     "src/frachybrid/models/transfer.py": [
         ("Exact python-control ``TransferFunction``", (T_TO_CONTROL,)),
+    ],
+    "src/frachybrid/plotting/text.py": [
+        (
+            "every label shows exactly what was typed",
+            ("tests/plotting/test_text.py::test_simulation_and_bode_plots_draw_any_label",),
+        ),
     ],
     "src/frachybrid/plotting/sweep.py": [
         ("each boolean column holds", TERM + "a verb (" + T_PROB + ")"),

@@ -197,7 +197,16 @@ def test_simulate_sampled_uses_the_discrete_controller():
     ("plant", "controller", "message"),
     [
         ('model = "exp(-0.1*s)/(s+1)"', 'kind = "pid"\nkp = 1\nki = 1', "plant.model: .* delay of 0.1 s"),
-        ('model = "1/(s+1)"', 'kind = "reset_pi"\nkp = 1\nki = -5', "controller.ki: -5 gives the integral"),
+        (
+            'model = "1/(s+1)"',
+            'kind = "reset_pi"\nkp = 1\nki = -5',
+            "controller: ki = -5 with kp = 1: the integral",
+        ),
+        (
+            'model = "1/(s+1)"',
+            'kind = "reset_pi"\nkp = 1\nki = 0',
+            "controller: ki = 0 with kp = 1: the integral",
+        ),
     ],
 )
 def test_errors_met_while_building_name_the_file_and_the_field(tmp_path, plant, controller, message):

@@ -231,6 +231,9 @@ def _bytes(n: float) -> str:
 
 #: Largest horizon (s) of a time grid: the quadrature forms t^(alpha+1) with alpha <= 2.
 MAX_TIME = 1e50
+#: Shortest step (s) a time grid may have: powers ``dt^α`` (α <= 2) stay normal floats, and the
+#: step keeps its 53 bits (a subnormal ``dt = 5e-324`` has one, and its runs stopped as "diverged").
+MIN_DT = 1e-50
 
 
 def time_grid(
@@ -265,6 +268,11 @@ def time_grid(
         )
     ratio = tf_ / h
     check_samples(ratio + 1.0, n_signals, f"{what} t_final = {tf_:g} s, dt = {h:g} s")
+    if h < MIN_DT:
+        raise SolverError(
+            f"dt = {show(dt)} s is below the supported time scale (at least {MIN_DT:g} s, where powers "
+            "dt^alpha of the quadrature stay normal floats); rescale time"
+        )
     n = round(ratio)
     if whole and abs(n * h - tf_) > 1e-9 * tf_:
         raise SolverError(f"t_final = {show(t_final)} s is not a whole number of steps dt = {show(dt)} s")

@@ -127,7 +127,12 @@ class DiscretizationWarning(FrachybridWarning):
 
 
 class DivergenceWarning(FrachybridWarning):
-    """A simulation was stopped because its values diverged (see ``result.diverged``)."""
+    """A simulation was stopped because its values diverged (see ``result.diverged``), or its output
+    grew against the loop's own scale (see ``result.growth``)."""
+
+
+class SweepWarning(FrachybridWarning):
+    """Cases of a sweep failed; their errors are in the result (``status`` and ``message``)."""
 
 
 class ZenoWarning(FrachybridWarning):

@@ -343,15 +343,20 @@ def step_metrics(
             if reset_states is not None:
                 reset_states = np.asarray(reset_states)[keep]
     if t.size < 2:
-        raise AnalysisError(f"the metrics window {window} holds fewer than two samples")
+        where = "the run" if window is None else f"the metrics window {window} s"
+        raise AnalysisError(
+            f"{where} holds {t.size} sample(s), fewer than two (a run stopped at its start: see "
+            "SimulationResult.diverged and .growth)"
+        )
     rf = float(r[-1])
-    out: dict[str, Any] = {
-        "window": (float(t[0]), float(t[-1])),
-        "ise": _trapz(e**2, t),
-        "iae": _trapz(np.abs(e), t),
-        "itae": _trapz((t - t[0]) * np.abs(e), t),
-        "max_u": float(np.max(np.abs(u))),
-    }
+    with np.errstate(over="ignore"):  # an integral beyond float64 (|e| ~ 1e200) is inf, not a warning
+        out: dict[str, Any] = {
+            "window": (float(t[0]), float(t[-1])),
+            "ise": _trapz(e**2, t),
+            "iae": _trapz(np.abs(e), t),
+            "itae": _trapz((t - t[0]) * np.abs(e), t),
+            "max_u": float(np.max(np.abs(u))),
+        }
     if rf != 0:
         out["overshoot_pct"] = max(0.0, 100.0 * (float(np.max(y * np.sign(rf))) - abs(rf)) / abs(rf))
         yn = y / rf

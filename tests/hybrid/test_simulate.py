@@ -276,6 +276,8 @@ def test_predicate_reset_and_callable_map():
 
 
 @pytest.mark.parametrize("direction", ["rising", "falling"])
+# resetting in one direction only, this loop is unstable (|y| ~ 3e3 by t = 40 s): growth is flagged
+@pytest.mark.filterwarnings("ignore::frachybrid.DivergenceWarning")
 def test_zero_crossing_direction(direction):
     C = fh.ResetController(0.0, 1.0, 1.0, 0.0, 1.0, fh.ZeroCrossing(direction))
     r = fh.simulate(fh.Loop("1/(s^2+0.2*s+1)", C, reference=("steps", [0.0], [1.0])), 40.0, 1e-2)

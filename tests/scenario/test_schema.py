@@ -244,14 +244,14 @@ def test_format_errors_paths_drop_union_tags():
     assert files._path(("plant", "rule", "random", "mean_dwell")) == "plant.rule.mean_dwell"
 
 
-def test_every_documented_fragment_is_valid():
+def _documented_fragments() -> list[tuple[int, dict]]:
+    """Each ```toml block of docs/scenarios.md completed to a runnable scenario with BASE."""
     import re
     import tomllib
 
     doc = (Path(__file__).parents[2] / "docs" / "scenarios.md").read_text()
-    blocks = re.findall(r"```toml\n(.*?)```", doc, re.S)
-    assert len(blocks) >= 10
-    for block in blocks:
+    out = []
+    for i, block in enumerate(re.findall(r"```toml\n(.*?)```", doc, re.S)):
         frag = tomllib.loads(block)
         data = json.loads(json.dumps(BASE))
         for k, v in frag.items():
@@ -262,4 +262,29 @@ def test_every_documented_fragment_is_valid():
             data[k] = v
         if data.get("simulation", {}).get("memory") == "oustaloup" and "oustaloup" not in data["simulation"]:
             data["simulation"]["oustaloup"] = {"band": [1e-3, 1e3]}
-        scenario.parse(data, "docs/scenarios.md")
+        out.append((i, data))
+    return out
+
+
+DOCUMENTED = _documented_fragments()
+
+
+def test_the_docs_have_fragments():
+    assert len(DOCUMENTED) >= 10
+
+
+@pytest.mark.parametrize(("index", "data"), DOCUMENTED, ids=[f"fragment{i}" for i, _ in DOCUMENTED])
+def test_every_documented_fragment_runs(index, data):
+    """Every fragment validates *and* runs: build, simulate, analyze, discretise, tune (the
+    ``num``/``den`` plant form validated but always failed to build)."""
+    from frachybrid.scenario import build, run
+
+    s = scenario.parse(data, "docs/scenarios.md")
+    build.build_loop(s)
+    res, _ = run.simulate(s)
+    assert np.all(np.isfinite(res.y))
+    run.analyze(s)
+    if s.discrete is not None:
+        build.build_discrete(s)
+    if s.tuning is not None or s.specs:
+        run.tune(s)

@@ -155,11 +155,13 @@ def test_a_callers_dask_client_is_used_and_left_open():
         assert client.status == "running"
 
 
-def test_a_bad_case_raises_the_typed_error_from_a_worker_process():
-    with pytest.raises(fh.ScenarioError, match="alpha: nan is not finite"):
-        fh.sweep(
+def test_a_bad_case_from_a_worker_process_keeps_its_typed_error_as_data():
+    with pytest.warns(fh.SweepWarning, match="alpha: nan is not finite"):
+        r = fh.sweep(
             "servo-fpci", grid={"controller.alpha": [0.8, float("nan")]}, executor="processes", workers=2
         )
+    assert r.data["status"].values.tolist() == ["ok", "error"]
+    assert r.data["message"].values[1].startswith("ScenarioError:")
 
 
 def test_local_cluster_workers_keep_the_dynamic_mmap_threshold_and_the_callers_environ_is_untouched():

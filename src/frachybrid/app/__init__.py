@@ -17,33 +17,81 @@ from frachybrid.app.design import shutdown
 __all__ = ["serve", "shutdown"]
 
 
+#: Largest websocket message the server accepts (bytes): an upload travels base64-encoded, so this
+#: is a little over 4/3 of :data:`frachybrid.scenario.files.MAX_FILE_BYTES`, with room for the page.
+MAX_MESSAGE_BYTES = 2 << 20
+#: The signals that stop a blocking :func:`serve` and its simulation worker.
+STOP_SIGNALS = ("SIGINT", "SIGTERM", "SIGHUP")
+
+
 def serve(scenario: Any = "vehicle-fpi", port: int = 5006, show: bool = True, threaded: bool = False) -> Any:
     """Serve the design page for a scenario (file, shipped name or Scenario) on ``localhost:port``.
 
     ``threaded=True`` returns at once with a server thread (``.stop()`` ends it); otherwise this
-    call blocks until interrupted.
+    call blocks until SIGINT, SIGTERM or SIGHUP, which stop the server and its simulation worker
+    (the previous handlers are restored on return).  The worker is started before the port is
+    bound, so it never holds the listening socket, and it exits when the server's process dies.
+    Uploads beyond :data:`~frachybrid.scenario.files.MAX_FILE_BYTES` are refused with a message;
+    the websocket itself refuses messages beyond :data:`MAX_MESSAGE_BYTES`.
     """
     import panel as pn
 
-    from frachybrid.app.design import build_app, shutdown
+    from frachybrid.app.design import build_app, shutdown, start_worker
     from frachybrid.scenario import load
     from frachybrid.scenario.schema import Scenario
 
     s = scenario if isinstance(scenario, Scenario) else load(scenario)
-    server = pn.serve(
-        {"/": lambda: build_app(s)},
-        port=port,
-        address="127.0.0.1",
-        show=show,
-        threaded=threaded,
-        title=f"frachybrid — {s.name}",
-        websocket_origin=[f"localhost:{port}", f"127.0.0.1:{port}"],
-        start=True,
-    )
-    if not threaded:
+    start_worker()
+    options: dict[str, Any] = {
+        "port": port,
+        "address": "127.0.0.1",
+        "show": show,
+        "title": f"frachybrid — {s.name}",
+        "websocket_origin": [f"localhost:{port}", f"127.0.0.1:{port}"],
+        "websocket_max_message_size": MAX_MESSAGE_BYTES,
+    }
+    if threaded:
+        return _Stoppable(pn.serve({"/": lambda: build_app(s)}, threaded=True, start=True, **options))
+    server = pn.serve({"/": lambda: build_app(s)}, threaded=False, start=False, **options)
+    previous = _on_stop_signals(server)
+    try:
+        server.start()
+        server.io_loop.start()
+    finally:
+        _restore(server, previous)
         shutdown()
-        return server
-    return _Stoppable(server)
+        server.stop()
+    return server
+
+
+def _on_stop_signals(server: Any) -> dict[int, Any]:
+    """Handlers on the server's event loop that stop it (and the worker) on :data:`STOP_SIGNALS`;
+    returns the previous Python handlers, for :func:`_restore`."""
+    import signal
+
+    from frachybrid.app.design import shutdown
+
+    loop = server.io_loop.asyncio_loop
+
+    def stop() -> None:
+        shutdown()
+        server.io_loop.stop()
+
+    previous = {}
+    for name in STOP_SIGNALS:
+        sig = getattr(signal, name, None)
+        if sig is not None:
+            previous[sig] = signal.getsignal(sig)
+            loop.add_signal_handler(sig, stop)
+    return previous
+
+
+def _restore(server: Any, previous: dict[int, Any]) -> None:
+    import signal
+
+    for sig, handler in previous.items():
+        server.io_loop.asyncio_loop.remove_signal_handler(sig)
+        signal.signal(sig, handler)
 
 
 class _Stoppable:

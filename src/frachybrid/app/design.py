@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import io
 import math
+import os
 import threading
 import time
 import zipfile
@@ -18,7 +19,7 @@ from typing import Any
 
 import numpy as np
 
-from frachybrid.errors import FrachybridError
+from frachybrid.errors import FrachybridError, ScenarioError
 
 __all__ = ["DesignApp", "build_app", "shutdown"]
 
@@ -210,13 +211,20 @@ class DesignApp:
     def _on_upload(self, event: Any) -> None:
         from frachybrid.scenario import files
 
+        name = self.upload.filename or "upload.toml"
         try:
-            text = event.new.decode("utf-8")
-            name = self.upload.filename or "upload.toml"
+            raw = event.new or b""
+            if len(raw) > files.MAX_FILE_BYTES:  # before decoding: the same budget as a file on disk
+                raise ScenarioError(
+                    name, [f"{len(raw)} bytes, more than MAX_FILE_BYTES = {files.MAX_FILE_BYTES}"]
+                )
+            text = raw.decode("utf-8")
             data = files._read(text, name.lower().endswith(".json"), name)
             self._load(files.parse(data, name))
         except (FrachybridError, UnicodeDecodeError) as exc:
             self._show_error(exc)
+        except Exception as exc:
+            self._show_error(ScenarioError(name, [f"could not be read ({type(exc).__name__}: {exc})"]))
 
     def _on_change(self, event: Any) -> None:
         self.refresh()
@@ -517,9 +525,18 @@ def _simulator() -> Any:
             method = "fork" if "fork" in mp.get_all_start_methods() else "spawn"
             # niced: the server's own work (the frequency views, within 300 ms) goes first
             _POOL = ProcessPoolExecutor(
-                max_workers=1, mp_context=mp.get_context(method), initializer=_lower_priority
+                max_workers=1,
+                mp_context=mp.get_context(method),
+                initializer=_worker_init,
+                initargs=(os.getpid(),),
             )
         return _POOL
+
+
+def start_worker() -> None:
+    """Start the simulation worker now (:func:`serve` calls this before the server binds its port, so
+    that a forked worker never holds the listening socket)."""
+    _simulator().submit(os.getpid).result()
 
 
 def shutdown() -> None:
@@ -533,11 +550,13 @@ def shutdown() -> None:
         pool.shutdown(wait=False, cancel_futures=True)
 
 
-def _lower_priority() -> None:
-    import os
+def _worker_init(parent: int) -> None:
+    """In the worker: a lower priority, and exit when the server's process dies."""
+    from frachybrid._process import exit_with_parent
 
     if hasattr(os, "nice"):
         os.nice(10)
+    exit_with_parent(parent, immediate=False)  # forked from a request thread: poll, no PDEATHSIG
 
 
 def _simulate(s: Any, sampled: bool) -> tuple[bytes | None, str]:

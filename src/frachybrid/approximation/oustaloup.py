@@ -30,7 +30,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from frachybrid._checks import integer, omega_grid, positive, real, show
+from frachybrid._checks import integer, omega_grid, real, show
 from frachybrid._lazy import control_types
 from frachybrid.errors import ModelError
 from frachybrid.frequency.response import as_ftf
@@ -121,9 +121,14 @@ def _cascade(zeros: NDArray[np.complex128], poles: NDArray[np.complex128], gain:
     return control.ss(A, B, cy.reshape(1, n), [[dy]])
 
 
+#: Band edges (rad/s) an Oustaloup filter may have: its gain ``wh^α`` and the products of its
+#: poles stay within float64 (a band of (5e-324, 1e308) gave NaN coefficients).
+BAND_RANGE = (1e-100, 1e100)
+
+
 def _check_band(wb: Any, wh: Any, n: Any) -> tuple[float, float, int]:
-    wb = positive(wb, "wb (rad/s)")
-    wh = positive(wh, "wh (rad/s)")
+    wb = real(wb, "wb (rad/s)", low=BAND_RANGE[0], high=BAND_RANGE[1])
+    wh = real(wh, "wh (rad/s)", low=BAND_RANGE[0], high=BAND_RANGE[1])
     if not wb < wh:
         raise ModelError(f"need 0 < wb < wh (rad/s), got wb={wb!r}, wh={wh!r}")
     n = integer(n, "n (pole/zero pairs on each side)", low=1, high=200)

@@ -59,13 +59,13 @@ def _cmd_tf(args: argparse.Namespace) -> int:
         print(f"gain crossover:  {m.gain_crossover:.6g} rad/s, phase margin {m.phase_margin:.4f} deg")
         print(f"phase crossover: {m.phase_crossover:.6g} rad/s, gain margin {m.gain_margin:.4f} dB")
     from frachybrid.plotting.frequency import detached_figures
+    from frachybrid.plotting.text import save_figure
 
     if args.bode:
         out = output_dir(args.out)
         with detached_figures():
             fig = fh.bode(G).plot(label=str(G))
-        path = out / "bode.png"
-        fig.savefig(path, dpi=120)
+        path = save_figure(fig, out / "bode.png", dpi=120)
         print(f"wrote {path}")
     if args.step:
         sys_ = G.feedback() if args.closed_loop else G
@@ -74,7 +74,7 @@ def _cmd_tf(args: argparse.Namespace) -> int:
         path = out / "step.png"
         with detached_figures():
             fig = r.plot(label=str(sys_))
-        fig.savefig(path, dpi=120)
+        save_figure(fig, path, dpi=120)
         print(f"step response: y({args.t_final:g} s) = {r.y[-1]:.6g}; wrote {path}")
     return 0
 

@@ -2,7 +2,8 @@
 
 Each takes a scenario file (``.toml`` or ``.json``) or a shipped scenario's name.  ``--json``
 prints one JSON object on stdout; errors are one line on stderr (see :func:`frachybrid.cli.main`).
-Exit codes: 0 ok, 1 ran but a spec is unmet or the run failed (diverged), 2 usage or bad input.
+Exit codes: 0 ok, 1 ran but a spec is unmet or the run failed (stopped as diverged, or its output grew:
+see ``SimulationResult.growth``; some sweep cases failed), 2 usage or bad input.
 """
 
 from __future__ import annotations
@@ -110,16 +111,25 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
             print(f"  Zeno behaviour ({z['kind']}) at t = {z['time']:g} s: {z['action']}")
         if summary["diverged"] is not None:
             print(f"  diverged at t = {summary['diverged']:g} s")
+        growth = summary["growth"]
+        if growth is not None and growth["verdict"] not in ("bounded", "stopped"):
+            print(f"  output {growth['verdict']}: {growth['reason']}")
         if args.csv:
             print(f"wrote {args.csv}")
         if args.plot:
             print(f"wrote {args.plot}")
-    return 1 if summary["diverged"] is not None else 0
+    return 1 if summary["diverged"] is not None or _grew(summary) else 0
+
+
+def _grew(summary: dict[str, Any]) -> bool:
+    g = summary.get("growth")
+    return g is not None and g["verdict"] != "bounded"
 
 
 def _save_plot(result: Any, path: str, s: Any) -> None:
     from frachybrid.cli import UsageError
     from frachybrid.plotting.frequency import detached_figures
+    from frachybrid.plotting.text import literal, save_figure
 
     if Path(path).suffix.lower() not in (".png", ".svg", ".pdf"):
         raise UsageError(f"--plot {path!r}: use a .png, .svg or .pdf file name")
@@ -127,8 +137,8 @@ def _save_plot(result: Any, path: str, s: Any) -> None:
         fig = result.plot(
             label=s.name, y_label=s.units.output or "output y", u_label=s.units.control or "control u"
         )
-        fig.suptitle(s.description or s.name, fontsize=9)
-        fig.savefig(path, dpi=120)
+        fig.suptitle(literal(s.description or s.name), fontsize=9)
+        save_figure(fig, path, dpi=120)
 
 
 # ----------------------------------------------------------------------------- tune
@@ -229,6 +239,7 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
     from frachybrid.cli import UsageError, output_dir
     from frachybrid.plotting.frequency import detached_figures
     from frachybrid.plotting.sweep import probability_plot
+    from frachybrid.plotting.text import save_figure
     from frachybrid.sweeps import parse_values, sweep
 
     s = _load(args.scenario)
@@ -272,20 +283,24 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
         r.data.to_parquet(path)
         files.append(path.name)
     df = r.to_pandas()
-    numeric = [c for c in df.columns if c not in r.parameters and c != "case" and df[c].dtype.kind in "fi"]
-    flags = [c for c in df.columns if df[c].dtype.kind == "b"]
+    flags = list(r.flags)
+    numeric = [
+        c
+        for c in df.columns
+        if c not in r.parameters and c != "case" and c not in flags and df[c].dtype.kind in "fi"
+    ]
     with detached_figures():
         for var in numeric[:6]:
             fig = r.plot(var)
-            fig.savefig(out / f"{_stem(var)}.png", dpi=110)
+            save_figure(fig, out / f"{_stem(var)}.png", dpi=110)
             files.append(f"{_stem(var)}.png")
         for var in [f for f in flags if "limit_cycle" in f and r.kind == "grid"]:
             fig = r.plot(var)
-            fig.savefig(out / "limit_cycle_region.png", dpi=110)
+            save_figure(fig, out / "limit_cycle_region.png", dpi=110)
             files.append("limit_cycle_region.png")
         if flags:
             fig = probability_plot(r, flags)
-            fig.savefig(out / "probabilities.png", dpi=110)
+            save_figure(fig, out / "probabilities.png", dpi=110)
             files.append("probabilities.png")
     summary = {
         "scenario": s.name,
@@ -296,6 +311,7 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
         "executor": r.executor,
         "elapsed_s": r.elapsed,
         "probabilities": {f: r.probability(f) for f in flags},
+        "failed": r.errors.to_dict("records"),
         "files": files,
         "versions": r.versions,
     }
@@ -307,8 +323,10 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
         print(f"{summary['cases']} cases of {s.name} ({r.kind}, {r.executor}) in {r.elapsed:.1f} s")
         for f, p in summary["probabilities"].items():
             print(f"  P({f}) = {p:.3f}")
+        for row in summary["failed"]:
+            print(f"  case {row['case']} {row['status']}: {row['message']}")
         print(f"wrote {', '.join(files)} to {out}/")
-    return 0
+    return 1 if summary["failed"] else 0
 
 
 def _stem(name: str) -> str:

@@ -535,6 +535,13 @@ def _structured_ss(K: Any, meth: Any, Ts: float) -> SS:
     return _series(_inverse(total(K.den)), total(K.num))
 
 
+#: Sampling periods (s) :func:`discretize` accepts: a femtosecond to about 30,000 years.  Beyond,
+#: the default band ``ω_N·1e-6`` (``ω_N = π/Ts``) and the filters' coefficients leave float64's
+#: normal range (Ts = 1e308 divided by zero; 1e-300 gave coefficients of 1e300).
+TS_RANGE = (1e-15, 1e12)
+#: Decades below Nyquist a requested band may reach (its filters are placed two decades lower).
+BAND_DECADES = 12
+
 #: The accuracy :func:`discretize` checks over a requested band: gain (dB) and phase (deg) errors.
 BAND_TOLERANCE = (1.0, 3.0)
 
@@ -584,7 +591,7 @@ def discretize(
     """
     from frachybrid.hybrid.reset_controllers import ResetController
 
-    Ts = _checks.positive(Ts, "Ts (s)")
+    Ts = sample_period(Ts)
     meth = get_method(method, order)
     wanted = None if band is None else _band(band, Ts)
     if wanted is not None and isinstance(meth, OustaloupTustin) and meth.band is None:
@@ -614,6 +621,11 @@ def discretize(
     return out
 
 
+def sample_period(Ts: Any, name: str = "Ts (s)") -> float:
+    """``Ts`` checked to be a number within :data:`TS_RANGE`."""
+    return _checks.real(Ts, name, low=TS_RANGE[0], high=TS_RANGE[1])
+
+
 def _band(band: Any, Ts: float) -> tuple[float, float]:
     if not isinstance(band, (tuple, list)) or len(band) != 2:
         raise ModelError(f"band: expected (omega_low, omega_high) in rad/s, got {_checks.show(band)}")
@@ -624,6 +636,11 @@ def _band(band: Any, Ts: float) -> tuple[float, float]:
         raise ModelError(f"band: need omega_low < omega_high, got ({lo:g}, {hi:g}) rad/s")
     if hi >= wn:
         raise ModelError(f"band: omega_high = {hi:g} rad/s is at or past Nyquist π/Ts = {wn:g} rad/s")
+    if lo < wn * 10.0**-BAND_DECADES:
+        raise ModelError(
+            f"band: omega_low = {lo:g} rad/s is more than {BAND_DECADES} decades below Nyquist "
+            f"π/Ts = {wn:g} rad/s (no filter of finite order spans that; use a larger Ts)"
+        )
     return lo, hi
 
 

@@ -162,8 +162,10 @@ class OustaloupTustin(DiscretizationMethod):
     def __post_init__(self) -> None:
         object.__setattr__(self, "order", _checks.integer(self.order, "order", low=1, high=40))
         if self.band is not None:
-            lo = _checks.positive(self.band[0], "band[0] (rad/s)")
-            hi = _checks.positive(self.band[1], "band[1] (rad/s)")
+            from frachybrid.approximation.oustaloup import BAND_RANGE
+
+            lo = _checks.real(self.band[0], "band[0] (rad/s)", low=BAND_RANGE[0], high=BAND_RANGE[1])
+            hi = _checks.real(self.band[1], "band[1] (rad/s)", low=BAND_RANGE[0], high=BAND_RANGE[1])
             if lo >= hi:
                 raise ModelError(f"band must be (low, high) with low < high, got {self.band}")
             object.__setattr__(self, "band", (lo, hi))

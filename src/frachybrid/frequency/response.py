@@ -28,6 +28,10 @@ __all__ = [
 ]
 
 
+#: Decades either side of 1 rad/s that a default grid may reach (float64 spans about 1e±308).
+OMEGA_DECADES = 290
+
+
 def as_ftf(G: Any, name: str = "G") -> FractionalTransferFunction:
     """Coerce a model (string, number, python-control object) to a transfer function."""
     if isinstance(G, FractionalTransferFunction):
@@ -42,14 +46,23 @@ def as_ftf(G: Any, name: str = "G") -> FractionalTransferFunction:
 
 
 def default_omega(G: FractionalTransferFunction, n: int = 1000) -> NDArray[np.float64]:
-    """A logarithmic grid (rad/s) covering the corner frequencies of ``G`` by 3 decades."""
-    scales: list[float] = []
+    """A logarithmic grid (rad/s) covering the corner frequencies of ``G`` by 3 decades.
+
+    Corners are computed from logarithms (a ratio of coefficients 1e30/1e-320 would overflow) and
+    kept within ``10^±(E - 3)``, ``E = min(OMEGA_DECADES, 300/q_max)`` for the highest order
+    ``q_max`` of ``G``, so that the grid's ends and every ``ω^q`` on it stay finite and positive; a
+    corner beyond is outside any physical band and the grid's end stands for it."""
+    logs: list[float] = []
     for terms in (G.num, G.den):
         for (c1, q1), (c2, q2) in itertools.pairwise(terms):
-            scales.append((abs(c2) / abs(c1)) ** (1.0 / (q1 - q2)))
-    lo = min(scales, default=1.0)
-    hi = max(scales, default=1.0)
-    return np.geomspace(lo * 1e-3, hi * 1e3, n)
+            if c1 != 0 and c2 != 0 and q1 != q2:
+                logs.append((math.log10(abs(c2)) - math.log10(abs(c1))) / (q1 - q2))
+    # the grid's ends stay where every term c ω^q is finite (ω^2.75 overflows past 1e112 rad/s)
+    q_max = max((abs(q) for terms in (G.num, G.den) for _, q in terms), default=1.0)
+    edge = min(OMEGA_DECADES, 300.0 / max(q_max, 1.0)) - 3
+    lo = min(max(min(logs, default=0.0), -edge), edge)
+    hi = min(max(max(logs, default=0.0), -edge), edge)
+    return np.logspace(lo - 3, hi + 3, n)
 
 
 def phase_steps(v: NDArray[np.complex128]) -> NDArray[np.float64]:

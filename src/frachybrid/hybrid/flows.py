@@ -40,7 +40,7 @@ from frachybrid.errors import SolverError
 from frachybrid.hybrid.events import Crossing, Watch
 from frachybrid.timesim import indicator as layout
 from frachybrid.timesim.history import NEAR, CQStepper, EventPiece, bank_for
-from frachybrid.timesim.lti import FOHStep, foh_state, foh_step
+from frachybrid.timesim.lti import DyadicFOH, FOHStep, foh_step
 from frachybrid.timesim.methods import Method
 
 kernels = lazy_module("frachybrid.timesim.kernels")
@@ -295,7 +295,8 @@ class LTIFlow(Flow):
         return Chunk(times[: k + 1], Z[: k + 1], W[: k + 1], self.mode, complete and k == n)
 
     def locate(self, chunk: Chunk, k: int, watch: Watch) -> tuple[float, NDArray[np.float64]]:
-        """Brent on the exact flow for linear crossings; interpolation for functions; predicates: the step."""
+        """Bisection on the exact flow for linear crossings; interpolation for functions; predicates:
+        the step."""
         ind = watch.indicator
         if not isinstance(ind, Crossing):  # predicates are located to the step
             return float(chunk.t[k]), np.asarray(chunk.Z[k])
@@ -308,29 +309,29 @@ class LTIFlow(Flow):
         sys = self.systems[chunk.mode]
         row, roww = sys.signal(str(ind.signal))
         h = float(chunk.t[k] - chunk.t[k - 1])
-        z0, w0, w1 = chunk.Z[k - 1], chunk.W[k - 1], chunk.W[k]
+        d, p = sys.A.shape[0], sys.B.shape[1]
+        xtol = 1e-15 * max(1.0, abs(float(chunk.t[k])))
+        flow = DyadicFOH(sys.A, sys.B, h, math.ceil(math.log2(max(h / xtol, 2.0))))
 
-        def f(tau: float) -> float:
+        def value(v: NDArray[np.float64]) -> float:
+            return float(row @ v[:d] + roww @ v[d : d + p] - ind.level)
 
-            z = foh_state(sys.A, sys.B, z0, w0, w1, h, tau)
-            return float(row @ z + roww @ (w0 + (tau / h) * (w1 - w0)) - ind.level)
-
-        fa, fb = f(0.0), f(h)
+        v0 = flow.start(chunk.Z[k - 1], chunk.W[k - 1], chunk.W[k])
+        v1 = flow.E[0] @ v0
+        fa, fb = value(v0), value(v1)
         if not (math.isfinite(fa) and math.isfinite(fb)):
             raise SolverError(f"non-finite indicator near t = {chunk.t[k]:g} s")
         if fa * fb > 0:
             # the sign changed across samples held in the zero band: the crossing is where the
             # indicator is closest to zero
-            tau = 0.0 if abs(fa) <= abs(fb) else h
+            tau, z = (0.0, v0[:d]) if abs(fa) <= abs(fb) else (h, v1[:d])
         elif fa == 0.0:
-            tau = 0.0
+            tau, z = 0.0, v0[:d]
         elif fb == 0.0:
-            tau = h
+            tau, z = h, v1[:d]
         else:
-            from scipy.optimize import brentq
-
-            tau = brentq(f, 0.0, h, xtol=1e-15 * max(1.0, abs(float(chunk.t[k]))), rtol=1e-15, maxiter=200)
-        return float(chunk.t[k - 1] + tau), foh_state(sys.A, sys.B, z0, w0, w1, h, tau)
+            tau, z = flow.bisect(value, v0)
+        return float(chunk.t[k - 1] + tau), np.asarray(z)
 
     def state_at(self, chunk: Chunk, k: int) -> NDArray[np.float64]:
         """The state of sample ``k``."""

@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from functools import cached_property
 from typing import Any
 
 import numpy as np
@@ -73,6 +74,9 @@ class ControllerRealization:
     reset: ResetController | None
     feedforward: float
     model: Any
+    #: The linear controller as simulated (with its derivative filter), None unless given as a
+    #: transfer function (for the closed-loop verdict of :mod:`frachybrid.hybrid.growth`).
+    transfer: Any = None
 
 
 def _controller(K: Any, derivative_filter: float | None) -> ControllerRealization:
@@ -116,6 +120,7 @@ def _controller(K: Any, derivative_filter: float | None) -> ControllerRealizatio
         None,
         0.0,
         K,
+        None if isinstance(K, FractionalStateSpace) else g,
     )
 
 
@@ -226,9 +231,9 @@ class Loop:
                 w[-1, k] = sig.left(t[-1:])[0]
         return w
 
-    @property
+    @cached_property
     def breakpoints(self) -> tuple[float, ...]:
-        """Times where an exogenous signal jumps."""
+        """Times where an exogenous signal jumps (formed once: the simulator asks per segment)."""
         return tuple(
             sorted(set(self.reference.breakpoints + self.disturbance.breakpoints + self.noise.breakpoints))
         )

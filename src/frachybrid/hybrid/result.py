@@ -9,6 +9,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 if TYPE_CHECKING:
+    from frachybrid.hybrid.growth import Growth
     from frachybrid.metrics import StepMetrics
 
 __all__ = ["Event", "SimulationResult", "Zeno"]
@@ -94,6 +95,10 @@ class SimulationResult:
     diverged : float or None
         The time (s) at which the run was stopped because a state became non-finite or exceeded
         the stated bound (a :class:`~frachybrid.errors.DivergenceWarning` was issued).
+    growth : Growth or None
+        Whether the output stayed bounded against the loop's own scale, with the closed-loop
+        verdict of a linear time-invariant loop (:mod:`frachybrid.hybrid.growth`); a flagged growth
+        also issued a :class:`~frachybrid.errors.DivergenceWarning`.
     """
 
     t: NDArray[np.float64]
@@ -110,6 +115,7 @@ class SimulationResult:
     settings: dict[str, Any] = field(default_factory=dict)
     zeno: Zeno | None = None
     diverged: float | None = None
+    growth: Growth | None = None
 
     @property
     def reset_times(self) -> NDArray[np.float64]:
@@ -166,6 +172,7 @@ class SimulationResult:
                 ("events truncated", self.events_truncated),
                 ("Zeno", "no" if self.zeno is None else f"{self.zeno.kind} at {self.zeno.time:g} s"),
                 ("diverged at (s)", "no" if self.diverged is None else self.diverged),
+                ("growth", "?" if self.growth is None else self.growth.verdict),
             ],
         )
 

@@ -7,9 +7,8 @@ jump is never smeared across a time step.
 
 from __future__ import annotations
 
-import math
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
@@ -54,32 +53,48 @@ class Constant(Signal):
 
 @dataclass(frozen=True)
 class PiecewiseConstant(Signal):
-    """``values[k]`` on ``[times[k], times[k+1])``; ``times[0]`` must be 0 (seconds)."""
+    """``values[k]`` on ``[times[k], times[k+1])``; ``times[0]`` must be 0 (seconds).
+
+    The arrays and the breakpoints are formed once (the simulator asks at every segment: forming
+    them per call made 1 kHz noise over 8 s quadratic, 40 s against 5.6 s without noise)."""
 
     times: tuple[float, ...]
     values: tuple[float, ...]
+    _t: NDArray[np.float64] = field(init=False, repr=False, compare=False)
+    _v: NDArray[np.float64] = field(init=False, repr=False, compare=False)
+    _breaks: tuple[float, ...] = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         if len(self.times) != len(self.values) or not self.times:
             raise ModelError("times and values must have the same non-zero length")
-        if self.times[0] != 0.0 or any(b <= a for a, b in zip(self.times[:-1], self.times[1:], strict=True)):
-            raise ModelError(f"times must start at 0 and increase, got {self.times}")
-        if not all(math.isfinite(v) for v in self.values):
+        t = np.asarray(self.times, dtype=float)
+        v = np.asarray(self.values, dtype=float)
+        if t[0] != 0.0 or np.any(np.diff(t) <= 0):
+            raise ModelError(f"times must start at 0 and increase, got {_checks.show(self.times)}")
+        if not np.all(np.isfinite(v)):
             raise ModelError("values must be finite")
+        object.__setattr__(self, "_t", t)
+        object.__setattr__(self, "_v", v)
+        object.__setattr__(self, "_breaks", tuple(self.times[1:]))
 
     @property
     def breakpoints(self) -> tuple[float, ...]:  # type: ignore[override]
         """The switching times after 0."""
-        return self.times[1:]
+        return self._breaks
 
     def __call__(self, t: NDArray[np.float64]) -> NDArray[np.float64]:
-        idx = np.searchsorted(np.asarray(self.times), t, side="right") - 1
-        return np.asarray(self.values, dtype=float)[np.clip(idx, 0, None)]
+        idx = np.searchsorted(self._t, t, side="right") - 1
+        return self._v[np.maximum(idx, 0)]
+
+    def into(self, t: NDArray[np.float64], out: NDArray[np.float64]) -> None:
+        """Write the values at ``t`` into ``out`` (no array of the whole signal per call)."""
+        idx = np.searchsorted(self._t, t, side="right") - 1
+        out[:] = self._v[np.maximum(idx, 0)]
 
     def left(self, t: NDArray[np.float64]) -> NDArray[np.float64]:
         """Value just before ``t``."""
-        idx = np.searchsorted(np.asarray(self.times), t, side="left") - 1
-        return np.asarray(self.values, dtype=float)[np.clip(idx, 0, None)]
+        idx = np.searchsorted(self._t, t, side="left") - 1
+        return self._v[np.maximum(idx, 0)]
 
 
 @dataclass(frozen=True)

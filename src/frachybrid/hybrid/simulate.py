@@ -20,8 +20,11 @@ Abnormal endings are reported, never silent:
   ``zeno_dwell`` (default ``10 dt``) between that source's events from then on; ``"stop"`` ends
   the run there; ``"raise"`` raises :class:`~frachybrid.errors.ZenoError`.
 * **max_events**: after that many events no more are applied; ``result.events_truncated``.
-* **Divergence**: a non-finite state, or one beyond ``max_state`` in magnitude, stops the run;
-  ``result.diverged`` holds the time and a :class:`~frachybrid.errors.DivergenceWarning` is issued.
+* **Divergence**: a non-finite state, or one beyond ``max_state`` in magnitude (by default
+  :data:`DIVERGENCE_BOUND` times the loop's scale), stops the run; ``result.diverged`` holds the
+  time and a :class:`~frachybrid.errors.DivergenceWarning` is issued.  Growth short of that is
+  judged against the loop's own scale, with the closed-loop verdict of a linear loop
+  (``result.growth``, :mod:`frachybrid.hybrid.growth`); a flagged growth warns too.
 """
 
 from __future__ import annotations
@@ -41,6 +44,7 @@ from frachybrid.errors import DivergenceWarning, ModelError, SolverError, ZenoEr
 from frachybrid.hybrid import sampling
 from frachybrid.hybrid.events import Crossing, EventContext, EventSource, Watcher
 from frachybrid.hybrid.flows import Chunk, CQKeepFlow, CQRestartFlow, Flow, LTIFlow, ModeSystem
+from frachybrid.hybrid.growth import growth
 from frachybrid.hybrid.loop import Loop
 from frachybrid.hybrid.memory import MEMORY, Coordinates, MemoryPolicy, Restart, as_memory
 from frachybrid.hybrid.result import Event, SimulationResult, Zeno
@@ -192,7 +196,10 @@ def _scheduled_zeno(
         if k is None:
             continue
         t_z = mine[k][0]
-        msg = f"scheduled {src.kind} events chattering near t = {t_z:.6g} s ({k + 1} so far, closer than dt)"
+        msg = (
+            f"scheduled {src.kind} events chattering near t = {t_z:.6g} s "
+            f"({k + 1} so far, on average at most 3 dt apart)"
+        )
         if on_zeno == "raise":
             raise ZenoError(msg + "; on_zeno='raise'")
         warnings.warn(
@@ -233,6 +240,15 @@ def _flow(problem: _Problem, policy: MemoryPolicy, method: Method, dt: float, t_
     return CQRestartFlow(problem.systems, loop.exogenous, dt, problem.coords.alpha, method, horizon)
 
 
+def _input_scale(loop: Loop, t_final: float) -> float:
+    """Largest ``|r|``, ``|d|``, ``|n|`` on ``[0, t_final]`` (sampled on 4097 points and at every jump),
+    1 when they are all zero."""
+    t = np.union1d(np.linspace(0.0, t_final, 4097), [b for b in loop.breakpoints if 0 <= b <= t_final])
+    w = np.abs(loop.exogenous(t))
+    w = w[np.isfinite(w)]
+    return float(w.max()) if w.size and w.max() > 0 else 1.0
+
+
 def _diverged(chunk: Chunk, bound: float) -> int | None:
     """The first sample whose state is non-finite or beyond ``bound`` in magnitude, or None."""
     top = np.max(np.abs(chunk.Z))  # NaN when any state is NaN
@@ -254,7 +270,7 @@ def simulate(
     max_events: int = 10_000,
     on_zeno: str = "regularize",
     zeno_dwell: float | None = None,
-    max_state: float = DIVERGENCE_BOUND,
+    max_state: float | None = None,
     oustaloup: tuple[float, float, int] | None = None,
 ) -> SimulationResult:
     """Simulate a (hybrid) closed loop on ``[0, t_final]`` seconds with step ``dt``.
@@ -283,8 +299,11 @@ def simulate(
         What to do when events accumulate or chatter (see the module docstring).
     zeno_dwell : float, optional
         The dwell (s) imposed by ``"regularize"`` (default ``max(10 dt, min_dwell)``).
-    max_state : float
-        States beyond this magnitude stop the run as diverged.
+    max_state : float, optional
+        States beyond this magnitude stop the run as diverged (default
+        :data:`DIVERGENCE_BOUND` times the loop's scale, the largest ``|r|``, ``|d|``, ``|n|`` over
+        the run, at most 1e300).  Growth short of it is judged by ``result.growth``
+        (:mod:`frachybrid.hybrid.growth`).
     oustaloup : (w_b, w_h, n), optional
         Band (rad/s) and order of the filters of the Oustaloup policies (shorthand for
         ``memory=Oustaloup((w_b, w_h), n)``).
@@ -316,6 +335,8 @@ def simulate(
         if zeno_dwell is None
         else _checks.positive(zeno_dwell, "zeno_dwell (s)", SolverError)
     )
+    if max_state is None:
+        max_state = min(DIVERGENCE_BOUND * _input_scale(loop, t_final), 1e300)
     max_state = _checks.real(max_state, "max_state", SolverError, low=0.0, low_open=True)
     # long transforms keep one buffer for the run (see frachybrid.timesim.fft.scope)
     with fft.scope():
@@ -533,7 +554,7 @@ def simulate(
                 DivergenceWarning,
                 stacklevel=_checks.external_stacklevel(),
             )
-        return _assemble(
+        result = _assemble(
             problem,
             rec,
             policy,
@@ -550,6 +571,13 @@ def simulate(
             zeno,
             diverged,
         )
+        if diverged is None and result.growth is not None and result.growth.flagged:
+            warnings.warn(
+                f"the loop's output grew: {result.growth.reason} (see SimulationResult.growth)",
+                DivergenceWarning,
+                stacklevel=_checks.external_stacklevel(),
+            )
+        return result
 
 
 def _assemble(
@@ -622,4 +650,5 @@ def _assemble(
         settings,
         zeno,
         diverged,
+        growth(t, y, W, Z[0], diverged, loop),
     )

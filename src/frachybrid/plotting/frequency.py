@@ -7,6 +7,8 @@ from contextlib import contextmanager
 from contextvars import ContextVar
 from typing import TYPE_CHECKING, Any
 
+from frachybrid.plotting.text import literal
+
 if TYPE_CHECKING:
     from frachybrid.frequency.response import BodeData, NyquistData
 
@@ -56,6 +58,7 @@ def two_axes(
         fig, axes = _figure(2, figsize=(6, 5))
     else:
         axes = fig.axes
+    label = literal(label)
     getattr(axes[0], plot)(x, top, label=label)
     getattr(axes[1], plot)(x if x_bottom is None else x_bottom, bottom, label=label)
     axes[0].set_ylabel(labels[0])
@@ -144,7 +147,7 @@ def nyquist_plot(
 
     fig, ax = _figure(1, figsize=(5, 5))
     L = data.response
-    (line,) = ax.plot(L.real, L.imag, label=label)
+    (line,) = ax.plot(L.real, L.imag, label=literal(label))
     ax.plot(L.real, -L.imag, "--", alpha=0.5, color=line.get_color())
     ax.plot([-1], [0], "r+", markersize=12, label="−1")
     if unit_circle:

@@ -6,6 +6,7 @@ from typing import TYPE_CHECKING, Any
 
 from frachybrid.plotting.frequency import _figure
 from frachybrid.plotting.lines import envelope
+from frachybrid.plotting.text import literal
 
 if TYPE_CHECKING:
     from frachybrid.hybrid.result import SimulationResult
@@ -24,7 +25,14 @@ def simulation_plot(
     """Output and reference (top), control (bottom); resets as dots, switches as vertical lines.
 
     ``y_label`` and ``u_label`` name the quantities with their units (e.g. ``"speed (km/h)"``).
+    Every text is drawn as typed (``$`` is not mathtext, see :mod:`frachybrid.plotting.text`).
     """
+    label, y_label, u_label, time_unit = (
+        literal(label),
+        literal(y_label),
+        literal(u_label),
+        literal(time_unit),
+    )
     if fig is None:
         fig, axes = _figure(2, figsize=(7, 5))
     else:

@@ -8,6 +8,7 @@ import numpy as np
 
 from frachybrid.errors import ModelError
 from frachybrid.plotting.frequency import _figure
+from frachybrid.plotting.text import literal
 
 __all__ = ["probability_plot", "sweep_plot"]
 
@@ -31,7 +32,7 @@ def sweep_plot(
         else:
             ax.hist(v, bins=min(40, max(5, int(np.sqrt(v.size)))))
             ax.set_ylabel("cases")
-        ax.set_xlabel(variable)
+        ax.set_xlabel(literal(variable))
         ax.set_title(f"{v.size} Monte Carlo cases (seed {result.seed})", fontsize=9)
         ax.grid(True, alpha=0.3)
         fig.tight_layout()
@@ -44,8 +45,8 @@ def sweep_plot(
     if len(dims) == 1:
         fig, ax = _figure(1, figsize=(5.5, 3.4))
         ax.plot(ds[dims[0]].values, da.values, "o-")
-        ax.set_xlabel(dims[0])
-        ax.set_ylabel(variable)
+        ax.set_xlabel(literal(dims[0]))
+        ax.set_ylabel(literal(variable))
         ax.grid(True, alpha=0.3)
         fig.tight_layout()
         return fig
@@ -58,11 +59,12 @@ def sweep_plot(
     fig, ax = _figure(1, figsize=(6, 4.2))
     xs, ys = ds[xd].values, ds[yd].values
     mesh = ax.pcolormesh(_edges(xs), _edges(ys), da.values, shading="flat")
-    fig.colorbar(mesh, ax=ax, label=variable)
-    ax.set_xlabel(xd)
-    ax.set_ylabel(yd)
+    fig.colorbar(mesh, ax=ax, label=literal(variable))
+    ax.set_xlabel(literal(xd))
+    ax.set_ylabel(literal(yd))
     ax.set_title(
-        variable + (f" ({', '.join(f'{d} = {ds[d].values[0]:g}' for d in other)})" if other else ""),
+        literal(variable)
+        + (f" ({', '.join(f'{literal(d)} = {ds[d].values[0]:g}' for d in other)})" if other else ""),
         fontsize=9,
     )
     fig.tight_layout()
@@ -73,7 +75,7 @@ def probability_plot(result: Any, columns: list[str]) -> Any:
     """The fraction of cases in which each boolean column holds (e.g. each spec)."""
     probs = [result.probability(c) for c in columns]
     fig, ax = _figure(1, figsize=(6, 0.5 + 0.45 * len(columns)))
-    ax.barh(columns, probs)
+    ax.barh([literal(c) for c in columns], probs)
     ax.set_xlim(0, 1)
     ax.set_xlabel("probability")
     for i, p in enumerate(probs):

@@ -163,6 +163,7 @@ def reproduce(
     """
     from frachybrid import __version__
     from frachybrid.plotting.frequency import detached_figures
+    from frachybrid.plotting.text import save_figure
     from frachybrid.report.figures import CAPTIONS, example_figures
     from frachybrid.report.provenance import provenance
 
@@ -192,11 +193,10 @@ def reproduce(
         with detached_figures():
             figures = example_figures(res)
         for stem, fig in figures.items():
-            png = outdir / f"{stem}.png"
-            fig.savefig(png, dpi=110)
-            fig.savefig(outdir / f"{stem}.svg")
-            buf = io.BytesIO()
+            buf = io.BytesIO()  # rendered first: a figure that cannot render writes no file
             fig.savefig(buf, format="png", dpi=110)
+            save_figure(fig, outdir / f"{stem}.png", dpi=110)
+            save_figure(fig, outdir / f"{stem}.svg")
             files.append((stem, CAPTIONS.get(stem, stem), base64.b64encode(buf.getvalue()).decode("ascii")))
         fig_files[n] = files
         bar.set_postfix_str(f"done in {res.elapsed:.1f} s")

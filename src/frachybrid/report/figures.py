@@ -8,6 +8,7 @@ import numpy as np
 
 from frachybrid.plotting.frequency import _figure
 from frachybrid.plotting.lines import envelope
+from frachybrid.plotting.text import literal
 from frachybrid.report.examples.common import ExampleResult
 
 __all__ = ["CAPTIONS", "example_figures", "phase_difference_figure", "responses_figure", "sweep_figure"]
@@ -45,7 +46,9 @@ def phase_difference_figure(qs: dict[str, Any]) -> Any:
     for ax, (name, q) in zip(axes, qs.items(), strict=True):
         p = q.pairs[0]
         ax.semilogx(
-            p.omega, p.difference_deg, label=f"{name}: max {p.max_deg:.2f}° at {p.omega_at_max:.3g} rad/s"
+            p.omega,
+            p.difference_deg,
+            label=f"{literal(name)}: max {p.max_deg:.2f}° at {p.omega_at_max:.3g} rad/s",
         )
         ax.axhline(90, color="r", linestyle="--", linewidth=0.8)
         ax.set_ylabel("|arg c1 − arg c2| (deg)")
@@ -67,12 +70,14 @@ def responses_figure(
     y_label: str = "output y",
     u_label: str = "control u",
 ) -> Any:
+    """Output, control (and the active subsystem) of several runs; every text is drawn as typed."""
+    title, unit, y_label, u_label = literal(title), literal(unit), literal(y_label), literal(u_label)
     fig, axes = _figure(3 if show_mode else 2, figsize=(7, 6.5 if show_mode else 5))
     first = True
     n_sims = len(sims)
     for k_sim, (key, r) in enumerate(sims.items()):
         t = r.t * time_scale
-        (line,) = axes[0].plot(*envelope(t, r.y), label=label_fmt.format(key), linewidth=1)
+        (line,) = axes[0].plot(*envelope(t, r.y), label=literal(label_fmt.format(key)), linewidth=1)
         if first:
             axes[0].plot(*envelope(t, r.r), "k--", linewidth=0.8, label="reference")
             first = False
@@ -84,7 +89,7 @@ def responses_figure(
                 where="post",
                 color=line.get_color(),
                 linewidth=1.2,
-                label=label_fmt.format(key),
+                label=literal(label_fmt.format(key)),
             )
     axes[0].set_ylabel(y_label)
     u_all = np.concatenate([r.u for r in sims.values()])

@@ -45,6 +45,7 @@ def _rows(value: Any) -> dict[str, Any] | None:
 def _figures(s: Any, sim_result: Any) -> list[tuple[str, str, Any]]:
     from frachybrid.frequency.margins import margins
     from frachybrid.frequency.response import bode
+    from frachybrid.plotting.text import literal
     from frachybrid.scenario import build
     from frachybrid.scenario.schema import RESET_KINDS
 
@@ -55,13 +56,13 @@ def _figures(s: Any, sim_result: Any) -> list[tuple[str, str, Any]]:
         for i, g in enumerate(build.build_plants(s.plant)):
             L = K * g
             fig = bode(L).plot(label=f"K·G{i + 1}", fig=fig, margins=margins(L))
-        fig.suptitle(f"{s.name}: open loop per subsystem", fontsize=9)
+        fig.suptitle(f"{literal(s.name)}: open loop per subsystem", fontsize=9)
         figs.append(("bode", "Open-loop Bode diagram of K·G_i for every subsystem, margins marked.", fig))
     if sim_result is not None:
         y = s.units.output or "output y"
         u = s.units.control or "control u"
         fig = sim_result.plot(y_label=y, u_label=u, label=s.name)
-        fig.suptitle(f"{s.name}: closed-loop response", fontsize=9)
+        fig.suptitle(f"{literal(s.name)}: closed-loop response", fontsize=9)
         figs.append(
             (
                 "response",
@@ -93,6 +94,7 @@ def scenario_report(
         The JSON document.
     """
     from frachybrid.plotting.frequency import detached_figures
+    from frachybrid.plotting.text import save_figure
     from frachybrid.scenario import dump, run
     from frachybrid.scenario.schema import RESET_KINDS
 
@@ -154,11 +156,10 @@ def scenario_report(
     figs = []
     with detached_figures():
         for stem, caption, fig in _figures(s, sim):
-            png = outdir / f"{stem}.png"
-            fig.savefig(png, dpi=110)
-            fig.savefig(outdir / f"{stem}.svg")
-            buf = io.BytesIO()
+            buf = io.BytesIO()  # rendered first: a figure that cannot render writes no file
             fig.savefig(buf, format="png", dpi=110)
+            save_figure(fig, outdir / f"{stem}.png", dpi=110)
+            save_figure(fig, outdir / f"{stem}.svg")
             figs.append((stem, caption, base64.b64encode(buf.getvalue()).decode("ascii")))
     doc = {
         "schema_version": rb.SCHEMA_VERSION,

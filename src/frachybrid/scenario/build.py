@@ -28,9 +28,16 @@ def build_plants(p: sc.PlantSpec) -> list[Any]:
     """The subsystems as fractional transfer functions."""
     from frachybrid.models.transfer import tf
 
-    if p.num is not None:
-        return [tf(p.num, p.den)]
+    if p.num is not None:  # polynomial coefficients, highest power first
+        assert p.den is not None
+        return [tf(_powers(p.num), _powers(p.den))]
     return [tf(m) for m in p.models]
+
+
+def _powers(coefficients: list[float]) -> list[tuple[float, float]]:
+    """``[c_n, ..., c_0]`` (highest power first) as the ``(coefficient, exponent)`` terms of ``tf``."""
+    n = len(coefficients) - 1
+    return [(float(c), float(n - i)) for i, c in enumerate(coefficients)]
 
 
 def _rule(r: sc.ScheduleRule | sc.RandomRule | sc.SignalRuleSpec) -> Any:
@@ -97,10 +104,9 @@ def build_controller(c: Any) -> Any:
     if isinstance(c, sc.PICISpec):
         return rc.pi_ci(c.kp, c.ti, c.p_reset, c.alpha, _condition(c.condition))
     if isinstance(c, sc.ResetPISpec):
+        # the schema checked ti > 0 or kp/ki > 0 (so ki != 0)
         ki = c.kp / c.ti if c.ti is not None else float(c.ki)  # type: ignore[arg-type]
         ti = c.ti if c.ti is not None else c.kp / ki
-        if ti <= 0:
-            raise ModelError(f"controller.ki: {ki:g} gives the integral time kp/ki = {ti:g} s (expected > 0)")
         return rc.reset_pi(
             c.kp,
             ti,

@@ -70,6 +70,15 @@ def simulate(s: sc.Scenario, sampled: bool = False) -> tuple[Any, dict[str, Any]
         if r.zeno is None
         else {"time": r.zeno.time, "kind": r.zeno.kind, "action": r.zeno.action, "count": r.zeno.count},
         "diverged": r.diverged,
+        "growth": None
+        if r.growth is None
+        else {
+            "verdict": r.growth.verdict,
+            "ratio": r.growth.ratio,
+            "scale": r.growth.scale,
+            "closed_loop": r.growth.closed_loop,
+            "reason": r.growth.reason,
+        },
         "settings": settings,
     }
     return r, clean(summary)

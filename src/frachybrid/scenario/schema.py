@@ -155,8 +155,8 @@ class PlantSpec(_Base):
     """A model string, integer-order polynomial coefficients, or switched subsystems with a rule."""
 
     model: ModelString | None = None
-    num: list[Real] | None = None
-    den: list[Real] | None = None
+    num: Annotated[list[Real], Field(min_length=1)] | None = None
+    den: Annotated[list[Real], Field(min_length=1)] | None = None
     subsystems: list[ModelString] | None = None
     rule: Rule | None = None
 
@@ -351,6 +351,10 @@ class ResetPISpec(_Base):
             raise _bad("give exactly one of ti (s) and ki")
         if self.ki is not None and self.kp == 0:
             raise _bad("ki with kp = 0: give the integral gain through a 'reset' controller")
+        if self.ki is not None and (self.ki == 0 or not self.kp / self.ki > 0):
+            raise _bad(
+                f"ki = {_show(self.ki)} with kp = {_show(self.kp)}: the integral time kp/ki is not > 0"
+            )
         return self
 
 
@@ -369,6 +373,20 @@ class ResetSpec(_Base):
     reset: ResetMapSpec = _TO_ZERO
     feedforward: Real = 0.0
     name: str = "reset controller"
+
+    @model_validator(mode="after")
+    def _shapes(self) -> ResetSpec:
+        n = len(self.A_r)
+        for field, rows in (("A_r", self.A_r), ("A_R", self.A_R)):
+            if rows is not None and (len(rows) != n or any(len(r) != n for r in rows)):
+                shape = f"{len(rows)} rows of lengths {[len(r) for r in rows]}"
+                raise _bad(f"{field} must be {n} x {n} (A_r has {n} rows), got {shape}")
+        for field, vec in (("B_r", self.B_r), ("C_r", self.C_r), ("B_R", self.B_R)):
+            if vec is not None and len(vec) != n:
+                raise _bad(f"{field} needs {n} entries (A_r is {n} x {n}), got {len(vec)}")
+        if isinstance(self.alpha, list) and len(self.alpha) != n:
+            raise _bad(f"alpha needs {n} orders (one per state of A_r), got {len(self.alpha)}")
+        return self
 
 
 ControllerSpec = Annotated[
@@ -459,6 +477,11 @@ class SimulationSpec(_Base):
             raise _bad(f"t_final/dt = {self.t_final / self.dt:.3g} steps exceeds 5e7")
         if self.memory == "oustaloup" and self.oustaloup is None:
             raise _bad('memory = "oustaloup" needs an [simulation.oustaloup] band')
+        if self.oustaloup is not None and self.memory not in ("oustaloup", "reset-restart"):
+            raise _bad(
+                '[simulation.oustaloup] applies to memory = "oustaloup" or "reset-restart", '
+                f"not {self.memory!r}"
+            )
         return self
 
 
@@ -540,7 +563,8 @@ class TuningSpec(_Base):
 class DiscreteSpec(_Base):
     """A discrete-time implementation of the controller (``frachybrid export``, ``simulate --sampled``)."""
 
-    Ts: Positive
+    #: within :data:`frachybrid.discrete.controller.TS_RANGE` (a test keeps the two equal)
+    Ts: Annotated[Positive, Field(ge=1e-15, le=1e12)]
     method: Literal["tustin-cfe", "al-alaoui-cfe", "oustaloup-tustin", "gl"] = "oustaloup-tustin"
     order: Annotated[int, Field(ge=1, le=100000)] | None = None
     memory: Literal["restart", "keep"] = "restart"

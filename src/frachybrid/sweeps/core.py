@@ -5,8 +5,20 @@ parameters are set in a copy of the base scenario (grid values, or draws from
 ``numpy.random.default_rng([seed, index])``), the scenario is validated, and the chosen
 evaluations run.  Cases are grouped into chunks (one task each); results are placed by case
 index, so they are bit-identical whatever the executor, the number of workers or the order of
-completion.  With ``out=DIR`` every chunk is written as ``DIR/chunks/chunk-NNNNNN.parquet`` as it
-completes, and a sweep started again with the same specification skips the chunks on disk.
+completion; a case runs with one BLAS and one FFT thread under every executor (serial too), since
+a multi-threaded reduction sums in another order.  Chunks are cut from the number of cases alone
+(:func:`default_chunk_size`), so a sweep resumes under any ``workers`` or executor.
+
+A case that fails (an invalid value, a model a method refuses) is a row of data: ``status`` is
+``"error"`` (a frachybrid error) or ``"internal-error"`` (any other exception) and ``message`` says
+why; the other cases go on, and a :class:`~frachybrid.SweepWarning` reports the failures at the
+end (:attr:`SweepResult.errors` lists them).  Only a sweep whose every case failed raises.
+
+With ``out=DIR`` every chunk is written as ``DIR/chunks/chunk-NNNNNN.parquet`` as it completes (a
+temporary file, flushed to disk and renamed), each tagged with the sweep's fingerprint, and a sweep
+started again with the same specification skips the chunks on disk.  ``DIR/sweep.json`` is written
+the same way; a damaged one (empty, truncated) is rewritten, and a damaged chunk is recomputed,
+each with a warning.  Worker processes exit when the sweep's process dies (even by ``kill -9``).
 """
 
 from __future__ import annotations
@@ -24,6 +36,7 @@ from typing import Any
 
 import numpy as np
 
+from frachybrid._process import exit_with_parent
 from frachybrid.errors import ModelError, ScenarioError
 from frachybrid.sweeps.params import Distribution, get_path, parse_distribution, set_path
 
@@ -38,10 +51,13 @@ MAX_CASES = 10**7
 # ----------------------------------------------------------------------------- evaluations
 def _eval_metrics(s: Any, r: Any) -> dict[str, Any]:
     m = r.metrics()
-    out = {k: float(m[k]) for k in m if k not in ("window", "limit_cycle")}
+    out: dict[str, Any] = {k: float(m[k]) for k in m if k not in ("window", "limit_cycle")}
     out["resets"] = int(r.reset_times.size)
     out["switches"] = int(r.switch_times.size)
-    out["diverged"] = r.diverged is not None
+    g = r.growth
+    out["diverged"] = r.diverged is not None or bool(g is not None and g.flagged)
+    out["growth"] = float("nan") if g is None else g.ratio
+    out["growth_verdict"] = "" if g is None else g.verdict
     return out
 
 
@@ -143,9 +159,27 @@ def _evaluate_case(spec: _Spec, index: int) -> dict[str, Any]:
     return {**params, **out}
 
 
+def _case_row(spec: _Spec, index: int) -> dict[str, Any]:
+    """One case as a row: its results with ``status = "ok"``, or its parameters and the error."""
+    from frachybrid.errors import FrachybridError
+
+    try:
+        return {"case": index, **_evaluate_case(spec, index), "status": "ok", "message": ""}
+    except FrachybridError as exc:
+        status, message = "error", f"{type(exc).__name__}: {exc}"
+    except Exception as exc:
+        status, message = "internal-error", f"{type(exc).__name__}: {exc}"
+    try:
+        params: dict[str, Any] = spec.case_parameters(index)
+    except Exception:
+        params = {}
+    return {"case": index, **params, "status": status, "message": message}
+
+
 def run_chunk(spec: _Spec, indices: Sequence[int]) -> list[dict[str, Any]]:
-    """Evaluate a chunk of cases (the unit of work of every executor; picklable)."""
-    return [{"case": int(i), **_evaluate_case(spec, int(i))} for i in indices]
+    """Evaluate a chunk of cases (the unit of work of every executor; picklable).  A failing case
+    becomes a row with its ``status`` and ``message`` (see the module's notes)."""
+    return [_case_row(spec, int(i)) for i in indices]
 
 
 def run_chunk_single_threaded(spec: _Spec, indices: Sequence[int]) -> list[dict[str, Any]]:
@@ -234,6 +268,12 @@ class SweepResult:
         The swept paths.
     elapsed : float
         Seconds.
+    executor : str
+    flags : tuple of str
+        The boolean columns (``bool``, or float 1/0/NaN when cases failed).
+
+    Every row has ``status`` (``"ok"``, ``"error"``, ``"internal-error"``) and ``message``;
+    :attr:`errors` lists the failed cases.
     """
 
     data: Any
@@ -243,19 +283,35 @@ class SweepResult:
     parameters: tuple[str, ...]
     elapsed: float = 0.0
     executor: str = "serial"
+    flags: tuple[str, ...] = ()
 
     def to_pandas(self) -> Any:
-        """One row per case (a grid's dimensions become columns)."""
+        """One row per case (a grid's dimensions become columns, after its ``case`` index)."""
         if self.kind == "samples":
             return self.data
-        return self.data.to_dataframe().reset_index()
+        df = self.data.to_dataframe().reset_index()  # C order over the dimensions: the case index
+        df.insert(0, "case", np.arange(len(df)))
+        return df
+
+    @property
+    def errors(self) -> Any:
+        """The failed cases: a DataFrame of ``case``, their parameters, ``status`` and ``message``
+        (empty when every case ran)."""
+        df = self.to_pandas()
+        if "status" not in df:
+            return df.iloc[:0]
+        bad = df[df["status"] != "ok"]
+        keep = [c for c in ("case", *self.parameters, "status", "message") if c in bad.columns]
+        return bad[keep] if keep else bad
 
     def probability(self, column: str) -> float:
-        """Fraction of the cases where the boolean ``column`` holds."""
+        """Fraction of the cases that ran (``status == "ok"``) where the boolean ``column`` holds
+        (NaN when no case ran)."""
         df = self.to_pandas()
         if column not in df:
             raise ModelError(f"no column {column!r}; have {', '.join(map(str, df.columns))}")
-        return float(np.mean(df[column].astype(bool)))
+        ran = df[df["status"] == "ok"] if "status" in df else df
+        return float(np.mean(ran[column].astype(bool))) if len(ran) else float("nan")
 
     def plot(self, variable: str, **kwargs: Any) -> Any:
         """A heat map over two grid parameters, a line over one, or a histogram of samples."""
@@ -271,12 +327,41 @@ def _versions() -> dict[str, Any]:
     return {"frachybrid": p["frachybrid"], "python": p["python"], **p["packages"]}
 
 
-def _assemble(spec: _Spec, rows: list[dict[str, Any]]) -> Any:
+def _normalised(df: Any) -> tuple[Any, tuple[str, ...]]:
+    """Columns typed the same whatever failed or was read back from Parquet, and the flags.
+
+    A flag (a column of booleans) stays ``bool`` when every case ran; with failed cases it becomes
+    float ``1.0``/``0.0`` with NaN for the failures (never a made-up False).  Text columns get ``""``
+    for the failures."""
     import pandas as pd
 
-    df = pd.DataFrame(rows).sort_values("case").reset_index(drop=True)
+    flags = []
+    for col in df.columns:
+        if col in ("case", "status", "message"):
+            continue
+        known = df[col].dropna()
+        if known.empty:
+            continue
+        if known.map(lambda v: isinstance(v, (bool, np.bool_))).all():
+            flags.append(col)
+            if len(known) == len(df):
+                df[col] = df[col].astype(bool)
+            else:
+                df[col] = pd.array([np.nan if pd.isna(v) else float(v) for v in df[col]], float)
+        elif known.map(lambda v: isinstance(v, str)).all():
+            df[col] = df[col].fillna("").astype(str)
+    for col in ("status", "message"):
+        if col in df:
+            df[col] = df[col].fillna("").astype(str)
+    return df, tuple(flags)
+
+
+def _assemble(spec: _Spec, rows: list[dict[str, Any]]) -> tuple[Any, tuple[str, ...]]:
+    import pandas as pd
+
+    df, flags = _normalised(pd.DataFrame(rows).sort_values("case").reset_index(drop=True))
     if spec.samples is not None:
-        return df.set_index("case")
+        return df.set_index("case"), flags
     import xarray as xr
 
     dims = [p for p, _ in spec.grid]
@@ -287,7 +372,7 @@ def _assemble(spec: _Spec, rows: list[dict[str, Any]]) -> Any:
         if col in dims or col == "case":
             continue
         data_vars[col] = (dims, df[col].to_numpy().reshape(shape))
-    return xr.Dataset(data_vars, coords={p: values[p] for p in dims})
+    return xr.Dataset(data_vars, coords={p: values[p] for p in dims}), flags
 
 
 # ----------------------------------------------------------------------------- executors
@@ -299,9 +384,15 @@ def _chunks(n: int, size: int) -> list[range]:
     return [range(k, n, m) for k in range(m)]
 
 
+def default_chunk_size(n: int) -> int:
+    """Cases per chunk for ``n`` cases: ``ceil(n/256)`` within ``[1, 64]``, from ``n`` alone, so that a
+    stored sweep resumes with any number of workers (up to 256 chunks balance 32 workers)."""
+    return max(1, min(64, math.ceil(n / 256)))
+
+
 def _serial(spec: _Spec, todo: list[tuple[int, Sequence[int]]]) -> Iterator[tuple[int, list[dict[str, Any]]]]:
-    for k, idx in todo:
-        yield k, run_chunk(spec, idx)
+    for k, idx in todo:  # one thread, as in the workers: the same sums in the same order
+        yield k, run_chunk_single_threaded(spec, idx)
 
 
 def _processes(spec: _Spec, todo: list[tuple[int, Sequence[int]]], workers: int) -> Iterator[tuple[int, Any]]:
@@ -310,7 +401,12 @@ def _processes(spec: _Spec, todo: list[tuple[int, Sequence[int]]], workers: int)
 
     # fork where it exists (Linux): workers start with frachybrid and its compiled kernels loaded
     method = "fork" if "fork" in mp.get_all_start_methods() else "spawn"
-    with ProcessPoolExecutor(max_workers=workers, mp_context=mp.get_context(method)) as pool:
+    with ProcessPoolExecutor(
+        max_workers=workers,
+        mp_context=mp.get_context(method),
+        initializer=exit_with_parent,
+        initargs=(os.getpid(),),
+    ) as pool:
         futs = {pool.submit(run_chunk_single_threaded, spec, idx): k for k, idx in todo}
         for f in as_completed(futs):
             yield futs[f], f.result()
@@ -395,7 +491,8 @@ def sweep(
     vary : dict, optional
         Path -> :class:`~frachybrid.sweeps.params.Distribution` or text (``"±20%"``, ...).
     chunk_size : int, optional
-        Cases per task (default: about 8 chunks per worker, at most 64 cases).
+        Cases per task (default :func:`default_chunk_size`: from the number of cases alone, so
+        that a stored sweep resumes with any ``workers``).
     out : path, optional
         Stream chunks to ``out/chunks/*.parquet``; a rerun with the same specification resumes.
     progress : bool, optional
@@ -465,7 +562,7 @@ def sweep(
     if n > MAX_CASES:
         raise ModelError(f"{n} cases: a sweep holds at most {MAX_CASES:.0e} cases; split it into several")
     w = max(1, int(workers if workers is not None else (os.cpu_count() or 1)))
-    size = chunk_size or max(1, min(64, math.ceil(n / (8 * w))))
+    size = chunk_size or default_chunk_size(n)
     chunks = _chunks(n, size)
     rows: dict[int, list[dict[str, Any]]] = {}
     outdir = None if out is None else Path(out)
@@ -488,12 +585,13 @@ def sweep(
         for k, chunk_rows in stream:
             rows[k] = chunk_rows
             if outdir is not None:
-                _write_chunk(outdir, k, chunk_rows)
+                _write_chunk(outdir, k, chunk_rows, spec.fingerprint())
             bar.update(len(chunk_rows))
     finally:
         bar.close()
     all_rows = [r for k in sorted(rows) for r in rows[k]]
-    data = _assemble(spec, all_rows)
+    _report_failures(all_rows, n)
+    data, flags = _assemble(spec, all_rows)
     kind = "samples" if samples is not None else "grid"
     result = SweepResult(
         data,
@@ -503,36 +601,129 @@ def sweep(
         tuple(p for p, _ in grid_t) or tuple(p for p, _ in dists),
         time.perf_counter() - t0,
         executor,
+        flags,
     )
     if hasattr(data, "attrs"):
         data.attrs.update({"seed": int(seed), "frachybrid": result.versions["frachybrid"], "kind": kind})
     return result
 
 
-def _resume(outdir: Path, spec: _Spec, n: int, size: int) -> dict[int, list[dict[str, Any]]]:
-    import pandas as pd
+def _report_failures(rows: list[dict[str, Any]], n: int) -> None:
+    """Warn about the failed cases (a :class:`~frachybrid.SweepWarning`); raise when all failed."""
+    import warnings
 
-    meta = {"fingerprint": spec.fingerprint(), "n_cases": n, "chunk_size": size, "seed": spec.seed}
+    from frachybrid.errors import SweepWarning
+
+    failed = [r for r in rows if r.get("status", "ok") != "ok"]
+    if not failed:
+        return
+    first = f"case {failed[0]['case']}: {failed[0]['message']}"
+    if len(failed) == n:
+        raise ScenarioError("sweep", [f"every one of the {n} cases failed; the first, {first}"])
+    warnings.warn(
+        f"{len(failed)} of {n} cases failed (see the status and message columns, SweepResult.errors); "
+        f"the first, {first}",
+        SweepWarning,
+        stacklevel=3,
+    )
+
+
+#: Key of the sweep's fingerprint in each chunk file's Parquet metadata.
+CHUNK_TAG = b"frachybrid.sweep"
+
+
+def _write_atomic(path: Path, write: Callable[[Any], None]) -> None:
+    """``write(file)`` into a temporary file beside ``path``, flushed to disk, then renamed onto it: the
+    file at ``path`` is always complete (the old one or the new one)."""
+    import uuid
+
+    tmp = path.with_name(f".{path.name}.{uuid.uuid4().hex}.tmp")
+    try:
+        with open(tmp, "xb") as fh:
+            write(fh)
+            fh.flush()
+            os.fsync(fh.fileno())
+        os.replace(tmp, path)
+    except BaseException:
+        tmp.unlink(missing_ok=True)
+        raise
+
+
+def _read_meta(mfile: Path) -> dict[str, Any] | None:
+    """The stored sweep.json, or None (with a warning) when it is damaged."""
+    import warnings
+
+    from frachybrid.errors import SweepWarning
+
+    try:
+        old = json.loads(mfile.read_text())
+        if isinstance(old, dict):
+            return old
+    except (ValueError, UnicodeDecodeError):
+        pass
+    warnings.warn(
+        f"{mfile} is damaged (not the JSON of a sweep): rewritten; the chunks are checked one by one",
+        SweepWarning,
+        stacklevel=4,
+    )
+    return None
+
+
+def _resume(outdir: Path, spec: _Spec, n: int, size: int) -> dict[int, list[dict[str, Any]]]:
+    import warnings
+
+    from frachybrid.errors import SweepWarning
+
+    fingerprint = spec.fingerprint()
+    meta: dict[str, Any] = {"fingerprint": fingerprint, "n_cases": n, "chunk_size": size, "seed": spec.seed}
     (outdir / "chunks").mkdir(parents=True, exist_ok=True)
     mfile = outdir / "sweep.json"
-    if mfile.exists():
-        old = json.loads(mfile.read_text())
-        if old != meta:
-            raise ScenarioError(
-                str(outdir),
-                ["holds a different sweep (its sweep.json differs): choose another --out or delete it"],
-            )
-    mfile.write_text(json.dumps(meta, indent=2))
+    old = _read_meta(mfile) if mfile.exists() else None
+    if old is not None and old != meta:
+        differ = ", ".join(f"{k} {old.get(k)!r} -> {v!r}" for k, v in meta.items() if old.get(k) != v)
+        raise ScenarioError(
+            str(outdir),
+            [
+                f"holds a different sweep (its sweep.json differs: {differ}): "
+                "choose another --out or delete it"
+            ],
+        )
+    _write_atomic(mfile, lambda fh: fh.write(json.dumps(meta, indent=2).encode()))
     done: dict[int, list[dict[str, Any]]] = {}
     for f in sorted((outdir / "chunks").glob("chunk-*.parquet")):
         k = int(f.stem.split("-")[1])
-        done[k] = pd.read_parquet(f).to_dict("records")
+        rows = _read_chunk(f, fingerprint, outdir)
+        if rows is None or not 0 <= k < math.ceil(n / size):
+            warnings.warn(
+                f"{f} is damaged or not one of this sweep's chunks: recomputed", SweepWarning, stacklevel=3
+            )
+            f.unlink()
+            continue
+        done[k] = rows
     return done
 
 
-def _write_chunk(outdir: Path, k: int, rows: list[dict[str, Any]]) -> None:
-    import pandas as pd
+def _read_chunk(f: Path, fingerprint: str, outdir: Path) -> list[dict[str, Any]] | None:
+    """A stored chunk's rows; None when the file is damaged (truncated, not Parquet)."""
+    import pyarrow as pa
+    import pyarrow.parquet as pq
 
-    tmp = outdir / "chunks" / f".chunk-{k:06d}.parquet.tmp"
-    pd.DataFrame(rows).to_parquet(tmp, index=False)
-    tmp.replace(outdir / "chunks" / f"chunk-{k:06d}.parquet")  # atomic: a chunk on disk is complete
+    try:
+        table = pq.read_table(f)
+    except (pa.ArrowException, OSError, ValueError):
+        return None
+    tag = (table.schema.metadata or {}).get(CHUNK_TAG)
+    if tag is not None and tag.decode() != fingerprint:
+        raise ScenarioError(str(outdir), [f"{f.name} is a chunk of a different sweep: choose another --out"])
+    rows: list[dict[str, Any]] = table.to_pandas().to_dict("records")
+    return rows
+
+
+def _write_chunk(outdir: Path, k: int, rows: list[dict[str, Any]], fingerprint: str = "") -> None:
+    import pandas as pd
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+
+    table = pa.Table.from_pandas(pd.DataFrame(rows), preserve_index=False)
+    table = table.replace_schema_metadata({**(table.schema.metadata or {}), CHUNK_TAG: fingerprint.encode()})
+    _write_atomic(outdir / "chunks" / f"chunk-{k:06d}.parquet", lambda fh: pq.write_table(table, fh))

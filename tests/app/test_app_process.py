@@ -1,0 +1,132 @@
+"""The app's processes (issue 27, security 4): SIGTERM, SIGINT and SIGHUP stop the server *and* its
+simulation worker, the port is free at once for a restart, the worker never holds the listening
+socket and dies with the server; uploads are capped and never fail silently."""
+
+from __future__ import annotations
+
+import os
+import signal
+import socket
+import subprocess
+import sys
+import time
+
+import pytest
+
+pytest.importorskip("panel")
+psutil = pytest.importorskip("psutil")
+
+
+def _free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return int(s.getsockname()[1])
+
+
+def _start(port: int) -> subprocess.Popen[bytes]:
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "frachybrid.cli", "app", "servo-pi", "--no-browser", "--port", str(port)],
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+        start_new_session=True,
+    )
+    deadline = time.time() + 90
+    while time.time() < deadline:
+        try:
+            socket.create_connection(("127.0.0.1", port), timeout=0.5).close()
+            return proc
+        except OSError:
+            if proc.poll() is not None:
+                raise AssertionError(f"the app exited with {proc.returncode}") from None
+            time.sleep(0.2)
+    raise AssertionError("the app did not start")
+
+
+def _port_is_free(port: int) -> bool:
+    with socket.socket() as s:
+        try:
+            s.bind(("127.0.0.1", port))
+        except OSError:
+            return False
+    return True
+
+
+def _listeners(pid: int, port: int) -> list[int]:
+    out = []
+    for p in [psutil.Process(pid), *psutil.Process(pid).children(recursive=True)]:
+        try:
+            conns = p.net_connections(kind="tcp")
+        except (psutil.NoSuchProcess, psutil.AccessDenied):
+            continue
+        if any(c.laddr and c.laddr.port == port and c.status == psutil.CONN_LISTEN for c in conns):
+            out.append(p.pid)
+    return out
+
+
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="process-tree checks use /proc")
+@pytest.mark.parametrize("signame", ["SIGTERM", "SIGINT", "SIGHUP"])
+def test_a_stop_signal_ends_the_server_and_its_worker_and_frees_the_port(signame):
+    """After SIGTERM the worker stayed alive and kept the port: a restart failed, address in use."""
+    port = _free_port()
+    proc = _start(port)
+    try:
+        workers = psutil.Process(proc.pid).children(recursive=True)
+        assert workers, "the simulation worker is started with the server"
+        assert _listeners(proc.pid, port) == [proc.pid]  # the worker does not hold the socket
+        os.kill(proc.pid, getattr(signal, signame))  # the server only, not its process group
+        proc.wait(timeout=30)
+        _gone, alive = psutil.wait_procs(workers, timeout=15)
+        assert not alive, f"the worker outlived the server: {[p.pid for p in alive]}"
+        assert _port_is_free(port)
+        again = _start(port)  # a restart on the same port works
+        os.kill(again.pid, signal.SIGTERM)
+        again.wait(timeout=30)
+    finally:
+        for p in (proc,):
+            if p.poll() is None:
+                os.killpg(p.pid, signal.SIGKILL)
+
+
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="process-tree checks use /proc")
+def test_the_worker_dies_with_a_killed_server():
+    port = _free_port()
+    proc = _start(port)
+    try:
+        workers = psutil.Process(proc.pid).children(recursive=True)
+        os.kill(proc.pid, signal.SIGKILL)
+        proc.wait(timeout=30)
+        _gone, alive = psutil.wait_procs(workers, timeout=15)
+        assert not alive
+        assert _port_is_free(port)
+    finally:
+        if proc.poll() is None:
+            os.killpg(proc.pid, signal.SIGKILL)
+
+
+class _Event:
+    def __init__(self, new: bytes) -> None:
+        self.new = new
+
+
+@pytest.mark.parametrize(
+    ("payload", "message"),
+    [
+        (b"a = " + b"[" * 3000 + b"]" * 3000, "nested deeper than MAX_NESTING"),
+        (b"x" * ((1 << 20) + 1), "more than MAX_FILE_BYTES"),
+        (b"\xff\xfe not utf-8", "utf-8"),
+        (b"name = 1\n[plant]\nmodel = 3", "plant"),
+    ],
+    ids=["deep", "large", "binary", "invalid"],
+)
+def test_an_upload_that_cannot_be_loaded_says_why(payload, message):
+    """A RecursionError escaped the upload handler: the user saw nothing."""
+    from frachybrid.app.design import DesignApp
+    from frachybrid.scenario import load
+
+    app = DesignApp(load("servo-pi"))
+    shown: list[str] = []
+    app._show_error = lambda exc: shown.append(str(exc))  # type: ignore[method-assign]
+    app.upload.filename = "upload.toml"
+    app._on_upload(_Event(payload))
+    assert len(shown) == 1
+    assert message in shown[0]
