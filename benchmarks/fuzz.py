@@ -1,7 +1,12 @@
 """Fuzz the public surface: model strings, every parameter slot of the factories, the time-domain
 entry points and the CLI.
 
-    python benchmarks/fuzz.py [--parser N] [--seed S] [--timeout T] [--quick]
+    python benchmarks/fuzz.py [--parser N] [--scenarios N] [--cli-json N] [--kills N] [--seed S]
+                              [--timeout T] [--quick]
+
+The strategies of issue 27's campaign (mutated scenarios through every stage, the CLI's
+``simulate --json``, hostile names through the generated C, numeric stress, killed sweeps) live in
+``benchmarks/fuzz_scenarios.py``.
 
 Every call runs under a per-call timeout (SIGALRM, default 10 s) and is classified:
 
@@ -60,10 +65,20 @@ class Recorder:
         if len(self.examples[(family, kind)]) < self.show:
             self.examples[(family, kind)].append(what[:160])
 
-    def run(self, family: str, what: str, call: Callable[[], Any], check: Callable[[Any], str]) -> None:
-        """``check(result)`` returns "ok", "parsed" or a garbage description."""
+    def run(
+        self,
+        family: str,
+        what: str,
+        call: Callable[[], Any],
+        check: Callable[[Any], str],
+        slow: float = 1.0,
+        timeout: float | None = None,
+    ) -> None:
+        """``check(result)`` returns "ok", "parsed" or a garbage description; a call longer than
+        ``slow`` seconds is listed as slow, one longer than ``timeout`` (default the recorder's) is
+        stopped."""
         self.counts[family]["tried"] += 1
-        signal.setitimer(signal.ITIMER_REAL, self.timeout)
+        signal.setitimer(signal.ITIMER_REAL, self.timeout if timeout is None else timeout)
         t0 = time.perf_counter()
         try:
             with warnings.catch_warnings():
@@ -86,7 +101,7 @@ class Recorder:
         finally:
             signal.setitimer(signal.ITIMER_REAL, 0)
         elapsed = time.perf_counter() - t0
-        if elapsed > 1.0 or verdict == "timeout":
+        if elapsed > slow or verdict == "timeout":
             self._note(family, "slow", f"{elapsed:.2f} s: {what}")
         if verdict in ("ok", "parsed", "typed"):
             self.counts[family][verdict] += 1
@@ -560,11 +575,16 @@ def main() -> None:
     p.add_argument("--cli", type=int, default=300, help="random CLI calls")
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--timeout", type=float, default=10.0, help="per-call timeout in seconds")
-    p.add_argument("--quick", action="store_true", help="2,000 model strings, 50 CLI calls")
+    p.add_argument("--scenarios", type=int, default=2400, help="mutated scenario files (default 2400)")
+    p.add_argument("--cli-json", type=int, default=200, help="mutated scenarios through simulate --json")
+    p.add_argument("--numeric", type=int, default=300, help="numeric stress probes")
+    p.add_argument("--kills", type=int, default=6, help="sweeps killed with SIGKILL and resumed")
+    p.add_argument("--quick", action="store_true", help="2,000 model strings, 50 CLI calls, 150 scenarios")
     p.add_argument("--show", type=int, default=5, help="offending inputs listed per family and kind")
     args = p.parse_args()
     if args.quick:
         args.parser, args.cli = 2000, 50
+        args.scenarios, args.cli_json, args.numeric, args.kills = 150, 10, 100, 1
     signal.signal(signal.SIGALRM, _alarm)
     rng = random.Random(args.seed)
     rec = Recorder(args.timeout, args.show)
@@ -577,6 +597,9 @@ def main() -> None:
     fuzz_factories(rec)
     fuzz_time(rec)
     fuzz_cli(rec, rng, args.cli)
+    from fuzz_scenarios import run_all
+
+    run_all(rec, rng, args.scenarios, args.cli_json, args.numeric, args.kills)
     print(rec.table())
     print(f"\nseed {args.seed}, per-call timeout {args.timeout:g} s, total {time.perf_counter() - t0:.1f} s")
 

@@ -36,6 +36,7 @@ T_GL_BOUND = "tests/discrete/test_discrete.py::test_gl_memory_bound_is_the_exact
 T_RESTART_KEEP_DISC = "tests/discrete/test_discrete.py::test_restart_and_keep_of_an_integer_order_reset_state"
 T_ARGUMENT = "tests/frequency/test_stability.py::test_matignon_and_argument_principle_agree"
 T_NONCOMM = "tests/frequency/test_stability.py::test_non_commensurate_uses_argument_principle"
+T_ROUTH = "tests/frequency/test_stability.py::test_routh_counts_equal_the_roots"
 T_NEUTRAL = "tests/frequency/test_closed_loop.py::test_neutral_and_advanced_delayed_loops"
 T_DELAY_CL = "tests/frequency/test_closed_loop.py::test_delayed_loop_stable_exactly_below_its_critical_gain"
 T_CROSS_HELD = "tests/hybrid/test_events.py::test_crossing_fires_once_and_ignores_values_held_at_zero"
@@ -113,6 +114,22 @@ CLAIMS: dict[str, list[tuple[str, tuple[str, ...] | str]]] = {
         (
             "exact frequency response",
             (T_EXACT_FRAC, "tests/models/test_transfer.py::test_freqresp_matches_python_control"),
+        ),
+    ],
+    "src/frachybrid/app/__init__.py": [
+        (
+            "it never holds the listening socket",
+            (
+                "tests/app/test_app_process.py::test_a_stop_signal_ends_the_server_and_its_worker_and_frees_the_port",
+            ),
+        ),
+    ],
+    "src/frachybrid/app/design.py": [
+        (
+            "never holds the listening socket",
+            (
+                "tests/app/test_app_process.py::test_a_stop_signal_ends_the_server_and_its_worker_and_frees_the_port",
+            ),
         ),
     ],
     "src/frachybrid/approximation/oustaloup.py": [
@@ -209,10 +226,16 @@ CLAIMS: dict[str, list[tuple[str, tuple[str, ...] | str]]] = {
     "src/frachybrid/frequency/stability.py": [
         ("replaced by the exact asymptotes", (T_ARGUMENT, T_NONCOMM)),
         ("then holds on the tail of the axis", (T_NEUTRAL, T_DELAY_CL)),
+        (
+            "which the exact end asymptotes of",
+            ("tests/frequency/test_stability.py::test_orders_of_1e_4_and_extreme_coefficients",),
+        ),
+        ("of the real polynomial ``coeffs`` (highest power first), counted exactly", (T_ROUTH,)),
+        ("by Routh's array in rational arithmetic (the floats are exact rationals)", (T_ROUTH,)),
     ],
     "src/frachybrid/hybrid/events.py": [
         ("an indicator held exactly at zero by a reset", (T_CROSS_HELD, T_K_R)),
-        ("Brent on the exact flow for integer-order loops", (T_INT_RESET,)),
+        ("bisection on the exact flow for integer-order loops", (T_INT_RESET,)),
         (
             "fires at the first step where it holds",
             ("tests/hybrid/test_simulate.py::test_predicate_reset_and_callable_map",),
@@ -220,9 +243,15 @@ CLAIMS: dict[str, list[tuple[str, tuple[str, ...] | str]]] = {
     ],
     "src/frachybrid/hybrid/flows.py": [
         ("exact first-order-hold matrix exponential", (T_LIN_EXACT, T_INT_RESET)),
-        ("Brent's method on the exact", (T_INT_RESET,)),
+        (
+            "located by bisection on the exact",
+            (T_INT_RESET, "tests/timesim/test_dyadic.py::test_dyadic_states_are_the_exact_flow"),
+        ),
         ("Exact integer-order flow", (T_LIN_EXACT,)),
-        ("Brent on the exact flow for linear crossings", (T_INT_RESET,)),
+        (
+            "Bisection on the exact flow for linear crossings",
+            (T_INT_RESET, "tests/timesim/test_dyadic.py::test_dyadic_states_are_the_exact_flow"),
+        ),
     ],
     "src/frachybrid/hybrid/loop.py": [
         ("is solved exactly", (T_ALG_LOOP,)),
@@ -382,6 +411,10 @@ CLAIMS: dict[str, list[tuple[str, tuple[str, ...] | str]]] = {
         ("(exact for ``w`` linear on the step)", (T_TRAP_EXP,)),
         ("The exact first-order-hold step", (T_TRAP_EXP,)),
         ("Exact state ``τ`` seconds into a step", (T_LTI_INSTANTS,)),
+        (
+            "The exact first-order-hold flow of one step at the dyadic points",
+            ("tests/timesim/test_dyadic.py::test_dyadic_states_are_the_exact_flow",),
+        ),
     ],
     "src/frachybrid/timesim/methods.py": [
         ("integrate ``t^γ`` exactly for every", (T_ORDER2, T_CONV)),
@@ -421,7 +454,7 @@ CLAIMS: dict[str, list[tuple[str, tuple[str, ...] | str]]] = {
         ("with the default method are stepped exactly", (T_LTI_PC, T_TRAP_EXP)),
         ("exactly in frequency (no Oustaloup filter)", (T_EXACT_FRAC, T_Q_LIMITS)),
         ("fractional memory kept exactly", (T_KEEP_ORDER, T_README)),
-        ("located by Brent's method on the exact flow", (T_INT_RESET,)),
+        ("located by bisection on the exact flow", (T_INT_RESET,)),
         ("exact first-order-hold matrix exponential for integer-order", (T_LIN_EXACT,)),
         ("(exact CI^α under memory restart *and* keep", (T_CIA_QUAD, T_KEEP_DF)),
         ("(exact reset-to-reset map with Floquet multipliers)", (T_POINCARE,)),

@@ -69,3 +69,43 @@ def test_integer_order_matches_numpy_roots(coefs):
     expected = "stable" if np.all(roots.real < 0) else "unstable"
     assert g.is_stable(method="argument").verdict == expected
     assert g.is_stable(method="matignon").verdict == expected
+
+
+@pytest.mark.parametrize(
+    ("K", "verdict"),
+    [
+        (fh.fpi(1.0, 1.0, 1e-4), "stable"),
+        (fh.fpi(0.0, 1e-12, 1e-4), "stable"),
+        # a gain of 1.8e19 puts the crossover at 7e12 rad/s, where the plant's phase is -180° + 2.6e-10
+        # rad and the integrator's -1.6e-4 rad: two closed-loop poles in Re s > 0
+        (fh.fpi(1.0, 2.0**64, 1e-4), "unstable"),
+        (fh.fpi(1e290, 1e290, 1e-4), "unstable"),  # the same at a gain of 3e296 (coefficients 1..3e296)
+        (fh.fpi(1e290, 1e290, 1.0), "stable"),  # a PI: the plant's -180° + 1810/ω is never crossed
+    ],
+)
+def test_orders_of_1e_4_and_extreme_coefficients(K, verdict):
+    """Orders differing by 1e-4 put the characteristic roots' bounds at moduli like 0.75^(1e4):
+    they are formed from logarithms and clamped to float64's range (an FPI of order 1e-4 raised
+    ZeroDivisionError); coefficients of 3e306 are normalised before tracking."""
+    G = fh.tf("3e6/(s^2+1810*s+1e6)")
+    assert fh.closed_loop_stability(K * G).verdict == verdict
+
+
+def test_coefficients_beyond_float64_are_refused_with_the_reason():
+    G = fh.tf("3e6/(s^2+1810*s+1e6)")
+    with pytest.raises(fh.ModelError, match="span more than 300 decades"):
+        fh.closed_loop_stability(fh.fpi(1e30, 1e-320, 1e-4) * G)
+
+
+@given(st.lists(st.floats(-10, 10, allow_nan=False).filter(lambda x: abs(x) > 1e-3), min_size=2, max_size=9))
+@settings(max_examples=300, deadline=None)
+def test_routh_counts_equal_the_roots(coeffs):
+    """Routh's exact count of the roots in Re s > 0 equals numpy's roots' wherever those are clear
+    of the axis (Routh declines, None, only on a zero pivot)."""
+    from frachybrid.frequency.stability import routh_unstable
+
+    r = np.roots(coeffs)
+    if np.any(np.abs(r.real) < 1e-6 * np.maximum(1.0, np.abs(r))):
+        return
+    got = routh_unstable(np.array(coeffs))
+    assert got is None or got == int(np.sum(r.real > 0))

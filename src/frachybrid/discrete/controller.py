@@ -150,6 +150,8 @@ def _sos_from_ss(x: SS, Ts: float) -> NDArray[np.float64]:
         z = np.concatenate([z, np.zeros(p.size - z.size)])
     real_p = np.abs(p.imag) <= 1e-12 * np.maximum(1.0, np.abs(p))
     real_z = np.abs(z.imag) <= 1e-12 * np.maximum(1.0, np.abs(z))
+    if p.size == 0:  # every pole cancelled a zero (a PI whose integral is negligible): a static gain
+        return np.array([[k, 0.0, 0.0, 1.0, 0.0, 0.0]])
     if not (np.all(real_p) and np.all(real_z)):
         return np.asarray(zpk2sos(z, p, k), dtype=float)
     return _first_order_sections(np.sort(z.real), np.sort(p.real), k)
@@ -609,16 +611,46 @@ def discretize(
     g = as_ftf(K, "K")
     if g.delay:
         raise ModelError("K has a delay: discretise the delay-free part and add the delay as samples")
-    if isinstance(meth, GrunwaldLetnikov):
-        b = sum(c * meth.weights(q, Ts) for c, q in g.num)
-        a = sum(c * meth.weights(q, Ts) for c, q in g.den)
-        b, a = np.asarray(b, dtype=float), np.asarray(a, dtype=float)
-        out = DiscreteController(g, Ts, meth, b=b / a[0], a=a / a[0], band=wanted)
+    if not g.num:  # K = 0: the zero filter
+        out = DiscreteController(g, Ts, meth, sos=np.array([[0.0, 0.0, 0.0, 1.0, 0.0, 0.0]]), band=wanted)
+    elif isinstance(meth, GrunwaldLetnikov):
+        with np.errstate(over="ignore", invalid="ignore"):
+            b = sum(c * meth.weights(q, Ts) for c, q in g.num)
+            a = sum(c * meth.weights(q, Ts) for c, q in g.den)
+            b, a = np.asarray(b, dtype=float), np.asarray(a, dtype=float)
+            b, a = b / a[0], a / a[0]
+        _finite(g, Ts, meth, b, a)
+        out = DiscreteController(g, Ts, meth, b=b, a=a, band=wanted)
     else:
-        out = DiscreteController(g, Ts, meth, sos=_sos_from_ss(_structured_ss(g, meth, Ts), Ts), band=wanted)
+        out = DiscreteController(g, Ts, meth, sos=_sections(g, meth, Ts), band=wanted)
     if wanted is not None:
         check_band(out, wanted)
     return out
+
+
+def _finite(g: Any, Ts: float, meth: Any, *arrays: Any) -> None:
+    """Refuse coefficients beyond float64 (gains of 1e300 times (2/Ts)^q) with the reason."""
+    if not all(np.all(np.isfinite(a)) for a in arrays):
+        raise ModelError(
+            f"K = {g} sampled at Ts = {Ts:g} s by {meth.name} has coefficients beyond float64 (its gains "
+            "times powers of 2/Ts overflow): rescale the controller's units or choose another Ts"
+        )
+
+
+def _sections(g: Any, meth: Any, Ts: float) -> NDArray[np.float64]:
+    """The second-order sections of ``g`` by a generating-function method, checked finite."""
+    with np.errstate(over="ignore", invalid="ignore"):
+        ss = _structured_ss(g, meth, Ts)
+    _finite(g, Ts, meth, *ss)
+    try:
+        sos = _sos_from_ss(ss, Ts)
+    except (np.linalg.LinAlgError, ValueError) as exc:
+        raise ModelError(
+            f"K = {g} sampled at Ts = {Ts:g} s by {meth.name}: its poles and zeros cannot be computed "
+            f"({exc}); the controller's coefficients span too many decades for this Ts"
+        ) from None
+    _finite(g, Ts, meth, sos)
+    return sos
 
 
 def sample_period(Ts: Any, name: str = "Ts (s)") -> float:

@@ -23,6 +23,7 @@ gives ``"unstable"``.
 
 from __future__ import annotations
 
+import itertools
 import math
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any, Literal
@@ -200,6 +201,35 @@ def _matignon(terms: qp.Terms, q: float) -> StabilityReport:
     unstable = np.abs(arg) < qs * math.pi / 2 - ANGLE_TOL
     marginal = np.abs(np.abs(arg) - qs * math.pi / 2) <= ANGLE_TOL
     n_unst = int(np.count_nonzero(unstable))
+    nz = np.abs(coeffs[coeffs != 0])
+    doubtful = bool(np.any(np.abs(np.abs(arg) - math.pi / 2) < 1e-6)) or nz.max() > 1e15 * nz.min()
+    if qs == 1.0 and doubtful:  # a pole near the axis, or coefficients spread over 15 decades
+        exact = routh_unstable(coeffs)
+        if exact is not None and exact != n_unst:
+            # the roots' side of the axis is below float64's resolution (coefficients spanning 300
+            # decades put a pole at Re s = -905 beside |s| = 1.7e148); Routh's count is exact
+            n_unst = exact
+            unstable = np.zeros(w.size, dtype=bool)
+            marginal = np.zeros(w.size, dtype=bool)
+            if exact:
+                return StabilityReport(
+                    "unstable",
+                    "matignon",
+                    f"{exact} pole(s) with Re s > 0 (Routh, exact)",
+                    poles,
+                    exact,
+                    0.0,
+                    q,
+                )
+            return StabilityReport(
+                "stable",
+                "matignon",
+                f"no pole with Re s >= 0 (Routh, exact; all {len(w)} poles)",
+                poles,
+                0,
+                0.0,
+                q,
+            )
     if n_unst:
         verdict: Verdict = "unstable"
         reason = f"{n_unst} pole(s) with |arg w| < q*pi/2 (q = {qs:g}): Re s > 0"
@@ -210,6 +240,38 @@ def _matignon(terms: qp.Terms, q: float) -> StabilityReport:
         verdict = "stable"
         reason = f"all {len(w)} principal-sheet poles satisfy |arg w| > q*pi/2 (q = {qs:g})"
     return StabilityReport(verdict, "matignon", reason, poles, n_unst, 0.0, q)
+
+
+def routh_unstable(coeffs: NDArray[np.float64]) -> int | None:
+    """Roots in ``Re s > 0`` of the real polynomial ``coeffs`` (highest power first), counted exactly
+    by Routh's array in rational arithmetic (the floats are exact rationals); None when the array
+    meets a zero pivot (roots on or symmetric about the axis: the root-based answer stands).
+
+    Examples
+    --------
+    >>> routh_unstable(np.array([1.0, 1810.0, 3e296, 3e296]))
+    0
+    >>> routh_unstable(np.array([1.0, -1.0, 2.0]))
+    2
+    """
+    from fractions import Fraction
+
+    c = [Fraction(float(x)) for x in np.trim_zeros(np.asarray(coeffs, dtype=float), "f")]
+    if len(c) <= 1:
+        return 0
+    rows = [c[0::2], c[1::2]]
+    while len(rows[-1]) < len(rows[-2]):
+        rows[-1].append(Fraction(0))
+    for _ in range(len(c) - 2):
+        top, mid = rows[-2], rows[-1]
+        if mid[0] == 0:
+            return None
+        new = [(mid[0] * top[i + 1] - top[0] * mid[i + 1]) / mid[0] for i in range(len(top) - 1)]
+        rows.append([*new, Fraction(0)][: len(mid)])
+    first = [r[0] for r in rows[: len(c)]]
+    if any(x == 0 for x in first):
+        return None
+    return sum(1 for a, b in itertools.pairwise(first) if (a > 0) != (b > 0))
 
 
 def phase_track(
@@ -224,7 +286,8 @@ def phase_track(
     -------
     omega, phase, value
     """
-    n = max(8, int(per_decade * math.log10(w_hi / w_lo)) + 1)
+    decades = math.log10(w_hi) - math.log10(w_lo)
+    n = max(8, int(per_decade * min(decades, 2 * TRACK_DECADES)) + 1)
     w = np.geomspace(w_lo, w_hi, n)
     v = qp.evaluate_jw(terms, w)
     if np.any(v == 0):
@@ -245,20 +308,43 @@ def phase_track(
     return w, ph, v
 
 
+#: Decades either side of 1 rad/s the argument principle may track: the phase of every term
+#: ``c ω^q`` stays finite there (``q <= 300/TRACK_DECADES``, tighter for higher orders).
+TRACK_DECADES = 290
+
+
 def root_scale(terms: qp.Terms) -> tuple[float, float]:
-    """Crude bounds ``(lo, hi)`` in rad/s between which every non-zero root modulus lies."""
+    """Crude bounds ``(lo, hi)`` in rad/s between which every non-zero root modulus lies, kept where
+    float64 can evaluate the quasi-polynomial.
+
+    The bounds are formed from logarithms: terms whose orders differ by 1e-4 put roots at moduli
+    like ``0.75^(1e4)`` (an FPI of order 1e-4 made ``(c0/c)^(1/1e-4)`` underflow to 0 and the
+    tracked band infinite).  They are then clamped to ``10^±E``, ``E = min(TRACK_DECADES, 300/q_n)``
+    (``q_n`` the highest order): beyond, no term can be evaluated, and the phase there turns by at
+    most the orders involved times π/2, which the exact end asymptotes of :func:`_argument` absorb."""
     cn, qn = terms[0]
     c0, q0 = terms[-1]
-    hi = 1.0
-    lo = 1.0
+    n = math.log10(len(terms))
+    log_hi, log_lo = 0.0, 0.0
     for c, e in terms[1:]:
-        hi = max(hi, (len(terms) * abs(c) / abs(cn)) ** (1.0 / (qn - e)))
+        log_hi = max(log_hi, (n + math.log10(abs(c)) - math.log10(abs(cn))) / (qn - e))
     for c, e in terms[:-1]:
-        lo = min(lo, (abs(c0) / (len(terms) * abs(c))) ** (1.0 / (e - q0)))
-    return lo, hi
+        log_lo = min(log_lo, (math.log10(abs(c0)) - n - math.log10(abs(c))) / (e - q0))
+    # every |c| ω^q below 1e290 at the top end (the tracking margin of 1e6 included)
+    top = min([TRACK_DECADES] + [min(290.0 - math.log10(abs(c)), 300.0) / e for c, e in terms if e > 0]) - 6
+    return 10.0 ** max(log_lo, -TRACK_DECADES + 6), 10.0 ** min(log_hi, top)
 
 
 def _argument(terms: qp.Terms) -> StabilityReport:
+    # the zeros do not change with a positive scale: the largest coefficient becomes 1, so that every
+    # term stays finite over the tracked band (coefficients of 3e306 overflowed their sum)
+    big = max(abs(c) for c, _ in terms)
+    terms = tuple((c / big, e) for c, e in terms)
+    if min(abs(c) for c, _ in terms) < 1e-300:
+        raise ModelError(
+            "the characteristic quasi-polynomial's coefficients span more than 300 decades "
+            f"({', '.join(f'{c * big:.3g} s^{e:g}' for c, e in terms)}): it cannot be evaluated in float64"
+        )
     cn, qn = terms[0]
     c0, _ = terms[-1]
     lo, hi = root_scale(terms)
@@ -270,8 +356,11 @@ def _argument(terms: qp.Terms) -> StabilityReport:
     end = ph[-1] + _wrap(ph_inf - ph[-1])
     delta = (end - ph[-1]) + (ph[-1] - ph[0]) + (ph[0] - start)
     n_rhp = qn / 2 - delta / math.pi
-    scale = np.max(np.abs(np.array([c for c, _ in terms])))
-    near_zero = float(np.min(np.abs(v) / (scale * np.maximum(1.0, w**qn))))
+    # |D(jω)| against the sum of its terms' magnitudes: a relative cancellation, whatever the spread of
+    # the coefficients (a near-zero of the largest term's scale is not a zero of D)
+    with np.errstate(over="ignore", invalid="ignore"):
+        size = sum(abs(c) * w**e for c, e in terms)
+        near_zero = float(np.min(np.abs(v) / size))
     if not math.isfinite(n_rhp) or near_zero < 1e-10 or abs(n_rhp - round(n_rhp)) > 0.05:
         return StabilityReport(
             "marginal",

@@ -67,7 +67,7 @@ class Crossing:
     ----------
     signal : {"e", "y", "u"}, optional
         A linear loop signal (error, output, control): detected in compiled code and located at
-        the flow's order (Brent on the exact flow for integer-order loops, quadratic interpolation
+        the flow's order (bisection on the exact flow for integer-order loops, quadratic interpolation
         for the fractional solver).
     fn : callable, optional
         Instead of ``signal``: ``fn(t, signals) -> float`` of the time (s) and the loop signals

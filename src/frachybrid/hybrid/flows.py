@@ -7,8 +7,9 @@ event inside its last step at its own order, and continuing after an event.
 :class:`LTIFlow`
     Integer-order loops (and Oustaloup-expanded ones): exact first-order-hold matrix exponential
     (:mod:`frachybrid.timesim.lti`) on steps of ``dt`` (the last one before a scheduled instant is
-    shortened to end on it).  Crossings of linear signals are located by Brent's method on the exact
-    flow inside the step (relative accuracy ~1e-13).
+    shortened to end on it).  Crossings of linear signals are located by bisection on the exact
+    flow inside the step, at dyadic points (:class:`~frachybrid.timesim.lti.DyadicFOH`, to 1e-15 s
+    relative).
 :class:`CQRestartFlow`
     Fractional loops under :class:`~frachybrid.hybrid.memory.Restart`: each segment between events
     is a fresh convolution-quadrature solve (lower terminal at the event) on a uniform grid ending
@@ -295,8 +296,8 @@ class LTIFlow(Flow):
         return Chunk(times[: k + 1], Z[: k + 1], W[: k + 1], self.mode, complete and k == n)
 
     def locate(self, chunk: Chunk, k: int, watch: Watch) -> tuple[float, NDArray[np.float64]]:
-        """Bisection on the exact flow for linear crossings; interpolation for functions; predicates:
-        the step."""
+        """Bisection on the exact flow for linear crossings (to 1e-15 relative in time); interpolation
+        for functions; predicates: the step."""
         ind = watch.indicator
         if not isinstance(ind, Crossing):  # predicates are located to the step
             return float(chunk.t[k]), np.asarray(chunk.Z[k])
@@ -317,7 +318,9 @@ class LTIFlow(Flow):
             return float(row @ v[:d] + roww @ v[d : d + p] - ind.level)
 
         v0 = flow.start(chunk.Z[k - 1], chunk.W[k - 1], chunk.W[k])
-        v1 = flow.E[0] @ v0
+        if not flow.finite:  # an unstable mode of huge |λ h|: its increments overflow
+            raise SolverError(f"the flow of the step before t = {chunk.t[k]:g} s is beyond float64")
+        v1 = flow.advance(v0, 0)
         fa, fb = value(v0), value(v1)
         if not (math.isfinite(fa) and math.isfinite(fb)):
             raise SolverError(f"non-finite indicator near t = {chunk.t[k]:g} s")

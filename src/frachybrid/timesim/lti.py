@@ -7,11 +7,14 @@ For ``x' = A x + B w`` with ``w`` linear on a step ``[0, h]`` from ``w0`` to ``w
     expm(M τ) = [[Φ(τ), Γ0(τ), Γ1(τ)], ...],   x(τ) = Φ x0 + Γ0 w0 + Γ1 (w1 - w0)
 
 (the same discretisation as ``control.forced_response``).  Over a whole step this gives
-``x_{n+1} = Ad x_n + G0 w_n + G1 w_{n+1}`` with ``G0 = Γ0(h) - Γ1(h)`` and ``G1 = Γ1(h)``.
+``x_{n+1} = Ad x_n + G0 w_n + G1 w_{n+1}`` with ``G0 = Γ0(h) - Γ1(h)`` and ``G1 = Γ1(h)``.  The
+exponential is :func:`expm1_chain` (Taylor series and squaring of ``expm - I``), accurate to 1e-15
+relative for stiff steps where scipy's ``expm`` is not.
 """
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import Any
 
@@ -21,15 +24,57 @@ from numpy.typing import NDArray
 __all__ = ["DyadicFOH", "FOHStep", "foh_state", "foh_step"]
 
 
-def _augmented(A: NDArray[np.float64], B: NDArray[np.float64], h: float, tau: float) -> NDArray[np.float64]:
-    from scipy.linalg import expm
+#: Terms of the Taylor series of ``expm(X) - I`` for ``‖X‖_1 <= 1/8`` (the 17th is below 2e-30).
+TAYLOR_TERMS = 16
 
+
+def _levels(M: NDArray[np.float64]) -> int:
+    """Halvings that bring ``‖M‖_1`` to at most 1/8."""
+    norm = float(np.max(np.sum(np.abs(M), axis=0))) if M.size else 0.0
+    if not (norm > 0 and math.isfinite(norm)):
+        return 0
+    return max(0, math.ceil(math.log2(norm)) + 3)
+
+
+def expm1_chain(M: NDArray[np.float64], levels: int) -> list[NDArray[np.float64]]:
+    """``F_j = expm(M 2^-j) - I`` for ``j = 0 .. L``, ``L = max(levels, halvings to ‖M 2^-L‖ <= 1/8)``.
+
+    ``F_L`` is the Taylor series of ``expm(X) - I`` (:data:`TAYLOR_TERMS` terms), and
+    ``F_{j-1} = 2 F_j + F_j²``: scaling and squaring in the "minus identity" form, which keeps the
+    increments that ``I + F`` rounds away.  Against the exponential in 40-digit arithmetic it is
+    within 1e-15 relative where scipy's ``expm`` (Padé 13, squaring ``expm`` itself) is off by
+    6e-11 for a mode of norm 1e6 and 3e-5 for 1e12 (``tests/timesim/test_dyadic.py``); the flow of
+    a loop of gain 2^64 was 10 % off.
+    """
+    L = max(int(levels), _levels(M))
+    X = M * 2.0**-L
+    eye = np.eye(M.shape[0])
+    T = eye
+    for k in range(TAYLOR_TERMS, 1, -1):
+        T = eye + (X @ T) / k
+    F = X @ T
+    out = [F]
+    with np.errstate(over="ignore", invalid="ignore"):
+        for _ in range(L):
+            F = 2.0 * F + F @ F
+            out.append(F)
+    return out[::-1]
+
+
+def _augmented_matrix(A: NDArray[np.float64], B: NDArray[np.float64], rate: float) -> NDArray[np.float64]:
+    """``M = [[A, B, 0], [0, 0, rate·I], [0, 0, 0]]``."""
     d, p = A.shape[0], B.shape[1]
     M = np.zeros((d + 2 * p, d + 2 * p))
     M[:d, :d] = A
     M[:d, d : d + p] = B
-    M[d : d + p, d + p :] = np.eye(p) / h
-    return np.asarray(expm(M * tau))
+    M[d : d + p, d + p :] = np.eye(p) * rate
+    return M
+
+
+def _augmented(A: NDArray[np.float64], B: NDArray[np.float64], h: float, tau: float) -> NDArray[np.float64]:
+    """``expm(M τ)`` for ``M`` with ``rate = 1/h`` (see the module docstring), by :func:`expm1_chain`."""
+    M = _augmented_matrix(A, B, 1.0 / h) * tau
+    return np.eye(M.shape[0]) + expm1_chain(M, 0)[0]
 
 
 @dataclass(frozen=True)
@@ -84,20 +129,20 @@ def foh_state(
     return np.asarray(E[:d, :d] @ x0 + E[:d, d : d + p] @ w0 + E[:d, d + p :] @ (w1 - w0))
 
 
-#: Most halvings :class:`DyadicFOH` makes (2^-64 of a step is below any event tolerance).
-MAX_LEVELS = 64
+#: Most halvings :class:`DyadicFOH` makes.
+MAX_LEVELS = 128
 
 
 class DyadicFOH:
     """The exact first-order-hold flow of one step at the dyadic points ``τ = h·k/2^J``, for locating a
-    crossing by bisection at one ``expm`` per step (:func:`foh_state` makes one per evaluation).
+    crossing by bisection at the cost of about one exponential per step (:func:`foh_state` forms
+    one per evaluation).
 
     The augmented system ``v' = M v``, ``v = [x, w(τ), (w1 - w0)/h]``, is autonomous, so
-    ``v(τ + h 2^-j) = E_j v(τ)`` with ``E_j = expm(M h 2^-j)``.  ``E_J`` comes from ``expm`` (a small
-    norm: no squaring) and ``E_{j-1} = E_j²``: the scaling-and-squaring chain of ``expm(M h)`` itself,
-    kept.  A loop of huge gain (``kp = 2^64`` on the micro-actuator, ``|A h| ~ 1e19``) made every
-    ``expm`` square 60 times, 21 times per crossing (Brent); bisection needs ``J`` matrix-vector
-    products.
+    ``v(τ + h 2^-j) = v(τ) + F_j v(τ)`` with ``F_j = expm(M h 2^-j) - I`` from
+    :func:`expm1_chain` (squaring ``expm`` itself from 2^-44 of a step lost six digits).  A loop of
+    huge gain (``kp = 2^64`` on the micro-actuator, ``‖A h‖ ~ 1e19``) made every ``expm`` square 60
+    times, 21 times per crossing (Brent); bisection needs ``J`` matrix-vector products.
 
     Parameters
     ----------
@@ -106,37 +151,33 @@ class DyadicFOH:
     h : float
         Step (s).
     levels : int
-        ``J``: the bracket ends ``h/2^J`` wide (at most :data:`MAX_LEVELS`).
+        The bracket ends at most ``h/2^levels`` wide (more levels when ``‖M h‖`` needs them).
     """
 
     def __init__(self, A: NDArray[np.float64], B: NDArray[np.float64], h: float, levels: int) -> None:
-        from scipy.linalg import expm
-
-        d, p = A.shape[0], B.shape[1]
-        self.d, self.p, self.h = d, p, float(h)
-        self.levels = max(1, min(int(levels), MAX_LEVELS))
-        M = np.zeros((d + 2 * p, d + 2 * p))
-        M[:d, :d] = A
-        M[:d, d : d + p] = B
-        M[d : d + p, d + p :] = np.eye(p)
-        E = [np.asarray(expm(M * (h * 2.0**-self.levels)))]
-        for _ in range(self.levels):
-            E.append(E[-1] @ E[-1])
-        self.E = E[::-1]  # E[j] = expm(M h 2^-j), j = 0 .. levels
+        self.d, self.p, self.h = A.shape[0], B.shape[1], float(h)
+        M = _augmented_matrix(A, B, 1.0) * self.h
+        self.F = expm1_chain(M, min(int(levels), MAX_LEVELS))  # F[j] = expm(M h 2^-j) - I
+        self.levels = len(self.F) - 1
+        self.finite = bool(np.all(np.isfinite(self.F[0])))
 
     def start(self, x0: NDArray[np.float64], w0: NDArray[np.float64], w1: NDArray[np.float64]) -> Any:
         """The augmented state at ``τ = 0``."""
         return np.concatenate([x0, w0, (w1 - w0) / self.h])
 
+    def advance(self, v: NDArray[np.float64], j: int) -> NDArray[np.float64]:
+        """The augmented state ``h 2^-j`` seconds after ``v``."""
+        return np.asarray(v + self.F[j] @ v)
+
     def bisect(self, value: Any, v0: NDArray[np.float64]) -> tuple[float, NDArray[np.float64]]:
-        """``(τ, x(τ))`` at the sign change of ``value(v)`` in ``[0, h]`` (``value(v0)`` and
-        ``value(E_0 v0)`` of opposite signs): the end of the final bracket, ``h/2^J`` wide, where
+        """``(τ, x(τ))`` at the sign change of ``value(v)`` in ``[0, h]`` (``value(v0)`` and its value a
+        step later of opposite signs): the end of the final bracket, ``h/2^J`` wide, where
         ``|value|`` is smaller."""
         lo, v_lo, f_lo = 0.0, v0, value(v0)
-        v_hi = self.E[0] @ v0
+        v_hi = self.advance(v0, 0)
         f_hi = value(v_hi)
         for j in range(1, self.levels + 1):
-            v_mid = self.E[j] @ v_lo
+            v_mid = self.advance(v_lo, j)
             f_mid = value(v_mid)
             if f_mid == 0.0:
                 return lo + self.h * 2.0**-j, v_mid[: self.d]
