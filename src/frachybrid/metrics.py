@@ -253,9 +253,10 @@ def detect_limit_cycle(
         The run's step (s), for the tolerance (:func:`cycle_tolerance`); default the smallest
         spacing of ``t``.
     rel_tol, min_cycles, amplitude_tol
-        For a loop judged from its zero crossings: intervals that agree within ``rel_tol``, at
-        least ``min_cycles + 1`` crossings in the second half, an amplitude that stays above
-        ``amplitude_tol`` and half its first value.
+        For a loop judged from its reset times (without states) or from the error's rising zero
+        crossings: intervals that agree within ``rel_tol`` (or, for resets at both crossings of an
+        asymmetric oscillation, pairs of intervals), at least ``min_cycles`` intervals in the
+        second half, an amplitude that stays above ``amplitude_tol`` and half its first value.
 
     Examples
     --------
@@ -277,8 +278,10 @@ def detect_limit_cycle(
     ev = np.asarray(reset_times if reset_times is not None else [], dtype=float)
     ev = ev[ev >= half]
     if ev.size < min_cycles + 1:
+        # rising zero crossings of the error: one per period (both directions gave half the period
+        # of a symmetric oscillation)
         s = np.sign(e)
-        idx = np.nonzero((s[1:] * s[:-1] < 0) & (t[1:] >= half))[0]
+        idx = np.nonzero((s[:-1] < 0) & (s[1:] > 0) & (t[1:] >= half))[0]
         ev = t[idx + 1]
     none = LimitCycle(False, math.nan, 0.0, "no", 0, "no regular zero crossings in the second half")
     if ev.size < min_cycles + 1:

@@ -14,9 +14,21 @@ searched on a grid and refined to maximise the worst normalised
 tested as ``Re H_β(jω) > 0`` on a dense grid together with
 ``lim_{ω→∞} ω² Re H_β(jω) > 0`` (from the Markov parameters).
 
-Not covered: fractional-order plants or reset states (no Lyapunov
-characterisation of this kind is established for Caputo reset systems), and
-more than one reset state.
+The test concerns the unforced loop (reference, disturbance and noise zero):
+the loop's own signals are ignored.  ``C_p x_p`` is the loop's output row, so a
+plant with feedthrough is covered (``y = C_p x_p + D_p u`` written in the loop
+state).  The jump part of the Lyapunov argument needs the reset to happen on
+``e = 0`` and to map ``x_r`` to ``γ x_r`` with ``|γ| ≤ 1``: with ``P`` the
+KYP matrix, the ``x_r`` row of ``P x`` is ``β y + ρ x_r = ρ x_r`` on ``e = 0``,
+so a reset changes ``V = xᵀPx`` by ``ρ (γ² - 1) x_r² ≤ 0``.  Partial resets
+with ``|γ| ≤ 1`` are therefore covered by the same certificate.
+
+Not covered (refused with :class:`~frachybrid.errors.ModelError`):
+fractional-order plants or reset states (no Lyapunov characterisation of this
+kind is established for Caputo reset systems), more than one reset state,
+resets at fixed instants or by predicate (not on ``e = 0``), resets to a
+non-zero value, a reset row coupling states (``A_R`` off-diagonal) and
+``|γ| > 1``.
 """
 
 from __future__ import annotations
@@ -29,6 +41,7 @@ from numpy.typing import NDArray
 
 from frachybrid.errors import ModelError
 from frachybrid.hybrid.loop import Loop
+from frachybrid.hybrid.reset_controllers import ResetController, ToZero, ZeroCrossing
 
 __all__ = ["HBetaResult", "hbeta_condition"]
 
@@ -78,18 +91,16 @@ def hbeta_condition(loop: Loop, omega: NDArray[np.float64] | None = None) -> HBe
         raise ModelError("the loop has no reset controller")
     if np.any(loop.alpha != 1.0):
         raise ModelError("H_beta covers integer-order plants and controllers only (see the module docstring)")
-    reset_rows = np.nonzero(np.any(np.eye(ctrl.nstates) != ctrl.A_R, axis=1) | (ctrl.B_R != 0))[0]
-    if reset_rows.size != 1:
-        raise ModelError(f"H_beta is implemented for exactly one reset state, got {reset_rows.size}")
+    row = _reset_row(ctrl)
+    if loop.plant.n_modes != 1:
+        raise ModelError("H_beta is implemented for one plant, not a switched set")
     m = loop.matrices(0)
     A = m["A"]
-    nP = loop.n_plant
     n = A.shape[0]
-    ir = nP + int(reset_rows[0])
+    ir = loop.n_plant + row
     B0 = np.zeros(n)
     B0[ir] = 1.0
-    Cp = np.zeros(n)
-    Cp[:nP] = loop.plant.subsystems[0].C[0]
+    Cp = np.asarray(m["Y"], dtype=float)  # y = C_p x_p (+ D_p u) in the loop state
     eig = np.linalg.eigvals(A)
     base_stable = bool(np.all(eig.real < 0))
     if not base_stable:
@@ -134,3 +145,28 @@ def hbeta_condition(loop: Loop, omega: NDArray[np.float64] | None = None) -> HBe
         else f"no beta found: best worst-case normalised Re H = {mr:.3g}, high-frequency limit {hf:.3g}"
     )
     return HBetaResult(ok, True, beta, 1.0, mr, hf, reason)
+
+
+def _reset_row(ctrl: ResetController) -> int:
+    """The one reset state's index; refuse what the certificate does not cover (module docstring)."""
+    rows = np.nonzero(ctrl.reset_mask)[0]
+    if rows.size != 1:
+        raise ModelError(f"H_beta is implemented for exactly one reset state, got {rows.size}")
+    i = int(rows[0])
+    if not isinstance(ctrl.condition, ZeroCrossing):
+        raise ModelError(
+            f"H_beta needs resets on e = 0 (ZeroCrossing), got {type(ctrl.condition).__name__}: "
+            "the jump part of the certificate uses y = 0 at the reset"
+        )
+    if not isinstance(ctrl.reset_map, ToZero) and ctrl.B_R[i] != 0:
+        raise ModelError(
+            f"H_beta covers resets to zero (x_r+ = gamma x_r), got reset map {type(ctrl.reset_map).__name__}"
+        )
+    others = np.delete(ctrl.A_R[i], i)
+    gamma = float(ctrl.A_R[i, i])
+    if np.any(others != 0) or abs(gamma) > 1.0:
+        raise ModelError(
+            f"H_beta covers x_r+ = gamma x_r with |gamma| <= 1, got A_R row {ctrl.A_R[i].tolist()}: "
+            "a larger jump can increase the Lyapunov function"
+        )
+    return i

@@ -1,0 +1,338 @@
+"""H_β, the Poincaré map, harmonic balance and DF margins against closed forms computed here.
+
+Each reference is derived in its test's docstring from the transfer functions, never from the
+code under test: ``H_β`` from ``(β N + D)/(s D + N)`` (a Clegg integrator on ``P = N/D``, the
+reset state's input as the injection), the Clegg orbit from the second-order flow between resets,
+the harmonic balance of the Clegg DF ``(1 + 4j/π)/(jω)`` in closed form.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+import frachybrid as fh
+from frachybrid.reset.analysis import describing_function_margins
+from frachybrid.reset.describing import describing_function
+from frachybrid.reset.hbeta import hbeta_condition
+from frachybrid.reset.limitcycle import harmonic_balance, poincare_limit_cycle
+
+CLEGG_PHASE = -math.pi / 2 + math.atan(4 / math.pi)  # arg of the Clegg DF, every ω
+CLEGG_GAIN = math.hypot(1.0, 4 / math.pi)  # |N(ω)| ω
+
+
+# ----------------------------------------------------------------------------- H_β
+def _h_clegg(beta, num, den, w):
+    """``H_β(jω) = (β N + D)/(s D + N)`` for a Clegg integrator on ``P = N/D``."""
+    s = 1j * w
+    n, d = np.polyval(num, s), np.polyval(den, s)
+    return (beta * n + d) / (s * d + n)
+
+
+def _objective(H, w, sigma):
+    weight = 1.0 + (w / sigma) ** 2
+    return float(np.min(H.real * weight) / np.max(np.abs(H) * np.sqrt(weight)))
+
+
+def test_hbeta_first_order_clegg_certificate_is_the_best_beta_of_an_independent_scan():
+    """``P = 1/(s+1)``: ``H = (β + s + 1)/(s² + s + 1)``, ``Re H ∝ (1 + β) - β ω²``, so ``H`` is SPR for
+    ``-1 < β < 0`` and ``ω² Re H → -β``.  The reported β maximises the normalised worst real part;
+    an independent scan of β on the transfer function agrees on the optimum value."""
+    res = hbeta_condition(fh.Loop("1/(s+1)", fh.clegg(1.0), reference=0.0))
+    assert res.satisfied
+    assert res.base_stable
+    assert -1.0 < res.beta < 0.0
+    assert res.rho == 1.0
+    assert res.high_frequency == pytest.approx(-res.beta, rel=1e-12)
+    w = np.geomspace(1e-5, 1e5, 3000)  # |eig| = 1: the default grid
+    got = _objective(_h_clegg(res.beta, [1.0], [1.0, 1.0], w), w, 1.0)
+    assert res.min_real_part == pytest.approx(got, rel=1e-9)
+    betas = np.linspace(-0.999, -0.001, 4001)
+    best = max(_objective(_h_clegg(b, [1.0], [1.0, 1.0], w), w, 1.0) for b in betas)
+    assert got == pytest.approx(best, rel=1e-4)
+    assert got >= best * (1 - 1e-6)
+    assert f"beta = {res.beta:.6g}" in res.reason
+
+
+@pytest.mark.parametrize(
+    "plant", [("1/(s+1)^2", [1.0], [1.0, 2.0, 1.0]), ("0.5/(s+1)^3", [0.5], [1.0, 3.0, 3.0, 1.0])]
+)
+def test_hbeta_verdict_on_higher_order_plants_agrees_with_a_scan_of_the_transfer_function(plant):
+    """``P = 1/(s+1)²`` and ``0.5/(s+1)³`` (relative degree 2 and 3, so ``ω² Re H → 0``: not satisfied).
+    Satisfied exactly when some β makes ``(β N + D)/(sD + N)``
+    positive on the grid with a positive high-frequency limit, as an independent β scan finds."""
+    P, num, den = plant
+    res = hbeta_condition(fh.Loop(P, fh.clegg(1.0), reference=0.0))
+    sigma = float(np.max(np.abs(np.roots(np.polyadd(np.polymul([1.0, 0.0], den), num)))))
+    w = np.geomspace(sigma * 1e-5, sigma * 1e5, 3000)
+    got = _objective(_h_clegg(res.beta, num, den, w), w, sigma)
+    assert res.min_real_part == pytest.approx(got, rel=1e-9, abs=1e-12)
+    betas = np.concatenate([-np.geomspace(1e-4, 1e4, 400), np.geomspace(1e-4, 1e4, 400)])
+    scan = max(_objective(_h_clegg(b, num, den, w), w, sigma) for b in betas)
+    assert res.min_real_part >= scan - 1e-6
+    # the high-frequency limit of ω² Re H: H ~ (βn0 + d0 s^k ...) — computed from the series directly
+    big = np.array([1e7 * sigma])
+    assert res.high_frequency == pytest.approx(
+        float((big**2 * _h_clegg(res.beta, num, den, big).real)[0]), rel=1e-5, abs=1e-9
+    )
+    assert res.satisfied == (res.min_real_part > 1e-9 and res.high_frequency > 0)
+    assert not res.satisfied
+    assert res.base_stable
+
+
+def test_hbeta_of_pi_plus_clegg_uses_the_reset_state_not_the_first():
+    """PI + CI (``x_1`` kept, ``x_2`` reset) on ``P``: with ``v`` injected in ``x_2'``,
+    ``y = P k_2 v/(s + P (k_1 + k_2))`` and ``x_2 = (v - y)/s``; ``H = β y + x_2``."""
+    kp, ti, p = 1.0, 0.5, 0.6
+    C = fh.pi_ci(kp, ti, p)
+    k1, k2 = kp * (1 - p) / ti, kp * p / ti
+    res = hbeta_condition(fh.Loop("1/(s+1)", C, reference=0.0))
+    w = np.geomspace(1e-4, 1e4, 2001)
+    s = 1j * w
+    P = 1 / (s + 1)
+    # u = kp e + k1 x1 + k2 x2 with D_r = kp: y = P u, e = -y, x1 = e/s, x2 = (e + v)/s
+    # y (1 + P kp + P (k1 + k2)/s) = P k2 v/s
+    y = P * k2 / s / (1 + P * kp + P * (k1 + k2) / s)
+    x2 = (v := 1.0) / s - y / s
+    H = res.beta * y + x2 * v
+    A = fh.Loop("1/(s+1)", C).matrices(0)["A"]
+    G = np.linalg.solve(
+        1j * w[:, None, None] * np.eye(3) - A, np.broadcast_to([0.0, 0.0, 1.0], (w.size, 3))[..., None]
+    )
+    np.testing.assert_allclose(res.beta * G[:, 0, 0] + G[:, 2, 0], H, rtol=1e-10)
+    assert res.satisfied == bool(np.all(H.real > 0) and res.high_frequency > 0)
+
+
+def test_hbeta_custom_grid_is_used():
+    """On a grid that stops below the band where ``Re H`` turns negative, any β passes the grid test;
+    the verdict then rests on the high-frequency limit and the reported worst value is on that grid."""
+    loop = fh.Loop("1/(s+1)", fh.clegg(1.0), reference=0.0)
+    w = np.geomspace(1e-2, 1e-1, 50)
+    res = hbeta_condition(loop, omega=w)
+    assert res.min_real_part == pytest.approx(_objective(_h_clegg(res.beta, [1.0], [1.0, 1.0], w), w, 1.0))
+    assert res.min_real_part != pytest.approx(hbeta_condition(loop).min_real_part, rel=1e-3)
+
+
+def test_hbeta_unstable_base_reports_without_a_certificate():
+    res = hbeta_condition(fh.Loop("1/(s-1)", fh.clegg(0.1), reference=0.0))
+    assert (res.satisfied, res.base_stable, res.rho) == (False, False, 1.0)
+    assert math.isnan(res.beta)
+    assert math.isnan(res.min_real_part)
+    assert math.isnan(res.high_frequency)
+    assert "not stable" in res.reason
+
+
+def test_hbeta_partial_reset_within_the_unit_disc_uses_the_same_certificate():
+    """``x_r⁺ = γ x_r`` changes ``V`` by ``ρ(γ² - 1) x_r² ≤ 0`` on ``e = 0``: the flow certificate of the
+    full reset carries over unchanged for ``|γ| ≤ 1``."""
+    full = hbeta_condition(fh.Loop("1/(s+1)", fh.clegg(1.0), reference=0.0))
+    part = hbeta_condition(
+        fh.Loop("1/(s+1)", fh.ResetController(0.0, 1.0, 1.0, 0.0, 1.0, fh.ZeroCrossing(), A_R=-0.5))
+    )
+    assert part.satisfied
+    assert part.beta == full.beta
+
+
+@pytest.mark.parametrize(
+    ("controller", "match"),
+    [
+        (fh.clegg(1.0, 0.5), "integer-order"),
+        (fh.ResetController(0.0, 1.0, 1.0, 0.0, 1.0, fh.ZeroCrossing(), A_R=1.5), "gamma"),
+        (fh.ResetController(np.zeros((2, 2)), [1, 1], [1, 1], 0.0, 1.0, fh.ZeroCrossing()), "exactly one"),
+        (fh.clegg(1.0, condition=fh.FixedInstants(period=1.0)), "ZeroCrossing"),
+        (
+            fh.ResetController(0.0, 1.0, 1.0, 0.0, 1.0, fh.ZeroCrossing(), fh.ToValue(1.0, 1, 1.0)),
+            "resets to zero",
+        ),
+        (
+            fh.ResetController(
+                np.zeros((2, 2)), [1, 1], [1, 1], 0.0, 1.0, fh.ZeroCrossing(), A_R=[[1, 0], [0.5, 0]]
+            ),
+            "gamma",
+        ),
+    ],
+)
+def test_hbeta_refuses_what_the_certificate_does_not_cover(controller, match):
+    with pytest.raises(fh.ModelError, match=match):
+        hbeta_condition(fh.Loop("1/(s+1)", controller, reference=0.0))
+
+
+def test_hbeta_refuses_loops_without_reset_and_switched_plants():
+    with pytest.raises(fh.ModelError, match="no reset controller"):
+        hbeta_condition(fh.Loop("1/(s+1)", fh.pid(1.0, 1.0, 0.0)))
+    plant = fh.SwitchedPlant(["1/(s+1)", "2/(s+1)"], fh.Schedule((1.0,), (1,)))
+    with pytest.raises(fh.ModelError, match="switched"):
+        hbeta_condition(fh.Loop(plant, fh.clegg(1.0), reference=0.0))
+
+
+# ----------------------------------------------------------------------------- Poincaré map
+def test_clegg_orbit_is_the_closed_form():
+    """``P = 1/(s+1)``, CI, ``r = 1``: after a reset ``x = [1, 0]`` (``y = r``); with ``z = x_p - 1``,
+    ``w = x_r - 1``: ``z' = -z + w``, ``w' = -z`` gives ``z = -(2/√3) e^{-t/2} sin(√3 t/2)``, back to 0 at
+    ``T = 2π/√3`` with its minimum ``-e^{-π/(3√3)}``: amplitude ``e^{-π/(3√3)}/2``.  Every orbit starts
+    at ``[1, 0]``, so the map is constant: multipliers 0."""
+    c = poincare_limit_cycle(fh.Loop("1/(s+1)", fh.clegg(1.0)), t_final=30.0, dt=1e-2)
+    assert c.found
+    assert c.resets_per_period == 1
+    assert c.period == pytest.approx(2 * math.pi / math.sqrt(3), rel=1e-12)
+    np.testing.assert_allclose(c.post_reset_state, [1.0, 0.0], atol=1e-10)
+    assert c.amplitude == pytest.approx(0.5 * math.exp(-math.pi / (3 * math.sqrt(3))), rel=1e-4)
+    assert c.multipliers.shape == (2,)
+    assert np.max(np.abs(c.multipliers)) < 1e-5
+    assert c.residual < 1e-9
+
+
+def test_clegg_orbit_from_a_guess_and_with_a_gain():
+    """``u = k x_r``: ``z' = -z + k w``, ``w' = -z``: eigenvalues ``-1/2 ± j√(k - 1/4)``, period
+    ``π/√(k - 1/4)``; the guess path needs no simulation."""
+    k = 4.0
+    loop = fh.Loop("1/(s+1)", fh.clegg(k))
+    c = poincare_limit_cycle(loop, t_guess=1.5, x_guess=np.array([1.0, 0.05]))
+    assert c.found
+    assert c.resets_per_period == 1
+    assert c.period == pytest.approx(math.pi / math.sqrt(k - 0.25), rel=1e-12)
+    np.testing.assert_allclose(c.post_reset_state, [1.0, 0.0], atol=1e-10)
+
+
+def test_no_cycle_without_resets():
+    """``r = 0`` from rest: no zero crossing, no orbit; the result says so."""
+    c = poincare_limit_cycle(fh.Loop("1/(s+1)", fh.clegg(1.0), reference=0.0), t_final=5.0, dt=1e-2)
+    assert not c.found
+    assert math.isnan(c.period)
+    assert c.resets_per_period == 0
+    assert c.residual == math.inf
+    np.testing.assert_array_equal(c.post_reset_state, [0.0, 0.0])
+    assert c.amplitude == 0.0
+    assert c.multipliers.size == 0
+
+
+@pytest.mark.parametrize(
+    ("loop", "kwargs", "match"),
+    [
+        (fh.Loop("1/(s+1)", fh.pid(1.0, 1.0, 0.0)), {"t_final": 1.0, "dt": 0.1}, "zero-crossing"),
+        (
+            fh.Loop("1/(s+1)", fh.clegg(1.0, condition=fh.FixedInstants(period=1.0))),
+            {"t_final": 1.0, "dt": 0.1},
+            "zero-crossing",
+        ),
+        (fh.Loop("1/(s+1)", fh.clegg(1.0, 0.5)), {"t_final": 1.0, "dt": 0.1}, "integer-order"),
+        (
+            fh.Loop(fh.SwitchedPlant(["1/(s+1)", "2/(s+1)"], fh.Schedule((1.0,), (1,))), fh.clegg(1.0)),
+            {"t_final": 1.0, "dt": 0.1},
+            "switched",
+        ),
+        (
+            fh.Loop("1/(s+1)", fh.clegg(1.0), reference=("steps", [0.0, 1.0], [1.0, 2.0])),
+            {"t_final": 1.0, "dt": 0.1},
+            "constant reference",
+        ),
+        (fh.Loop("1/(s+1)", fh.clegg(1.0)), {"t_guess": 1.0}, "give t_guess and x_guess"),
+    ],
+)
+def test_poincare_refuses_loops_it_does_not_cover(loop, kwargs, match):
+    with pytest.raises(fh.ModelError, match=match):
+        poincare_limit_cycle(loop, **kwargs)
+
+
+# ----------------------------------------------------------------------------- harmonic balance
+def test_harmonic_balance_of_clegg_on_a_double_lag_is_the_closed_form():
+    """``arg N = -π/2 + atan(4/π)`` at every ω, ``arg P = -2 atan ω``: ``-π`` at
+    ``ω = tan(π/4 + atan(4/π)/2)``; gain ``|1 + 4j/π| / (ω (1 + ω²))``."""
+    hb = harmonic_balance(fh.clegg(1.0), "1/((s+1)^2)")
+    wp = math.tan(math.pi / 4 + math.atan(4 / math.pi) / 2)
+    assert hb["omega_pi"] == pytest.approx(wp, rel=1e-10)
+    assert hb["gain_db"] == pytest.approx(20 * math.log10(CLEGG_GAIN / (wp * (1 + wp**2))), abs=1e-9)
+    assert hb["predicted"] == (abs(hb["gain_db"]) < 1.0)
+
+
+@pytest.mark.parametrize(
+    ("offset_db", "predicted"), [(0.0, True), (0.9, True), (-0.9, True), (1.2, False), (-1.2, False)]
+)
+def test_harmonic_balance_predicts_a_cycle_within_one_db(offset_db, predicted):
+    """Scale the plant so that the gain at the phase crossover is ``offset_db``: a cycle is suggested
+    within 1 dB of 0 dB."""
+    wp = math.tan(math.pi / 4 + math.atan(4 / math.pi) / 2)
+    k = 10 ** (offset_db / 20) * wp * (1 + wp**2) / CLEGG_GAIN
+    hb = harmonic_balance(fh.clegg(1.0), f"{k!r}/((s+1)^2)")
+    assert hb["gain_db"] == pytest.approx(offset_db, abs=1e-9)
+    assert hb["predicted"] is predicted or hb["predicted"] == predicted
+
+
+def test_harmonic_balance_takes_the_first_phase_crossing():
+    """``P = 1/(s+1)⁴``: the phase ``arg N - 4 atan ω`` passes ``-180°`` at ``atan ω = (π + arg N)/4``
+    and ``-360°`` later; the first is reported."""
+    hb = harmonic_balance(fh.clegg(1.0), "1/((s+1)^4)")
+    wp = math.tan((math.pi + CLEGG_PHASE) / 4)
+    assert hb["omega_pi"] == pytest.approx(wp, rel=1e-10)
+    assert hb["gain_db"] == pytest.approx(20 * math.log10(CLEGG_GAIN / (wp * (1 + wp**2) ** 2)), abs=1e-9)
+
+
+def test_harmonic_balance_without_a_phase_crossing():
+    """``P = 1/(s+1)``: the phase stays above ``arg N - 90° > -180°``."""
+    hb = harmonic_balance(fh.clegg(1.0), "1/(s+1)")
+    assert math.isnan(hb["omega_pi"])
+    assert hb["gain_db"] == -math.inf
+    assert hb["predicted"] is False
+
+
+def test_harmonic_balance_on_a_custom_grid():
+    """The crossing is bracketed on the given grid only: a grid above it finds nothing."""
+    wp = math.tan(math.pi / 4 + math.atan(4 / math.pi) / 2)
+    inside = harmonic_balance(fh.clegg(1.0), "1/((s+1)^2)", omega=np.geomspace(wp / 3, wp * 3, 20))
+    assert inside["omega_pi"] == pytest.approx(wp, rel=1e-10)
+    above = harmonic_balance(fh.clegg(1.0), "1/((s+1)^2)", omega=np.geomspace(wp * 2, wp * 20, 20))
+    assert math.isnan(above["omega_pi"])
+
+
+# ----------------------------------------------------------------------------- DF margins
+@pytest.mark.parametrize("k", [0.3, 3.0])
+def test_df_margins_of_clegg_on_a_static_gain(k):
+    """``N k = k (1 + 4j/π)/(jω)``: ``ω_c = k |1 + 4j/π|``, PM ``= 180° + arg N = 90° + atan(4/π)``."""
+    wc, pm = describing_function_margins(fh.clegg(1.0), f"{k!r}")
+    assert wc == pytest.approx(k * CLEGG_GAIN, rel=1e-10)
+    assert pm == pytest.approx(180.0 + math.degrees(CLEGG_PHASE), abs=1e-9)
+
+
+def test_df_margins_past_the_phase_crossover_are_negative():
+    """``P = k/(s+1)³`` with the crossover beyond ``-180°``: PM ``= 180° + (arg N - 3 atan ω_c) < 0``,
+    ``ω_c`` from ``k |1 + 4j/π| = ω (1 + ω²)^{3/2}``."""
+    from scipy.optimize import brentq
+
+    k = 20.0
+    wc_ref = brentq(lambda w: k * CLEGG_GAIN - w * (1 + w * w) ** 1.5, 1e-3, 1e3, xtol=1e-15)
+    wc, pm = describing_function_margins(fh.clegg(1.0), f"{k!r}/((s+1)^3)")
+    assert wc == pytest.approx(wc_ref, rel=1e-10)
+    pm_ref = 180.0 + math.degrees(CLEGG_PHASE - 3 * math.atan(wc_ref))
+    assert pm_ref < 0
+    assert pm == pytest.approx(pm_ref, abs=1e-8)
+
+
+def test_df_margins_without_a_crossover_and_on_a_custom_grid():
+    assert describing_function_margins(fh.clegg(1.0), "1e-9/(s+1)") == (
+        pytest.approx(math.nan, nan_ok=True),
+        math.inf,
+    )
+    k = 3.0
+    wc, _ = describing_function_margins(fh.clegg(1.0), f"{k!r}", omega=np.geomspace(1.0, 10.0, 5))
+    assert wc == pytest.approx(k * CLEGG_GAIN, rel=1e-10)
+    assert math.isnan(describing_function_margins(fh.clegg(1.0), "3", omega=np.geomspace(10, 100, 5))[0])
+
+
+@pytest.mark.parametrize("memory", ["restart", "keep"])
+def test_df_margins_follow_the_memory_policy(memory):
+    """CI^α with ``α = 0.6`` on ``1/s``: the crossover of ``N_memory(ω)/(jω)`` found independently."""
+    from scipy.optimize import brentq
+
+    C = fh.clegg(1.0, 0.6)
+
+    def L(w):
+        return complex(describing_function(C, [w], memory=memory)[0] / (1j * w))
+
+    wc_ref = brentq(lambda w: abs(L(w)) - 1.0, 1e-2, 1e2, xtol=1e-15)
+    wc, pm = describing_function_margins(C, "1/s", memory=memory)
+    assert wc == pytest.approx(wc_ref, rel=1e-10)
+    assert pm == pytest.approx(180.0 + math.degrees(np.angle(L(wc_ref))), abs=1e-8)
+    other = describing_function_margins(C, "1/s", memory="keep" if memory == "restart" else "restart")
+    assert other[0] != pytest.approx(wc, rel=1e-3)
