@@ -29,10 +29,14 @@ def _no_global_state_leak():
 
 
 def pytest_collection_modifyitems(config, items):
-    """Skip the tests marked ``deep_recursion`` under mutmut (see :data:`UNDER_MUTMUT`)."""
+    """Skip the tests marked ``deep_recursion`` or ``subprocess`` under mutmut (see :data:`UNDER_MUTMUT`)."""
     if not UNDER_MUTMUT:
         return
-    skip = pytest.mark.skip(reason="recursion-limit test: mutmut's trampolines deepen the stack")
+    reasons = {
+        "deep_recursion": "recursion-limit test: mutmut's trampolines deepen the stack",
+        "subprocess": "runs frachybrid in a child process, outside mutmut's bookkeeping",
+    }
     for item in items:
-        if "deep_recursion" in item.keywords:
-            item.add_marker(skip)
+        for mark, reason in reasons.items():
+            if mark in item.keywords:
+                item.add_marker(pytest.mark.skip(reason=reason))

@@ -31,6 +31,7 @@ def test_non_ascii_characters_are_parse_errors(text):
     assert 0 <= info.value.column < len(text)
 
 
+@pytest.mark.subprocess
 def test_non_ascii_under_python_O_is_still_a_parse_error():
     code = "import frachybrid as fh\ntry:\n    fh.tf('é')\nexcept fh.ParseError:\n    print('typed')"
     out = subprocess.run([sys.executable, "-O", "-c", code], capture_output=True, text=True, check=True)
@@ -262,6 +263,7 @@ def _one_line_error(r: subprocess.CompletedProcess, code: int) -> str:
     return lines[0]
 
 
+@pytest.mark.subprocess
 def test_cli_out_is_an_existing_file(tmp_path):
     f = tmp_path / "file"
     f.write_text("x")
@@ -269,27 +271,32 @@ def test_cli_out_is_an_existing_file(tmp_path):
     assert "not a folder" in line
 
 
+@pytest.mark.subprocess
 def test_cli_out_cannot_be_created():
     line = _one_line_error(_cli("tf", "1/(s+1)", "--bode", "--out", "/proc/x"), 2)
     assert "/proc/x" in line
 
 
+@pytest.mark.subprocess
 def test_cli_non_ascii_model():
     line = _one_line_error(_cli("tf", "é/(s+1)"), 2)
     assert "U+00E9" in line
 
 
+@pytest.mark.subprocess
 def test_cli_sign_chain_model():
     r = _cli("tf", "--", "-" * 990 + "s")
     assert r.returncode == 0, r.stderr
     assert "model:        s" in r.stdout
 
 
+@pytest.mark.subprocess
 def test_cli_usage_error_is_one_line():
     _one_line_error(_cli("tf"), 2)
     _one_line_error(_cli("nosuchcommand"), 2)
 
 
+@pytest.mark.subprocess
 def test_cli_broken_pipe_exits_quietly():
     p = subprocess.Popen(
         [sys.executable, "-m", "frachybrid.cli", "info"], stdout=subprocess.PIPE, stderr=subprocess.PIPE
@@ -305,6 +312,7 @@ def test_cli_broken_pipe_exits_quietly():
 
 
 # --------------------------------------------------------------------------- global state
+@pytest.mark.subprocess
 def test_plotting_never_changes_the_matplotlib_backend(tmp_path):
     code = (
         "import matplotlib, frachybrid as fh\n"

@@ -71,6 +71,7 @@ def test_cycle_tolerance_is_tied_to_dt():
     assert cycle_tolerance(0.5, 1.0) == 1e-2  # cap
 
 
+@pytest.mark.subprocess
 def test_the_cli_reports_the_cycle_and_the_poincare_analysis(tmp_path):
     f = tmp_path / "c.toml"
     f.write_text(

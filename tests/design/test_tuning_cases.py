@@ -66,6 +66,7 @@ SPECS_SHIPPED = [n for n in scenario.shipped() if scenario.load(n).specs]
 
 
 @pytest.mark.parametrize("name", SPECS_SHIPPED)
+@pytest.mark.subprocess
 def test_every_shipped_scenario_with_specs_tunes_as_shipped(name, tmp_path):
     """Through the command line, with --json and --write; the written scenario loads and keeps its kind."""
     out = tmp_path / f"{name}.toml"
@@ -87,6 +88,7 @@ def test_every_shipped_scenario_with_specs_tunes_as_shipped(name, tmp_path):
 
 
 @pytest.mark.parametrize("family", ["pi", "pid", "fpi", "fpd", "npid", "fpid"])
+@pytest.mark.subprocess
 def test_tune_one_plant_scenario_from_the_shell(family, tmp_path):
     """`frachybrid tune FILE` on a one-model [plant]: it used to fail on r.quadratic (None)."""
     f = tmp_path / "one.toml"

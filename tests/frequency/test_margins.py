@@ -89,6 +89,19 @@ def test_bode_and_nyquist_data():
     assert n.plot() is not None
 
 
+def test_nyquist_values_are_the_frequency_response():
+    """``1/(jω + 1)`` at the given grid, and the default grid is :func:`default_omega`'s."""
+    w = np.array([0.1, 1.0, 10.0])
+    n = fh.nyquist(tf("1/(s+1)"), w)
+    np.testing.assert_array_equal(n.omega, w)
+    np.testing.assert_allclose(n.response, 1 / (1j * w + 1), rtol=1e-14)
+    from frachybrid.frequency.response import default_omega
+
+    d = fh.nyquist(tf("1/(s+1)"))
+    np.testing.assert_array_equal(d.omega, default_omega(tf("1/(s+1)")))
+    np.testing.assert_allclose(d.response, 1 / (1j * d.omega + 1), rtol=1e-13)
+
+
 def test_margins_errors():
     with pytest.raises(fh.ModelError):
         fh.margins(tf("0"))

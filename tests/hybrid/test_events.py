@@ -139,3 +139,68 @@ def test_event_source_defaults():
     s = _Reschedule()
     assert s.scheduled(1.0, 1) == []
     assert s.indicator(0) is None
+
+
+# --------------------------------------------------------------------------- the watch's bookkeeping
+@pytest.mark.parametrize(
+    ("times", "t_final", "expected"),
+    [
+        ((0.0, 0.5, 1.0, 2.0), 1.0, [0.5]),
+        ((0.25, 0.75), 0.75, [0.25]),
+        ((1e-300,), 1.0, [1e-300]),
+        ((), 1.0, []),
+    ],
+)
+def test_breakpoints_inside_the_open_horizon_only(times, t_final, expected):
+    """A jump at t = 0 is the initial value and one at t_final is past the run: neither is an event."""
+    got = fh.hybrid.events.Breakpoints(times).scheduled(t_final, 1)
+    assert got == [(t, None) for t in expected]
+
+
+def test_suppress_counts_and_keeps_the_new_sign_of_a_crossing():
+    """A suppressed crossing is consumed: its sign becomes the memory, so it cannot fire later."""
+    from frachybrid.timesim import indicator as layout
+
+    w = Watch(fh.ZeroCrossing())
+    w.arm(Crossing("e"), 0.0)
+    w.suppress(-1.0)
+    w.suppress(1.0)
+    assert w.suppressed == 2
+    assert w.state[layout.IND_LAST_SIGN] == 1.0
+    assert w.pred_state is False
+
+
+def test_suppress_of_a_predicate_waits_for_it_to_turn_false():
+    from frachybrid.timesim import indicator as layout
+
+    w = Watch(fh.ZeroCrossing())
+    w.arm(BecomesTrue(lambda tt, s: s["e"] > 0.0), 0.0)
+    w.suppress(1.0)
+    assert w.suppressed == 1
+    assert w.pred_state is True
+    assert w.state[layout.IND_LAST_SIGN] == 0.0  # a predicate has no sign memory
+    t = np.arange(3.0)
+    assert w.scan(t, _sig([1.0, 1.0, 1.0]), 0, 3) is None  # still true: no new rise
+    assert w.scan(t, _sig([-1.0, -1.0, 1.0]), 0, 3) == 2
+
+
+def test_suppress_of_a_level_counts_only():
+    w = Watch(fh.ZeroCrossing())
+    w.arm(IsTrue(lambda tt, s: True), 0.0)
+    w.suppress(1.0)
+    assert (w.suppressed, w.pred_state) == (1, False)
+
+
+def test_set_dwell_extends_from_the_last_event():
+    """The dwell window is measured from the last event, not from now."""
+    w = Watch(fh.ZeroCrossing())
+    w.arm(Crossing("e"), 0.0)
+    w.fired(2.0)
+    assert not w.in_dwell(2.0)
+    w.set_dwell(0.5)
+    assert w.dwell == 0.5
+    assert w.in_dwell(2.4999)
+    assert not w.in_dwell(2.5)
+    t = np.array([2.1, 2.2, 2.6, 2.7])
+    assert w.scan(t, _sig([1.0, -1.0, 1.0, -1.0]), 0, 4) == 2  # the change at 2.2 is consumed, 2.6 fires
+    assert w.suppressed == 1

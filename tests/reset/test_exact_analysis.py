@@ -336,3 +336,14 @@ def test_df_margins_follow_the_memory_policy(memory):
     assert pm == pytest.approx(180.0 + math.degrees(np.angle(L(wc_ref))), abs=1e-8)
     other = describing_function_margins(C, "1/s", memory="keep" if memory == "restart" else "restart")
     assert other[0] != pytest.approx(wc, rel=1e-3)
+
+
+@pytest.mark.parametrize("w", [1e-3, 0.7, 2.0, 1e4])
+def test_clegg_df_is_its_closed_form(w):
+    """``N(ω) = 4/(πω) - j/ω``: magnitude ``|1 + 4j/π|/ω``, phase ``-90° + atan(4/π) = -38.15°``."""
+    from frachybrid.reset.describing import clegg_df
+
+    n = complex(clegg_df([w])[0])
+    assert n.real == pytest.approx(4 / (math.pi * w), rel=1e-15)
+    assert n.imag == pytest.approx(-1 / w, rel=1e-15)
+    assert math.degrees(np.angle(n)) == pytest.approx(-90 + math.degrees(math.atan(4 / math.pi)), abs=1e-12)

@@ -27,6 +27,7 @@ from frachybrid.discrete.methods import (
     operator_power,
 )
 from frachybrid.errors import ModelError
+from frachybrid.hybrid.sampled import LinearSampleRunner, SampledController
 
 __all__ = ["BAND_TOLERANCE", "DiscreteController", "ErrorReport", "check_band", "discretize"]
 
@@ -205,7 +206,7 @@ class ErrorReport:
 
 
 @dataclass(frozen=True, eq=False)
-class DiscreteController:
+class DiscreteController(SampledController):
     """A discrete-time implementation of a linear (fractional) controller, sampling period ``Ts``.
 
     Build one with :func:`discretize`.  ``u_k`` is computed from ``e_k`` and the past (the output
@@ -446,7 +447,9 @@ def _sos_step(
     return x
 
 
-class _LinearRunner:
+class _LinearRunner(LinearSampleRunner):
+    """One run of a :class:`DiscreteController` (sections or taps)."""
+
     def __init__(self, ctrl: DiscreteController) -> None:
         self.ctrl = ctrl
         self.state = ctrl.initial_state()  # the taps form's; sections keep theirs in _z
@@ -457,6 +460,11 @@ class _LinearRunner:
             return _sos_step(self.ctrl._sections, e, self._z), False
         u, self.state = self.ctrl.step(e, self.state)
         return u, False
+
+    @property
+    def n_sections(self) -> int | None:
+        """Second-order sections (``None`` for the taps form)."""
+        return None if self.ctrl.sos is None else int(self.ctrl.sos.shape[0])
 
     def compiled(
         self,

@@ -44,6 +44,7 @@ from frachybrid.discrete.controller import DiscreteController, discretize
 from frachybrid.discrete.methods import DiscretizationMethod
 from frachybrid.errors import ModelError
 from frachybrid.hybrid.reset_controllers import FixedInstants, ResetContext, ZeroCrossing
+from frachybrid.hybrid.sampled import SampledController, SampleRunner
 
 __all__ = ["DISCRETE_MEMORY", "DiscreteResetController", "discretize_reset"]
 
@@ -51,7 +52,7 @@ DISCRETE_MEMORY = ("restart", "keep")
 
 
 @dataclass(frozen=True, eq=False)
-class DiscreteResetController:
+class DiscreteResetController(SampledController):
     """A sampled (fractional) reset controller; see the module docstring for the sample semantics.
 
     Attributes
@@ -114,7 +115,7 @@ class DiscreteResetController:
         )
 
 
-class _ResetRunner:
+class _ResetRunner(SampleRunner):
     """The per-run state: filter states, offsets, the last non-zero error sign, the sample counter."""
 
     def __init__(self, ctrl: DiscreteResetController, dtype: np.dtype[Any] | None = None) -> None:

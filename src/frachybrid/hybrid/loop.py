@@ -28,6 +28,7 @@ from frachybrid.errors import ModelError
 from frachybrid.frequency.response import as_ftf
 from frachybrid.hybrid.events import Breakpoints, EventSource
 from frachybrid.hybrid.reset_controllers import ResetController
+from frachybrid.hybrid.sampled import SampledController
 from frachybrid.hybrid.signals import Signal, as_signal
 from frachybrid.hybrid.switching import Schedule, SwitchedPlant
 from frachybrid.models.statespace import FractionalStateSpace, realize
@@ -80,10 +81,7 @@ class ControllerRealization:
 
 
 def _controller(K: Any, derivative_filter: float | None) -> ControllerRealization:
-    from frachybrid.discrete.controller import DiscreteController
-    from frachybrid.discrete.reset import DiscreteResetController
-
-    if isinstance(K, (DiscreteController, DiscreteResetController)):
+    if isinstance(K, SampledController):
         # sampled-data loop: one state, the zero-order-held output, updated by the sampler's events
         return ControllerRealization(np.zeros((1, 1)), np.zeros(1), np.ones(1), 0.0, np.ones(1), None, 0.0, K)
     if isinstance(K, ResetController):
@@ -178,10 +176,7 @@ class Loop:
     @property
     def sampled(self) -> bool:
         """True for a sampled-data loop (a discrete controller behind a zero-order hold)."""
-        from frachybrid.discrete.controller import DiscreteController
-        from frachybrid.discrete.reset import DiscreteResetController
-
-        return isinstance(self.controller.model, (DiscreteController, DiscreteResetController))
+        return isinstance(self.controller.model, SampledController)
 
     @property
     def n_plant(self) -> int:

@@ -41,6 +41,7 @@ from numpy.typing import NDArray
 from frachybrid._lazy import lazy_module
 from frachybrid.hybrid.events import EventContext, EventSource, Outcome
 from frachybrid.hybrid.flows import CQKeepFlow, LTIFlow, step_tolerance
+from frachybrid.hybrid.sampled import LinearSampleRunner
 
 kernels = lazy_module("frachybrid.timesim.kernels")
 
@@ -167,7 +168,6 @@ def superposed_run(run: SampledRun) -> OnePass | None:
     """
     from scipy.signal import oaconvolve
 
-    from frachybrid.discrete.controller import _LinearRunner
     from frachybrid.timesim.solver import solve_linear
 
     found = _one_pass(run, CQKeepFlow, linear=False)
@@ -205,7 +205,7 @@ def superposed_run(run: SampledRun) -> OnePass | None:
     g = S[::m][: K + 1] @ sys.E if K else np.zeros(1)
     du = np.zeros(K)
     events: list[Any] = []
-    if isinstance(sampler.runner, _LinearRunner):
+    if isinstance(sampler.runner, LinearSampleRunner):
         _linear_samples(sampler.runner, base, g, du, float(Z[col]))
     else:  # a controller in Python (a sampled reset controller): it reads the plant's state too
         _python_samples(loop, coords, sampler.runner, taus[sample_at], free[j], w_plus, S[::m][: K + 1],
@@ -273,21 +273,18 @@ def _one_pass(
     t_final``) with every entry within that of it (a sample on a reference step is one instant);
     chains of near-coincident entries, or entries within it of either end, are left to the event
     loop."""
-    from frachybrid.discrete.controller import _LinearRunner
-
     loop, sources, schedule, t_final = run.loop, run.sources, run.schedule, run.t_final
     sampler = sources[0] if sources else None
     if not (
         isinstance(sampler, Sampler)
-        and (isinstance(sampler.runner, _LinearRunner) or not linear)
+        and (isinstance(sampler.runner, LinearSampleRunner) or not linear)
         and isinstance(run.flow, flow_type)
         and len(run.systems) == 1
         and all(w.indicator is None for w in run.watches)
         and all(sources[i].kind in ("sample", "break") for _, _, i, _ in schedule)
     ):
         return None
-    sos = sampler.runner.ctrl.sos if linear else None
-    if sos is not None and sos.shape[0] == 0:  # no sections: the kernels would read it as taps
+    if linear and sampler.runner.n_sections == 0:  # no sections: the kernels would read it as taps
         return None
     expanded, column = run.coords._targets
     if loop.n_plant in expanded:
