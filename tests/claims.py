@@ -224,8 +224,10 @@ CLAIMS: dict[str, list[tuple[str, tuple[str, ...] | str]]] = {
         ("anchored to the exact low-frequency asymptote", (T_Q_FAR, T_MARGINS)),
     ],
     "src/frachybrid/frequency/stability.py": [
-        ("replaced by the exact asymptotes", (T_ARGUMENT, T_NONCOMM)),
         ("then holds on the tail of the axis", (T_NEUTRAL, T_DELAY_CL)),
+    ],
+    "src/frachybrid/models/stability.py": [
+        ("replaced by the exact asymptotes", (T_ARGUMENT, T_NONCOMM)),
         (
             "which the exact end asymptotes of",
             ("tests/frequency/test_stability.py::test_orders_of_1e_4_and_extreme_coefficients",),

@@ -11,8 +11,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from frachybrid._checks import omega_grid
-from frachybrid.errors import ModelError
-from frachybrid.models.transfer import FractionalTransferFunction, tf
+from frachybrid.models.transfer import FractionalTransferFunction, as_ftf
 
 __all__ = [
     "BodeData",
@@ -30,19 +29,6 @@ __all__ = [
 
 #: Decades either side of 1 rad/s that a default grid may reach (float64 spans about 1e±308).
 OMEGA_DECADES = 290
-
-
-def as_ftf(G: Any, name: str = "G") -> FractionalTransferFunction:
-    """Coerce a model (string, number, python-control object) to a transfer function."""
-    if isinstance(G, FractionalTransferFunction):
-        return G
-    try:
-        return tf(G)
-    except TypeError:
-        pass
-    except ModelError as exc:
-        raise ModelError(f"{name}: {exc}") from None
-    raise ModelError(f"{name}: expected a transfer function, got {type(G).__name__}")
 
 
 def default_omega(G: FractionalTransferFunction, n: int = 1000) -> NDArray[np.float64]:

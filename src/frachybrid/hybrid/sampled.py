@@ -22,7 +22,7 @@ __all__ = ["LinearSampleRunner", "SampleRunner", "SampledController"]
 
 
 class SampleRunner(ABC):
-    """One simulation's evaluator of a discrete controller (it holds the controller's state)."""
+    """One simulation's evaluator of a discrete controller (it keeps the controller's state)."""
 
     @abstractmethod
     def update(self, t: float, e: float, r: float, xp: NDArray[np.float64]) -> tuple[float, bool]:

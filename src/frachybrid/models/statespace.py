@@ -120,7 +120,7 @@ def realize(G: Any) -> FractionalStateSpace:
     ModelError
         If ``G`` is improper or has a delay.
     """
-    from frachybrid.frequency.response import as_ftf
+    from frachybrid.models.transfer import as_ftf
 
     g = as_ftf(G)
     if not g.is_proper:

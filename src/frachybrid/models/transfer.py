@@ -22,9 +22,9 @@ from frachybrid.errors import ModelError
 from frachybrid.models import quasipoly as qp
 
 if TYPE_CHECKING:
-    from frachybrid.frequency.stability import StabilityReport
+    from frachybrid.models.stability import StabilityReport
 
-__all__ = ["FractionalTransferFunction", "tf"]
+__all__ = ["FractionalTransferFunction", "as_ftf", "tf"]
 
 Terms = qp.Terms
 
@@ -237,7 +237,7 @@ class FractionalTransferFunction:
 
     def is_stable(self, **kwargs: Any) -> StabilityReport:
         """Stability of the poles (roots of the denominator); see :func:`frachybrid.stability`."""
-        from frachybrid.frequency.stability import stability
+        from frachybrid.models.stability import stability
 
         return stability(self, **kwargs)
 
@@ -457,3 +457,33 @@ def tf(*args: Any, delay: float = 0.0) -> FractionalTransferFunction:
     if len(args) == 4:
         return FractionalTransferFunction.from_arrays(*args, delay=delay)
     raise ModelError(f"tf() takes 1, 2 or 4 positional arguments, got {len(args)}")
+
+
+def as_ftf(G: Any, name: str = "G") -> FractionalTransferFunction:
+    """Coerce a model (string, number, python-control object) to a transfer function.
+
+    Parameters
+    ----------
+    G : FractionalTransferFunction, str, number or python-control model
+    name : str
+        What the value is called in an error message.
+
+    Raises
+    ------
+    ModelError
+        Naming ``name``, when ``G`` is not a model.
+
+    Examples
+    --------
+    >>> as_ftf("1/(s+1)").den
+    ((1.0, 1.0), (1.0, 0.0))
+    """
+    if isinstance(G, FractionalTransferFunction):
+        return G
+    try:
+        return tf(G)
+    except TypeError:
+        pass
+    except ModelError as exc:
+        raise ModelError(f"{name}: {exc}") from None
+    raise ModelError(f"{name}: expected a transfer function, got {type(G).__name__}")
