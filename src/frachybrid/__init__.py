@@ -63,7 +63,7 @@ from frachybrid.frequency.stability import (
 )
 from frachybrid.hybrid.events import BecomesTrue, Crossing, EventContext, EventSource, Outcome
 from frachybrid.hybrid.loop import Loop, LoopMatrices
-from frachybrid.hybrid.memory import Keep, MemoryPolicy, Oustaloup, ResetRestart, Restart
+from frachybrid.hybrid.memory import Keep, MemoryPolicy, OustaloupMemory, ResetRestart, Restart
 from frachybrid.hybrid.reset_controllers import (
     CallableValue,
     FixedInstants,
@@ -131,7 +131,7 @@ __all__ = [
     "ModelError",
     "NoiseRejection",
     "NyquistData",
-    "Oustaloup",
+    "OustaloupMemory",
     "Outcome",
     "ParseError",
     "Peak",

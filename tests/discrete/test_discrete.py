@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 import frachybrid as fh
-from frachybrid.discrete import GrunwaldLetnikov, OustaloupTustin, discretize
+from frachybrid.discrete import GLDiscretization, OustaloupTustin, discretize
 
 TS = 1e-3
 WN = np.pi / TS
@@ -77,16 +77,16 @@ def test_gl_memory_bound_is_the_exact_sum_of_the_dropped_taps(q, L):
     J = j[-1]
     tail = J**-q / (q * abs(math.gamma(-q)))
     direct = M * Ts**-q * (float(np.sum(np.abs(w[L:]))) + tail)
-    assert GrunwaldLetnikov(memory=L).memory_bound(q, Ts, M) == pytest.approx(direct, rel=1e-6)
+    assert GLDiscretization(window=L).truncation_bound(q, Ts, M) == pytest.approx(direct, rel=1e-6)
     if 1 < q < 2 and L == 1:  # the case: the old asymptotic bound was 1.77x too small at q = 1.5
         old = M * (L * Ts) ** -q / abs(math.gamma(1 - q))
-        assert GrunwaldLetnikov(memory=L).memory_bound(q, Ts, M) > old
+        assert GLDiscretization(window=L).truncation_bound(q, Ts, M) > old
 
 
 def test_gl_memory_bound_and_taps():
-    m = GrunwaldLetnikov(memory=500)
-    assert m.memory_bound(-0.5, 1e-3) == math.inf  # no finite bound for integrals
-    assert GrunwaldLetnikov(memory=3).memory_bound(2.0, 1e-3) == 0.0  # D^2 has three taps
+    m = GLDiscretization(window=500)
+    assert m.truncation_bound(-0.5, 1e-3) == math.inf  # no finite bound for integrals
+    assert GLDiscretization(window=3).truncation_bound(2.0, 1e-3) == 0.0  # D^2 has three taps
     Kd = discretize(fh.tf("s^0.5"), 1e-3, m)
     assert Kd.form == "taps"
     assert Kd.b.size == 501

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 import frachybrid as fh
-from frachybrid.discrete import GrunwaldLetnikov
+from frachybrid.discrete import GLDiscretization
 
 SERVO = "0.93/(0.61*s+1)"
 PZT = "3e6/(s^2+1810*s+1e6)"
@@ -22,7 +22,7 @@ def _order(errors: list[float]) -> list[float]:
     ("K", "method"),
     [
         (fh.pid(1.6, 18.5), lambda Ts: "tustin-cfe"),
-        (fh.fpi(0.067, 13.4, 0.75), lambda Ts: GrunwaldLetnikov(memory=round(4 / Ts) + 1)),
+        (fh.fpi(0.067, 13.4, 0.75), lambda Ts: GLDiscretization(window=round(4 / Ts) + 1)),
     ],
     ids=["PI tustin", "FPI gl full memory"],
 )
@@ -129,7 +129,7 @@ _FPI_25 = fh.discretize(fh.fpi(0.138, 0.0673, 0.71), 2.5e-3, "oustaloup-tustin")
         (fh.Loop(VEHICLE, _FPI_25, reference=("steps", [0.0, 5.0013], [0.0, 20.0])), 20.0, 1e-3),
         (fh.Loop(SERVO, fh.discretize(fh.pid(0.5, 0.2), 2.5, "tustin-cfe")), 30.0, 1e-3),
         (
-            fh.Loop(SERVO, fh.discretize(fh.fpi(0.067, 13.4, 0.75), 4e-3, GrunwaldLetnikov(memory=500))),
+            fh.Loop(SERVO, fh.discretize(fh.fpi(0.067, 13.4, 0.75), 4e-3, GLDiscretization(window=500))),
             4.0,
             1e-4,
         ),

@@ -7,7 +7,7 @@ import pytest
 from pymittagleffler import mittag_leffler
 
 import frachybrid as fh
-from frachybrid.hybrid.memory import MEMORY, Keep, Oustaloup, ResetRestart, Restart, as_memory
+from frachybrid.hybrid.memory import MEMORY, Keep, OustaloupMemory, ResetRestart, Restart, as_memory
 
 
 def _E(a: float, b: float, z):
@@ -16,7 +16,7 @@ def _E(a: float, b: float, z):
 
 @pytest.mark.parametrize(
     ("name", "cls"),
-    [("restart", Restart), ("keep", Keep), ("oustaloup", Oustaloup), ("reset-restart", ResetRestart)],
+    [("restart", Restart), ("keep", Keep), ("oustaloup", OustaloupMemory), ("reset-restart", ResetRestart)],
 )
 def test_names_resolve_to_policies(name, cls):
     assert isinstance(as_memory(name), cls)
@@ -30,12 +30,12 @@ def test_unknown_policy_lists_the_names():
     with pytest.raises(fh.SolverError, match="applies to the oustaloup policies"):
         as_memory("keep", (1e-3, 1e3, 5))
     with pytest.raises(fh.SolverError):
-        Oustaloup(band=(10.0, 1.0))
+        OustaloupMemory(band=(10.0, 1.0))
 
 
 def test_oustaloup_shorthand_sets_the_band():
     p = as_memory("oustaloup", (1e-4, 1e4, 12))
-    assert p == Oustaloup((1e-4, 1e4), 12)
+    assert p == OustaloupMemory((1e-4, 1e4), 12)
     assert p.settings(1.0, 1e-3)["oustaloup"] == (1e-4, 1e4, 12)
 
 
@@ -44,7 +44,7 @@ def test_reset_restart_expands_only_non_reset_fractional_states():
     coords = ResetRestart((1e-3, 1e3), 5).coordinates(alpha, {2}, 1.0, 1e-3)
     assert coords.alpha[-1] == 0.7  # the reset state is kept exact
     assert np.all(coords.alpha[:-1] == 1.0)  # the plant's s^-0.5 became an integer filter
-    full = Oustaloup((1e-3, 1e3), 5).coordinates(alpha, {2}, 1.0, 1e-3)
+    full = OustaloupMemory((1e-3, 1e3), 5).coordinates(alpha, {2}, 1.0, 1e-3)
     assert np.all(full.alpha == 1.0)
 
 

@@ -8,22 +8,22 @@ True
 
 from frachybrid.discrete.controller import DiscreteController, ErrorReport, discretize
 from frachybrid.discrete.methods import (
-    METHODS,
+    DISCRETIZATION_METHODS,
     AlAlaouiCFE,
-    GrunwaldLetnikov,
+    GLDiscretization,
     OustaloupTustin,
     TustinCFE,
-    get_method,
+    get_discretization,
 )
 
 __all__ = [
-    "METHODS",
+    "DISCRETIZATION_METHODS",
     "AlAlaouiCFE",
     "DiscreteController",
     "ErrorReport",
-    "GrunwaldLetnikov",
+    "GLDiscretization",
     "OustaloupTustin",
     "TustinCFE",
     "discretize",
-    "get_method",
+    "get_discretization",
 ]

@@ -3,7 +3,7 @@
 A :class:`DiscreteController` is stored as a cascade of second-order sections (``sos``, the
 ``scipy.signal`` layout ``[b0, b1, b2, 1, a1, a2]`` per row, overall gain folded into the first
 section), or — for Grünwald–Letnikov — as two tap vectors ``b``, ``a`` (an ARX filter whose length
-is the memory).  It never stores an expanded high-order polynomial.  Arithmetic runs in float64 or
+is the window).  It never stores an expanded high-order polynomial.  Arithmetic runs in float64 or
 float32 (``dtype=``), the precision of the exported C.
 """
 
@@ -21,9 +21,9 @@ from frachybrid import _checks
 from frachybrid.discrete.methods import (
     _CFE,
     DiscretizationMethod,
-    GrunwaldLetnikov,
+    GLDiscretization,
     OustaloupTustin,
-    get_method,
+    get_discretization,
     operator_power,
 )
 from frachybrid.errors import ModelError
@@ -360,7 +360,7 @@ class DiscreteController(SampledController):
         """The sections for ``scipy.signal.sosfilt`` (a copy)."""
         if self.sos is None:
             raise ModelError(
-                "a Grünwald–Letnikov controller is a tap filter (its memory), not second-order sections; "
+                "a Grünwald–Letnikov controller is a tap filter (its window), not second-order sections; "
                 "use .b and .a with scipy.signal.lfilter, or discretize with 'tustin-cfe'/'oustaloup-tustin'"
             )
         return self.sos.copy()
@@ -580,7 +580,7 @@ def discretize(
         ``"oustaloup-tustin"``, follows every Table I controller within 1 dB and 3° over
         ``[ω_N·1e-4, ω_N/4]`` (``ω_N = π/Ts``).
     order : int, optional
-        CFE degree (default 5), Oustaloup order (default 6) or GL memory in samples (default 1000).
+        CFE degree (default 5), Oustaloup order (default 6) or GL window in samples (default 1000).
     band : (float, float), optional
         ``(omega_low, omega_high)`` in rad/s over which ``K_d`` must follow ``K(jω)`` (below
         ``ω_N``).  For ``"oustaloup-tustin"`` it places the filters (two decades below
@@ -602,7 +602,7 @@ def discretize(
     from frachybrid.hybrid.reset_controllers import ResetController
 
     Ts = sample_period(Ts)
-    meth = get_method(method, order)
+    meth = get_discretization(method, order)
     wanted = None if band is None else _band(band, Ts)
     if wanted is not None and isinstance(meth, OustaloupTustin) and meth.band is None:
         lo, hi = wanted
@@ -621,7 +621,7 @@ def discretize(
         raise ModelError("K has a delay: discretise the delay-free part and add the delay as samples")
     if not g.num:  # K = 0: the zero filter
         out = DiscreteController(g, Ts, meth, sos=np.array([[0.0, 0.0, 0.0, 1.0, 0.0, 0.0]]), band=wanted)
-    elif isinstance(meth, GrunwaldLetnikov):
+    elif isinstance(meth, GLDiscretization):
         with np.errstate(over="ignore", invalid="ignore"):
             b = sum(c * meth.weights(q, Ts) for c, q in g.num)
             a = sum(c * meth.weights(q, Ts) for c, q in g.den)

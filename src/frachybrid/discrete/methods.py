@@ -1,7 +1,7 @@
 """Discretisation methods for fractional operators: each turns ``s^q`` into a discrete filter.
 
 Every method is a small frozen dataclass, chosen by instance or by its registered name
-(:func:`get_method`).  The accuracy each one claims for ``s^{±α}``, measured by
+(:func:`get_discretization`).  The accuracy each one claims for ``s^{±α}``, measured by
 :meth:`DiscreteController.error_report` for α ∈ {0.3, 0.5, 0.71, 1.5} at the default order and
 asserted by ``tests/discrete`` (``ω_N = π/T``; the errors grow in proportion to α):
 
@@ -38,12 +38,12 @@ only near Nyquist (at ``ω_N·1e-4`` Tustin-CFE is 19 dB and 60° off for the ve
     mapped with the bilinear transform prewarped at ``prewarp`` rad/s; integer powers by the same
     prewarped operator.  Accurate from the band's lower edge up to about ``ω_N/4``, where Tustin's
     frequency warping (a gain error, no phase error for a pure power) takes over.
-``"gl"`` (:class:`GrunwaldLetnikov`)
-    Grünwald–Letnikov: ``D^q e(t_k) ≈ T^{-q} Σ_{j=0}^{L} w_j^{(q)} e_{k-j}`` with a memory of
-    ``L = memory`` samples (short-memory principle).  First order in ``T`` (a phase lag of
+``"gl"`` (:class:`GLDiscretization`)
+    Grünwald–Letnikov: ``D^q e(t_k) ≈ T^{-q} Σ_{j=0}^{L} w_j^{(q)} e_{k-j}`` over a window of
+    ``L = window`` samples (the short-memory principle).  First order in ``T`` (a phase lag of
     ``α ωT/2``); for ``q > 0`` and ``|e| <= M`` the truncation error is at most
-    ``M (L T)^{-q} / |Γ(1 - q)|`` (:meth:`GrunwaldLetnikov.memory_bound`).  Stored as two tap vectors
-    (an ARX filter with ``L + 1`` taps), not as second-order sections.
+    ``M (L T)^{-q} / |Γ(1 - q)|`` (:meth:`GLDiscretization.truncation_bound`).  Stored as two tap
+    vectors (an ARX filter with ``L + 1`` taps), not as second-order sections.
 """
 
 from __future__ import annotations
@@ -59,13 +59,13 @@ from frachybrid import _checks
 from frachybrid.errors import ModelError
 
 __all__ = [
-    "METHODS",
+    "DISCRETIZATION_METHODS",
     "AlAlaouiCFE",
     "DiscretizationMethod",
-    "GrunwaldLetnikov",
+    "GLDiscretization",
     "OustaloupTustin",
     "TustinCFE",
-    "get_method",
+    "get_discretization",
 ]
 
 
@@ -183,25 +183,37 @@ class OustaloupTustin(DiscretizationMethod):
 
 
 @dataclass(frozen=True)
-class GrunwaldLetnikov(DiscretizationMethod):
-    """Grünwald–Letnikov with a memory of ``memory`` samples (the short-memory principle)."""
+class GLDiscretization(DiscretizationMethod):
+    """Grünwald–Letnikov over a window of ``window`` samples (the short-memory principle).
 
-    memory: int = 1000
+    Parameters
+    ----------
+    window : int
+        Samples of history kept, ``L`` (1 to 10⁶; default 1000).
+
+    Examples
+    --------
+    >>> m = GLDiscretization(window=3)
+    >>> [abs(float(w)) for w in m.weights(1.0, 1.0)]  # D¹: the backward difference 1, -1, then zeros
+    [1.0, 1.0, 0.0, 0.0]
+    """
+
+    window: int = 1000
     name: ClassVar[str] = "gl"
     form: ClassVar[str] = "taps"
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "memory", _checks.integer(self.memory, "memory", low=1, high=10**6))
+        object.__setattr__(self, "window", _checks.integer(self.window, "window", low=1, high=10**6))
 
     def weights(self, q: float, Ts: float) -> NDArray[np.float64]:
-        """``T^{-q} w_j^{(q)}``, ``j = 0..memory``: ``w_j = (-1)^j binom(q, j)`` by the recurrence."""
-        w = np.empty(self.memory + 1)
+        """``T^{-q} w_j^{(q)}``, ``j = 0..window``: ``w_j = (-1)^j binom(q, j)`` by the recurrence."""
+        w = np.empty(self.window + 1)
         w[0] = 1.0
-        for j in range(1, self.memory + 1):
+        for j in range(1, self.window + 1):
             w[j] = w[j - 1] * (1.0 - (q + 1.0) / j)
         return w * Ts ** (-q)
 
-    def memory_bound(self, q: float, Ts: float, bound: float = 1.0) -> float:
+    def truncation_bound(self, q: float, Ts: float, bound: float = 1.0) -> float:
         """Truncation error bound of ``D^q`` (``q > 0``) for ``|e| <= bound``.
 
         The dropped taps are ``w_j``, ``j > L``; for ``q > 0`` they all have one sign and sum to
@@ -215,32 +227,33 @@ class GrunwaldLetnikov(DiscretizationMethod):
 
         if q <= 0:
             return math.inf
-        return float(bound * Ts ** (-q) * abs(binom(q - 1.0, self.memory)))
+        return float(bound * Ts ** (-q) * abs(binom(q - 1.0, self.window)))
 
 
-METHODS: dict[str, type[DiscretizationMethod]] = {
-    m.name: m for m in (TustinCFE, AlAlaouiCFE, OustaloupTustin, GrunwaldLetnikov)
+DISCRETIZATION_METHODS: dict[str, type[DiscretizationMethod]] = {
+    m.name: m for m in (TustinCFE, AlAlaouiCFE, OustaloupTustin, GLDiscretization)
 }
 
 
-def get_method(method: Any, order: int | None = None) -> DiscretizationMethod:
+def get_discretization(method: Any, order: int | None = None) -> DiscretizationMethod:
     """A method from an instance or a registered name (``order`` sets the CFE/Oustaloup order or the
-    GL memory).
+    GL window).
 
     Examples
     --------
-    >>> get_method("oustaloup-tustin")
+    >>> get_discretization("oustaloup-tustin")
     OustaloupTustin(order=6, band=None, prewarp=None)
     """
     if isinstance(method, DiscretizationMethod):
         return method
-    if not isinstance(method, str) or method not in METHODS:
+    if not isinstance(method, str) or method not in DISCRETIZATION_METHODS:
         raise ModelError(
-            f"unknown discretisation method {_checks.show(method)}; valid names: {', '.join(METHODS)}"
+            f"unknown discretisation method {_checks.show(method)}; "
+            f"valid names: {', '.join(DISCRETIZATION_METHODS)}"
         )
-    cls = METHODS[method]
+    cls = DISCRETIZATION_METHODS[method]
     if order is None:
         return cls()
-    if cls is GrunwaldLetnikov:
-        return GrunwaldLetnikov(memory=order)
+    if cls is GLDiscretization:
+        return GLDiscretization(window=order)
     return cls(order=order)  # type: ignore[call-arg]

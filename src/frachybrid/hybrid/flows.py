@@ -39,60 +39,16 @@ from numpy.typing import NDArray
 from frachybrid._lazy import lazy_module
 from frachybrid.errors import SolverError
 from frachybrid.hybrid.events import Crossing, Watch
+from frachybrid.hybrid.loop import LoopMatrices
 from frachybrid.timesim import indicator as layout
 from frachybrid.timesim.history import NEAR, CQStepper, EventPiece, bank_for
 from frachybrid.timesim.lti import DyadicFOH, FOHStep, foh_step
 from frachybrid.timesim.methods import Method
 
 kernels = lazy_module("frachybrid.timesim.kernels")
-__all__ = ["CQKeepFlow", "CQRestartFlow", "Chunk", "Flow", "LTIFlow", "ModeSystem", "step_tolerance"]
+__all__ = ["CQKeepFlow", "CQRestartFlow", "Chunk", "Flow", "LTIFlow", "step_tolerance"]
 
 Exogenous = Callable[..., NDArray[np.float64]]
-
-
-@dataclass(frozen=True)
-class ModeSystem:
-    """One plant mode in working coordinates: ``D^α Z = A Z + B w`` and the signal rows."""
-
-    A: NDArray[np.float64]
-    B: NDArray[np.float64]
-    Y: NDArray[np.float64]
-    Yw: NDArray[np.float64]
-    U: NDArray[np.float64]
-    Uw: NDArray[np.float64]
-    E: NDArray[np.float64]
-    Ew: NDArray[np.float64]
-
-    def signal(self, name: str) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-        """``(row on Z, row on w)`` of ``"y"``, ``"u"`` or ``"e"``."""
-        return {"y": (self.Y, self.Yw), "u": (self.U, self.Uw), "e": (self.E, self.Ew)}[name]
-
-    def signals(self, Z: NDArray[np.float64], W: NDArray[np.float64]) -> dict[str, NDArray[np.float64]]:
-        """The loop signals ``r, y, u, e, d, n`` on samples."""
-        return {
-            "r": W[:, 0],
-            "y": Z @ self.Y + W @ self.Yw,
-            "u": Z @ self.U + W @ self.Uw,
-            "e": Z @ self.E + W @ self.Ew,
-            "d": W[:, 1],
-            "n": W[:, 2],
-        }
-
-    def scales(self, Z: NDArray[np.float64], W: NDArray[np.float64]) -> dict[str, NDArray[np.float64]]:
-        """Magnitude of the terms each linear signal is summed from (its round-off scale)."""
-        aZ, aW = np.abs(Z), np.abs(W)
-        return {
-            name: aZ @ np.abs(row) + aW @ np.abs(roww)
-            for name, (row, roww) in (
-                ("y", (self.Y, self.Yw)),
-                ("u", (self.U, self.Uw)),
-                ("e", (self.E, self.Ew)),
-            )
-        }
-
-    def rhs(self, Z: NDArray[np.float64], w: NDArray[np.float64]) -> NDArray[np.float64]:
-        """``A Z + B w`` at one instant."""
-        return np.asarray(self.A @ Z + self.B @ w)
 
 
 @dataclass
@@ -109,7 +65,9 @@ class Chunk:
     complete: bool
 
 
-def _hint(system: ModeSystem, watch: Watch | None) -> tuple[NDArray[np.float64], NDArray[np.float64], float]:
+def _hint(
+    system: LoopMatrices, watch: Watch | None
+) -> tuple[NDArray[np.float64], NDArray[np.float64], float]:
     """Kernel indicator: ``(row on Z, row on w, level)``; an inactive row when there is no linear watch."""
     if watch is None or not isinstance(watch.indicator, Crossing) or not watch.indicator.is_linear:
         return np.zeros(system.A.shape[0]), np.zeros(3), math.nan
@@ -159,7 +117,7 @@ class Flow:
     #: before the stop (a sample like any other).
     ends_on_stop: ClassVar[bool] = True
 
-    def __init__(self, systems: list[ModeSystem], exogenous: Exogenous, dt: float) -> None:
+    def __init__(self, systems: list[LoopMatrices], exogenous: Exogenous, dt: float) -> None:
         self.systems, self.exogenous, self.dt = systems, exogenous, float(dt)
         self.mode = 0
 
@@ -214,7 +172,7 @@ class LTIFlow(Flow):
     #: every sample interval on the same short step).
     SHORT_STEPS = 8
 
-    def __init__(self, systems: list[ModeSystem], exogenous: Exogenous, dt: float) -> None:
+    def __init__(self, systems: list[LoopMatrices], exogenous: Exogenous, dt: float) -> None:
         super().__init__(systems, exogenous, dt)
         self._steps: dict[int, FOHStep] = {}
         self._short: dict[int, list[FOHStep]] = {}
@@ -336,10 +294,6 @@ class LTIFlow(Flow):
             tau, z = flow.bisect(value, v0)
         return float(chunk.t[k - 1] + tau), np.asarray(z)
 
-    def state_at(self, chunk: Chunk, k: int) -> NDArray[np.float64]:
-        """The state of sample ``k``."""
-        return np.asarray(chunk.Z[k])
-
 
 _INACTIVE = np.zeros(layout.IND_SIZE)
 
@@ -349,7 +303,7 @@ class _CQFlow(Flow):
 
     def __init__(
         self,
-        systems: list[ModeSystem],
+        systems: list[LoopMatrices],
         exogenous: Exogenous,
         dt: float,
         alpha: NDArray[np.float64],
@@ -468,7 +422,7 @@ class CQKeepFlow(_CQFlow):
 
     def __init__(
         self,
-        systems: list[ModeSystem],
+        systems: list[LoopMatrices],
         exogenous: Exogenous,
         dt: float,
         alpha: NDArray[np.float64],

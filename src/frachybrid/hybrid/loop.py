@@ -43,7 +43,8 @@ class LoopMatrices:
 
     ``D^α X = A X + B w`` with ``X = [x_p, x_c]``, and the loop signals
     ``y = Y·X + Yw·w``, ``u = U·X + Uw·w``, ``e = E·X + Ew·w``.  Mapping access
-    (``m["A"]``) is kept for the field names.
+    (``m["A"]``) is kept for the field names.  The simulator keeps one per plant mode in its working
+    coordinates (``X = L Z``, the rows multiplied by ``L``).
     """
 
     A: NDArray[np.float64]
@@ -61,6 +62,33 @@ class LoopMatrices:
     def signal(self, name: str) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         """``(row on X, row on w)`` of the linear signal ``"y"``, ``"u"`` or ``"e"``."""
         return {"y": (self.Y, self.Yw), "u": (self.U, self.Uw), "e": (self.E, self.Ew)}[name]
+
+    def signals(self, X: NDArray[np.float64], W: NDArray[np.float64]) -> dict[str, NDArray[np.float64]]:
+        """The loop signals ``r, y, u, e, d, n`` on samples (rows of ``X`` and ``W``)."""
+        return {
+            "r": W[:, 0],
+            "y": X @ self.Y + W @ self.Yw,
+            "u": X @ self.U + W @ self.Uw,
+            "e": X @ self.E + W @ self.Ew,
+            "d": W[:, 1],
+            "n": W[:, 2],
+        }
+
+    def scales(self, X: NDArray[np.float64], W: NDArray[np.float64]) -> dict[str, NDArray[np.float64]]:
+        """Magnitude of the terms each linear signal is summed from (its round-off scale)."""
+        aX, aW = np.abs(X), np.abs(W)
+        return {
+            name: aX @ np.abs(row) + aW @ np.abs(roww)
+            for name, (row, roww) in (
+                ("y", (self.Y, self.Yw)),
+                ("u", (self.U, self.Uw)),
+                ("e", (self.E, self.Ew)),
+            )
+        }
+
+    def rhs(self, X: NDArray[np.float64], w: NDArray[np.float64]) -> NDArray[np.float64]:
+        """``A X + B w`` at one instant."""
+        return np.asarray(self.A @ X + self.B @ w)
 
 
 @dataclass(frozen=True)
@@ -182,11 +210,6 @@ class Loop:
     def n_plant(self) -> int:
         """Plant states."""
         return self.plant.subsystems[0].nstates
-
-    @property
-    def n_controller(self) -> int:
-        """Controller states."""
-        return int(self.controller.A.shape[0])
 
     @property
     def alpha(self) -> NDArray[np.float64]:

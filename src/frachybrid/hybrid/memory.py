@@ -18,7 +18,7 @@ them physically meaningful for some implementation; the choice is always named a
     reset flow as if nothing happened.  The convolution history is global and never restarted;
     events inside a step are handled by a sub-step correction (see
     :mod:`frachybrid.timesim.history`), order ``min(2, 1 + α)`` with events.
-:class:`Oustaloup` (``"oustaloup"``)
+:class:`OustaloupMemory` (``"oustaloup"``)
     Each fractional operator ``x_i = I^{α_i}[v_i]`` is an Oustaloup filter of ``s^{-α_i}`` on a band
     whose integer-order states flow through events and are reset: the loop becomes integer-order
     and is simulated exactly (an approximation of the fractional dynamics, valid in the band).
@@ -26,7 +26,7 @@ them physically meaningful for some implementation; the choice is always named a
     state that holds a constant output with zero input); ``a = 0`` clears it.
 :class:`ResetRestart` (``"reset-restart"``)
     The reset states restart exactly as under :class:`Restart`; every other fractional state is an
-    Oustaloup filter as under :class:`Oustaloup`, so it keeps its memory.
+    Oustaloup filter as under :class:`OustaloupMemory`, so it keeps its memory.
 
 Extension contract: a policy provides :meth:`MemoryPolicy.coordinates` (how fractional states are
 realised: exactly, or expanded into filters) and ``keeps_history`` (whether the remaining
@@ -51,7 +51,7 @@ __all__ = [
     "Coordinates",
     "Keep",
     "MemoryPolicy",
-    "Oustaloup",
+    "OustaloupMemory",
     "ResetRestart",
     "Restart",
     "as_memory",
@@ -218,7 +218,7 @@ def _band(band: Any, n: Any, t_final: float, dt: float) -> tuple[tuple[float, fl
 
 
 @dataclass(frozen=True)
-class Oustaloup(MemoryPolicy):
+class OustaloupMemory(MemoryPolicy):
     """Fractional operators as Oustaloup filters whose states flow through events.
 
     Parameters
@@ -251,7 +251,7 @@ class Oustaloup(MemoryPolicy):
 
 
 @dataclass(frozen=True)
-class ResetRestart(Oustaloup):
+class ResetRestart(OustaloupMemory):
     """Reset states restart exactly; the other fractional states keep memory through Oustaloup filters."""
 
     name: ClassVar[str] = "reset-restart"
@@ -268,7 +268,7 @@ class ResetRestart(Oustaloup):
 MEMORY: dict[str, MemoryPolicy] = {
     "restart": Restart(),
     "keep": Keep(),
-    "oustaloup": Oustaloup(),
+    "oustaloup": OustaloupMemory(),
     "reset-restart": ResetRestart(),
 }
 
@@ -289,7 +289,7 @@ def as_memory(memory: Any, oustaloup: Any = None) -> MemoryPolicy:
         raise SolverError(f"unknown memory policy {_checks.show(memory)}; valid names: {', '.join(MEMORY)}")
     if oustaloup is not None:
         band = _checks.real_array(oustaloup, "oustaloup (w_b, w_h, n)", SolverError, shape=(3,))
-        if not isinstance(policy, Oustaloup):
+        if not isinstance(policy, OustaloupMemory):
             raise SolverError(
                 f"oustaloup=(w_b, w_h, n) applies to the oustaloup policies, not {policy.name!r}"
             )

@@ -43,9 +43,9 @@ from frachybrid import _checks
 from frachybrid.errors import DivergenceWarning, ModelError, SolverError, ZenoError, ZenoWarning
 from frachybrid.hybrid import sampling
 from frachybrid.hybrid.events import Crossing, EventContext, EventSource, Watcher
-from frachybrid.hybrid.flows import Chunk, CQKeepFlow, CQRestartFlow, Flow, LTIFlow, ModeSystem
+from frachybrid.hybrid.flows import Chunk, CQKeepFlow, CQRestartFlow, Flow, LTIFlow
 from frachybrid.hybrid.growth import growth
-from frachybrid.hybrid.loop import Loop
+from frachybrid.hybrid.loop import Loop, LoopMatrices
 from frachybrid.hybrid.memory import MEMORY, Coordinates, MemoryPolicy, Restart, as_memory
 from frachybrid.hybrid.result import Event, SimulationResult, Zeno
 from frachybrid.timesim import fft
@@ -77,7 +77,7 @@ class _Problem:
 
     loop: Loop
     coords: Coordinates
-    systems: list[ModeSystem]
+    systems: list[LoopMatrices]
     reset_rows: set[int]
 
     @classmethod
@@ -91,7 +91,7 @@ class _Problem:
             mats = loop.matrices(m)
             A, B = coords.lift(mats.A, mats.B)
             L = coords.L
-            systems.append(ModeSystem(A, B, mats.Y @ L, mats.Yw, mats.U @ L, mats.Uw, mats.E @ L, mats.Ew))
+            systems.append(LoopMatrices(A, B, mats.Y @ L, mats.Yw, mats.U @ L, mats.Uw, mats.E @ L, mats.Ew))
         return cls(loop, coords, systems, reset_rows)
 
     @property
@@ -225,7 +225,7 @@ def _scheduled_zeno(
     return schedule, None, math.inf
 
 
-def _signals(system: ModeSystem, Z: NDArray[np.float64], W: NDArray[np.float64]) -> dict[str, float]:
+def _signals(system: LoopMatrices, Z: NDArray[np.float64], W: NDArray[np.float64]) -> dict[str, float]:
     sig = system.signals(Z[None, :], W[None, :])
     return {k: float(v[0]) for k, v in sig.items()}
 
@@ -289,7 +289,7 @@ def simulate(
         fractional states: ``"keep"`` there, since samples are not events of the plant and must not
         cut its memory.
         :class:`~frachybrid.hybrid.memory.Restart` (``"restart"``), ``Keep`` (``"keep"``),
-        ``Oustaloup`` (``"oustaloup"``) or ``ResetRestart`` (``"reset-restart"``); see
+        ``OustaloupMemory`` (``"oustaloup"``) or ``ResetRestart`` (``"reset-restart"``); see
         :mod:`frachybrid.hybrid.memory`.
     min_dwell : float
         Minimum time (s) between resets; closer ones are suppressed and counted.
@@ -306,7 +306,7 @@ def simulate(
         (:mod:`frachybrid.hybrid.growth`).
     oustaloup : (w_b, w_h, n), optional
         Band (rad/s) and order of the filters of the Oustaloup policies (shorthand for
-        ``memory=Oustaloup((w_b, w_h), n)``).
+        ``memory=OustaloupMemory((w_b, w_h), n)``).
 
     Returns
     -------
