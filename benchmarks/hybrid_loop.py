@@ -16,7 +16,7 @@
    same loop as one discrete-time system (python-control: ``c2d`` of the plant with a zero-order
    hold, the controller's ``to_control("ss")``, ``feedback``, ``forced_response``), with the largest
    difference of ``y`` at the sample instants; and the same loop through the event loop, sample
-   by sample (``frachybrid.hybrid.simulate.COMPILED_SAMPLING = False``).  Then the same
+   by sample (``fh.simulate(..., sampled="event-loop")``).  Then the same
    controller on a fractional plant: superposition against the event loop, with their errors; and a
    sampled reset controller (Python reset maps) on the micro-actuator, stepped against the event loop.
 """
@@ -118,11 +118,8 @@ def sampled(scale: int) -> None:
     loop = fh.Loop(plant, C, reference=20.0)
     n = round(T / Ts)
     t_ours, r = best(lambda: fh.simulate(loop, T, Ts))
-    from frachybrid.hybrid import simulate as sim
-
-    sim.COMPILED_SAMPLING = False  # the same loop sample by sample through the event loop
-    t_events, _ = best(lambda: fh.simulate(loop, T, Ts), repeat=1)
-    sim.COMPILED_SAMPLING = True
+    # the same loop sample by sample through the event loop
+    t_events, _ = best(lambda: fh.simulate(loop, T, Ts, sampled="event-loop"), repeat=1)
     cl = control.feedback(C.to_control("ss") * control.c2d(control.ss(control.tf([4.39], [1.0, 0.1746])), Ts))
     tk = Ts * np.arange(n)
     t_peer, out = best(lambda: control.forced_response(cl, tk, np.full(n, 20.0)))
@@ -142,9 +139,7 @@ def sampled(scale: int) -> None:
     # a fractional plant: memory kept through the samples, by superposition or through the event loop
     frac = fh.Loop("1/(s^0.5+1)", C, reference=1.0)
     t_sup, r_sup = best(lambda: fh.simulate(frac, T / 6, Ts))
-    sim.COMPILED_SAMPLING = False
-    t_frac, r_ev = best(lambda: fh.simulate(frac, T / 6, Ts), repeat=1)
-    sim.COMPILED_SAMPLING = True
+    t_frac, r_ev = best(lambda: fh.simulate(frac, T / 6, Ts, sampled="event-loop"), repeat=1)
     fine = fh.simulate(frac, T / 6, Ts / 64)
     tk = Ts * np.arange(1, n // 6)
 
@@ -163,9 +158,7 @@ def sampled(scale: int) -> None:
     )
     k = round(0.02 / scale / 1e-5)
     t_st, r_st = best(lambda: fh.simulate(pzt, 0.02 / scale, 1e-6))
-    sim.COMPILED_SAMPLING = False
-    t_ev, _ = best(lambda: fh.simulate(pzt, 0.02 / scale, 1e-6), repeat=1)
-    sim.COMPILED_SAMPLING = True
+    t_ev, _ = best(lambda: fh.simulate(pzt, 0.02 / scale, 1e-6, sampled="event-loop"), repeat=1)
     print(
         f"\nsampled general reset on the micro-actuator, Ts = 10 us, dt = 1 us, {k} samples ({len(r_st.events)} resets):"
     )

@@ -151,15 +151,13 @@ def test_the_compiled_sampled_loop_is_the_event_loop(monkeypatch, loop, t_final,
     """A qualifying sampled-data loop runs in one compiled pass; the event loop, sample by sample,
     gives the same grid and records, and the same signals to rounding."""
     from frachybrid.hybrid import sampling
-    from frachybrid.hybrid import simulate as sim
 
     ran = []
     real = sampling.compiled_run
     monkeypatch.setattr(sampling, "compiled_run", lambda *a: ran.append(real(*a)) or ran[-1])
     fast = fh.simulate(loop, t_final, dt)
     assert ran[-1] is not None
-    monkeypatch.setattr(sim, "COMPILED_SAMPLING", False)
-    slow = fh.simulate(loop, t_final, dt)
+    slow = fh.simulate(loop, t_final, dt, sampled="event-loop")
     assert np.array_equal(fast.t, slow.t)
     assert np.array_equal(fast.r, slow.r)
     for name in ("y", "u", "e", "x_plant", "x_controller"):
@@ -173,14 +171,12 @@ def test_the_compiled_sampled_loop_is_the_event_loop(monkeypatch, loop, t_final,
 
 
 def test_a_diverging_compiled_sampled_loop_stops_where_the_event_loop_does(monkeypatch):
-    from frachybrid.hybrid import simulate as sim
 
     loop = fh.Loop("1/(s-1)", fh.discretize(fh.pid(-50.0, -10.0), 1e-2, "tustin-cfe"))
     with pytest.warns(fh.DivergenceWarning):
         fast = fh.simulate(loop, 1000.0, 1e-2, max_state=1e6)
-    monkeypatch.setattr(sim, "COMPILED_SAMPLING", False)
     with pytest.warns(fh.DivergenceWarning):
-        slow = fh.simulate(loop, 1000.0, 1e-2, max_state=1e6)
+        slow = fh.simulate(loop, 1000.0, 1e-2, max_state=1e6, sampled="event-loop")
     assert fast.diverged == slow.diverged
     assert np.array_equal(fast.t, slow.t)
     np.testing.assert_allclose(fast.y, slow.y, rtol=1e-13)
@@ -220,12 +216,10 @@ def test_a_fractional_plant_sampled_within_its_start_up_steps_converges(monkeypa
     """Through the event loop, samples inside the first steps (the starting weights' block) used to
     fail ("cannot roll back into the start-up block") with two or more steps per sample, and were
     7.5e-3 off with one; those steps now take the plain rule and the run converges to a fine grid's."""
-    from frachybrid.hybrid import simulate as sim
 
-    monkeypatch.setattr(sim, "COMPILED_SAMPLING", False)
     loop = fh.Loop("1/(s^0.5+1)", _FPI_25)
-    ref = fh.simulate(loop, 0.5, 2.5e-3 / 64)
-    r = fh.simulate(loop, 0.5, 2.5e-3 / per_sample)
+    ref = fh.simulate(loop, 0.5, 2.5e-3 / 64, sampled="event-loop")
+    r = fh.simulate(loop, 0.5, 2.5e-3 / per_sample, sampled="event-loop")
     tk = 2.5e-3 * np.arange(1, 200)
     err = np.max(np.abs(r.y[np.searchsorted(r.t, tk)] - ref.y[np.searchsorted(ref.t, tk)]))
     assert err < 6e-5 / per_sample
@@ -266,19 +260,17 @@ def test_a_sampled_fractional_plant_by_superposition_converges_at_second_order(m
     assert all(r is not None for r in ran)
     assert min(_order(errs)) > 2.3
     assert errs[0] < 1e-6
-    from frachybrid.hybrid import simulate as sim
 
-    monkeypatch.setattr(sim, "COMPILED_SAMPLING", False)
-    assert err(fh.simulate(loop, 1.0, Ts)) > 5 * errs[0]  # the event loop, for the record
+    assert (
+        err(fh.simulate(loop, 1.0, Ts, sampled="event-loop")) > 5 * errs[0]
+    )  # the event loop, for the record
 
 
 def test_superposition_records_what_the_event_loop_records(monkeypatch):
-    from frachybrid.hybrid import simulate as sim
 
     loop = _FRACTIONAL["reference steps"]
     fast = fh.simulate(loop, 2.0, 1.25e-3)
-    monkeypatch.setattr(sim, "COMPILED_SAMPLING", False)
-    slow = fh.simulate(loop, 2.0, 1.25e-3)
+    slow = fh.simulate(loop, 2.0, 1.25e-3, sampled="event-loop")
     assert np.array_equal(fast.t, slow.t)
     assert np.array_equal(fast.r, slow.r)
     for name in ("y", "u", "e", "x_plant", "x_controller"):
@@ -314,16 +306,14 @@ def test_other_fractional_sampled_loops_take_the_event_loop(monkeypatch, loop, d
 def test_a_growing_fractional_sampled_loop_takes_the_event_loop(monkeypatch, plant, K):
     """FFT sums spread the rounding of their largest terms to every output, so a step response or a
     run that grows by more than 1e8 goes through the event loop, which also finds where it diverges."""
-    from frachybrid.hybrid import simulate as sim
 
     loop = fh.Loop(plant, fh.discretize(K, 1e-2, "tustin-cfe"))
     ran = _spy(monkeypatch, "superposed_run")
     with pytest.warns(fh.DivergenceWarning):
         fast = fh.simulate(loop, 20.0, 1e-2)
     assert ran == [None]
-    monkeypatch.setattr(sim, "COMPILED_SAMPLING", False)
     with pytest.warns(fh.DivergenceWarning):
-        slow = fh.simulate(loop, 20.0, 1e-2)
+        slow = fh.simulate(loop, 20.0, 1e-2, sampled="event-loop")
     assert fast.diverged == slow.diverged
     assert np.array_equal(fast.t, slow.t)
 
@@ -349,15 +339,13 @@ def test_a_stepped_sampled_reset_loop_is_the_event_loop(monkeypatch, name):
     """A sampled reset controller (Python reset maps) on an exact integer-order plant: the plant is one
     compiled call per sample interval, the controller runs as in the event loop; the same grid,
     records and reset events."""
-    from frachybrid.hybrid import simulate as sim
 
     loop = _reset_loops()[name]
     T, dt = (0.02, 1e-6) if "servo" not in name else (4.0, 1e-3)
     ran = _spy(monkeypatch, "stepped_run")
     fast = fh.simulate(loop, T, dt)
     assert ran[-1] is not None
-    monkeypatch.setattr(sim, "COMPILED_SAMPLING", False)
-    slow = fh.simulate(loop, T, dt)
+    slow = fh.simulate(loop, T, dt, sampled="event-loop")
     assert np.array_equal(fast.t, slow.t)
     for sig in ("y", "u", "e", "x_plant", "x_controller"):
         a, b = getattr(fast, sig), getattr(slow, sig)
@@ -384,7 +372,6 @@ def test_a_sampled_reset_controller_on_a_fractional_plant_by_superposition(monke
     response plus the step responses at the samples' lags); the resets are the event loop's, and
     the run converges at the scheme's order (measured 2.7) where the event loop's is about 1.7
     (measured 7.2e-4 against 1.9e-5 at one step per sample for CI^0.5)."""
-    from frachybrid.hybrid import simulate as sim
 
     Ts = 1e-2
     loop = fh.Loop(
@@ -400,8 +387,7 @@ def test_a_sampled_reset_controller_on_a_fractional_plant_by_superposition(monke
     runs = [fh.simulate(loop, 4.0, Ts / per) for per in (1, 2, 4)]
     assert all(r is not None for r in ran)
     assert min(_order([err(r) for r in runs])) > 2.3
-    monkeypatch.setattr(sim, "COMPILED_SAMPLING", False)
-    slow = fh.simulate(loop, 4.0, Ts)
+    slow = fh.simulate(loop, 4.0, Ts, sampled="event-loop")
     assert np.array_equal(runs[0].t, slow.t)
     assert [e.time for e in runs[0].events] == [e.time for e in slow.events]
     assert len(slow.events) >= 1

@@ -475,14 +475,14 @@ def test_restart_segments_against_piecewise_mittag_leffler(alpha, bound):
 )
 def test_divergence_is_the_first_sample_beyond_the_bound_or_not_finite(bad, first):
     from frachybrid.hybrid.flows import Chunk
-    from frachybrid.hybrid.simulate import _diverged
+    from frachybrid.hybrid.run import diverged_at
 
     Z = np.ones((6, 3))
     if bad is not None:
         Z[bad[0], 1] = bad[1]
         Z[5, 2] = np.nan  # a later one does not move the first
     chunk = Chunk(np.arange(6.0), Z, np.zeros((6, 3)), 0, True)
-    assert _diverged(chunk, 1e100) == first
+    assert diverged_at(chunk, 1e100) == first
 
 
 _GRID_CONTROLLERS = {

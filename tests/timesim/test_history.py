@@ -328,17 +328,15 @@ def test_kept_sub_step_moments_change_no_result_beyond_rounding(monkeypatch):
     """A sampled loop on a fractional plant puts every sample on a grid point: one set of sub-step
     moments serves them all (made in steps, without the absolute times' rounding)."""
     import frachybrid as fh
-    from frachybrid.hybrid import simulate as sim
 
-    monkeypatch.setattr(sim, "COMPILED_SAMPLING", False)  # the event loop (not the superposition)
     C = fh.discretize(fh.fpi(0.138, 0.0673, 0.71), 2.5e-3, "oustaloup-tustin")
     loop = fh.Loop("1/(s^0.5+1)", C)
     made = []
     real = CQStepper._moments
     monkeypatch.setattr(CQStepper, "_moments", lambda self, *a: made.append(1) or real(self, *a))
-    kept = fh.simulate(loop, 5.0, 1.25e-3)
+    kept = fh.simulate(loop, 5.0, 1.25e-3, sampled="event-loop")
     assert len(made) == 1  # every sample on a grid point
     monkeypatch.setattr(history, "MOMENTS_KEPT", 0)
-    fresh = fh.simulate(loop, 5.0, 1.25e-3)
+    fresh = fh.simulate(loop, 5.0, 1.25e-3, sampled="event-loop")
     assert len(made) > 1000
     np.testing.assert_allclose(kept.y, fresh.y, rtol=0, atol=1e-13)

@@ -25,8 +25,8 @@ every sample interval is known in advance:
   and runs the controller as the event loop does (about 4x faster per sample, same records and
   events).
 
-``benchmarks/hybrid_loop.py`` measures them; ``frachybrid.hybrid.simulate.COMPILED_SAMPLING = False``
-sends every sampled loop through the event loop.
+``benchmarks/hybrid_loop.py`` measures them; ``simulate(..., sampled="event-loop")`` sends a sampled
+loop through the event loop.
 """
 
 from __future__ import annotations
