@@ -20,12 +20,21 @@ from __future__ import annotations
 
 import math
 import re
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from frachybrid.errors import ModelError
+from frachybrid.hybrid.reset_controllers import (
+    FixedInstants,
+    StateFeedbackValue,
+    ToValue,
+    ToZero,
+    VariableValue,
+    ZeroCrossing,
+)
 
 __all__ = ["RESERVED", "check_name", "comment_text", "generate"]
 
@@ -130,21 +139,41 @@ def _clear(prefix: str, f: Any, state: str) -> str:
     )
 
 
-def _reset_value(rm: Any, ctype: str) -> str:
-    from frachybrid.hybrid.reset_controllers import StateFeedbackValue, ToValue, ToZero, VariableValue
+def _to_zero(rm: Any, ctype: str) -> str:
+    return "0"
 
-    if isinstance(rm, ToZero):
-        return "0"
-    if isinstance(rm, ToValue):
-        return f"{_num(rm.K, ctype)} * r / {_num(rm.n_reset * rm.c_r, ctype)}"
-    if isinstance(rm, VariableValue):
-        return f"({_num(rm.K, ctype)} * r - {_num(rm.D_r, ctype)} * e) / {_num(rm.n_reset * rm.c_r, ctype)}"
-    if isinstance(rm, StateFeedbackValue):
-        terms = " + ".join(f"{_num(E, ctype)} * xp[{j}]" for j, E in enumerate(rm.E))
-        return f"({terms} + {_num(rm.G, ctype)} * r)"
-    raise ModelError(
-        f"C export supports ToZero, ToValue, VariableValue and StateFeedbackValue, got {type(rm).__name__}"
-    )
+
+def _to_value(rm: Any, ctype: str) -> str:
+    return f"{_num(rm.K, ctype)} * r / {_num(rm.n_reset * rm.c_r, ctype)}"
+
+
+def _variable_value(rm: Any, ctype: str) -> str:
+    return f"({_num(rm.K, ctype)} * r - {_num(rm.D_r, ctype)} * e) / {_num(rm.n_reset * rm.c_r, ctype)}"
+
+
+def _state_feedback_value(rm: Any, ctype: str) -> str:
+    terms = " + ".join(f"{_num(E, ctype)} * xp[{j}]" for j, E in enumerate(rm.E))
+    return f"({terms} + {_num(rm.G, ctype)} * r)"
+
+
+#: The C expression of each reset map's value ``v``, by the map's class (every map of
+#: :data:`frachybrid.hybrid.reset_controllers.RESET_MAPS`; a test keeps the two equal).
+C_RESET_VALUES: dict[type, Callable[[Any, str], str]] = {
+    ToZero: _to_zero,
+    ToValue: _to_value,
+    VariableValue: _variable_value,
+    StateFeedbackValue: _state_feedback_value,
+}
+#: Reset conditions the generated C fires (every one of ``RESET_CONDITIONS``).
+C_RESET_CONDITIONS: tuple[type, ...] = (ZeroCrossing, FixedInstants)
+
+
+def _reset_value(rm: Any, ctype: str) -> str:
+    for cls in type(rm).__mro__:
+        if cls in C_RESET_VALUES:
+            return C_RESET_VALUES[cls](rm, ctype)
+    names = ", ".join(c.__name__ for c in C_RESET_VALUES)
+    raise ModelError(f"C export supports the reset maps {names}, got {type(rm).__name__}")
 
 
 def _instants(cond: Any, Ts: float) -> tuple[list[int], tuple[float, float] | None]:
@@ -172,7 +201,6 @@ def generate(ctrl: Any, name: str, dtype: str = "double", directory: Any = None)
     """
     from frachybrid.discrete.controller import DiscreteController
     from frachybrid.discrete.reset import DiscreteResetController
-    from frachybrid.hybrid.reset_controllers import FixedInstants, ZeroCrossing
 
     name = check_name(name)
     if dtype not in ("double", "float"):

@@ -46,9 +46,12 @@ from frachybrid.errors import ModelError
 from frachybrid.hybrid.reset_controllers import FixedInstants, ResetContext, ZeroCrossing
 from frachybrid.hybrid.sampled import SampledController, SampleRunner
 
-__all__ = ["DISCRETE_MEMORY", "DiscreteResetController", "discretize_reset"]
+__all__ = ["DISCRETE_MEMORY", "SAMPLED_CONDITIONS", "DiscreteResetController", "discretize_reset"]
 
 DISCRETE_MEMORY = ("restart", "keep")
+#: Reset conditions a sampled reset controller fires at its samples (every one of
+#: :data:`frachybrid.hybrid.reset_controllers.RESET_CONDITIONS`; a test keeps them equal).
+SAMPLED_CONDITIONS = (ZeroCrossing, FixedInstants)
 
 
 @dataclass(frozen=True, eq=False)

@@ -29,6 +29,8 @@ from frachybrid.errors import ModelError
 from frachybrid.hybrid.events import BecomesTrue, Crossing, EventContext, EventSource, Outcome
 
 __all__ = [
+    "RESET_CONDITIONS",
+    "RESET_MAPS",
     "CallableValue",
     "FixedInstants",
     "PredicateReset",
@@ -262,6 +264,25 @@ class CallableValue(ResetMap):
     def value(self, ctx: ResetContext) -> float:
         """Call the user function."""
         return float(self.fn(ctx))
+
+
+#: Reset conditions a scenario file names (``[controller.condition] kind``), by that name.  The
+#: scenario schema, :func:`frachybrid.scenario.build`, the sampled controller
+#: (:mod:`frachybrid.discrete.reset`) and the C generator cover each (``tests/test_registries.py``);
+#: :class:`PredicateReset` takes a Python function and stays in Python.
+RESET_CONDITIONS: dict[str, type[ResetCondition]] = {
+    "zero_crossing": ZeroCrossing,
+    "periodic": FixedInstants,
+    "instants": FixedInstants,
+}
+#: Reset maps a scenario file names (``[controller.reset] kind``), by that name (covered as above;
+#: :class:`CallableValue` takes a Python function and stays in Python).
+RESET_MAPS: dict[str, type[ResetMap]] = {
+    "zero": ToZero,
+    "value": ToValue,
+    "variable": VariableValue,
+    "state_feedback": StateFeedbackValue,
+}
 
 
 def _check_value_map(m: Any) -> None:
