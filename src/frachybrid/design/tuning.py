@@ -235,7 +235,7 @@ def _shortcut_specs(kwargs: dict[str, Any]) -> list[Spec]:
     return specs
 
 
-def tune_switching(
+def tune_switching(  # noqa: C901, PLR0915 (issue 28: to split)
     plants: Sequence[Any],
     family: str | Family | Callable[..., Any],
     specs: Sequence[Spec] | None = None,

@@ -183,7 +183,7 @@ def _instants(cond: Any, Ts: float) -> tuple[list[int], tuple[float, float] | No
     return times, period
 
 
-def generate(ctrl: Any, name: str, dtype: str = "double", directory: Any = None) -> dict[str, str]:
+def generate(ctrl: Any, name: str, dtype: str = "double", directory: Any = None) -> dict[str, str]:  # noqa: C901, PLR0912, PLR0915 (issue 28: to split)
     """C sources for a :class:`DiscreteController` or :class:`DiscreteResetController`.
 
     Parameters

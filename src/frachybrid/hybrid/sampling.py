@@ -143,7 +143,7 @@ GROWTH = 1e8
 SUPERPOSED_BLOCK = 1024
 
 
-def superposed_run(run: SampledRun) -> OnePass | None:
+def superposed_run(run: SampledRun) -> OnePass | None:  # noqa: PLR0915 (issue 28: to split)
     """A sampled-data loop on a fractional plant with its memory kept, by superposition; or None
     when it does not qualify.
 

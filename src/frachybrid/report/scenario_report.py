@@ -74,7 +74,7 @@ def _figures(s: Any, sim_result: Any) -> list[tuple[str, str, Any]]:
     return figs
 
 
-def scenario_report(
+def scenario_report(  # noqa: C901, PLR0912, PLR0915 (issue 28: to split)
     s: Any, out: str | Path, formats: list[str] | None = None, command: str | None = None
 ) -> dict[str, Any]:
     """Analyse (and simulate, when the scenario has a ``[simulation]``) and write the report.

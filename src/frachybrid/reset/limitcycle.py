@@ -67,7 +67,7 @@ class PoincareCycle:
     residual: float
 
 
-def poincare_limit_cycle(
+def poincare_limit_cycle(  # noqa: C901 (issue 28: to split)
     loop: Loop,
     t_guess: float | None = None,
     x_guess: NDArray[np.float64] | None = None,

@@ -261,7 +261,7 @@ def _poincare(s: sc.Scenario, is_reset: bool) -> dict[str, Any]:
     }
 
 
-def analyze(s: sc.Scenario) -> dict[str, Any]:
+def analyze(s: sc.Scenario) -> dict[str, Any]:  # noqa: C901, PLR0912, PLR0915 (issue 28: to split)
     """Margins per subsystem, stability, quadratic stability, DF margins, limit cycles predicted by
     harmonic balance and found by the exact Poincaré map."""
     from frachybrid.frequency.margins import margins

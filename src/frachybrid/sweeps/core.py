@@ -447,7 +447,7 @@ def _dask(
 
 
 # ----------------------------------------------------------------------------- sweep
-def sweep(
+def sweep(  # noqa: C901, PLR0912, PLR0915 (issue 28: to split)
     base: Any,
     grid: Mapping[str, Iterable[float]] | None = None,
     samples: int | None = None,

@@ -361,7 +361,7 @@ class CQStepper:
     are allocated.
     """
 
-    def __init__(
+    def __init__(  # noqa: PLR0915 (issue 28: to split)
         self,
         alpha: NDArray[np.float64],
         method: str | Method,

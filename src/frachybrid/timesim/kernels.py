@@ -115,7 +115,7 @@ def _group_sums(
 
 
 @njit(cache=True, fastmath=_SUMS)
-def cq_leaf(
+def cq_leaf(  # noqa: C901, PLR0912 (a numba kernel: one loop on purpose)
     n_from: int,
     n_to: int,
     n_local: int,
@@ -330,7 +330,7 @@ def _lu_solve(
 
 
 @njit(cache=True)
-def refine_solve(
+def refine_solve(  # noqa: C901 (a numba kernel: one loop on purpose)
     M_hi: NDArray[np.float64],
     M_lo: NDArray[np.float64],
     r_hi: NDArray[np.float64],

@@ -111,7 +111,7 @@ def compile_rhs(f: Rhs, x0: NDArray[np.float64]) -> Any | None:
     return jf
 
 
-def pece(
+def pece(  # noqa: C901, PLR0915 (issue 28: to split)
     f: Rhs,
     alpha: NDArray[np.float64],
     x0: NDArray[np.float64],

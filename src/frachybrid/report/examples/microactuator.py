@@ -62,7 +62,7 @@ def _late_reset_overshoot(name: str, dt: float) -> float:
     return float(fh.simulate(fh.Loop(PZT, C), 0.02, dt).metrics()["overshoot_pct"])
 
 
-def run(fast: bool = False, progress: Progress = _noop) -> ExampleResult:
+def run(fast: bool = False, progress: Progress = _noop) -> ExampleResult:  # noqa: PLR0915 (issue 28: to split)
     """Example 2: reset strategies for the PZT micro-actuator (Table II, Figs. 5-7).
 
     Every simulated metric is computed at ``dt`` and at ``2 dt``; the difference is the stated

@@ -44,7 +44,7 @@ def _retuning_boundary(alphas: tuple[float, float], w_c: float, pm: float) -> fl
     return float(brentq(lambda a: _forced_pi(SERVO, w_c, pm, a)[0], *alphas, xtol=1e-10))
 
 
-def run(fast: bool = False, progress: Progress = _noop) -> ExampleResult:
+def run(fast: bool = False, progress: Progress = _noop) -> ExampleResult:  # noqa: PLR0915 (issue 28: to split)
     """Example 3: base and reset controllers for the servomotor; FPCI α sweep; DF claims."""
     t0 = time.perf_counter()
     out = ExampleResult("servo", "Example 3 — reset control of a velocity servomotor")

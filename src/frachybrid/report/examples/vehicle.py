@@ -31,7 +31,7 @@ from frachybrid.report.examples.common import grid_maximum as _grid_maximum
 from frachybrid.scenario import build_controller, build_loop, build_plants, simulate_kwargs
 
 
-def run(fast: bool = False, progress: Progress = _noop) -> ExampleResult:
+def run(fast: bool = False, progress: Progress = _noop) -> ExampleResult:  # noqa: PLR0915 (issue 28: to split)
     """Example 1: robust FPI / PID for the vehicle (throttle G1, brake G2)."""
     t0 = time.perf_counter()
     out = ExampleResult("vehicle", "Example 1 — velocity control of a vehicle with switching dynamics")
