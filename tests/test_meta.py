@@ -29,6 +29,22 @@ def test_public_names_documented(name):
 
 
 FUNCTIONS = [n for n in frachybrid.__all__ if inspect.isfunction(getattr(frachybrid, n))]
+DEFINITIONS = [
+    n
+    for n in frachybrid.__all__
+    if inspect.isfunction(getattr(frachybrid, n))
+    or (
+        inspect.isclass(getattr(frachybrid, n))
+        and not issubclass(getattr(frachybrid, n), (Exception, Warning))
+    )
+]
+
+
+@pytest.mark.parametrize("name", DEFINITIONS)
+def test_every_public_definition_has_a_doctested_example(name):
+    """Each public class and function shows itself in a short example (run by test_doctests)."""
+    doc = inspect.getdoc(getattr(frachybrid, name)) or ""
+    assert ">>> " in doc, f"{name} has no example"
 
 
 @pytest.mark.parametrize("name", FUNCTIONS)

@@ -100,6 +100,13 @@ class LimitCycle(_Record):
         Resets in one period of a detected cycle of a reset loop (0 otherwise).
     reason : str
         What decided the verdict.
+
+    Examples
+    --------
+    >>> import frachybrid as fh
+    >>> lc = fh.simulate(fh.Loop("1/(s+1)", fh.clegg(1.0)), 20.0, 1e-2).metrics()["limit_cycle"]
+    >>> lc.verdict, lc.resets_per_period  # periodic from its first reset
+    ('yes', 1)
     """
 
     detected: bool
@@ -129,6 +136,13 @@ class StepMetrics(_Record):
     steady_state_error : float
         Mean ``r - y`` over the last 5 % of the window.
     limit_cycle : LimitCycle
+
+    Examples
+    --------
+    >>> import frachybrid as fh
+    >>> m = fh.simulate(fh.Loop("1/(s+1)", fh.pid(1.0, 1.0)), 20.0, 1e-2).metrics()
+    >>> m.text("overshoot_pct"), m["limit_cycle"].verdict
+    ('0', 'no')
     """
 
     window: tuple[float, float]
@@ -336,6 +350,16 @@ def step_metrics(
         The run's step (s), for the limit-cycle tolerance.
     settle_band : float
         Settling band as a fraction of the final reference (default 2 %).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from frachybrid import step_metrics
+    >>> t = np.linspace(0.0, 10.0, 10001)
+    >>> y = 1 - np.exp(-t)  # a first-order step response
+    >>> m = step_metrics(t, np.ones_like(t), y, np.zeros_like(t), 1 - y)
+    >>> round(m["rise_time"], 3)  # ln 9
+    2.197
     """
     if window is not None:
         sel = (t >= window[0]) & (t <= window[1])

@@ -53,6 +53,13 @@ class ZPKApproximation:
         The order approximated.
     band : tuple of float
         ``(ω_b, ω_h)`` in rad/s.
+
+    Examples
+    --------
+    >>> import frachybrid as fh
+    >>> z = fh.oustaloup(0.5, 1e-2, 1e2, 5)  # s^0.5 on [1e-2, 1e2] rad/s
+    >>> z.alpha, z.band, len(z.zeros)
+    (0.5, (0.01, 100.0), 11)
     """
 
     zeros: NDArray[np.complex128]
@@ -236,6 +243,14 @@ def approximate(
     Returns
     -------
     control.StateSpace
+
+    Examples
+    --------
+    >>> import frachybrid as fh
+    >>> Z = fh.approximate("1/s^0.5", 1e-2, 1e2, 5)  # an Oustaloup filter of s^-0.5 on [1e-2, 1e2]
+    >>> type(Z).__name__
+    'StateSpace'
+
     """
     import control
 
@@ -318,6 +333,14 @@ def approximation_error(
         Band in rad/s.
     n_points : int
         Logarithmic grid points in the band.
+
+    Examples
+    --------
+    >>> import frachybrid as fh
+    >>> Z = fh.approximate("1/s^0.5", 1e-2, 1e2, 5)
+    >>> gain_db, phase_deg = fh.approximation_error("1/s^0.5", Z, 1e-1, 1e1)
+    >>> gain_db < 0.5 and phase_deg < 3.0
+    True
     """
     g = as_ftf(G)
     wb, wh, _ = _check_band(wb, wh, 1)

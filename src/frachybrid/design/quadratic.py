@@ -93,6 +93,13 @@ class QuadraticStabilityReport:
     note : str
         A remark on the verdict: with one subsystem there is no pair, the maximum is ``0`` and the
         condition holds trivially (the verdict is then the loop's own stability).
+
+    Examples
+    --------
+    >>> import frachybrid as fh
+    >>> q = fh.quadratic_stability(["4.39/(s+0.1746)", "4.45/(s+0.2)"], fh.fpi(0.15, 0.07, 0.71))
+    >>> q.is_quadratically_stable, q.max_phase_difference < 90.0
+    (True, True)
     """
 
     max_phase_difference: float

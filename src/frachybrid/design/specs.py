@@ -270,6 +270,13 @@ class PhaseMargin(Spec):
     >>> wc = fh.margins(K * G).gain_crossover
     >>> round(fh.PhaseMargin(45, wc).evaluate(K, [G]).achieved, 3)
     7.978
+
+    Examples
+    --------
+    >>> import frachybrid as fh
+    >>> v = fh.PhaseMargin(45.0, 0.8).evaluate(fh.fpi(0.15, 0.07, 0.71), ["4.39/(s+0.1746)"])
+    >>> v.unit, round(v.achieved, 2)  # the phase margin at 0.8 rad/s, worst subsystem
+    ('deg', 80.72)
     """
 
     phi_m: float
@@ -292,7 +299,15 @@ class PhaseMargin(Spec):
 
 @dataclass(frozen=True)
 class GainCrossover(Spec):
-    """``|K G_n(jω_cp)| = 0 dB`` on the worst-phase subsystem (eq. (SPe2)); rad/s."""
+    """``|K G_n(jω_cp)| = 0 dB`` on the worst-phase subsystem (eq. (SPe2)); rad/s.
+
+    Examples
+    --------
+    >>> import frachybrid as fh
+    >>> v = fh.GainCrossover(0.8).evaluate(fh.fpi(0.15, 0.07, 0.71), ["4.39/(s+0.1746)"])
+    >>> v.kind, v.unit  # |L(j 0.8)| = 0 dB as an equality
+    ('eq', 'dB')
+    """
 
     omega_cp: float
     name: ClassVar[str] = "gain_crossover"
@@ -315,6 +330,13 @@ class SensitivityBound(Spec):
 
     :meth:`evaluate` gives the exact ``sup |S|`` over ``[0, ω_s]`` (the ``ω → 0`` limit
     included); :meth:`measure`, for the optimiser, samples 200 points of ``[1e-4 ω_s, ω_s]``.
+
+    Examples
+    --------
+    >>> import frachybrid as fh
+    >>> v = fh.SensitivityBound(-20.0, 0.01).evaluate(fh.fpi(0.15, 0.07, 0.71), ["4.39/(s+0.1746)"])
+    >>> v.unit, v.achieved < -20.0  # |S| in dB below 0.01 rad/s
+    ('dB', True)
     """
 
     m_db: float
@@ -343,6 +365,13 @@ class NoiseRejection(Spec):
 
     :meth:`evaluate` gives the exact ``sup |T|`` over ``[ω_t, ∞)``; :meth:`measure` samples 200
     points of ``[ω_t, 1e4 ω_t]``.
+
+    Examples
+    --------
+    >>> import frachybrid as fh
+    >>> v = fh.NoiseRejection(-20.0, 100.0).evaluate(fh.fpi(0.15, 0.07, 0.71), ["4.39/(s+0.1746)"])
+    >>> v.unit, v.achieved < -20.0  # |T| in dB above 100 rad/s
+    ('dB', True)
     """
 
     n_db: float
@@ -367,7 +396,15 @@ class NoiseRejection(Spec):
 
 @dataclass(frozen=True)
 class FlatPhase(Spec):
-    """Robustness to gain variations: ``d arg(K G_n(jω))/dω = 0`` at ``ω_cp`` (deg per rad/s)."""
+    """Robustness to gain variations: ``d arg(K G_n(jω))/dω = 0`` at ``ω_cp`` (deg per rad/s).
+
+    Examples
+    --------
+    >>> import frachybrid as fh
+    >>> v = fh.FlatPhase(0.8).evaluate(fh.fpi(0.15, 0.07, 0.71), ["4.39/(s+0.1746)"])
+    >>> v.name, v.unit  # d arg L / dω at 0.8 rad/s (iso-damping)
+    ('flat_phase', 'deg/(rad/s)')
+    """
 
     omega_cp: float
     name: ClassVar[str] = "flat_phase"
@@ -387,7 +424,15 @@ class FlatPhase(Spec):
 
 @dataclass(frozen=True)
 class SteadyStateError(Spec):
-    """Unit-step steady-state error ``|1/(1 + L(0))| <= max_error`` on every subsystem (stable loops)."""
+    """Unit-step steady-state error ``|1/(1 + L(0))| <= max_error`` on every subsystem (stable loops).
+
+    Examples
+    --------
+    >>> import frachybrid as fh
+    >>> v = fh.SteadyStateError().evaluate(fh.fpi(0.15, 0.07, 0.71), ["4.39/(s+0.1746)"])
+    >>> v.achieved  # an integrator in the loop: no steady-state error to a step
+    0.0
+    """
 
     max_error: float = 0.0
     name: ClassVar[str] = "steady_state_error"
@@ -418,6 +463,14 @@ class QuadraticStability(Spec):
     With one subsystem there is no pair: the value is ``0`` and the note says the condition holds
     trivially.  :meth:`evaluate` is :func:`~frachybrid.quadratic_stability`'s refined maximum;
     :meth:`measure` samples ``n_omega`` points without the refinement.
+
+    Examples
+    --------
+    >>> import frachybrid as fh
+    >>> plants = ["4.39/(s+0.1746)", "4.45/(s+0.2)"]
+    >>> v = fh.QuadraticStability().evaluate(fh.fpi(0.15, 0.07, 0.71), plants)
+    >>> v.unit, v.achieved < 90.0  # max |arg c_i - arg c_j| in degrees
+    ('deg', True)
     """
 
     margin_deg: float = 0.0
@@ -454,6 +507,13 @@ class ClosedLoopStable(Spec):
 
     Each loop is :func:`~frachybrid.closed_loop_stability` of ``K`` and ``G_i`` (no common factor
     cancelled; a delayed loop by the argument principle).
+
+    Examples
+    --------
+    >>> import frachybrid as fh
+    >>> v = fh.ClosedLoopStable().evaluate(fh.pid(1.6, 18.5), ["1/(s-1)"])
+    >>> v.achieved  # the number of closed loops that are not stable
+    0.0
     """
 
     name: ClassVar[str] = "closed_loop_stable"

@@ -92,6 +92,13 @@ class TuningResult:
         Starts, successful local solves, function evaluations, messages.
     elapsed : float
         Seconds.
+
+    Examples
+    --------
+    >>> import frachybrid as fh
+    >>> r = fh.tune_switching(["4.39/(s+0.1746)"], "fpi", phase_margin=60, crossover=1.0)
+    >>> r.feasible, sorted(r.parameters)
+    (True, ['ki', 'kp', 'lam'])
     """
 
     controller: FractionalTransferFunction

@@ -226,6 +226,13 @@ class DiscreteController(SampledController):
     band : (float, float) or None
         The band (rad/s) the controller was asked to follow ``K(jω)`` over (``discretize(band=)``);
         :meth:`error_report` checks it by default.
+
+    Examples
+    --------
+    >>> import frachybrid as fh
+    >>> Kd = fh.discretize(fh.pid(1.0, 1.0), 0.01)
+    >>> Kd.Ts, Kd.sos.shape[1]
+    (0.01, 6)
     """
 
     model: Any

@@ -67,6 +67,13 @@ class DiscreteResetController(SampledController):
     filters : tuple of DiscreteController
         ``F_i ≈ 1/(s^α_i - a_ii)``, one per state.
     memory : {"restart", "keep"}
+
+    Examples
+    --------
+    >>> import frachybrid as fh
+    >>> Kd = fh.discretize(fh.clegg(1.0), 1e-3)  # a sampled Clegg integrator
+    >>> type(Kd).__name__, Kd.Ts
+    ('DiscreteResetController', 0.001)
     """
 
     model: Any

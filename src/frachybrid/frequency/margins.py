@@ -55,6 +55,13 @@ class Margins:
         Gain margin (dB) at ``phase_crossover``, ``inf`` if none.
     gain_crossovers : tuple of (omega, phase margin in degrees)
     phase_crossovers : tuple of (omega, gain margin in dB)
+
+    Examples
+    --------
+    >>> import frachybrid as fh
+    >>> m = fh.margins("1/s")  # crossover at 1 rad/s, phase -90°
+    >>> m.gain_crossover, m.phase_margin
+    (1.0, 90.0)
     """
 
     gain_crossover: float

@@ -41,6 +41,13 @@ class Peak:
         ``20 log10 sup |G(jω)|`` (dB; ``-inf`` for a response that is zero on the band).
     omega : float
         Where it is attained (rad/s); ``0.0`` or ``inf`` when it is the limit at an end of the band.
+
+    Examples
+    --------
+    >>> import frachybrid as fh
+    >>> p = fh.peak_gain("1/(s^2+0.2*s+1)")  # resonance at √(1 - 2ζ²) with ζ = 0.1
+    >>> round(p.omega, 6), round(p.gain_db, 3)
+    (0.989949, 14.023)
     """
 
     gain_db: float

@@ -79,7 +79,15 @@ def unwrapped_phase(G: FractionalTransferFunction, omega: NDArray[np.float64]) -
 
 @dataclass(frozen=True)
 class BodeData:
-    """Bode data: ``omega`` (rad/s), ``magnitude_db`` (dB), ``phase_deg`` (degrees, unwrapped)."""
+    """Bode data: ``omega`` (rad/s), ``magnitude_db`` (dB), ``phase_deg`` (degrees, unwrapped).
+
+    Examples
+    --------
+    >>> import frachybrid as fh
+    >>> b = fh.bode("1/s", [1.0])
+    >>> float(b.magnitude_db[0]), float(b.phase_deg[0])
+    (0.0, -90.0)
+    """
 
     omega: NDArray[np.float64]
     magnitude_db: NDArray[np.float64]
@@ -103,7 +111,14 @@ class BodeData:
 
 @dataclass(frozen=True)
 class NyquistData:
-    """Nyquist data: ``omega`` (rad/s) and the complex response ``response``."""
+    """Nyquist data: ``omega`` (rad/s) and the complex response ``response``.
+
+    Examples
+    --------
+    >>> import frachybrid as fh
+    >>> complex(fh.nyquist("1/s", [1.0]).response[0])
+    -1j
+    """
 
     omega: NDArray[np.float64]
     response: NDArray[np.complex128]
@@ -144,18 +159,41 @@ def bode(G: Any, omega: ArrayLike | None = None) -> BodeData:
 
 
 def nyquist(G: Any, omega: ArrayLike | None = None) -> NyquistData:
-    """Nyquist data of ``G`` over ``omega`` (rad/s)."""
+    """Nyquist data of ``G`` over ``omega`` (rad/s).
+
+    Examples
+    --------
+    >>> import frachybrid as fh
+    >>> complex(fh.nyquist("1/(s+1)", [1.0]).response[0])
+    (0.5-0.5j)
+    """
     g = as_ftf(G)
     w = default_omega(g) if omega is None else omega_grid(omega)
     return NyquistData(w, g.freqresp(w))
 
 
 def sensitivity(L: Any) -> FractionalTransferFunction:
-    """Sensitivity ``S = 1/(1 + L)`` of the open loop ``L``."""
+    """Sensitivity ``S = 1/(1 + L)`` of the open loop ``L``.
+
+    Examples
+    --------
+    >>> import frachybrid as fh
+    >>> S = fh.sensitivity("1/s")  # s/(s + 1)
+    >>> complex(S.freqresp([1.0])[0])
+    (0.5+0.5j)
+    """
     g = as_ftf(L, "L")
     return FractionalTransferFunction(((1.0, 0.0),)).feedback(g)
 
 
 def complementary_sensitivity(L: Any) -> FractionalTransferFunction:
-    """Complementary sensitivity ``T = L/(1 + L)`` of the open loop ``L``."""
+    """Complementary sensitivity ``T = L/(1 + L)`` of the open loop ``L``.
+
+    Examples
+    --------
+    >>> import frachybrid as fh
+    >>> T = fh.complementary_sensitivity("1/s")  # 1/(s + 1)
+    >>> complex(T.freqresp([1.0])[0])
+    (0.5-0.5j)
+    """
     return as_ftf(L, "L").feedback(1)

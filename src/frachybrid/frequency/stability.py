@@ -70,6 +70,13 @@ class ClosedLoopStability:
         (argument principle on ``den + num e^{-sτ}`` for a delayed loop).
     reason : str
         A sentence explaining the verdict.
+
+    Examples
+    --------
+    >>> import frachybrid as fh
+    >>> r = fh.closed_loop_stability(fh.tf("2/(s-1)"))  # one unstable open-loop pole, encircled once
+    >>> r.verdict, r.open_loop_unstable, r.encirclements
+    ('stable', 1, -1)
     """
 
     verdict: Verdict

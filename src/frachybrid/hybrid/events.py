@@ -76,6 +76,13 @@ class Crossing:
         The crossing level (the indicator is ``signal - level``).
     direction : {"either", "rising", "falling"}
         Which sign changes count (``"rising"``: from below ``level`` to above).
+
+    Examples
+    --------
+    >>> from frachybrid.hybrid.events import Crossing
+    >>> c = Crossing("y", level=0.8, direction="rising")  # y rising through 0.8
+    >>> c.is_linear, c.direction_code
+    (True, 1.0)
     """
 
     signal: str | None = "e"
@@ -119,6 +126,11 @@ class BecomesTrue:
     """A boolean predicate ``fn(t, signals) -> bool`` that fires when it turns true (located to the step).
 
     An edge: one suppressed by the dwell is consumed, and the predicate must turn false again.
+
+    Examples
+    --------
+    >>> from frachybrid.hybrid.events import BecomesTrue
+    >>> b = BecomesTrue(lambda t, s: s["e"] > 0.5)  # fires when e > 0.5 turns true
     """
 
     fn: Callable[[float, Mapping[str, float]], bool]
@@ -148,7 +160,18 @@ Indicator = Crossing | BecomesTrue | IsTrue
 
 @dataclass(frozen=True)
 class EventContext:
-    """What an event may use: time (s), closed-loop state ``[x_p, x_c]``, mode, loop signals, the loop."""
+    """What an event may use: time (s), closed-loop state ``[x_p, x_c]``, mode, loop signals, the loop.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> import frachybrid as fh
+    >>> from frachybrid.hybrid.events import EventContext
+    >>> loop = fh.Loop("1/(s+1)", fh.clegg(1.0))
+    >>> ctx = EventContext(1.0, np.zeros(2), 0, {"e": 0.0, "r": 1.0}, loop)
+    >>> fh.ZeroCrossing().apply(ctx, None).state.tolist()  # the reset state set to 0
+    [0.0, 0.0]
+    """
 
     t: float
     state: NDArray[np.float64]
@@ -159,7 +182,16 @@ class EventContext:
 
 @dataclass(frozen=True)
 class Outcome:
-    """The closed-loop state and plant mode right after an event."""
+    """The closed-loop state and plant mode right after an event.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from frachybrid.hybrid.events import Outcome
+    >>> o = Outcome(np.array([1.0, 0.0]), 1)  # the state and the plant mode after an event
+    >>> o.mode
+    1
+    """
 
     state: NDArray[np.float64]
     mode: int
@@ -174,6 +206,12 @@ class EventSource:
     Extension contract: override any of :meth:`scheduled` and :meth:`indicator`, and :meth:`apply`.
     ``kind`` names the event in results (``"reset"``, ``"switch"``); ``min_dwell`` (s) suppresses
     events of this source closer than that to its previous one (counted in the result).
+
+    Examples
+    --------
+    >>> import frachybrid as fh
+    >>> [type(s).__name__ for s in fh.Loop("1/(s+1)", fh.clegg(1.0)).event_sources()]  # resets, switches
+    ['ZeroCrossing', 'Schedule']
     """
 
     kind: ClassVar[str] = "event"

@@ -45,6 +45,13 @@ class LoopMatrices:
     ``y = Y·X + Yw·w``, ``u = U·X + Uw·w``, ``e = E·X + Ew·w``.  Mapping access
     (``m["A"]``) is kept for the field names.  The simulator keeps one per plant mode in its working
     coordinates (``X = L Z``, the rows multiplied by ``L``).
+
+    Examples
+    --------
+    >>> import frachybrid as fh
+    >>> m = fh.Loop("1/(s+1)", fh.clegg(1.0)).matrices(0)  # x = [x_p, x_r]
+    >>> m.A.tolist()
+    [[-1.0, 1.0], [-1.0, 0.0]]
     """
 
     A: NDArray[np.float64]
@@ -168,6 +175,13 @@ class Loop:
         Output disturbance ``d(t)`` and measurement noise ``n(t)``.
     derivative_filter : float, optional
         Roll-off corner (rad/s) for improper linear controllers.
+
+    Examples
+    --------
+    >>> import frachybrid as fh
+    >>> loop = fh.Loop("1/(s+1)", fh.pid(1.0, 1.0), reference=1.0)
+    >>> loop.n_plant, loop.sampled
+    (1, False)
     """
 
     plant: SwitchedPlant

@@ -174,7 +174,14 @@ class Coordinates:
 
 
 class MemoryPolicy:
-    """Base class of memory policies (see the module docstring for the contract)."""
+    """Base class of memory policies (see the module docstring for the contract).
+
+    Examples
+    --------
+    >>> import frachybrid as fh
+    >>> isinstance(fh.Keep(), fh.MemoryPolicy), fh.Keep().keeps_history
+    (True, True)
+    """
 
     name: ClassVar[str] = "policy"
     #: The fractional working states keep their history through events (else they restart).
@@ -193,14 +200,31 @@ class MemoryPolicy:
 
 @dataclass(frozen=True)
 class Restart(MemoryPolicy):
-    """Every fractional state restarts at every event (the default; see the module docstring)."""
+    """Every fractional state restarts at every event (the default; see the module docstring).
+
+    Examples
+    --------
+    >>> import frachybrid as fh
+    >>> r = fh.simulate(fh.Loop("1/(s+1)", fh.clegg(1.0, 0.5)), 5.0, 1e-2, memory=fh.Restart())
+    >>> r.settings["memory"]
+    'restart'
+    """
 
     name: ClassVar[str] = "restart"
 
 
 @dataclass(frozen=True)
 class Keep(MemoryPolicy):
-    """Every fractional state keeps its whole history; resets add jumps (see the module docstring)."""
+    """Every fractional state keeps its whole history; resets add jumps (see the module docstring).
+
+    Examples
+    --------
+    >>> import frachybrid as fh
+    >>> loop = fh.Loop("1/(s+1)", fh.clegg(1.0, 0.5))
+    >>> r = fh.simulate(loop, 5.0, 1e-2, memory=fh.Keep())  # the same as memory="keep"
+    >>> r.settings["memory"]
+    'keep'
+    """
 
     name: ClassVar[str] = "keep"
     keeps_history: ClassVar[bool] = True
@@ -227,6 +251,14 @@ class OustaloupMemory(MemoryPolicy):
         Band in rad/s (default ``(0.01/t_final, 0.5/dt)``).
     n : int
         Order of each filter (``2n + 1`` zero/pole pairs).
+
+    Examples
+    --------
+    >>> import frachybrid as fh
+    >>> policy = fh.OustaloupMemory((1e-2, 1e3), 7)  # filters of order 7 on [1e-2, 1e3] rad/s
+    >>> r = fh.simulate(fh.Loop("1/(s+1)", fh.clegg(1.0, 0.5)), 5.0, 1e-2, memory=policy)
+    >>> r.settings["memory"]
+    'oustaloup'
     """
 
     band: tuple[float, float] | None = None
@@ -252,7 +284,16 @@ class OustaloupMemory(MemoryPolicy):
 
 @dataclass(frozen=True)
 class ResetRestart(OustaloupMemory):
-    """Reset states restart exactly; the other fractional states keep memory through Oustaloup filters."""
+    """Reset states restart exactly; the other fractional states keep memory through Oustaloup filters.
+
+    Examples
+    --------
+    >>> import frachybrid as fh
+    >>> policy = fh.ResetRestart((1e-2, 1e3), 7)
+    >>> r = fh.simulate(fh.Loop("1/(s+1)", fh.clegg(1.0, 0.5)), 5.0, 1e-2, memory=policy)
+    >>> r.settings["memory"]
+    'reset-restart'
+    """
 
     name: ClassVar[str] = "reset-restart"
 

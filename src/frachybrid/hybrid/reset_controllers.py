@@ -56,6 +56,20 @@ class ResetCondition(EventSource):
     Extension contract: override :meth:`~frachybrid.hybrid.events.EventSource.scheduled` and/or
     :meth:`~frachybrid.hybrid.events.EventSource.indicator`; :meth:`apply` resets the loop's
     controller with its :class:`ResetMap` (override it for a condition with its own effect).
+
+    Examples
+    --------
+    >>> from dataclasses import dataclass
+    >>> import frachybrid as fh
+    >>> from frachybrid.hybrid.events import Crossing
+    >>> @dataclass(frozen=True)
+    ... class OutputAbove(fh.ResetCondition):  # a new condition is one class
+    ...     level: float = 0.8
+    ...     def indicator(self, mode):
+    ...         return Crossing("y", level=self.level, direction="rising")
+    >>> r = fh.simulate(fh.Loop("1/(s+1)", fh.clegg(1.0, condition=OutputAbove())), 5.0, 1e-2)
+    >>> len(r.reset_times) >= 1
+    True
     """
 
     kind: ClassVar[str] = "reset"
@@ -85,6 +99,11 @@ class ZeroCrossing(ResetCondition):
 
     A crossing needs a strict sign change between non-zero values, so an error
     that stays exactly at zero after a reset never re-fires.
+
+    Examples
+    --------
+    >>> import frachybrid as fh
+    >>> C = fh.clegg(1.0, condition=fh.ZeroCrossing("rising"))  # reset only when e rises through 0
     """
 
     direction: Literal["either", "rising", "falling"] = "either"
@@ -104,7 +123,14 @@ MAX_SCHEDULED = 1_000_000
 
 @dataclass(frozen=True)
 class FixedInstants(ResetCondition):
-    """Reset at ``t_k = offset + k·period`` seconds (``k >= 1``), or at explicit ``times``."""
+    """Reset at ``t_k = offset + k·period`` seconds (``k >= 1``), or at explicit ``times``.
+
+    Examples
+    --------
+    >>> import frachybrid as fh
+    >>> fh.FixedInstants(period=0.5).instants(2.0)
+    [0.5, 1.0, 1.5]
+    """
 
     period: float | None = None
     offset: float = 0.0
@@ -157,6 +183,14 @@ class PredicateReset(ResetCondition):
     """Reset when ``fn(t, signals)`` becomes True (evaluated per step; located to the step).
 
     ``signals`` holds ``r, y, u, e, d, n`` at the step.
+
+    Examples
+    --------
+    >>> import frachybrid as fh
+    >>> C = fh.clegg(1.0, condition=fh.PredicateReset(lambda t, s: s["y"] > 0.9))
+    >>> r = fh.simulate(fh.Loop("1/(s+1)", C), 5.0, 1e-2)
+    >>> len(r.reset_times) >= 1
+    True
     """
 
     fn: Callable[[float, dict[str, float]], bool]
@@ -173,7 +207,16 @@ class PredicateReset(ResetCondition):
 # ----------------------------------------------------------------------------- maps
 @dataclass(frozen=True)
 class ResetContext:
-    """What a reset map may use: time, reference, error, controller and plant states."""
+    """What a reset map may use: time, reference, error, controller and plant states.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> import frachybrid as fh
+    >>> ctx = fh.ResetContext(t=1.0, r=2.0, e=0.0, x_r=np.zeros(1), x_p=np.array([0.5]))
+    >>> fh.ToValue(0.5, 1, 2.0).value(ctx)  # K r / (n_R c_r)
+    0.5
+    """
 
     t: float
     r: float
@@ -183,7 +226,16 @@ class ResetContext:
 
 
 class ResetMap:
-    """Base class: ``value(ctx)`` returns ``v`` in ``x_r⁺ = A_R x_r + B_R v``."""
+    """Base class: ``value(ctx)`` returns ``v`` in ``x_r⁺ = A_R x_r + B_R v``.
+
+    Examples
+    --------
+    >>> import frachybrid as fh
+    >>> class Half(fh.ResetMap):  # a new reset map is one class: v = r / 2
+    ...     def value(self, ctx):
+    ...         return 0.5 * ctx.r
+    >>> C = fh.ResetController(0.0, 1.0, 1.0, 0.0, 1.0, fh.ZeroCrossing(), Half())
+    """
 
     def value(self, ctx: ResetContext) -> float:
         """The reset value ``v``."""
@@ -192,7 +244,14 @@ class ResetMap:
 
 @dataclass(frozen=True)
 class ToZero(ResetMap):
-    """``v = 0`` (classic reset)."""
+    """``v = 0`` (classic reset).
+
+    Examples
+    --------
+    >>> import frachybrid as fh
+    >>> fh.clegg(1.0).reset_map  # the classic reset: x_r+ = 0
+    ToZero()
+    """
 
     def value(self, ctx: ResetContext) -> float:
         """Zero."""
@@ -201,7 +260,16 @@ class ToZero(ResetMap):
 
 @dataclass(frozen=True)
 class ToValue(ResetMap):
-    """``v = K r / (n_reset c_r)`` — reset to a non-zero value (eq. (resetnonzero))."""
+    """``v = K r / (n_reset c_r)`` — reset to a non-zero value (eq. (resetnonzero)).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> import frachybrid as fh
+    >>> ctx = fh.ResetContext(t=1.0, r=2.0, e=0.0, x_r=np.zeros(1), x_p=np.zeros(1))
+    >>> fh.ToValue(0.5, 1, 2.0).value(ctx)  # K r / (n_R c_r) = 0.5 · 2 / 2
+    0.5
+    """
 
     K: float
     n_reset: int
@@ -217,7 +285,16 @@ class ToValue(ResetMap):
 
 @dataclass(frozen=True)
 class VariableValue(ResetMap):
-    """``v = (K r - D_r e(t_k)) / (n_R c_r)``: variable value at fixed instants (eq. (fracresetnonzero))."""
+    """``v = (K r - D_r e(t_k)) / (n_R c_r)``: variable value at fixed instants (eq. (fracresetnonzero)).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> import frachybrid as fh
+    >>> ctx = fh.ResetContext(t=1.0, r=2.0, e=0.4, x_r=np.zeros(1), x_p=np.zeros(1))
+    >>> fh.VariableValue(0.5, 1, 2.0, 1.0).value(ctx)  # (0.5 · 2 - 1 · 0.4) / 2
+    0.3
+    """
 
     K: float
     n_reset: int
@@ -235,7 +312,16 @@ class VariableValue(ResetMap):
 
 @dataclass(frozen=True)
 class StateFeedbackValue(ResetMap):
-    """``v = E · x_p + G r`` (Zheng et al., the paper's eq. (rcimp)); ``x_p`` in output coordinates."""
+    """``v = E · x_p + G r`` (Zheng et al., the paper's eq. (rcimp)); ``x_p`` in output coordinates.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> import frachybrid as fh
+    >>> ctx = fh.ResetContext(t=1.0, r=2.0, e=0.0, x_r=np.zeros(1), x_p=np.array([0.5]))
+    >>> round(fh.StateFeedbackValue((0.1,), 0.2).value(ctx), 12)  # 0.1 · 0.5 + 0.2 · 2
+    0.45
+    """
 
     E: tuple[float, ...]
     G: float
@@ -253,7 +339,16 @@ class StateFeedbackValue(ResetMap):
 
 @dataclass(frozen=True)
 class CallableValue(ResetMap):
-    """``v = fn(ctx)`` for a user function of a :class:`ResetContext`."""
+    """``v = fn(ctx)`` for a user function of a :class:`ResetContext`.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> import frachybrid as fh
+    >>> m = fh.CallableValue(lambda ctx: 0.1 * ctx.r)
+    >>> m.value(fh.ResetContext(t=1.0, r=2.0, e=0.0, x_r=np.zeros(1), x_p=np.zeros(1)))
+    0.2
+    """
 
     fn: Callable[[ResetContext], float]
 
@@ -320,6 +415,13 @@ class ResetController:
     feedforward : float
         Static gain ``K`` added as ``u += K r`` at all times (reset PI with feedforward).
     name : str
+
+    Examples
+    --------
+    >>> import frachybrid as fh
+    >>> C = fh.ResetController(-1.0, 1.0, 1.0, 0.0, A_R=0.5)  # a first-order reset element keeping half
+    >>> C.reset_mask.tolist()
+    [True]
     """
 
     A_r: NDArray[np.float64]
@@ -507,6 +609,13 @@ def pi_ci(kp: float, ti: float, p_reset: float, alpha: float = 1.0, condition: A
         Order of both integrators, in (0, 2].
     condition : reset condition, optional
         Default :class:`ZeroCrossing`.
+
+    Examples
+    --------
+    >>> import frachybrid as fh
+    >>> C = fh.pi_ci(1.0, 0.5, 0.6)  # 60 % of the integral action reset at e = 0
+    >>> C.nstates, C.A_R.tolist()
+    (2, [[1.0, 0.0], [0.0, 0.0]])
     """
     kp = _checks.real(kp, "kp")
     ti = _check_pos("ti", ti)

@@ -28,6 +28,13 @@ class Event:
         Closed-loop state ``[x_p, x_c]`` just before and after.
     mode_before, mode_after : int
         Plant mode.
+
+    Examples
+    --------
+    >>> import frachybrid as fh
+    >>> ev = fh.simulate(fh.Loop("1/(s+1)", fh.clegg(1.0)), 10.0, 1e-2).events[0]
+    >>> ev.kind, round(ev.time, 6)  # the first reset, at 4π/(3√3) s
+    ('reset', 2.418399)
     """
 
     time: float
@@ -58,6 +65,17 @@ class Zeno:
         The extrapolated accumulation time (s) of an accumulating sequence (``nan`` for chattering).
     source : str
         The kind of events (``"reset"``, ``"switch"``).
+
+    Examples
+    --------
+    >>> import warnings
+    >>> import frachybrid as fh
+    >>> loop = fh.Loop("1/(s+1)", fh.clegg(1.0, condition=fh.FixedInstants(period=1e-4)))
+    >>> with warnings.catch_warnings():
+    ...     warnings.simplefilter("ignore", fh.ZenoWarning)
+    ...     r = fh.simulate(loop, 1.0, 1e-3)
+    >>> r.zeno.kind, r.zeno.action
+    ('chattering', 'regularize')
     """
 
     time: float
@@ -99,6 +117,13 @@ class SimulationResult:
         Whether the output stayed bounded against the loop's own scale, with the closed-loop
         verdict of a linear time-invariant loop (:mod:`frachybrid.hybrid.growth`); a flagged growth
         also issued a :class:`~frachybrid.errors.DivergenceWarning`.
+
+    Examples
+    --------
+    >>> import frachybrid as fh
+    >>> r = fh.simulate(fh.Loop("1/(s+1)", fh.clegg(1.0)), 10.0, 1e-2)
+    >>> r.diverged is None, r.zeno is None, len(r.reset_times) > 0
+    (True, True, True)
     """
 
     t: NDArray[np.float64]

@@ -64,6 +64,12 @@ class SwitchingRule(EventSource):
     ``is_state_dependent``; its indicator is "``decide`` asks for another mode", evaluated at every
     step and located to the step.  :meth:`apply` changes the plant's mode (the state is carried
     unchanged, see the module docstring).
+
+    Examples
+    --------
+    >>> import frachybrid as fh
+    >>> isinstance(fh.Schedule((1.0,), (1,)), fh.SwitchingRule)
+    True
     """
 
     kind: ClassVar[str] = "switch"
@@ -102,7 +108,13 @@ class SwitchingRule(EventSource):
 
 @dataclass(frozen=True)
 class Schedule(SwitchingRule):
-    """Explicit schedule: switch to ``modes[k]`` at ``times[k]`` seconds (``initial_mode`` before)."""
+    """Explicit schedule: switch to ``modes[k]`` at ``times[k]`` seconds (``initial_mode`` before).
+
+    Examples
+    --------
+    >>> import frachybrid as fh
+    >>> rule = fh.Schedule((1.0, 2.5), (1, 0))  # mode 1 from t = 1 s, mode 0 from 2.5 s
+    """
 
     times: tuple[float, ...]
     modes: tuple[int, ...]
@@ -137,6 +149,14 @@ class RandomSwitching(SwitchingRule):
     """Random switching: dwell ``min_dwell + Exponential(mean_dwell)``, next mode uniform among the others.
 
     Deterministic for a given ``seed`` (numpy ``default_rng``).
+
+    Examples
+    --------
+    >>> import frachybrid as fh
+    >>> P = fh.SwitchedPlant(["1/(s+1)", "2/(s+1)"], fh.RandomSwitching(mean_dwell=2.0, seed=1))
+    >>> r = fh.simulate(fh.Loop(P, fh.pid(1.0, 1.0)), 20.0, 1e-2)
+    >>> sorted(set(r.mode.tolist())) == [0, 1]
+    True
     """
 
     mean_dwell: float
@@ -211,6 +231,13 @@ class SwitchedPlant:
     subsystems : sequence of models
         Transfer functions, strings, fractional state space or python-control models.
     rule : SwitchingRule
+
+    Examples
+    --------
+    >>> import frachybrid as fh
+    >>> P = fh.SwitchedPlant(["4.39/(s+0.1746)", "-2.6/(s+0.1746)"], fh.Schedule((10.0,), (1,)))
+    >>> P.n_modes
+    2
     """
 
     subsystems: tuple[FractionalStateSpace, ...]

@@ -41,6 +41,12 @@ def pid(kp: float, ki: float, kd: float = 0.0) -> FractionalTransferFunction:
     ----------
     kp, ki, kd : float
         Proportional, integral and derivative gains.
+
+    Examples
+    --------
+    >>> import frachybrid as fh
+    >>> print(fh.pid(1.6, 18.5, 0.5))
+    (0.5*s^2 + 1.6*s + 18.5)/(s)
     """
     kp, ki, kd = _checks.real(kp, "kp"), _checks.real(ki, "ki"), _checks.real(kd, "kd")
     return FractionalTransferFunction([(kp, 1.0), (ki, 0.0), (kd, 2.0)], [(1.0, 1.0)])
@@ -55,6 +61,12 @@ def fpi(kp: float, ki: float, lam: float) -> FractionalTransferFunction:
         Proportional and integral gains.
     lam : float
         Integral order λ in (0, 2].
+
+    Examples
+    --------
+    >>> import frachybrid as fh
+    >>> print(fh.fpi(0.15, 0.07, 0.71))
+    (0.15*s^0.71 + 0.07)/(s^0.71)
     """
     kp, ki = _checks.real(kp, "kp"), _checks.real(ki, "ki")
     lam = _checks.order(lam, "lam")
@@ -70,6 +82,12 @@ def fpd(kp: float, kd: float, mu: float) -> FractionalTransferFunction:
         Proportional and derivative gains.
     mu : float
         Derivative order μ in (0, 2].
+
+    Examples
+    --------
+    >>> import frachybrid as fh
+    >>> print(fh.fpd(1.0, 0.5, 0.8))
+    (0.5*s^0.8 + 1.0)
     """
     kp, kd = _checks.real(kp, "kp"), _checks.real(kd, "kd")
     mu = _checks.order(mu, "mu")
@@ -85,6 +103,12 @@ def npid(kp: float, ki: float, kd: float, n: float) -> FractionalTransferFunctio
         Gains.
     n : float
         Filter corner ``N`` in rad/s (``> 0``).
+
+    Examples
+    --------
+    >>> import frachybrid as fh
+    >>> fh.npid(1.0, 2.0, 0.5, 0.7).freqresp([1.0]).shape
+    (1,)
     """
     kp, ki, kd = _checks.real(kp, "kp"), _checks.real(ki, "ki"), _checks.real(kd, "kd")
     n = _checks.positive(n, "n (filter corner, rad/s)")

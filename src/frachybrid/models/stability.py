@@ -78,6 +78,13 @@ class StabilityReport:
         Exponent ``m`` of a factor ``s^m`` of the denominator (``0`` if none).
     commensurate_order : float or None
         Order ``q`` used by Matignon's test.
+
+    Examples
+    --------
+    >>> import frachybrid as fh
+    >>> rep = fh.tf("1/(s^0.5+1)").is_stable()
+    >>> rep.verdict, rep.unstable_count
+    ('stable', 0)
     """
 
     verdict: Verdict

@@ -119,6 +119,13 @@ def realize(G: Any) -> FractionalStateSpace:
     ------
     ModelError
         If ``G`` is improper or has a delay.
+
+    Examples
+    --------
+    >>> import frachybrid as fh
+    >>> ss = fh.realize("1/(s^0.5+1)")
+    >>> ss.alpha.tolist()
+    [0.5]
     """
     from frachybrid.models.transfer import as_ftf
 

@@ -76,7 +76,16 @@ def _ml2(beta: float, z: NDArray[np.float64], terms: int = 80) -> NDArray[np.flo
 
 
 def clegg_df(omega: ArrayLike) -> NDArray[np.complex128]:
-    """Clegg integrator ``(1/(jω))(1 + 4j/π)`` at ``omega`` (rad/s)."""
+    """Clegg integrator ``(1/(jω))(1 + 4j/π)`` at ``omega`` (rad/s).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from frachybrid import clegg_df
+    >>> n = clegg_df([1.0])[0]  # 4/π - j
+    >>> round(float(np.degrees(np.angle(n))), 2)
+    -38.15
+    """
     w = frequencies(omega)
     return np.asarray((1 + 4j / math.pi) / (1j * w), dtype=np.complex128)
 

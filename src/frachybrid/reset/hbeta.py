@@ -64,6 +64,13 @@ class HBetaResult:
     high_frequency : float
         ``lim ω² Re H_β(jω)``.
     reason : str
+
+    Examples
+    --------
+    >>> import frachybrid as fh
+    >>> h = fh.hbeta_condition(fh.Loop("1/(s+1)", fh.clegg(1.0), reference=0.0))
+    >>> h.satisfied, -1.0 < h.beta < 0.0  # H = (β + s + 1)/(s² + s + 1) is SPR for -1 < β < 0
+    (True, True)
     """
 
     satisfied: bool
@@ -85,6 +92,12 @@ def hbeta_condition(loop: Loop, omega: NDArray[np.float64] | None = None) -> HBe
     omega : ndarray, optional
         Frequency grid (rad/s) for the positive-realness test; default spans the
         loop's eigenvalues by five decades each way.
+
+    Examples
+    --------
+    >>> import frachybrid as fh
+    >>> fh.hbeta_condition(fh.Loop("1/(s+1)", fh.clegg(1.0), reference=0.0)).satisfied
+    True
     """
     ctrl = loop.controller.reset
     if ctrl is None:

@@ -56,6 +56,13 @@ class PoincareCycle:
     multipliers : ndarray
         Eigenvalues of the Jacobian of the Poincaré map (``|μ| < 1``: attracting).
     residual : float
+
+    Examples
+    --------
+    >>> import frachybrid as fh
+    >>> c = fh.poincare_limit_cycle(fh.Loop("1/(s+1)", fh.clegg(1.0)), t_final=30.0, dt=1e-2)
+    >>> c.resets_per_period, [round(float(x), 9) for x in c.post_reset_state]
+    (1, [1.0, 0.0])
     """
 
     found: bool
@@ -85,6 +92,14 @@ def poincare_limit_cycle(  # noqa: C901 (issue 28: to split)
     t_guess, x_guess : optional
         Initial guess of the period and post-reset state; by default from a
         simulation over ``t_final`` seconds with step ``dt``.
+
+    Examples
+    --------
+    >>> import math
+    >>> import frachybrid as fh
+    >>> c = fh.poincare_limit_cycle(fh.Loop("1/(s+1)", fh.clegg(1.0)), t_final=30.0, dt=1e-2)
+    >>> c.found, round(c.period / (2 * math.pi / math.sqrt(3)), 10)
+    (True, 1.0)
     """
     from frachybrid.hybrid.simulate import simulate
 
@@ -200,6 +215,13 @@ def harmonic_balance(
     plant : model
     omega : ndarray, optional
         Grid (rad/s) for bracketing; default ``1e-3 .. 1e4``.
+
+    Examples
+    --------
+    >>> import frachybrid as fh
+    >>> hb = fh.harmonic_balance(fh.clegg(1.0), "1/((s+1)^2)")
+    >>> round(hb["omega_pi"], 4), hb["predicted"]
+    (2.8922, False)
     """
     from scipy.optimize import brentq
 

@@ -274,6 +274,13 @@ class SweepResult:
 
     Every row has ``status`` (``"ok"``, ``"error"``, ``"internal-error"``) and ``message``;
     :attr:`errors` lists the failed cases.
+
+    Examples
+    --------
+    >>> import frachybrid as fh
+    >>> r = fh.sweep("vehicle-fpi", grid={"controller.kp": [0.1, 0.2]}, executor="serial", progress=False)
+    >>> r.kind, r.data["ise"].shape, len(r.errors)  # one value per grid point, no failed case
+    ('grid', (2,), 0)
     """
 
     data: Any

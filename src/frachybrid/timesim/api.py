@@ -42,6 +42,13 @@ class TimeResponse:
         :data:`DIVERGENCE_BOUND` in magnitude, the time (s) of the first such
         sample: the arrays stop just before it and a
         :class:`~frachybrid.errors.DivergenceWarning` was issued.
+
+    Examples
+    --------
+    >>> import frachybrid as fh
+    >>> r = fh.step("1/(s+1)", 1.0, 1e-3)  # 1 - e^{-t}
+    >>> round(float(r.y[-1]), 6)
+    0.632121
     """
 
     t: NDArray[np.float64]
@@ -297,6 +304,13 @@ def impulse(
     at least 1, so that the remainder, which solves ``z = v_M + I^α[A z]``
     numerically, is smooth enough for the method's full order.  ``y[0]`` is the
     sign of the leading singular term times ``inf``.
+
+    Examples
+    --------
+    >>> import frachybrid as fh
+    >>> r = fh.impulse("1/(s+1)", 1.0, 1e-3)  # e^{-t}
+    >>> round(float(r.y[-1]), 6)
+    0.367879
     """
     from frachybrid.frequency.response import as_ftf
 

@@ -67,6 +67,13 @@ class GrunwaldLetnikov(Method):
     Written as convolution quadrature of the backward Euler rule:
     ``x_n - x_0 = h^α Σ_j β_{n-j} f_j`` with the coefficients ``β`` of ``(1-ζ)^{-α}``;
     this is identical to ``h^{-α} Σ_k (-1)^k C(α,k) (x_{n-k} - x_0) = f_n``.
+
+    Examples
+    --------
+    >>> import frachybrid as fh
+    >>> r = fh.step("1/(s^0.5+1)", 1.0, 1e-3, method=fh.GrunwaldLetnikov())
+    >>> 0.0 < float(r.y[-1]) < 1.0
+    True
     """
 
     name: ClassVar[str] = "gl"
@@ -98,6 +105,13 @@ class ProductTrapezoidal(Method):
         rule's by more than half their size: on a grid coarse against the fastest state
         (``h^α |λ| >> 1``) the expansion they assume fails (orders all below 1; see
         :data:`frachybrid.timesim.startup.STIFF_DEPARTURE` and ``benchmarks/stiff_start.py``).
+
+    Examples
+    --------
+    >>> import frachybrid as fh
+    >>> r = fh.step("1/(s^0.5+1)", 1.0, 1e-3, method=fh.ProductTrapezoidal())  # the default
+    >>> 0.0 < float(r.y[-1]) < 1.0
+    True
     """
 
     name: ClassVar[str] = "trapezoidal"
