@@ -40,6 +40,19 @@ DEFINITIONS = [
 ]
 
 
+def _has_parameters(obj: object) -> bool:
+    try:
+        return bool(inspect.signature(obj).parameters)  # type: ignore[arg-type]
+    except ValueError:
+        return False
+
+
+@pytest.mark.parametrize("name", [n for n in DEFINITIONS if _has_parameters(getattr(frachybrid, n))])
+def test_every_public_definition_has_a_numpydoc_parameters_section(name):
+    doc = inspect.getdoc(getattr(frachybrid, name)) or ""
+    assert "Parameters\n----------" in doc or "Attributes\n----------" in doc, f"{name}: no Parameters"
+
+
 @pytest.mark.parametrize("name", DEFINITIONS)
 def test_every_public_definition_has_a_doctested_example(name):
     """Each public class and function shows itself in a short example (run by test_doctests)."""

@@ -263,6 +263,13 @@ class PhaseMargin(Spec):
     gain crossover it equals ``fh.margins(K*G).phase_margin``.  It is a margin of a stable closed
     loop only: :meth:`evaluate` refuses a loop that is not (Nyquist: ``N != -P``).
 
+    Parameters
+    ----------
+    phi_m : float
+        Wanted phase margin (degrees).
+    omega_cp : float
+        Frequency (rad/s) where it is measured (the wanted gain crossover).
+
     Examples
     --------
     >>> import frachybrid as fh
@@ -270,13 +277,6 @@ class PhaseMargin(Spec):
     >>> wc = fh.margins(K * G).gain_crossover
     >>> round(fh.PhaseMargin(45, wc).evaluate(K, [G]).achieved, 3)
     7.978
-
-    Examples
-    --------
-    >>> import frachybrid as fh
-    >>> v = fh.PhaseMargin(45.0, 0.8).evaluate(fh.fpi(0.15, 0.07, 0.71), ["4.39/(s+0.1746)"])
-    >>> v.unit, round(v.achieved, 2)  # the phase margin at 0.8 rad/s, worst subsystem
-    ('deg', 80.72)
     """
 
     phi_m: float
@@ -300,6 +300,11 @@ class PhaseMargin(Spec):
 @dataclass(frozen=True)
 class GainCrossover(Spec):
     """``|K G_n(jω_cp)| = 0 dB`` on the worst-phase subsystem (eq. (SPe2)); rad/s.
+
+    Parameters
+    ----------
+    omega_cp : float
+        Wanted gain-crossover frequency (rad/s).
 
     Examples
     --------
@@ -330,6 +335,13 @@ class SensitivityBound(Spec):
 
     :meth:`evaluate` gives the exact ``sup |S|`` over ``[0, ω_s]`` (the ``ω → 0`` limit
     included); :meth:`measure`, for the optimiser, samples 200 points of ``[1e-4 ω_s, ω_s]``.
+
+    Parameters
+    ----------
+    m_db : float
+        Bound ``M`` on ``|S|`` (dB).
+    omega_s : float
+        Frequency (rad/s) up to which the bound applies.
 
     Examples
     --------
@@ -366,6 +378,13 @@ class NoiseRejection(Spec):
     :meth:`evaluate` gives the exact ``sup |T|`` over ``[ω_t, ∞)``; :meth:`measure` samples 200
     points of ``[ω_t, 1e4 ω_t]``.
 
+    Parameters
+    ----------
+    n_db : float
+        Bound ``N`` on ``|T|`` (dB).
+    omega_t : float
+        Frequency (rad/s) from which the bound applies.
+
     Examples
     --------
     >>> import frachybrid as fh
@@ -398,6 +417,11 @@ class NoiseRejection(Spec):
 class FlatPhase(Spec):
     """Robustness to gain variations: ``d arg(K G_n(jω))/dω = 0`` at ``ω_cp`` (deg per rad/s).
 
+    Parameters
+    ----------
+    omega_cp : float
+        Frequency (rad/s) where the phase must be flat.
+
     Examples
     --------
     >>> import frachybrid as fh
@@ -425,6 +449,11 @@ class FlatPhase(Spec):
 @dataclass(frozen=True)
 class SteadyStateError(Spec):
     """Unit-step steady-state error ``|1/(1 + L(0))| <= max_error`` on every subsystem (stable loops).
+
+    Parameters
+    ----------
+    max_error : float
+        Largest allowed unit-step steady-state error.
 
     Examples
     --------
@@ -463,6 +492,15 @@ class QuadraticStability(Spec):
     With one subsystem there is no pair: the value is ``0`` and the note says the condition holds
     trivially.  :meth:`evaluate` is :func:`~frachybrid.quadratic_stability`'s refined maximum;
     :meth:`measure` samples ``n_omega`` points without the refinement.
+
+    Parameters
+    ----------
+    margin_deg : float
+        Required distance (degrees) below 90° of the largest phase difference.
+    pairs : {"adjacent", "all"}
+        Which pairs of subsystems are compared.
+    n_omega : int
+        Grid points of the sampled :meth:`measure`.
 
     Examples
     --------

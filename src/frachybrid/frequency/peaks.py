@@ -208,6 +208,19 @@ def closed_loop_peak(L: object, which: str, band: tuple[float, float]) -> Peak:
     limit, or the grid budget reached), the bound itself is returned: an upper bound of the
     supremum, tight to the difference between ``m`` and its limit.
 
+    Parameters
+    ----------
+    L : model
+        Open loop ``K G``.
+    which : {"S", "T"}
+        Sensitivity or complementary sensitivity.
+    band : (float, float)
+        Frequency band (rad/s); ``0`` and ``inf`` allowed.
+
+    Returns
+    -------
+    Peak
+
     Examples
     --------
     >>> import frachybrid as fh

@@ -81,6 +81,15 @@ def unwrapped_phase(G: FractionalTransferFunction, omega: NDArray[np.float64]) -
 class BodeData:
     """Bode data: ``omega`` (rad/s), ``magnitude_db`` (dB), ``phase_deg`` (degrees, unwrapped).
 
+    Parameters
+    ----------
+    omega : ndarray
+        Frequencies (rad/s).
+    magnitude_db : ndarray
+        ``20 log10 |G(jω)|`` (dB).
+    phase_deg : ndarray
+        ``arg G(jω)``, unwrapped (degrees).
+
     Examples
     --------
     >>> import frachybrid as fh
@@ -113,6 +122,13 @@ class BodeData:
 class NyquistData:
     """Nyquist data: ``omega`` (rad/s) and the complex response ``response``.
 
+    Parameters
+    ----------
+    omega : ndarray
+        Frequencies (rad/s).
+    response : ndarray
+        ``G(jω)`` (complex).
+
     Examples
     --------
     >>> import frachybrid as fh
@@ -143,6 +159,17 @@ class NyquistData:
 def bode(G: Any, omega: ArrayLike | None = None) -> BodeData:
     """Bode data of ``G`` over ``omega`` (rad/s; default :func:`default_omega`).
 
+    Parameters
+    ----------
+    G : model
+        Transfer function, model string, number or python-control model.
+    omega : array_like, optional
+        Frequencies (rad/s, positive).
+
+    Returns
+    -------
+    BodeData
+
     Examples
     --------
     >>> from frachybrid import tf, bode
@@ -161,6 +188,17 @@ def bode(G: Any, omega: ArrayLike | None = None) -> BodeData:
 def nyquist(G: Any, omega: ArrayLike | None = None) -> NyquistData:
     """Nyquist data of ``G`` over ``omega`` (rad/s).
 
+    Parameters
+    ----------
+    G : model
+        Transfer function, model string, number or python-control model.
+    omega : array_like, optional
+        Frequencies (rad/s, positive; default :func:`default_omega`).
+
+    Returns
+    -------
+    NyquistData
+
     Examples
     --------
     >>> import frachybrid as fh
@@ -175,6 +213,15 @@ def nyquist(G: Any, omega: ArrayLike | None = None) -> NyquistData:
 def sensitivity(L: Any) -> FractionalTransferFunction:
     """Sensitivity ``S = 1/(1 + L)`` of the open loop ``L``.
 
+    Parameters
+    ----------
+    L : model
+        Open loop ``K G``.
+
+    Returns
+    -------
+    FractionalTransferFunction
+
     Examples
     --------
     >>> import frachybrid as fh
@@ -188,6 +235,15 @@ def sensitivity(L: Any) -> FractionalTransferFunction:
 
 def complementary_sensitivity(L: Any) -> FractionalTransferFunction:
     """Complementary sensitivity ``T = L/(1 + L)`` of the open loop ``L``.
+
+    Parameters
+    ----------
+    L : model
+        Open loop ``K G``.
+
+    Returns
+    -------
+    FractionalTransferFunction
 
     Examples
     --------

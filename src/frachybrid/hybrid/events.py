@@ -127,6 +127,11 @@ class BecomesTrue:
 
     An edge: one suppressed by the dwell is consumed, and the predicate must turn false again.
 
+    Parameters
+    ----------
+    fn : callable
+        ``fn(t, signals) -> bool`` with ``t`` in seconds and ``signals`` the loop signals at ``t``.
+
     Examples
     --------
     >>> from frachybrid.hybrid.events import BecomesTrue
@@ -162,6 +167,18 @@ Indicator = Crossing | BecomesTrue | IsTrue
 class EventContext:
     """What an event may use: time (s), closed-loop state ``[x_p, x_c]``, mode, loop signals, the loop.
 
+    Parameters
+    ----------
+    t : float
+        Time of the event (s).
+    state : ndarray
+        Closed-loop state ``[x_p, x_c]`` just before the event.
+    mode : int
+        Plant mode.
+    signals : mapping
+        Loop signals ``r, y, u, e, d, n`` at ``t``.
+    loop : Loop
+
     Examples
     --------
     >>> import numpy as np
@@ -183,6 +200,15 @@ class EventContext:
 @dataclass(frozen=True)
 class Outcome:
     """The closed-loop state and plant mode right after an event.
+
+    Parameters
+    ----------
+    state : ndarray
+        Closed-loop state ``[x_p, x_c]`` right after the event.
+    mode : int
+        Plant mode after the event.
+    kind : str, optional
+        What to record the event as (default the source's kind; ``""`` records nothing).
 
     Examples
     --------

@@ -46,6 +46,13 @@ class LoopMatrices:
     (``m["A"]``) is kept for the field names.  The simulator keeps one per plant mode in its working
     coordinates (``X = L Z``, the rows multiplied by ``L``).
 
+    Parameters
+    ----------
+    A, B : ndarray
+        ``D^α X = A X + B w``.
+    Y, Yw, U, Uw, E, Ew : ndarray
+        Rows of ``y``, ``u``, ``e`` on the state and on ``w = [r, d, n]``.
+
     Examples
     --------
     >>> import frachybrid as fh

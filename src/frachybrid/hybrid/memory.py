@@ -286,6 +286,13 @@ class OustaloupMemory(MemoryPolicy):
 class ResetRestart(OustaloupMemory):
     """Reset states restart exactly; the other fractional states keep memory through Oustaloup filters.
 
+    Parameters
+    ----------
+    band : (float, float), optional
+        Band (rad/s) of the Oustaloup filters (default from ``t_final`` and ``dt``).
+    n : int
+        Order of each filter.
+
     Examples
     --------
     >>> import frachybrid as fh

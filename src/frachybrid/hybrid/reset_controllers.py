@@ -125,6 +125,15 @@ MAX_SCHEDULED = 1_000_000
 class FixedInstants(ResetCondition):
     """Reset at ``t_k = offset + k·period`` seconds (``k >= 1``), or at explicit ``times``.
 
+    Parameters
+    ----------
+    period : float, optional
+        Reset period (s, ``> 0``).
+    offset : float
+        Shift of the periodic instants (s).
+    times : tuple of float
+        Explicit reset instants (s).
+
     Examples
     --------
     >>> import frachybrid as fh
@@ -184,6 +193,11 @@ class PredicateReset(ResetCondition):
 
     ``signals`` holds ``r, y, u, e, d, n`` at the step.
 
+    Parameters
+    ----------
+    fn : callable
+        ``fn(t, signals) -> bool`` with ``t`` in seconds and ``signals`` the loop signals at ``t``.
+
     Examples
     --------
     >>> import frachybrid as fh
@@ -208,6 +222,17 @@ class PredicateReset(ResetCondition):
 @dataclass(frozen=True)
 class ResetContext:
     """What a reset map may use: time, reference, error, controller and plant states.
+
+    Parameters
+    ----------
+    t : float
+        Time of the reset (s).
+    r, e : float
+        Reference and error at ``t``.
+    x_r : ndarray
+        Controller states just before the reset.
+    x_p : ndarray
+        Plant states (output coordinates).
 
     Examples
     --------
@@ -262,6 +287,15 @@ class ToZero(ResetMap):
 class ToValue(ResetMap):
     """``v = K r / (n_reset c_r)`` — reset to a non-zero value (eq. (resetnonzero)).
 
+    Parameters
+    ----------
+    K : float
+        Gain on the reference.
+    n_reset : int
+        Number of reset states ``n_R``.
+    c_r : float
+        Output gain ``c_r`` of each reset state.
+
     Examples
     --------
     >>> import numpy as np
@@ -286,6 +320,17 @@ class ToValue(ResetMap):
 @dataclass(frozen=True)
 class VariableValue(ResetMap):
     """``v = (K r - D_r e(t_k)) / (n_R c_r)``: variable value at fixed instants (eq. (fracresetnonzero)).
+
+    Parameters
+    ----------
+    K : float
+        Gain on the reference.
+    n_reset : int
+        Number of reset states ``n_R``.
+    c_r : float
+        Output gain ``c_r`` of each reset state.
+    D_r : float
+        The controller's feedthrough.
 
     Examples
     --------
@@ -314,6 +359,13 @@ class VariableValue(ResetMap):
 class StateFeedbackValue(ResetMap):
     """``v = E · x_p + G r`` (Zheng et al., the paper's eq. (rcimp)); ``x_p`` in output coordinates.
 
+    Parameters
+    ----------
+    E : tuple of float
+        Gains on the plant states (output coordinates).
+    G : float
+        Gain on the reference.
+
     Examples
     --------
     >>> import numpy as np
@@ -340,6 +392,11 @@ class StateFeedbackValue(ResetMap):
 @dataclass(frozen=True)
 class CallableValue(ResetMap):
     """``v = fn(ctx)`` for a user function of a :class:`ResetContext`.
+
+    Parameters
+    ----------
+    fn : callable
+        ``fn(ctx) -> float``: the reset value ``v`` from a :class:`ResetContext`.
 
     Examples
     --------

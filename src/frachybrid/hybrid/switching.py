@@ -110,6 +110,15 @@ class SwitchingRule(EventSource):
 class Schedule(SwitchingRule):
     """Explicit schedule: switch to ``modes[k]`` at ``times[k]`` seconds (``initial_mode`` before).
 
+    Parameters
+    ----------
+    times : tuple of float
+        Switching instants (s), increasing.
+    modes : tuple of int
+        Mode from each instant on.
+    initial_mode : int
+        Mode before the first instant.
+
     Examples
     --------
     >>> import frachybrid as fh
@@ -149,6 +158,17 @@ class RandomSwitching(SwitchingRule):
     """Random switching: dwell ``min_dwell + Exponential(mean_dwell)``, next mode uniform among the others.
 
     Deterministic for a given ``seed`` (numpy ``default_rng``).
+
+    Parameters
+    ----------
+    mean_dwell : float
+        Mean of the exponential part of the dwell (s).
+    min_dwell : float
+        Smallest dwell (s).
+    seed : int
+        Seed of numpy's ``default_rng``.
+    initial_mode : int
+        Mode at ``t = 0``.
 
     Examples
     --------
@@ -192,6 +212,15 @@ class SignalRule(SwitchingRule):
     ``signals`` holds the current ``r``, ``y``, ``u``, ``e``.  The rule is evaluated at
     every time step; a switch is located to the step (no interpolation) and is
     suppressed until ``min_dwell`` seconds have passed since the previous switch.
+
+    Parameters
+    ----------
+    fn : callable
+        ``fn(t, signals, mode) -> mode``.
+    min_dwell : float
+        Smallest time (s) between switches.
+    initial_mode : int
+        Mode at ``t = 0``.
 
     Examples
     --------

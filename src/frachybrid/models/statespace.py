@@ -115,6 +115,15 @@ def realize(G: Any) -> FractionalStateSpace:
     ``N/D``.  Gaps larger than 2 are split into equal orders ``<= 2``.  For a
     commensurate system this is the controllable canonical form in ``s^q``.
 
+    Parameters
+    ----------
+    G : model
+        A proper transfer function without delay.
+
+    Returns
+    -------
+    FractionalStateSpace
+
     Raises
     ------
     ModelError

@@ -78,6 +78,16 @@ def _ml2(beta: float, z: NDArray[np.float64], terms: int = 80) -> NDArray[np.flo
 def clegg_df(omega: ArrayLike) -> NDArray[np.complex128]:
     """Clegg integrator ``(1/(jω))(1 + 4j/π)`` at ``omega`` (rad/s).
 
+    Parameters
+    ----------
+    omega : array_like
+        Frequencies (rad/s, positive).
+
+    Returns
+    -------
+    ndarray
+        ``N(ω)``, complex.
+
     Examples
     --------
     >>> import numpy as np
