@@ -238,9 +238,9 @@ class ResetContext:
     --------
     >>> import numpy as np
     >>> import frachybrid as fh
-    >>> ctx = fh.ResetContext(t=1.0, r=2.0, e=0.0, x_r=np.zeros(1), x_p=np.array([0.5]))
-    >>> fh.ToValue(0.5, 1, 2.0).value(ctx)  # K r / (n_R c_r)
-    0.5
+    >>> C = fh.clegg(1.0)
+    >>> C.reset(fh.ResetContext(t=1.0, r=2.0, e=0.0, x_r=np.array([0.7]), x_p=np.zeros(1)))
+    array([0.])
     """
 
     t: float
