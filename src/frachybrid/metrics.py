@@ -15,12 +15,13 @@ Definitions
 ``rise_time``
     10 % → 90 % of ``r_f``.
 ``first_reach_time``
-    First time ``y`` reaches ``r_f`` to within :data:`REACH_TOL` (relative): a response that
+    First time (from the window's start, like ``settling_time``) ``y`` reaches ``r_f`` to within
+    :data:`REACH_TOL` (relative): a response that
     arrives at ``r_f`` and stays there exactly would otherwise be "reached" wherever rounding
     first puts it a few ulps above.
 ``settling_time``
-    Last time ``|y - r_f|`` exceeds 2 % of ``|r_f|`` (``0`` if never, ``nan`` if it is
-    still outside at the end).
+    From the window's start to the first sample after the last one where ``|y - r_f|`` exceeds 2 %
+    of ``|r_f|`` (``0`` if never, ``nan`` if it is still outside at the end).
 ``steady_state_error``
     Mean of ``r - y`` over the last 5 % of the window.
 ``limit_cycle``
@@ -398,10 +399,9 @@ def step_metrics(
             return float(t[k - 1] + (level - yn[k - 1]) * (t[k] - t[k - 1]) / (yn[k] - yn[k - 1]))
 
         out["rise_time"] = first_cross(0.9) - first_cross(0.1)
-        out["first_reach_time"] = first_cross(1.0 - REACH_TOL)
-        after = (
-            t >= out["first_reach_time"] if math.isfinite(out["first_reach_time"]) else np.zeros(t.size, bool)
-        )
+        reach = first_cross(1.0 - REACH_TOL)
+        out["first_reach_time"] = reach - float(t[0])  # from the window's start, as settling_time
+        after = t >= reach if math.isfinite(reach) else np.zeros(t.size, bool)
         out["max_deviation_pct"] = (
             100.0 * float(np.max(np.abs(yn[after] - 1.0))) if np.any(after) else math.nan
         )
