@@ -82,29 +82,6 @@ def test_hbeta_verdict_on_higher_order_plants_agrees_with_a_scan_of_the_transfer
     assert res.base_stable
 
 
-def test_hbeta_of_pi_plus_clegg_uses_the_reset_state_not_the_first():
-    """PI + CI (``x_1`` kept, ``x_2`` reset) on ``P``: with ``v`` injected in ``x_2'``,
-    ``y = P k_2 v/(s + P (k_1 + k_2))`` and ``x_2 = (v - y)/s``; ``H = β y + x_2``."""
-    kp, ti, p = 1.0, 0.5, 0.6
-    C = fh.pi_ci(kp, ti, p)
-    k1, k2 = kp * (1 - p) / ti, kp * p / ti
-    res = hbeta_condition(fh.Loop("1/(s+1)", C, reference=0.0))
-    w = np.geomspace(1e-4, 1e4, 2001)
-    s = 1j * w
-    P = 1 / (s + 1)
-    # u = kp e + k1 x1 + k2 x2 with D_r = kp: y = P u, e = -y, x1 = e/s, x2 = (e + v)/s
-    # y (1 + P kp + P (k1 + k2)/s) = P k2 v/s
-    y = P * k2 / s / (1 + P * kp + P * (k1 + k2) / s)
-    x2 = (v := 1.0) / s - y / s
-    H = res.beta * y + x2 * v
-    A = fh.Loop("1/(s+1)", C).matrices(0)["A"]
-    G = np.linalg.solve(
-        1j * w[:, None, None] * np.eye(3) - A, np.broadcast_to([0.0, 0.0, 1.0], (w.size, 3))[..., None]
-    )
-    np.testing.assert_allclose(res.beta * G[:, 0, 0] + G[:, 2, 0], H, rtol=1e-10)
-    assert res.satisfied == bool(np.all(H.real > 0) and res.high_frequency > 0)
-
-
 def test_hbeta_custom_grid_is_used():
     """On a grid that stops below the band where ``Re H`` turns negative, any β passes the grid test;
     the verdict then rests on the high-frequency limit and the reported worst value is on that grid."""
@@ -347,3 +324,73 @@ def test_clegg_df_is_its_closed_form(w):
     assert n.real == pytest.approx(4 / (math.pi * w), rel=1e-15)
     assert n.imag == pytest.approx(-1 / w, rel=1e-15)
     assert math.degrees(np.angle(n)) == pytest.approx(-90 + math.degrees(math.atan(4 / math.pi)), abs=1e-12)
+
+
+def test_hbeta_of_a_first_order_reset_element_against_its_transfer_function():
+    """FORE ``x_r' = -a x_r + e``, ``u = x_r`` on ``P = 1/(s+1)``, injection in ``x_r'``:
+    ``(s + a) x_r = v - y``, ``y = P x_r`` → ``x_r = v/(s + a + P)``; ``H = β y + x_r``.  The
+    reset state's own pole makes ``ω² Re H`` depend on both weights (``A_rr = -a``)."""
+    a = 2.0
+    C = fh.ResetController(-a, 1.0, 1.0, 0.0, 1.0, fh.ZeroCrossing())
+    res = hbeta_condition(fh.Loop("1/(s+1)", C, reference=0.0))
+    w = np.geomspace(1e-5 * 2.0, 1e5 * 2.0, 3000)
+
+    def H(beta, w):
+        s = 1j * w
+        P = 1 / (s + 1)
+        xr = 1 / (s + a + P)
+        return beta * P * xr + xr
+
+    A = fh.Loop("1/(s+1)", C).matrices(0)["A"]
+    sigma = float(np.max(np.abs(np.linalg.eigvals(A))))
+    w = np.geomspace(sigma * 1e-5, sigma * 1e5, 3000)
+    assert res.min_real_part == pytest.approx(_objective(H(res.beta, w), w, sigma), rel=1e-9)
+    big = np.array([1e7 * sigma])
+    assert res.high_frequency == pytest.approx(float((big**2 * H(res.beta, big).real)[0]), rel=1e-5)
+    assert res.satisfied == (res.min_real_part > 1e-9 and res.high_frequency > 0)
+
+
+def _pi_fore(kp=1.0, k1=0.8, k2=1.2):
+    """A PI state ``x_1' = e`` (kept) and a reset state ``x_2' = -x_2 + e``:
+    ``u = kp e + k1 x_1 + k2 x_2``."""
+    return fh.ResetController(
+        np.diag([0.0, -1.0]), [1.0, 1.0], [k1, k2], kp, 1.0, fh.ZeroCrossing(), A_R=np.diag([1.0, 0.0])
+    )
+
+
+def test_hbeta_of_pi_plus_fore_certificate_is_the_transfer_functions():
+    """With ``v`` injected in ``x_2'``: ``y = P k2 v/(s+1) / (1 + P (kp + k1/s + k2/(s+1)))``,
+    ``x_2 = (v - y)/(s + 1)``, ``H = β y + x_2``.  The reset state is the second controller state:
+    its row must be the one injected and weighted.  (A PI + CI with equal inputs has a base pole at
+    0, ``x_1 - x_2``, which the H_β test reports as not stable.)"""
+    kp, k1, k2 = 1.0, 0.8, 1.2
+    res = hbeta_condition(fh.Loop("1/(s+1)", _pi_fore(kp, k1, k2), reference=0.0))
+    assert res.base_stable
+    A = fh.Loop("1/(s+1)", _pi_fore(kp, k1, k2)).matrices(0)["A"]
+    sigma = float(np.max(np.abs(np.linalg.eigvals(A))))
+    w = np.geomspace(sigma * 1e-5, sigma * 1e5, 3000)
+    s = 1j * w
+    P = 1 / (s + 1)
+    y = P * k2 / (s + 1) / (1 + P * (kp + k1 / s + k2 / (s + 1)))
+    H = res.beta * y + (1.0 - y) / (s + 1)
+    assert res.min_real_part == pytest.approx(_objective(H, w, sigma), rel=1e-9)
+    big = np.array([1e7 * sigma])
+    sb = 1j * big
+    Pb = 1 / (sb + 1)
+    yb = Pb * k2 / (sb + 1) / (1 + Pb * (kp + k1 / sb + k2 / (sb + 1)))
+    Hb = res.beta * yb + (1.0 - yb) / (sb + 1)
+    assert res.high_frequency == pytest.approx(float((big**2 * Hb.real)[0]), rel=1e-5)
+    assert not hbeta_condition(fh.Loop("1/(s+1)", fh.pi_ci(1.0, 0.5, 0.6), reference=0.0)).base_stable
+
+
+def test_hbeta_of_a_marginal_base_is_not_stable():
+    """``1/s`` with a Clegg integrator: base poles ``±j`` (real part 0) are not Hurwitz."""
+    res = hbeta_condition(fh.Loop("1/s", fh.clegg(1.0), reference=0.0))
+    assert res.base_stable is False
+    assert res.reason == "base linear loop is not stable"
+
+
+def test_hbeta_a_sign_flipping_reset_is_covered():
+    """``x_r⁺ = -x_r`` (``|γ| = 1``) changes V by ``ρ(γ² - 1) x_r² = 0``: the certificate holds."""
+    C = fh.ResetController(0.0, 1.0, 1.0, 0.0, 1.0, fh.ZeroCrossing(), A_R=-1.0)
+    assert hbeta_condition(fh.Loop("1/(s+1)", C, reference=0.0)).satisfied
