@@ -366,3 +366,100 @@ def test_text_rounds_to_four_digits_by_default():
     m = _step(t, 1.0 - np.exp(-t))
     assert m.text("rise_time") == f"{m['rise_time']:.4g}"
     assert m.text("rise_time", 6) == f"{m['rise_time']:.6g}"
+
+
+# ----------------------------------------------------------------------------- second pass
+def test_text_of_missing_values_and_of_round_off():
+    t = np.arange(0.0, 10.0 + 1e-9, 0.5)
+    never = _step(t, np.zeros(t.size))  # never reaches the reference
+    assert never.text("rise_time") == "not reached"
+    assert never.text("settling_time") == "not reached"
+    zero_ref = _step(t, np.zeros(t.size), np.zeros(t.size))
+    assert zero_ref.text("overshoot_pct") == "—"  # nan, not a time
+    m = _step(t, np.ones(t.size))
+    for v, shown in ((1e-13, "0"), (1e-12, "1e-12"), (5e-12, "5e-12"), (-1e-13, "0")):
+        object.__setattr__(m, "ise", v)
+        assert m.text("ise") == shown
+
+
+def test_states_at_zero_are_an_orbit_and_the_scale_is_the_states_own():
+    """All states and outputs zero: the relative differences are 0/1e-300 (an orbit), not 0/0.
+    States of 1e-6 that differ by 1e-9 differ by 1e-3 relative: not within 100 dt² = 1e-4."""
+    times = np.array([1.0, 2.0, 3.0, 4.0])
+    t = _t(4.5)
+    zero = _reset_cycle(t, np.zeros(t.size), times, np.zeros((4, 1)), H)
+    assert zero.verdict == "yes"
+    small = np.full((4, 1), 1e-6)
+    small[-1, 0] += 1e-9
+    assert _reset_cycle(t, np.zeros(t.size), times, small, H).verdict == "undetermined"
+
+
+def test_undetermined_record_with_five_resets_names_the_last_two():
+    times = np.array([1.0, 2.0, 3.0, 4.0, 5.25])
+    states = np.array([[0.9], [0.1], [0.6], [1.0], [0.5]])
+    t = _t(6.0)
+    lc = _reset_cycle(t, np.zeros(t.size), times, states, H)
+    assert lc.verdict == "undetermined"
+    assert "(5 resets; the last two post-reset states differ by 0.5 and the last two intervals by 0.2 " in (
+        lc.reason
+    )
+
+
+def test_a_run_without_a_positive_step():
+    """Every sample at one instant (a run stopped at its start): no step to set the tolerance."""
+    t = np.full(4, 2.0)
+    lc = detect_limit_cycle(t, np.zeros(4), np.zeros(4), np.array([2.0]), reset_states=np.zeros((1, 1)))
+    assert lc.verdict == "undetermined"
+
+
+def test_a_reset_exactly_at_the_middle_counts():
+    times = np.array([1020.0, 1024.0, 1028.0, 1032.0])  # the first at the middle of [1000, 1040]
+    assert detect_limit_cycle(TC, POSITIVE, POSITIVE, times).verdict == "yes"
+
+
+def test_rising_crossings_are_the_first_samples_above_zero_on_an_uneven_grid():
+    """Crossing instants are the samples just after each rise; on an uneven grid the period is the
+    mean interval between those samples."""
+    steps = np.tile([0.1, 0.3, 0.05], 400)
+    t = np.concatenate([[0.0], np.cumsum(steps)])
+    e = np.sin(2 * math.pi * t / 3.7)
+    s = np.sign(e)
+    rise = np.nonzero((s[:-1] < 0) & (s[1:] > 0) & (t[1:] >= t[-1] / 2))[0] + 1
+    lc = detect_limit_cycle(t, e, e)
+    assert lc.period == pytest.approx(float(np.mean(np.diff(t[rise]))), rel=1e-12)
+
+
+def test_windows_without_samples_have_no_amplitude():
+    """Resets 1 s apart on a 10 s grid: no sample between two resets, so no amplitude at all: the
+    oscillation is not sustained (and nothing fails on an empty window)."""
+    t = np.arange(0.0, 100.0 + 1e-9, 10.0)
+    e = np.sin(t)
+    lc = detect_limit_cycle(t, e, e, np.array([51.0, 52.0, 53.0, 54.0]))
+    assert _record(lc) == (False, "nan", 0.0, "no", 0, "the oscillation decays")
+
+
+def test_a_window_keeps_the_post_reset_states_of_its_resets():
+    t = _t(6.0)
+    times = np.array([0.5, 1.0, 2.0, 3.0, 4.0, 5.0])
+    states = np.ones((6, 1))
+    m = _step(t, np.ones(t.size), reset_times=times, reset_states=states, window=(0.75, 6.0))
+    assert (m["limit_cycle"].verdict, m["limit_cycle"].resets_per_period) == ("yes", 1)
+
+
+def test_an_overflowing_integral_is_inf_without_a_warning():
+    import warnings
+
+    t = np.arange(0.0, 1.0 + 1e-9, 0.5)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        m = step_metrics(t, np.ones(3), np.zeros(3), np.zeros(3), np.full(3, 1e200))
+    assert m["ise"] == math.inf
+
+
+def test_reaching_at_the_first_sample_counts_that_sample_in_the_deviation():
+    t = np.arange(0.0, 10.0 + 1e-9, 0.5)
+    y = np.full(t.size, 1.01)
+    y[0] = 1.05  # at the reference (and above) from the first sample
+    m = _step(t, y)
+    assert m["first_reach_time"] == 0.0
+    assert m["max_deviation_pct"] == pytest.approx(5.0, rel=1e-9)

@@ -394,3 +394,48 @@ def test_hbeta_a_sign_flipping_reset_is_covered():
     """``x_r⁺ = -x_r`` (``|γ| = 1``) changes V by ``ρ(γ² - 1) x_r² = 0``: the certificate holds."""
     C = fh.ResetController(0.0, 1.0, 1.0, 0.0, 1.0, fh.ZeroCrossing(), A_R=-1.0)
     assert hbeta_condition(fh.Loop("1/(s+1)", C, reference=0.0)).satisfied
+
+
+PZT_PLANT = "3e6/(s^2+1810*s+1e6)"
+
+
+def test_a_fixed_point_with_a_crossing_inside_is_not_an_orbit():
+    """The PZT PCI loop resets twice per period.  From the simulated orbit's period and state, the
+    one-reset map has a fixed point whose error crosses zero mid-interval (the loop would have
+    reset there): it was once reported as a one-reset cycle of another period.  It is rejected;
+    the two-reset solve from equal halves does not converge here, so no cycle is claimed."""
+    loop = fh.Loop(PZT_PLANT, fh.pi_ci(0.08, 8 / 3 * 1e-4, 1.0))
+    sim = poincare_limit_cycle(loop, t_final=0.1, dt=1e-6)
+    assert sim.resets_per_period == 2
+    guess = poincare_limit_cycle(loop, t_guess=sim.period, x_guess=sim.post_reset_state)
+    assert guess.resets_per_period != 1
+    if guess.found:
+        assert guess.period == pytest.approx(sim.period, rel=1e-9)
+
+
+def test_crossings_inside_an_interval_follow_the_condition_direction():
+    from frachybrid.reset.limitcycle import _crosses_inside
+
+    down_up = np.array([0.0, -1.0, -0.5, 0.5, 1.0, 0.0])
+    assert _crosses_inside(down_up, "either")
+    assert _crosses_inside(down_up, "rising")
+    assert not _crosses_inside(down_up, "falling")
+    assert not _crosses_inside(np.array([0.0, 1.0, 2.0, 1e-12, 0.0]), "either")  # ends only
+    assert not _crosses_inside(np.array([0.0, 1.0, 1e-15, 1.0, 0.0]), "either")  # a touch within round-off
+
+
+def test_four_resets_are_enough_to_start_the_map():
+    """The Clegg loop resets at 2.418 s and every 3.628 s: four resets by 15 s."""
+    loop = fh.Loop("1/(s+1)", fh.clegg(1.0))
+    assert len(fh.simulate(loop, 15.0, 1e-2).reset_times) == 4
+    c = poincare_limit_cycle(loop, t_final=15.0, dt=1e-2)
+    assert c.found is True
+    assert c.multipliers.dtype == np.complex128
+    none = poincare_limit_cycle(loop, t_final=12.0, dt=1e-2)
+    assert none.found is False
+    assert none.multipliers.dtype == np.complex128
+
+
+def test_df_margins_crossover_is_refined_to_round_off():
+    wc, _ = describing_function_margins(fh.clegg(1.0), "3")
+    assert wc == pytest.approx(3.0 * CLEGG_GAIN, rel=5e-14)

@@ -10,7 +10,10 @@ orbit with one reset per period is a solution of
     e(X(T)) = 0,    R(X(T)) = X⁺,
 
 solved by Newton's method (``scipy.optimize.root``) from the last reset of a
-simulation.  If that fails, the two-reset map (one reset on each crossing
+simulation.  A solution whose error crosses zero inside a flow interval (in the condition's
+direction, on :data:`CHECK_POINTS` points per interval) is not an orbit of the loop, which would
+have reset there: it is rejected (a guess of a two-reset period once converged to such a
+one-reset "orbit").  If that fails, the two-reset map (one reset on each crossing
 direction) is tried.  The Floquet multipliers of the fixed point (eigenvalues
 of the map's Jacobian, by finite differences) tell whether the cycle attracts.
 
@@ -74,7 +77,7 @@ class PoincareCycle:
     residual: float
 
 
-def poincare_limit_cycle(  # noqa: C901 (issue 28: to split)
+def poincare_limit_cycle(  # noqa: C901, PLR0915 (issue 28: to split)
     loop: Loop,
     t_guess: float | None = None,
     x_guess: NDArray[np.float64] | None = None,
@@ -174,18 +177,46 @@ def poincare_limit_cycle(  # noqa: C901 (issue 28: to split)
             x_star = sol.x[:n]
             taus = np.abs(sol.x[n:])
             T = float(np.sum(taus))
-            # amplitude over one period
-            ys = []
+            # the output over one period, and the error inside each flow interval: a crossing there
+            # would have reset the loop earlier (a spurious fixed point of the map: rejected)
+            ys: list[float] = []
             x = x_star
+            crossed = False
             for tau in taus:
-                ts = np.linspace(0.0, float(tau), 400)
-                ys += [float(Y @ flow(x, float(s)) + y0) for s in ts]
+                xs = [flow(x, float(s)) for s in np.linspace(0.0, float(tau), CHECK_POINTS)]
+                ys += [float(Y @ xi + y0) for xi in xs]
+                es = np.array([float(E @ xi + e0) for xi in xs])
+                crossed = crossed or _crosses_inside(es, ctrl.condition.direction)
                 x = reset(flow(x, float(tau)))
+            if crossed:
+                continue
             mult = _multipliers(F, sol.x, n)
             return PoincareCycle(True, T, k, x_star, 0.5 * (max(ys) - min(ys)), mult, resid)
     return PoincareCycle(
         False, math.nan, 0, np.asarray(x_guess, dtype=float), 0.0, np.zeros(0, complex), math.inf
     )
+
+
+#: Points per flow interval on which an orbit's output (amplitude) and error (no crossing inside
+#: the interval) are checked.
+CHECK_POINTS = 400
+
+
+def _crosses_inside(es: NDArray[np.float64], direction: str) -> bool:
+    """Whether the error samples of one flow interval change sign strictly inside it, in the reset
+    condition's direction (the ends are the resets themselves; values within round-off of zero
+    are no sign)."""
+    tol = 1e-9 * max(float(np.max(np.abs(es))), 1e-300)
+    s = np.sign(np.where(np.abs(es) <= tol, 0.0, es))[1:-1]
+    s = s[s != 0]
+    if s.size < 2:
+        return False
+    change = np.diff(s)
+    if direction == "rising":
+        return bool(np.any(change > 0))
+    if direction == "falling":
+        return bool(np.any(change < 0))
+    return bool(np.any(change != 0))
 
 
 def _multipliers(F: Any, z: NDArray[np.float64], n: int) -> NDArray[np.complex128]:
