@@ -134,3 +134,37 @@ def test_margins_of_an_underflowing_loop_return_at_once():
     m = fh.margins(L)
     assert math.isnan(m.gain_crossover)
     assert m.gain_margin > 6000  # |L| ~ 3e-303 at the phase crossover
+
+
+def test_crossovers_beyond_the_default_grid_at_both_ends():
+    """``k/(s+1)²`` with ``k - 1 = 1e-12`` crosses at ``√(k-1)`` ≈ 1e-6 rad/s, far below the default
+    grid; ``(a s + 2)/(s+1)`` with ``a`` just below 1 crosses at ``√(3/(1-a²))`` ≈ 12247 rad/s,
+    above it: the grid is extended by decades towards each finite end gain."""
+    k = 1.000000000001
+    m = fh.margins(f"{k!r}/(s+1)^2")
+    assert m.gain_crossover == pytest.approx(math.sqrt(k - 1.0), rel=1e-4)
+    a = 0.99999999
+    m2 = fh.margins(f"({a!r}*s+2)/(s+1)")
+    assert m2.gain_crossover == pytest.approx(math.sqrt(3.0 / (1.0 - a * a)), rel=1e-6)
+
+
+def test_the_peak_of_zero_is_minus_infinity_decibels():
+    p = fh.peak_gain("0")
+    assert p.gain_db == -math.inf
+
+
+@pytest.mark.parametrize("band", [(1.0, 2.0, 3.0), (1.0,), (1.0, 1.0), (2.0, 1.0), "1..2"])
+def test_closed_loop_peak_refuses_a_band_that_is_not_an_interval(band):
+    with pytest.raises(fh.ModelError, match=r"^band: "):
+        fh.closed_loop_peak("1/s", "S", band)
+
+
+def test_errors_name_the_argument():
+    with pytest.raises(fh.ModelError, match=r"^L: "):
+        fh.complementary_sensitivity(object())
+    with pytest.raises(fh.ModelError, match=r"^L: "):
+        fh.sensitivity(object())
+    from frachybrid.reset.analysis import describing_function_margins
+
+    with pytest.raises(fh.ModelError, match=r"^plant: "):
+        describing_function_margins(fh.clegg(1.0), object())

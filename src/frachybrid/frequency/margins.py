@@ -133,8 +133,10 @@ def _end_gain(terms_num: tuple[float, float], terms_den: tuple[float, float]) ->
 def _reach_end_crossings(L: FractionalTransferFunction, w: NDArray[np.float64]) -> NDArray[np.float64]:
     """Extend the grid by decades below its first point (above its last) while ``|L|`` there lies
     on the other side of 1 from its finite limit ``|L(0)|`` (``|L(∞)|``): a gain crossover can sit
-    arbitrarily close to ``ω = 0`` when ``|L(0)|`` is near 1 (``1.00000000000001/(s+1)²`` crosses at
-    1e-7 rad/s), and close to ``∞`` for a biproper loop.  At most 300 decades each way."""
+    arbitrarily close to ``ω = 0`` when ``|L(0)|`` is near 1 (``1.000000000001/(s+1)²`` crosses at
+    1e-6 rad/s; closer to 1 than the round-off band of :func:`gain_crossovers`, 1e-13 in ``log|L|``,
+    there is no crossover to tell from round-off), and close to ``∞`` for a biproper loop.  At most
+    300 decades each way."""
     if L.is_zero:
         return w
     lo = _end_gain(L.num[-1], L.den[-1])
