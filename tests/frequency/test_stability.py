@@ -109,3 +109,15 @@ def test_routh_counts_equal_the_roots(coeffs):
         return
     got = routh_unstable(np.array(coeffs))
     assert got is None or got == int(np.sum(r.real > 0))
+
+
+def test_delayed_loops_on_the_boundary_are_marginal():
+    """``(s+1)/(s+2) e^{-s}``: ``|L(j∞)| = 1``, a chain of closed-loop zeros approaches the axis;
+    ``-e^{-s}/(s+1)``: ``1 + L`` vanishes at ``s = 0``."""
+    neutral = fh.closed_loop_stability(fh.tf("(s+1)/(s+2)*exp(-s)"))
+    assert neutral.verdict == "marginal"
+    assert neutral.reason == "neutral type with |L(j∞)| = 1: a chain of zeros approaches the imaginary axis"
+    origin = fh.closed_loop_stability(fh.tf("-1/(s+1)*exp(-s)"))
+    assert origin.verdict == "marginal"
+    assert origin.reason == "a zero of den + num e^{-sτ} on or very near the imaginary axis"
+    assert fh.closed_loop_stability(fh.tf("0.5/(s+1)*exp(-s)")).verdict == "stable"
