@@ -261,9 +261,9 @@ def test_the_state_and_interval_tolerances_are_inclusive_and_the_gap_too():
 
 
 def test_the_interval_difference_is_relative_to_the_period():
-    """Intervals of 64 s that differ by 2^-20 s: relative 2^-26, within 100 dt²/τ² = 2^-20·... when
-    divided by the period, far outside when multiplied by it."""
-    times = np.array([64.0, 128.0, 192.0, 256.0 + 2.0**-20])
+    """Intervals of 64 s that differ by 2^-10 s: 1.5e-5 relative to the period, within
+    100 (dt/τ)² = 9.5e-5; multiplied by the period it would be 0.06."""
+    times = np.array([64.0, 128.0, 192.0, 256.0 + 2.0**-10])
     lc = _reset_cycle(_t(260.0)[::64], np.zeros(_t(260.0)[::64].size), times, _states(4, 1), 2.0**-4)
     assert lc.verdict == "yes"
 
@@ -332,9 +332,10 @@ def test_metrics_scale_with_the_final_reference(rf):
     t = np.arange(0.0, 20.0 + 1e-9, 0.01)
     y = rf * (1.0 - np.exp(-t) * np.cos(2.0 * t))
     r = np.full(t.size, rf)
-    r[0] = 7.0  # only the final reference counts
+    r[:2] = 7.0  # only the final reference counts
+    r[-2] = 9.0
     m = _step(t, y, r)
-    ref = _step(t, y / rf, np.where(np.arange(t.size) == 0, 7.0 / rf, 1.0))
+    ref = _step(t, y / rf, r / rf)
     assert m["overshoot_pct"] == pytest.approx(ref["overshoot_pct"], rel=1e-12)
     assert m["rise_time"] == pytest.approx(ref["rise_time"], rel=1e-12)
     assert m["overshoot_pct"] > 1.0
@@ -344,8 +345,9 @@ def test_the_steady_state_window_is_the_last_five_percent_of_the_window():
     t = 100.0 + np.arange(0.0, 100.0 + 1e-9, 1.0)  # the last 5 %: t >= 195 s, six samples
     y = np.ones(t.size)
     y[-6:] = 0.4  # r - y = 0.6 there
+    y[-6] = 0.1  # the first sample of the window, exactly at 195 s: r - y = 0.9
     y[-7] = -100.0  # just outside
-    assert _step(t, y)["steady_state_error"] == pytest.approx(0.6, rel=1e-12)
+    assert _step(t, y)["steady_state_error"] == pytest.approx((0.9 + 5 * 0.6) / 6, rel=1e-12)
 
 
 def test_the_step_metrics_pass_dt_to_the_cycle_test():
@@ -395,9 +397,9 @@ def test_states_at_zero_are_an_orbit_and_the_scale_is_the_states_own():
 
 
 def test_undetermined_record_with_five_resets_names_the_last_two():
-    times = np.array([1.0, 2.0, 3.0, 4.0, 5.25])
+    times = np.array([1.0, 1.5, 2.25, 3.25, 4.5])  # intervals 0.5, 0.75, 1, 1.25: all distinct
     states = np.array([[0.9], [0.1], [0.6], [1.0], [0.5]])
-    t = _t(6.0)
+    t = _t(5.0)
     lc = _reset_cycle(t, np.zeros(t.size), times, states, H)
     assert lc.verdict == "undetermined"
     assert "(5 resets; the last two post-reset states differ by 0.5 and the last two intervals by 0.2 " in (
@@ -420,7 +422,7 @@ def test_a_reset_exactly_at_the_middle_counts():
 def test_rising_crossings_are_the_first_samples_above_zero_on_an_uneven_grid():
     """Crossing instants are the samples just after each rise; on an uneven grid the period is the
     mean interval between those samples."""
-    steps = np.tile([0.1, 0.3, 0.05], 400)
+    steps = np.random.default_rng(3).uniform(0.01, 0.2, 1200)
     t = np.concatenate([[0.0], np.cumsum(steps)])
     e = np.sin(2 * math.pi * t / 3.7)
     s = np.sign(e)
@@ -463,3 +465,65 @@ def test_reaching_at_the_first_sample_counts_that_sample_in_the_deviation():
     m = _step(t, y)
     assert m["first_reach_time"] == 0.0
     assert m["max_deviation_pct"] == pytest.approx(5.0, rel=1e-9)
+
+
+def test_a_run_too_short_for_metrics_names_what_it_is():
+    from frachybrid.errors import AnalysisError
+
+    with pytest.raises(AnalysisError, match=r"^the run holds 1 sample"):
+        step_metrics(np.zeros(1), np.ones(1), np.ones(1), np.zeros(1), np.zeros(1))
+    t = np.arange(0.0, 2.0, 0.5)
+    with pytest.raises(AnalysisError, match=r"^the metrics window \(5.0, 6.0\) s holds 0 sample"):
+        step_metrics(t, np.ones(4), np.ones(4), np.zeros(4), np.zeros(4), window=(5.0, 6.0))
+
+
+def test_a_zero_interval_has_the_loosest_tolerance():
+    assert cycle_tolerance(1e-3, 0.0) == 1e-2
+
+
+def test_three_resets_without_a_period_are_undetermined_not_too_few():
+    times = np.array([1.0, 2.0, 3.5])
+    states = np.array([[0.1], [0.7], [0.3]])
+    lc = _reset_cycle(_t(4.0), np.zeros(_t(4.0).size), times, states, H)
+    assert lc.reason.startswith("the resets go on but no period of 1-4 resets repeats yet (3 resets;")
+
+
+def test_resets_all_at_one_instant_are_no_regular_crossings():
+    lc = detect_limit_cycle(TC, POSITIVE, POSITIVE, np.full(4, 1030.0))
+    assert lc.reason == "no regular zero crossings in the second half"
+
+
+def test_a_zero_relative_tolerance_accepts_exactly_regular_resets():
+    times = T0 + 20.5 + np.arange(7.0) * 2.0
+    assert detect_limit_cycle(TC, POSITIVE, POSITIVE, times, rel_tol=0.0).verdict == "yes"
+    pairs = T0 + 20.5 + np.cumsum([0.0, 1.0, 3.0, 1.0, 3.0, 1.0, 3.0])
+    assert detect_limit_cycle(TC, POSITIVE, POSITIVE, pairs, rel_tol=0.0).verdict == "yes"
+
+
+def test_the_last_window_is_the_last_two_events_of_many():
+    """Five resets: a large first amplitude and a small last one decay; a large value between the
+    third and fourth reset is outside the last window [ev-2, ev-1]."""
+    t = np.arange(0.0, 40.0 + 1e-9, 0.5)
+    e = 0.01 * np.sin(2 * math.pi * t / 4.0)
+    e[t == 24.0] = 10.0  # inside the first window [22, 26]
+    e[t == 31.0] = 10.0  # between ev[2] = 30 and ev[3] = 34: not in the last window [34, 38]
+    lc = detect_limit_cycle(t, e, e, np.array([22.0, 26.0, 30.0, 34.0, 38.0]))
+    assert lc.reason == "the oscillation decays"
+
+
+def test_an_empty_first_window_has_no_amplitude_to_decay_from():
+    """A coarse grid early and a fine one late: no sample between the first two resets, samples in
+    the last window: the last amplitude alone decides (0.3, sustained)."""
+    t = np.concatenate([np.arange(0.0, 60.0, 10.0), np.arange(60.0, 100.0 + 1e-9, 0.01)])
+    e = 0.15 * np.sin(2 * math.pi * t / 4.0)
+    lc = detect_limit_cycle(t, e, e, np.array([51.0, 55.0, 59.0, 63.0]))
+    assert lc.verdict == "yes"
+
+
+@pytest.mark.parametrize("window", [(3.0, 4.0)])
+def test_a_window_keeps_the_resets_on_its_ends_and_only_those(window):
+    t = _t(6.0)
+    times = np.array([1.0, 2.0, 3.0, 4.0, 5.0])
+    states = np.array([[0.1], [0.2], [0.3], [0.4], [0.5]])
+    m = _step(t, np.ones(t.size), reset_times=times, reset_states=states, window=window)
+    assert m["limit_cycle"].reason == "too few resets (2) to compare two periods"
