@@ -3,6 +3,10 @@
     pip install -e ".[dev]" mutmut
     python tools/mutation.py --modules "frachybrid.frequency.*" "frachybrid.metrics" [--children 2]
 
+The files mutated and the tests run are ``[tool.mutmut]``'s ``only_mutate`` and
+``pytest_add_cli_args_test_selection``: the floors of issue 26 and the tests that exercise them
+directly (a few minutes for a module; the end-to-end suites would cost 15-20 s per mutant).
+
 mutmut (configured under ``[tool.mutmut]`` in ``pyproject.toml``) copies the package to
 ``mutants/``, applies one mutation at a time (operators, constants, comparisons, arguments) and
 runs the tests that reach the mutated function; a mutant that no test fails "survives".  Lines
