@@ -495,7 +495,8 @@ def test_resets_all_at_one_instant_are_no_regular_crossings():
 
 def test_a_zero_relative_tolerance_accepts_exactly_regular_resets():
     times = T0 + 20.5 + np.arange(7.0) * 2.0
-    assert detect_limit_cycle(TC, POSITIVE, POSITIVE, times, rel_tol=0.0).verdict == "yes"
+    regular = detect_limit_cycle(TC, POSITIVE, POSITIVE, times, rel_tol=0.0)
+    assert (regular.verdict, regular.period) == ("yes", 2.0)  # not the pair sum, 4 s
     pairs = T0 + 20.5 + np.cumsum([0.0, 1.0, 3.0, 1.0, 3.0, 1.0, 3.0])
     assert detect_limit_cycle(TC, POSITIVE, POSITIVE, pairs, rel_tol=0.0).verdict == "yes"
 
