@@ -439,3 +439,28 @@ def test_four_resets_are_enough_to_start_the_map():
 def test_df_margins_crossover_is_refined_to_round_off():
     wc, _ = describing_function_margins(fh.clegg(1.0), "3")
     assert wc == pytest.approx(3.0 * CLEGG_GAIN, rel=5e-14)
+
+
+def test_hbeta_with_plant_feedthrough_weights_the_reset_state_in_the_output():
+    """``P = (0.5 s + 1)/(s + 1)`` passes ``u = x_r`` straight to ``y``: the output row has a
+    ``D_p C_r`` entry on the reset state, so ``C0 = β C_y + e_r`` and ``ω² Re H`` depend on it.
+    ``x_r = v/(s + a + P)``, ``y = P x_r``, ``H = β y + x_r``."""
+    a = 2.0
+    C = fh.ResetController(-a, 1.0, 1.0, 0.0, 1.0, fh.ZeroCrossing())
+    loop = fh.Loop("(0.5*s+1)/(s+1)", C, reference=0.0)
+    res = hbeta_condition(loop)
+    A = loop.matrices(0)["A"]
+    sigma = float(np.max(np.abs(np.linalg.eigvals(A))))
+
+    def H(beta, w):
+        s = 1j * w
+        P = (0.5 * s + 1) / (s + 1)
+        xr = 1 / (s + a + P)
+        return beta * P * xr + xr
+
+    w = np.geomspace(sigma * 1e-5, sigma * 1e5, 3000)
+    assert res.min_real_part == pytest.approx(_objective(H(res.beta, w), w, sigma), rel=1e-9)
+    big = np.array([1e7 * sigma])
+    # H = (β P(∞) + 1)/s + O(1/s²) has a constant real part... only its 1/s² term matters here
+    h_inf = complex(H(res.beta, big)[0])
+    assert res.high_frequency == pytest.approx(float((big[0] ** 2) * h_inf.real), rel=1e-4)
