@@ -121,3 +121,44 @@ def test_delayed_loops_on_the_boundary_are_marginal():
     assert origin.verdict == "marginal"
     assert origin.reason == "a zero of den + num e^{-sτ} on or very near the imaginary axis"
     assert fh.closed_loop_stability(fh.tf("0.5/(s+1)*exp(-s)")).verdict == "stable"
+
+
+def _integrator_delay_zeros(k):
+    """``1 + k e^{-s}/s``: zeros cross the axis at ``s = ±jk`` when ``k = π/2 + 2πn``, one pair
+    each: ``Z = 2 #{n >= 0 : π/2 + 2πn < k}``."""
+    import math
+
+    if k <= math.pi / 2:
+        return 0
+    return 2 * (math.floor((k - math.pi / 2) / (2 * math.pi)) + 1)
+
+
+@pytest.mark.parametrize("k", [0.5, 1.5, 1.6, 3.0, 7.8, 7.9, 14.0, 14.2])
+def test_delayed_integrator_loop_counts_its_right_half_plane_zeros(k):
+    r = fh.closed_loop_stability(fh.tf(f"{k!r}/s*exp(-s)"))
+    z = _integrator_delay_zeros(k)
+    assert r.closed_loop_unstable == z
+    assert r.verdict == ("stable" if z == 0 else "unstable")
+    assert r.open_loop_unstable == 0
+    assert r.method == "argument"
+
+
+@pytest.mark.parametrize(("k", "z"), [(2.2, 0), (2.3, 2), (-0.9, 0), (-1.1, 1)])
+def test_delayed_first_order_loop_on_either_side_of_its_critical_gains(k, z):
+    """``k e^{-s}/(s+1)``: the phase reaches -π where ``ω + atan ω = π`` (ω = 2.0288), so the
+    positive critical gain is ``√(1 + ω²)`` = 2.2618; a negative gain below -1 puts a real zero in
+    the right half-plane (``1 + k = 0`` at ``s = 0``)."""
+    r = fh.closed_loop_stability(fh.tf(f"({k!r})/(s+1)*exp(-s)"))
+    assert r.closed_loop_unstable == z
+    assert r.verdict == ("stable" if z == 0 else "unstable")
+
+
+@pytest.mark.parametrize(
+    ("c", "verdict", "z"), [(0.5, "stable", 0), (-0.5, "stable", 0), (2.0, "unstable", -1)]
+)
+def test_a_delayed_gain_loop_is_a_neutral_chain(c, verdict, z):
+    """``1 + c e^{-s} = 0`` where ``e^{-s} = -1/c``: every zero has ``Re s = ln|c|``, all in the left
+    half-plane for ``|c| < 1`` and infinitely many in the right for ``|c| > 1`` (reported Z = -1)."""
+    r = fh.closed_loop_stability(fh.tf(f"({c!r})*exp(-s)"))
+    assert r.verdict == verdict
+    assert r.closed_loop_unstable == z
