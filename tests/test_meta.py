@@ -116,3 +116,21 @@ def test_a_non_model_is_refused_without_importing_python_control():
     )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
     assert out.strip() == "False"
+
+
+def test_import_computes_no_quadrature():
+    """Nothing numeric at import: the describing functions' Gauss-Legendre nodes (an eigen-solve that
+    took 1.7 s on a busy machine) are computed on first use."""
+    import subprocess
+    import sys
+
+    code = (
+        "import frachybrid, frachybrid.reset.describing as d; "
+        "print(d._gauss.cache_info().currsize); "
+        "frachybrid.describing_function(frachybrid.clegg(1.0, 0.5), [1.0]); "
+        "print(d._gauss.cache_info().currsize)"
+    )
+    out = subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, text=True, check=True
+    ).stdout.split()
+    assert out == ["0", "1"]

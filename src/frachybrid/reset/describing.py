@@ -51,6 +51,7 @@ alone, so non-reset fractional memory is never cut.
 
 from __future__ import annotations
 
+import functools
 import math
 from typing import Any
 
@@ -64,7 +65,15 @@ from frachybrid.hybrid.reset_controllers import ResetController, ZeroCrossing
 
 __all__ = ["cialpha_df", "clegg_df", "describing_function", "linear_reset_hosidf", "paper_cialpha_df"]
 
-_NODES, _WEIGHTS = leggauss(400)
+#: Gauss-Legendre nodes of the restart CI^α quadrature (computed on first use: an eigen-solve
+#: at import took 1.7 s on a busy machine).
+GAUSS_POINTS = 400
+
+
+@functools.cache
+def _gauss() -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    nodes, weights = leggauss(GAUSS_POINTS)
+    return nodes, weights
 
 
 def _ml2(beta: float, z: NDArray[np.float64], terms: int = 80) -> NDArray[np.float64]:
@@ -137,8 +146,9 @@ def cialpha_df(
         else:
             n = complex(4 * math.sin(phi) / (math.pi * harmonic), 0.0)
         return np.asarray(n * w ** (-alpha), dtype=np.complex128)
-    tau = (_NODES + 1) * math.pi / 2
-    wq = _WEIGHTS * math.pi / 2
+    nodes, weights = _gauss()
+    tau = (nodes + 1) * math.pi / 2
+    wq = weights * math.pi / 2
     X = tau ** (alpha + 1) * _ml2(alpha + 2, -(tau**2))
     # k-th harmonic of a half-wave antisymmetric signal: (2/π) ∫_0^π X (sin kτ + j cos kτ) dτ
     n1 = 2j / math.pi * np.sum(wq * X * np.exp(-1j * harmonic * tau))
