@@ -2,8 +2,11 @@
 
 Run: ``python benchmarks/import_time.py``. Each figure comes from a fresh child interpreter:
 
-1. ``import numpy`` and ``import frachybrid`` (median of 5 children), and which heavy modules the
-   import pulls in (none of scipy.optimize, scipy.stats, matplotlib, numba, dask should be);
+1. ``import numpy`` and ``import frachybrid`` (median of 7 children, interleaved so that both see
+   the same machine load), their ratio (issue 32's goal: at most 2), and which heavy modules the
+   import pulls in (none of scipy.optimize, scipy.stats, matplotlib, numba, dask should be); then
+   the first use of the whole public API (``frachybrid.__all__`` read once, which imports every
+   module the names live in), again against ``import numpy``;
 2. the first ``fh.step`` and the first ``memory="keep"`` simulation with an empty numba cache
    (``NUMBA_CACHE_DIR`` set to a new temporary directory) and then with that cache warm.
    An editable install caches next to the sources instead, so the cold figure is the one a user
@@ -23,6 +26,7 @@ IMPORT = """
 import time, sys
 t0 = time.perf_counter()
 import {mod}
+{extra}
 print(time.perf_counter() - t0)
 heavy = [m for m in ("scipy.optimize", "scipy.stats", "matplotlib", "numba", "dask", "pandas", "pyfftw") if m in sys.modules]
 print(",".join(heavy) or "-")
@@ -46,11 +50,22 @@ def child(code: str, env: dict[str, str] | None = None) -> list[str]:
 
 
 def main() -> None:
-    for mod in ("numpy", "frachybrid"):
-        runs = [child(IMPORT.format(mod=mod)) for _ in range(5)]
-        t = float(np.median([float(r[0]) for r in runs]))
+    cases = {
+        "import numpy": IMPORT.format(mod="numpy", extra=""),
+        "import frachybrid": IMPORT.format(mod="frachybrid", extra=""),
+        "import frachybrid + every public name": IMPORT.format(
+            mod="frachybrid", extra="[getattr(frachybrid, n) for n in frachybrid.__all__]"
+        ),
+    }
+    runs: dict[str, list[list[str]]] = {k: [] for k in cases}
+    for _ in range(7):
+        for label, code in cases.items():
+            runs[label].append(child(code))
+    median = {k: float(np.median([float(r[0]) for r in v])) for k, v in runs.items()}
+    for label, t in median.items():
         print(
-            f"1. import {mod}: {t:.3f} s (median of 5 fresh interpreters); heavy modules loaded: {runs[0][1]}"
+            f"1. {label}: {t:.3f} s = {t / median['import numpy']:.2f}x import numpy "
+            f"(median of 7 fresh interpreters); heavy modules loaded: {runs[label][0][1]}"
         )
     with tempfile.TemporaryDirectory() as cache:
         env = {**os.environ, "NUMBA_CACHE_DIR": cache}

@@ -95,6 +95,44 @@ def test_import_loads_no_heavy_module():
     assert out.strip() == "[]"
 
 
+def test_public_names_load_on_first_use():
+    """``import frachybrid`` imports no numerics at all (not even numpy: issue 32's "import at most
+    2x numpy"); each public name imports its module when first read, ``from frachybrid import X``
+    works, ``dir`` lists every name, and an unknown name is an AttributeError."""
+    import subprocess
+    import sys
+
+    code = (
+        "import sys, frachybrid as fh\n"
+        "print(sorted(m for m in sys.modules if m.startswith('frachybrid') or m == 'numpy'))\n"
+        "from frachybrid import simulate, paper\n"
+        "print(simulate.__module__, paper.__name__, set(fh.__all__) <= set(dir(fh)))\n"
+        "try:\n"
+        "    fh.no_such_name\n"
+        "except AttributeError as e:\n"
+        "    print(e)\n"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
+    assert out.splitlines() == [
+        "['frachybrid', 'frachybrid.errors']",
+        "frachybrid.hybrid.simulate frachybrid.paper True",
+        "module 'frachybrid' has no attribute 'no_such_name'",
+    ]
+
+
+def test_every_lazy_name_is_defined_where_the_table_says():
+    import importlib
+
+    import frachybrid as fh
+
+    assert set(fh._LAZY) | {n for n in fh.__all__ if n in vars(fh.errors) or n == "__version__"} == set(
+        fh.__all__
+    )
+    for name, module in fh._LAZY.items():
+        loaded = importlib.import_module(module)
+        assert getattr(fh, name) is (loaded if module == f"frachybrid.{name}" else getattr(loaded, name))
+
+
 def test_a_non_model_is_refused_without_importing_python_control():
     """Whether an object is a python-control model needs python-control only when it is already
     imported (it took 1.1 s to say that ``None`` is not a transfer function)."""

@@ -189,7 +189,8 @@ def test_the_plan_cache_is_bounded_in_bytes(monkeypatch):
 
 def test_threads_by_scope_environment_and_default(monkeypatch):
     monkeypatch.delenv("FRACHYBRID_FFT_THREADS", raising=False)
-    assert 1 <= fft.threads() <= fft.DEFAULT_THREADS
+    monkeypatch.delenv("OMP_NUM_THREADS", raising=False)
+    assert fft.threads() == fft.DEFAULT_THREADS == 1  # one thread unless told: issue 32
     monkeypatch.setenv("FRACHYBRID_FFT_THREADS", "3")
     assert fft.threads() == 3
     with fft.use(threads=1) as be:  # the back-end in force is kept
@@ -202,6 +203,50 @@ def test_threads_by_scope_environment_and_default(monkeypatch):
         monkeypatch.setenv("FRACHYBRID_FFT_THREADS", bad)
         with pytest.raises(fh.ModelError, match="FRACHYBRID_FFT_THREADS must be a whole number"):
             fft.threads()
+
+
+def test_threads_precedence_scope_process_environment_openmp(monkeypatch):
+    """use() > fh.set_threads > FRACHYBRID_FFT_THREADS > OMP_NUM_THREADS > one thread."""
+    monkeypatch.delenv("FRACHYBRID_FFT_THREADS", raising=False)
+    monkeypatch.setenv("OMP_NUM_THREADS", "2,1")  # OpenMP's nested form: the outer level counts
+    assert fft.threads() == 2
+    monkeypatch.setenv("FRACHYBRID_FFT_THREADS", "3")
+    assert fft.threads() == 3
+    previous = fh.set_threads(4)
+    try:
+        assert previous is None
+        assert fft.threads() == 4
+        with fft.use(threads=1):
+            assert fft.threads() == 1
+        assert fh.set_threads(None) == 4
+        assert fft.threads() == 3
+    finally:
+        fh.set_threads(previous)
+    monkeypatch.setenv("OMP_NUM_THREADS", "lots")
+    monkeypatch.delenv("FRACHYBRID_FFT_THREADS")
+    with pytest.raises(
+        fh.ModelError, match="OMP_NUM_THREADS must be a whole number of threads >= 1, got 'lots'"
+    ):
+        fft.threads()
+
+
+@pytest.mark.parametrize("bad", [0, -1, 2.0, True, "2"])
+def test_set_threads_refuses_a_bad_count(bad):
+    with pytest.raises(fh.ModelError, match=r"n must be a whole number of threads >= 1, got"):
+        fh.set_threads(bad)
+
+
+def test_threadpoolctl_limits_hold_the_fft_threads(monkeypatch):
+    """``with threadpool_limits(1):`` is honoured: FFTW's threads are held to the OpenMP limit."""
+    threadpoolctl = pytest.importorskip("threadpoolctl")
+    pytest.importorskip("pyfftw")  # FFTW's OpenMP runtime
+    controller = threadpoolctl.ThreadpoolController()
+    if not controller.select(user_api="openmp").lib_controllers:
+        pytest.skip("no OpenMP runtime loaded in this process")
+    monkeypatch.setenv("FRACHYBRID_FFT_THREADS", "2")
+    with threadpoolctl.threadpool_limits(limits=1, user_api="openmp"):
+        assert fft.threads() == 1
+    assert fft.threads() == 2
 
 
 @pytest.mark.parametrize("bad", [0, -2, 1.5, True, "2"])

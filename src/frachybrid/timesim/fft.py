@@ -18,9 +18,14 @@ back-ends compute them:
 
 Threads
 -------
-:func:`threads` is the number of threads a large transform may use: :func:`use`'s ``threads`` in
-this thread, else the environment variable ``FRACHYBRID_FFT_THREADS``, else the cores this process
-may run on, at most :data:`DEFAULT_THREADS`.  The threads are the FFT library's own, started for
+:func:`threads` is the number of threads a large transform may use.  The first of these that is
+set decides: :func:`use`'s ``threads`` in this thread; :func:`set_threads` (``fh.set_threads``)
+for the process; the environment variable ``FRACHYBRID_FFT_THREADS``; ``OMP_NUM_THREADS``.
+Otherwise one thread (:data:`DEFAULT_THREADS`): on a quiet 2-core machine a second thread gained
+at most 3 % on a 10^6-step run, and with the other core busy it made the same run 4x slower
+(FFTW's threads wait for each other; ``python benchmarks/threads.py`` measures both in one run).
+A count above 1 is held, when threadpoolctl is imported, to its OpenMP limit (inside
+``with threadpool_limits(1):``, one thread).  The threads are the FFT library's own, started for
 the transform and done when it returns; nothing else in the process changes.  Results do not
 depend on the number beyond rounding (≈ 1e-16 relative).  Parallel sweeps run their cases with
 one thread each (:func:`frachybrid.sweep`: one worker per core).
@@ -39,6 +44,7 @@ of code (this thread only) with :func:`use`:
 from __future__ import annotations
 
 import os
+import sys
 import threading
 from collections import OrderedDict
 from collections.abc import Callable, Iterator, Sequence
@@ -70,6 +76,7 @@ __all__ = [
     "piece_window",
     "range_pieces",
     "scope",
+    "set_threads",
     "threads",
     "use",
 ]
@@ -90,8 +97,8 @@ SCIPY_THREADS_FROM = 1 << 20
 #: FFTW transforms of at least this many points in all rows run on :func:`threads` threads
 #: (measured: 2^15 points 1.6x, 2^18 1.9x; below 2^13 two threads are slower than one).
 FFTW_THREADS_FROM = 1 << 15
-#: Most threads a transform uses unless told otherwise (see :func:`threads`).
-DEFAULT_THREADS = 2
+#: Threads a transform uses unless told otherwise (see :func:`threads`).
+DEFAULT_THREADS = 1
 #: scipy back-end: convolutions of at least this many points are made as two halves on two threads
 #: (:meth:`Backend.add_halves`), since pocketfft does not parallelise a single row
 #: (measured per block of 2^16 / 2^18 / 2^20 / 2^22 sources: 1.46 / 1.51 / 1.71 / 1.90x faster on
@@ -584,36 +591,116 @@ def _check_threads(value: object, name: str) -> int:
     return int(value)
 
 
-@lru_cache(maxsize=1)
-def _usable_cores() -> int:
-    """The cores this process may run on, read once (every new segment of a hybrid run asks)."""
-    try:
-        return len(os.sched_getaffinity(0))
-    except (AttributeError, OSError):  # not on Linux
-        return os.cpu_count() or 1
-
-
 def threads() -> int:
     """Threads a large transform may use: :func:`use`'s ``threads`` in this thread, else
-    ``FRACHYBRID_FFT_THREADS``, else the cores this process may run on, at most
-    :data:`DEFAULT_THREADS`.
+    :func:`set_threads`'s, else ``FRACHYBRID_FFT_THREADS``, else ``OMP_NUM_THREADS``, else
+    :data:`DEFAULT_THREADS`; a count above 1 held to threadpoolctl's OpenMP limit.
+
+    Returns
+    -------
+    int
+        At least 1.
 
     Raises
     ------
     ModelError
-        If ``FRACHYBRID_FFT_THREADS`` is not a whole number >= 1.
+        If ``FRACHYBRID_FFT_THREADS`` or ``OMP_NUM_THREADS`` is not a whole number >= 1.
+
+    Examples
+    --------
+    >>> from frachybrid.timesim import fft
+    >>> with fft.use(threads=1):
+    ...     fft.threads()
+    1
     """
     chosen = getattr(_OVERRIDE, "threads", None)
-    if chosen is not None:
-        return int(chosen)
-    text = os.environ.get("FRACHYBRID_FFT_THREADS", "").strip()
-    if text:
-        try:
-            value: object = int(text)
-        except ValueError:
-            value = text
-        return _check_threads(value, "FRACHYBRID_FFT_THREADS")
-    return max(1, min(DEFAULT_THREADS, _usable_cores()))
+    if chosen is None:
+        chosen = _PROCESS_THREADS[0]
+    if chosen is None:
+        chosen = _environment_threads()
+    if chosen > 1:
+        chosen = min(chosen, _openmp_limit())
+    return int(chosen)
+
+
+#: :func:`set_threads`'s count for the whole process (None: not set).
+_PROCESS_THREADS: list[int | None] = [None]
+
+
+def _environment_threads() -> int:
+    for variable in ("FRACHYBRID_FFT_THREADS", "OMP_NUM_THREADS"):
+        text = os.environ.get(variable, "").strip()
+        if variable == "OMP_NUM_THREADS":
+            text = text.split(",")[0].strip()  # OpenMP's nested form "4,2": the outer level
+        if text:
+            try:
+                value: object = int(text)
+            except ValueError:
+                value = text
+            return _check_threads(value, variable)
+    return DEFAULT_THREADS
+
+
+def _openmp_limit() -> int:
+    """threadpoolctl's OpenMP thread limit when the user has imported threadpoolctl, else no limit.
+
+    ``threadpool_limits(n)`` sets the OpenMP runtimes' thread counts; FFTW's threads are set per
+    plan, so the limit is read here and applied to them as well.
+    """
+    if "threadpoolctl" not in sys.modules:
+        return 1 << 30
+    try:
+        counts = [
+            int(info["num_threads"])
+            for info in _threadpool_controller("pyfftw" in sys.modules).select(user_api="openmp").info()
+            if info.get("num_threads")
+        ]
+    except Exception:  # pragma: no cover - a threadpoolctl that cannot read a runtime
+        return 1 << 30
+    return min(counts) if counts else 1 << 30
+
+
+@lru_cache(maxsize=2)
+def _threadpool_controller(with_fftw: bool) -> Any:
+    """threadpoolctl's view of the loaded runtimes, made again once pyFFTW (and its OpenMP) loads."""
+    import threadpoolctl
+
+    return threadpoolctl.ThreadpoolController()
+
+
+def set_threads(n: int | None) -> int | None:
+    """Set the threads a large transform may use in this process (None: back to the default).
+
+    A :func:`use` block still decides inside it.  More than one thread pays only on a quiet
+    machine, and little there (see ``python benchmarks/threads.py``).
+
+    Parameters
+    ----------
+    n : int or None
+        Threads per transform, at least 1; None clears the setting (then ``FRACHYBRID_FFT_THREADS``,
+        ``OMP_NUM_THREADS`` or one thread).
+
+    Returns
+    -------
+    int or None
+        The previous setting, to restore it with.
+
+    Raises
+    ------
+    ModelError
+        If ``n`` is not None or a whole number >= 1.
+
+    Examples
+    --------
+    >>> import frachybrid as fh
+    >>> previous = fh.set_threads(1)
+    >>> fh.set_threads(previous)
+    1
+    """
+    count = None if n is None else _check_threads(n, "n")
+    previous = _PROCESS_THREADS[0]
+    _PROCESS_THREADS[0] = count
+    return previous
 
 
 @contextmanager
