@@ -4,10 +4,11 @@ Run: ``python benchmarks/sweep.py`` (``dask[distributed]`` from the ``dask`` ext
 in this run: cases per second for each executor, the speed-up against serial, the fixed start-up
 of the executor, and its per-case overhead: the marginal cost per case of a trivial evaluation (a
 callable returning a constant; 64 and 256 cases, the difference divided by 192), as a percentage
-of a typical case.  The LocalCluster is started once (its start-up is printed) and joined by
-address, as a user keeps a cluster between sweeps; it is started by
-:func:`frachybrid.sweeps.local_cluster`, as ``fh.sweep`` starts its own.  Times are medians of 3.  Goals (issue 16): speed-up at least 1.7× with
-2 workers, per-case overhead at most 5 % of a typical case.
+of a typical case.  The Dask sweeps give no address: the first starts the process's shared
+LocalCluster (:func:`frachybrid.sweeps.shared_cluster`; that first sweep's time is printed) and
+the later ones reuse it.  Times are medians of 3.  Goals: speed-up at least 1.7x with 2 workers,
+per-case overhead at most 5 % of a typical case (issue 16); a later 64-case Dask sweep at least
+1.8x serial (issue 32).
 """
 
 from __future__ import annotations
@@ -62,7 +63,7 @@ def run(
 
 
 def main() -> None:
-    from frachybrid.sweeps import local_cluster
+    from frachybrid.sweeps import close_shared_cluster
 
     n = 64
     warm = {"controller.alpha": [0.6, 0.7, 0.8, 0.9], "controller.p_reset": [0.3, 0.6]}
@@ -71,19 +72,12 @@ def main() -> None:
         f"{'overhead/case ms':>17} {'% of a case':>11}"
     )
     base = None
-    cluster = None
+    first_dask = 0.0
     for ex in ("serial", "processes", "dask"):
         addr = None
-        if ex == "dask":  # started after the local runs, so that its processes do not share their cores
-            t0 = time.perf_counter()
-            cluster = local_cluster(2)  # fh.sweep's own LocalCluster: see frachybrid.sweeps.cluster
-            startup_cluster = time.perf_counter() - t0
-            from distributed import Client
-
-            addr = Client(cluster)  # one client for all the sweeps, as a user keeps one
-        run(
-            ex, ["metrics", "limit_cycle"], warm, addr, 1
-        )  # imports and compiled kernels loaded in every worker
+        t0 = time.perf_counter()  # the shared cluster starts after the local runs (no shared cores)
+        run(ex, ["metrics", "limit_cycle"], warm, addr, 1)  # imports and kernels loaded in every worker
+        first_dask = time.perf_counter() - t0 if ex == "dask" else first_dask
         el = float(np.median([run(ex, ["metrics", "limit_cycle"], address=addr) for _ in range(3)]))
         t_small = run(ex, trivial, address=addr)
         t_big = run(ex, trivial, BIG, address=addr)
@@ -96,9 +90,8 @@ def main() -> None:
             f"{label:>22} {el:7.2f} {n / el:8.1f} {base / el:9.2f} {start:10.2f} {1e3 * per_case:17.2f} "
             f"{100 * per_case / case:11.1f}"
         )
-    print(f"LocalCluster start-up (once; the sweeps join it by address): {startup_cluster:.2f} s")
-    if cluster is not None:
-        cluster.close()
+    print(f"first Dask sweep (8 cases, starting the shared LocalCluster): {first_dask:.2f} s")
+    close_shared_cluster()
 
 
 if __name__ == "__main__":

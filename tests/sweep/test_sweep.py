@@ -192,3 +192,104 @@ def test_local_cluster_workers_keep_the_dynamic_mmap_threshold_and_the_callers_e
     assert dict(os.environ) == before
     with pytest.raises(fh.ModelError, match="workers must be a positive integer, got 0"):
         local_cluster(0)
+
+
+def test_sweeps_without_an_address_share_one_local_cluster():
+    """Issue 32: starting a LocalCluster per sweep cost 1-3 s; one per process is kept and reused."""
+    from frachybrid.sweeps import close_shared_cluster, shared_cluster
+
+    kw = {"grid": {"controller.kp": [1.0, 1.6]}, "evaluate": "margins", "executor": "dask"}
+    try:
+        first = fh.sweep("servo-pi", workers=2, dask_processes=False, **kw)
+        client = shared_cluster(2, processes=False)
+        address = client.scheduler.address
+        second = fh.sweep("servo-pi", workers=2, dask_processes=False, **kw)
+        assert shared_cluster(2, processes=False) is client  # the same cluster, still running
+        assert client.status == "running"
+        assert client.scheduler.address == address
+        assert first.data.identical(second.data)
+        assert len(client.scheduler_info()["workers"]) == 2
+    finally:
+        close_shared_cluster()
+    assert client.status == "closed"
+    again = shared_cluster(1, processes=False)  # a later sweep starts anew
+    try:
+        assert again is not client
+        assert again.status == "running"
+    finally:
+        close_shared_cluster()
+    with pytest.raises(fh.ModelError, match="workers must be a positive integer, got 0"):
+        shared_cluster(0)
+
+
+def test_versions_are_read_once_per_process(monkeypatch):
+    """Each sweep looked up 9 package versions (25-53 ms, 23 % of a one-case sweep)."""
+    from frachybrid.report import provenance
+
+    calls: list[str] = []
+    monkeypatch.setattr(provenance, "_version", lambda pkg: calls.append(pkg) or "1.0")
+    provenance._package_versions.cache_clear()
+    try:
+        one = provenance.package_versions()
+        two = provenance.package_versions()
+        assert one == two
+        assert one["numpy"] == "1.0"
+        assert calls == list(provenance.PACKAGES)  # once each, not once per call
+        two["numpy"] = "changed"  # a copy: the cached versions cannot be edited
+        assert provenance.package_versions()["numpy"] == "1.0"
+    finally:
+        provenance._package_versions.cache_clear()
+
+
+def test_a_scheduler_and_two_workers_started_as_separate_processes(tmp_path):
+    """The multi-machine path, on localhost: ``dask scheduler``, two ``dask worker`` processes,
+    then ``address=`` (the commands of :mod:`frachybrid.sweeps.cluster`)."""
+    import os
+    import shutil
+    import time
+
+    dask_cli = shutil.which("dask", path=os.path.dirname(sys.executable)) or shutil.which("dask")
+    if dask_cli is None:
+        pytest.skip("the dask command is not installed")
+    sched_file = tmp_path / "scheduler.json"
+    env = {**os.environ, "OMP_NUM_THREADS": "1"}
+    procs = [
+        subprocess.Popen(
+            [dask_cli, "scheduler", "--host", "127.0.0.1", "--port", "0", "--no-dashboard",
+             "--scheduler-file", str(sched_file)],
+            env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+        )
+    ]  # fmt: skip
+    try:
+        deadline = time.monotonic() + 60
+        while not sched_file.exists() and time.monotonic() < deadline:
+            time.sleep(0.1)
+        address = json.loads(sched_file.read_text())["address"]
+        for _ in range(2):
+            procs.append(
+                subprocess.Popen(
+                    [dask_cli, "worker", address, "--nthreads", "1", "--no-dashboard", "--no-nanny"],
+                    env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+                )
+            )  # fmt: skip
+        from distributed import Client
+
+        with Client(address, timeout=60) as client:
+            client.wait_for_workers(2, timeout=60)
+            workers = client.scheduler_info()["workers"]
+            pids = set(client.run(os.getpid).values())
+        assert len(workers) == len(pids) == 2
+        assert os.getpid() not in pids
+        r = fh.sweep(
+            "servo-pi", grid={"controller.kp": [1.0, 1.3, 1.6]}, evaluate="margins", executor="dask",
+            address=address,
+        )  # fmt: skip
+        serial = fh.sweep(
+            "servo-pi", grid={"controller.kp": [1.0, 1.3, 1.6]}, evaluate="margins", executor="serial"
+        )
+        assert r.data.identical(serial.data)
+    finally:
+        for p in reversed(procs):
+            p.terminate()
+        for p in procs:
+            p.wait(timeout=30)

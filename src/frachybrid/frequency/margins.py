@@ -239,8 +239,9 @@ def _bracketed_roots(
     for _ in range(200):
         if live.size == 0:
             break
-        c = (a * fb - b * fa) / (fb - fa)
-        # a step that lands on an end (or outside, in round-off) falls back to bisection
+        with np.errstate(invalid="ignore", divide="ignore", over="ignore"):
+            c = (a * fb - b * fa) / (fb - fa)  # NaN when an end value is infinite (|L| = 0 there)
+        # a step that lands on an end (or outside, in round-off, or NaN) falls back to bisection
         bad = ~((c > np.minimum(a, b)) & (c < np.maximum(a, b)))
         c[bad] = 0.5 * (a[bad] + b[bad])
         fc = f(c, live)

@@ -87,7 +87,7 @@ def _grid(a: float, b: float, delay: float) -> NDArray[np.float64]:
                 f"the peak search of a delayed response over [{a:.3g}, {b:.3g}] rad/s would need {n_lin} "
                 f"points (more than MAX_PEAK_POINTS = {MAX_PEAK_POINTS}); give a narrower band"
             )
-        w = np.union1d(w, np.linspace(a, b, max(2, n_lin)))
+        w = np.union1d(w, np.linspace(a, b, n_lin + 1))  # n_lin steps of at most 0.2/delay
     return w
 
 

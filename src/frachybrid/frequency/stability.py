@@ -177,8 +177,31 @@ def _delayed_count(num: qp.Terms, den: qp.Terms, tau: float) -> tuple[int, Verdi
     where ``1 + L`` stays in the right half-plane and cannot wind.  ``|c| > 1`` puts infinitely
     many zeros in ``Re s > 0`` (reported as ``Z = -1``); ``|c| = 1`` is marginal.
     """
-    from frachybrid.frequency.peaks import _refined, peak_gain
+    early = _delay_type(num, den)
+    if early is not None:
+        return early
+    qn, cn = den[0][1], den[0][0]
+    c_inf = abs(num[0][0] / cn) if qp.degree(num) == qn else 0.0
+    rho = max(0.5, (1.0 + c_inf) / 2)
+    bottom, top = _tracked_band(num, den, rho)
+    w, v = _refined_arg(_quasi(num, den, tau), _axis_grid(bottom, top, tau))
+    scale = max(abs(c) for c, _ in (*den, *num))
+    near_zero = float(np.min(np.abs(v) / (scale * np.maximum(1.0, w**qn))))
+    d0 = sum(c for c, q in den if q == 0.0) + sum(c for c, q in num if q == 0.0)
+    if d0 == 0.0 or near_zero < 1e-10:
+        return 0, "marginal", "a zero of den + num e^{-sτ} on or very near the imaginary axis"
+    n_rhp = _right_half_plane_zeros(den, w, v, d0, top)
+    if abs(n_rhp - round(n_rhp)) > 0.05:
+        return 0, "marginal", f"zero(s) near the imaginary axis (winding count {n_rhp:.3f})"
+    z = round(n_rhp)
+    if z > 0:
+        return z, "unstable", f"{z} zero(s) of den + num e^(-s*{tau:g}) with Re s > 0 (argument principle)"
+    return 0, "stable", f"no zeros of den + num e^(-s*{tau:g}) with Re s >= 0 (argument principle)"
 
+
+def _delay_type(num: qp.Terms, den: qp.Terms) -> tuple[int, Verdict, str] | None:
+    """The verdict an advanced or neutral quasi-polynomial has from its leading terms alone
+    (None: retarded, or neutral with ``|L(j∞)| < 1``, to be counted)."""
     qn, cn = den[0][1], den[0][0]
     if qp.degree(num) > qn:
         # advanced type: along |s| → ∞ the zeros need |e^{-sτ}| = |den/num| → 0, i.e. Re s → +∞
@@ -202,7 +225,16 @@ def _delayed_count(num: qp.Terms, den: qp.Terms, tau: float) -> tuple[int, Verdi
         )
     if c_inf == 1.0:
         return 0, "marginal", "neutral type with |L(j∞)| = 1: a chain of zeros approaches the imaginary axis"
-    rho = max(0.5, (1.0 + c_inf) / 2)
+    return None
+
+
+def _tracked_band(num: qp.Terms, den: qp.Terms, rho: float) -> tuple[float, float]:
+    """``(bottom, top)`` (rad/s): six decades below the lowest root scale of ``num`` and ``den``,
+    and a frequency beyond which ``|L| = |num/den| < ρ`` everywhere (the first point of a
+    60-per-decade grid past the last with ``|L| ≥ ρ``, raised tenfold until the peak gain above it
+    is below ρ)."""
+    from frachybrid.frequency.peaks import _refined, peak_gain
+
     lo = min(root_scale(den)[0], root_scale(num)[0] if len(num) > 1 else math.inf)
     hi = max(root_scale(den)[1], root_scale(num)[1] if len(num) > 1 else 0.0)
     bottom = lo * 1e-6
@@ -213,25 +245,38 @@ def _delayed_count(num: qp.Terms, den: qp.Terms, tau: float) -> tuple[int, Verdi
     top = float(wr[min(above[-1] + 1, wr.size - 1)]) if above.size else bottom * 10
     for _ in range(60):
         if peak_gain(rational, (top, math.inf)).gain_db < 20 * math.log10(rho):
-            break
+            return bottom, top
         top *= 10.0
-    else:
-        raise ModelError("closed-loop stability of a delayed loop: |L| does not fall below 1/2")
-    bottom = lo * 1e-6
+    raise ModelError("closed-loop stability of a delayed loop: |L| does not fall below 1/2")
+
+
+def _axis_grid(bottom: float, top: float, tau: float) -> NDArray[np.float64]:
+    """``[bottom, top]`` (rad/s) at 60 points per decade and in linear steps of at most ``0.2/τ``
+    (the delay's phase ``τω`` turns by at most 0.2 rad between neighbours)."""
     n_lin = math.ceil((top - bottom) * tau / 0.2)
     if n_lin > MAX_DELAY_POINTS:
         raise ModelError(
             f"closed-loop stability of a delayed loop would track {n_lin} frequency points "
             f"(delay {tau:g} s up to {top:.3g} rad/s), more than MAX_DELAY_POINTS = {MAX_DELAY_POINTS}"
         )
-    w = np.union1d(
+    return np.union1d(
         np.geomspace(bottom, top, max(8, int(60 * math.log10(top / bottom)) + 1)),
-        np.linspace(bottom, top, max(2, n_lin)),
+        np.linspace(bottom, top, n_lin + 1),  # n_lin steps of at most 0.2/τ
     )
+
+
+def _quasi(num: qp.Terms, den: qp.Terms, tau: float) -> Any:
+    """``ω ↦ D(jω) = den(jω) + num(jω) e^{-jωτ}``."""
 
     def d_of(x: NDArray[np.float64]) -> NDArray[np.complex128]:
         return np.asarray(qp.evaluate_jw(den, x) + qp.evaluate_jw(num, x) * np.exp(-1j * tau * x))
 
+    return d_of
+
+
+def _refined_arg(d_of: Any, w: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.complex128]]:
+    """``(w, D(jw))`` with geometric midpoints inserted until ``arg D`` turns by at most 0.2 rad
+    between neighbours (at most 40 rounds and :data:`MAX_DELAY_POINTS` points)."""
     v = d_of(w)
     for _ in range(40):
         bad = np.nonzero(np.abs(np.angle(v[1:] / v[:-1])) > 0.2)[0]
@@ -241,11 +286,15 @@ def _delayed_count(num: qp.Terms, den: qp.Terms, tau: float) -> tuple[int, Verdi
         w, v = np.insert(w, bad + 1, mid), np.insert(v, bad + 1, d_of(mid))
         if w.size > MAX_DELAY_POINTS:
             raise ModelError(f"closed-loop stability of a delayed loop: more than {MAX_DELAY_POINTS} points")
-    scale = max(abs(c) for c, _ in (*den, *num))
-    near_zero = float(np.min(np.abs(v) / (scale * np.maximum(1.0, w**qn))))
-    d0 = sum(c for c, q in den if q == 0.0) + sum(c for c, q in num if q == 0.0)
-    if d0 == 0.0 or near_zero < 1e-10:
-        return 0, "marginal", "a zero of den + num e^{-sτ} on or very near the imaginary axis"
+    return w, v
+
+
+def _right_half_plane_zeros(
+    den: qp.Terms, w: NDArray[np.float64], v: NDArray[np.complex128], d0: float, top: float
+) -> float:
+    """The zeros of ``D`` in ``Re s > 0`` from the change of ``arg D`` along the axis (a real
+    number: an integer unless a zero lies near the axis)."""
+    qn, cn = den[0][1], den[0][0]
     start = 0.0 if d0 > 0 else math.pi
     # from omega = 0 (D(0) = d0, real) to ``top``: the first small step, then the tracked steps
     delta_low = _wrap(float(np.angle(v[0])) - start) + float(np.sum(np.angle(v[1:] / v[:-1])))
@@ -255,10 +304,4 @@ def _delayed_count(num: qp.Terms, den: qp.Terms, tau: float) -> tuple[int, Verdi
     delta_den = (ph_d[-1] - ph_d[0]) + _wrap(ph_inf - ph_d[-1])
     one_plus_l = v[-1] / qp.evaluate_jw(den, w[-1:])[0]
     delta = delta_low + delta_den - float(np.angle(one_plus_l))
-    n_rhp = qn / 2 - delta / math.pi
-    if abs(n_rhp - round(n_rhp)) > 0.05:
-        return 0, "marginal", f"zero(s) near the imaginary axis (winding count {n_rhp:.3f})"
-    z = round(n_rhp)
-    if z > 0:
-        return z, "unstable", f"{z} zero(s) of den + num e^(-s*{tau:g}) with Re s > 0 (argument principle)"
-    return 0, "stable", f"no zeros of den + num e^(-s*{tau:g}) with Re s >= 0 (argument principle)"
+    return float(qn / 2 - delta / math.pi)

@@ -7,7 +7,7 @@
 4
 """
 
-from frachybrid.sweeps.cluster import WORKER_ENV, local_cluster
+from frachybrid.sweeps.cluster import WORKER_ENV, close_shared_cluster, local_cluster, shared_cluster
 from frachybrid.sweeps.core import EVALUATIONS, EXECUTORS, SweepResult, run_chunk, sweep
 from frachybrid.sweeps.params import (
     Distribution,
@@ -29,11 +29,13 @@ __all__ = [
     "Normal",
     "SweepResult",
     "Uniform",
+    "close_shared_cluster",
     "get_path",
     "local_cluster",
     "parse_distribution",
     "parse_values",
     "run_chunk",
     "set_path",
+    "shared_cluster",
     "sweep",
 ]

@@ -18,9 +18,24 @@ Three defaults of ``distributed`` matter for sweeps of numerical cases:
   and never restores them: after a sweep, a user's later subprocesses would have inherited
   ``OMP_NUM_THREADS=1``.  :func:`local_cluster` restores the environment once the workers run.
 
-A cluster of your own (``dask worker`` on other machines) keeps its own settings; to get the same
-speed, start its workers with ``distributed.nanny.pre-spawn-environ`` without
-``MALLOC_TRIM_THRESHOLD_`` (see ``docs`` of :func:`frachybrid.sweep`).
+``fh.sweep(executor="dask")`` without an address runs on :func:`shared_cluster`: one such cluster
+per process and worker count, started by the first sweep that needs it, reused by the later ones
+(starting a cluster took 1.0-2.9 s, more than a 64-case sweep gains from it) and closed when the
+process exits or by :func:`close_shared_cluster`.
+
+Several machines
+----------------
+Start a scheduler on one machine and workers on each (one thread per worker, one worker per
+core)::
+
+    dask scheduler --port 8786
+    OMP_NUM_THREADS=1 dask worker tcp://HOST:8786 --nthreads 1 --nworkers 2
+
+then ``fh.sweep(..., executor="dask", address="tcp://HOST:8786")``.  Every machine needs the same
+frachybrid and numerical packages (the sweep's ``versions`` are this process's).  Such workers
+keep their own Dask settings; for the speed of :func:`local_cluster`'s, start them with
+``DASK_DISTRIBUTED__NANNY__PRE_SPAWN_ENVIRON='{"OMP_NUM_THREADS": 1}'`` (no
+``MALLOC_TRIM_THRESHOLD_``) and ``DASK_DISTRIBUTED__WORKER__PROFILE__ENABLED=False``.
 
 >>> from frachybrid.sweeps import local_cluster  # doctest: +SKIP
 >>> with local_cluster(2) as cluster:  # doctest: +SKIP
@@ -30,9 +45,11 @@ speed, start its workers with ``distributed.nanny.pre-spawn-environ`` without
 
 from __future__ import annotations
 
+import atexit
 import os
+import threading
 from collections.abc import Iterator
-from contextlib import contextmanager
+from contextlib import contextmanager, suppress
 from typing import Any
 
 from frachybrid.errors import ModelError
@@ -90,3 +107,78 @@ def local_cluster(workers: int = 2, *, processes: bool = True, **kwargs: Any) ->
         dask.config.set({"distributed.nanny.pre-spawn-environ": dict(WORKER_ENV), **WORKER_CONFIG}),
     ):
         return LocalCluster(n_workers=workers, threads_per_worker=1, processes=processes, **kwargs)
+
+
+#: The process's shared clusters and their clients, by (workers, processes).
+_SHARED: dict[tuple[int, bool], tuple[Any, Any]] = {}
+_SHARED_LOCK = threading.Lock()
+
+
+def shared_cluster(workers: int = 2, *, processes: bool = True) -> Any:
+    """A client of this process's shared :func:`local_cluster` with ``workers`` workers.
+
+    Started on the first call (for each ``workers`` and ``processes``), reused by later calls while
+    it runs (a cluster whose scheduler has stopped is started again) and closed at exit or by
+    :func:`close_shared_cluster`.  ``fh.sweep(executor="dask")`` without an address uses it.
+
+    Parameters
+    ----------
+    workers : int
+        Number of workers, one thread each.
+    processes : bool
+        Workers in their own processes (default) or as threads of this process.
+
+    Returns
+    -------
+    distributed.Client
+        Connected to the shared cluster; do not close it (:func:`close_shared_cluster` does).
+
+    Examples
+    --------
+    >>> from frachybrid.sweeps import shared_cluster, close_shared_cluster  # doctest: +SKIP
+    >>> client = shared_cluster(2)  # doctest: +SKIP
+    >>> shared_cluster(2) is client  # doctest: +SKIP
+    True
+    >>> close_shared_cluster()  # doctest: +SKIP
+    """
+    if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
+        raise ModelError(f"workers must be a positive integer, got {workers!r}")
+    key = (workers, bool(processes))
+    with _SHARED_LOCK:
+        have = _SHARED.get(key)
+        if have is not None and _running(*have):
+            return have[1]
+        if have is not None:
+            _close(*have)
+        from distributed import Client
+
+        cluster = local_cluster(workers, processes=processes)
+        client = Client(cluster, set_as_default=False)
+        if not _SHARED:
+            atexit.register(close_shared_cluster)
+        _SHARED[key] = (cluster, client)
+        return client
+
+
+def _running(cluster: Any, client: Any) -> bool:
+    return str(getattr(cluster, "status", "")).endswith("running") and client.status == "running"
+
+
+def _close(cluster: Any, client: Any) -> None:
+    for thing in (client, cluster):
+        with suppress(Exception):  # closing at exit: a cluster already gone is closed
+            thing.close()
+
+
+def close_shared_cluster() -> None:
+    """Close the process's shared clusters (:func:`shared_cluster`); a later sweep starts anew.
+
+    Examples
+    --------
+    >>> from frachybrid.sweeps import close_shared_cluster
+    >>> close_shared_cluster()  # nothing to close: no sweep has started one
+    """
+    with _SHARED_LOCK:
+        for cluster, client in list(_SHARED.values()):
+            _close(cluster, client)
+        _SHARED.clear()

@@ -328,10 +328,9 @@ class SweepResult:
 
 
 def _versions() -> dict[str, Any]:
-    from frachybrid.report.provenance import provenance
+    from frachybrid.report.provenance import package_versions
 
-    p = provenance()
-    return {"frachybrid": p["frachybrid"], "python": p["python"], **p["packages"]}
+    return dict(package_versions())
 
 
 def _normalised(df: Any) -> tuple[Any, tuple[str, ...]]:
@@ -424,15 +423,13 @@ def _dask(
 ) -> Iterator[tuple[int, Any]]:
     from distributed import Client, as_completed
 
-    cluster = None
     own = True
     if isinstance(address, Client):  # the caller's client: used as it is, left open
         client, own = address, False
-    elif address is None:
-        from frachybrid.sweeps.cluster import local_cluster
+    elif address is None:  # this process's shared LocalCluster, kept for later sweeps
+        from frachybrid.sweeps.cluster import shared_cluster
 
-        cluster = local_cluster(workers, processes=processes)
-        client = Client(cluster)
+        client, own = shared_cluster(workers, processes=processes), False
     else:
         client = Client(address)
     try:
@@ -444,13 +441,11 @@ def _dask(
             ): k
             for k, idx in todo
         }
-        for f in as_completed(list(futs)):
+        for f in as_completed(list(futs), loop=client.loop):
             yield futs[f], f.result()
     finally:
         if own:
             client.close()
-        if cluster is not None:
-            cluster.close()
 
 
 # ----------------------------------------------------------------------------- sweep
@@ -491,10 +486,12 @@ def sweep(  # noqa: C901, PLR0912, PLR0915 (issue 28: to split)
         ``"specs"`` (pass/fail per spec and ``all_specs``), or ``callable(scenario) -> dict``.
     executor : {"serial", "processes", "dask"}
         ``"processes"`` uses ``workers`` local processes; ``"dask"`` joins ``address`` (a
-        ``"tcp://host:port"`` string, or a ``distributed.Client`` that is used and left open) or starts a
-        ``distributed.LocalCluster`` with ``workers`` workers (``dask_processes=False``: threads in
-        this process) and closes it afterwards.  To keep a cluster between sweeps, start it with
-        :func:`~frachybrid.sweeps.cluster.local_cluster` (the same settings) and pass its address.
+        ``"tcp://host:port"`` string, or a ``distributed.Client`` that is used and left open) or runs
+        on this process's shared ``distributed.LocalCluster`` with ``workers`` workers
+        (``dask_processes=False``: threads in this process), started by the first such sweep and
+        kept for the later ones (:func:`~frachybrid.sweeps.cluster.shared_cluster`; closed at exit
+        or by :func:`~frachybrid.sweeps.cluster.close_shared_cluster`).  Several machines: see
+        :mod:`frachybrid.sweeps.cluster`.
     vary : dict, optional
         Path -> :class:`~frachybrid.sweeps.params.Distribution` or text (``"±20%"``, ...).
     chunk_size : int, optional
