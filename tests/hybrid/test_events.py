@@ -204,3 +204,139 @@ def test_set_dwell_extends_from_the_last_event():
     t = np.array([2.1, 2.2, 2.6, 2.7])
     assert w.scan(t, _sig([1.0, -1.0, 1.0, -1.0]), 0, 4) == 2  # the change at 2.2 is consumed, 2.6 fires
     assert w.suppressed == 1
+
+
+# --------------------------------------------------------------------------- the detection state (issue 26)
+def test_a_crossing_of_a_function_and_its_level():
+    seen: list[float] = []
+
+    def f(t: float, s: dict[str, float]) -> float:
+        seen.append(t)
+        return s["y"] + t
+
+    c = Crossing(fn=f, level=2)
+    assert (c.signal, c.is_linear, c.level) == (None, False, 2.0)
+    assert type(c.level) is float
+    w = Watch(fh.ZeroCrossing())
+    w.arm(c, 0.0)
+    t = np.array([0.0, 0.5, 1.0, 1.5])
+    assert w.scan(t, _sig([0.0, 0.5, 1.5, 2.0]), 0, t.size) == 2  # y + t crosses 2 between 1.0 and 2.5
+    assert seen == [0.0, 0.5, 1.0, 1.5]  # called with the time of each sample
+    with pytest.raises(fh.ModelError, match="non-finite"):
+        Watch(fh.ZeroCrossing(), Crossing(fn=lambda t, s: math.nan)).scan(t, _sig([0.0] * 4), 0, 4)
+
+
+@pytest.mark.parametrize("level", [True, np.bool_(True), "0.5", None, math.inf])
+def test_a_crossing_level_must_be_a_finite_number(level):
+    with pytest.raises(fh.ModelError, match=r"Crossing\.level must be a finite number"):
+        Crossing("e", level=level)
+
+
+@pytest.mark.parametrize("level", [np.float32(0.25), np.int64(3), 7])
+def test_numpy_and_integer_levels_are_floats(level):
+    c = Crossing("y", level=level)
+    assert type(c.level) is float
+    assert c.level == float(level)
+
+
+def test_a_level_offsets_a_linear_signal_and_its_zero_band():
+    """``signal - level``, zero within 1e-12 of ``scale + |level|``: y held at the level does not fire."""
+    w = Watch(fh.ZeroCrossing())
+    w.arm(Crossing("y", level=5.0), 0.0)
+    t = np.arange(5.0)
+    y = [6.0, 5.0 + 1e-12, 5.0 - 1e-12, 5.0 + 2e-12, 4.0]
+    assert w.scan(t, _sig(y), 0, t.size, {"y": np.zeros(5)}) == 4  # the band is 1e-12 * 5
+    w2 = Watch(fh.ZeroCrossing())
+    w2.arm(Crossing("y", level=5.0), 0.0)
+    assert w2.scan(t, _sig(y), 0, t.size) == 2  # without scales nothing is round-off
+
+
+def test_a_crossing_fires_at_the_first_sample_of_a_new_window():
+    w = Watch(fh.ZeroCrossing())
+    w.arm(Crossing("e"), 0.0)
+    assert w.scan(np.array([0.0, 1.0]), _sig([1.0, 1.0]), 0, 2) is None  # the sign is now +
+    assert w.scan(np.array([1.0, 2.0]), _sig([-1.0, -1.0]), 0, 2) == 0
+
+
+def test_arm_keeps_the_dwell_from_the_last_event():
+    w = Watch(fh.ZeroCrossing())
+    w.fired(1.0)
+    w.arm(Crossing("e"), 0.25)
+    assert w.state[1] == 0.0  # direction "either"
+    assert (w.in_dwell(1.2), w.in_dwell(1.25), w.in_dwell(1.3)) == (True, False, False)
+    t = np.array([1.0, 1.1, 1.2, 1.3, 1.4])
+    assert w.scan(t, _sig([1.0, -1.0, 1.0, -1.0, 1.0]), 0, 5) == 3  # 1.1 and 1.2 suppressed
+    assert w.suppressed == 2
+    w.fired(1.3)
+    assert (w.in_dwell(1.5), w.in_dwell(1.55), w.in_dwell(1.6)) == (True, False, False)
+    falling = Watch(fh.ZeroCrossing())
+    falling.arm(Crossing("e", direction="falling"), 0.0)
+    assert (falling.state[0], falling.state[1]) == (1.0, -1.0)
+    edge = Watch(fh.ZeroCrossing())
+    edge.arm(BecomesTrue(lambda t, s: True), 0.0)
+    assert edge.state[0] == 0.0  # only crossings are scanned in compiled code
+
+
+def test_an_edge_exactly_at_the_end_of_the_dwell_fires():
+    edge = Watch(fh.ZeroCrossing())
+    edge.last_event = 1.0
+    edge.arm(BecomesTrue(lambda t, s: s["e"] > 0.5), 0.5)
+    t = np.array([1.25, 1.5])
+    assert edge.scan(t, _sig([0.0, 1.0]), 0, 2) == 1
+    assert edge.suppressed == 0
+
+
+def test_windows_start_at_first_for_every_kind():
+    t = np.arange(6.0)
+    vals = _sig([1.0, 1.0, 0.0, 0.0, 1.0, 1.0])
+    level = Watch(fh.ZeroCrossing())
+    level.arm(IsTrue(lambda tt, s: s["e"] > 0.5), 0.0)
+    assert level.scan(t, vals, 2, 6) == 4  # not the true samples before `first`
+    edge = Watch(fh.ZeroCrossing())
+    edge.arm(BecomesTrue(lambda tt, s: s["e"] > 0.5), 0.0)
+    assert edge.scan(t, vals, 2, 6) == 4
+    times: list[float] = []
+    edge2 = Watch(fh.ZeroCrossing())
+    edge2.arm(IsTrue(lambda tt, s: times.append(tt) or False), 0.0)
+    edge2.scan(t, vals, 3, 6)
+    assert times == [3.0, 4.0, 5.0]
+
+
+def test_a_predicate_that_stays_true_across_windows_fires_once():
+    edge = Watch(fh.ZeroCrossing())
+    edge.arm(BecomesTrue(lambda tt, s: s["e"] > 0.5), 0.0)
+    assert edge.scan(np.array([0.0, 1.0]), _sig([0.0, 1.0]), 0, 2) == 1
+    assert edge.scan(np.array([1.0, 2.0]), _sig([1.0, 1.0]), 1, 2) is None  # still true: no new edge
+    assert edge.scan(np.array([2.0, 3.0]), _sig([1.0, 1.0]), 0, 2) is None
+    assert edge.scan(np.array([3.0, 4.0, 5.0]), _sig([1.0, 0.0, 1.0]), 0, 3) == 2  # false, then true
+
+
+def test_snapshot_and_restore():
+    w = Watch(fh.ZeroCrossing())
+    w.arm(BecomesTrue(lambda tt, s: s["e"] > 0.5), 0.0)
+    w.state[4] = 3.0
+    w.pred_state = True
+    snap = w.snapshot()
+    w.state[:] = 9.0
+    w.pred_state = False
+    w.restore(snap)
+    assert w.state.tolist() == [0.0, 0.0, 0.0, -math.inf, 3.0]  # no event yet: no dwell
+    assert w.pred_state is True
+
+
+def test_the_watcher_passes_the_zero_band_to_every_watch():
+    """Two linear crossings: round-off around zero on e must not fire, in the scan of the winner
+    or in the catch-up scan of the other."""
+    a = fh.ZeroCrossing()
+    watcher = Watcher([a, fh.ZeroCrossing("rising")], [0.0, 0.0])
+    watcher.arm(0)
+    t = np.arange(5.0)
+    sig = _sig([1.0, 1e-15, -1e-15, 1e-15, -1.0])
+    scales = {name: np.ones(5) for name in sig}
+    k, w = watcher.scan(t, sig, 0, scales)
+    assert k == 4
+    assert w.source is a
+    assert watcher.watches[1].state[2] == 1.0  # the other stopped before k with its sign +
+    loose = Watcher([fh.ZeroCrossing()], [0.0])
+    loose.arm(0)
+    assert loose.scan(t, sig, 0)[0] == 2  # without scales the round-off fires

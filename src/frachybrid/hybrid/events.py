@@ -101,11 +101,8 @@ class Crossing:
             )
         if not isinstance(self.direction, str) or self.direction not in _DIRECTION_CODE:
             raise ModelError(f"direction must be 'either', 'rising' or 'falling', got {self.direction!r}")
-        lv = (
-            float(self.level)
-            if isinstance(self.level, (int, float)) and not isinstance(self.level, bool)
-            else math.nan
-        )
+        number = isinstance(self.level, (int, float, np.integer, np.floating))
+        lv = float(self.level) if number and not isinstance(self.level, (bool, np.bool_)) else math.nan
         if not math.isfinite(lv):
             raise ModelError(f"Crossing.level must be a finite number, got {self.level!r}")
         object.__setattr__(self, "level", lv)
