@@ -464,3 +464,120 @@ def test_hbeta_with_plant_feedthrough_weights_the_reset_state_in_the_output():
     # H = (β P(∞) + 1)/s + O(1/s²) has a constant real part... only its 1/s² term matters here
     h_inf = complex(H(res.beta, big)[0])
     assert res.high_frequency == pytest.approx(float((big[0] ** 2) * h_inf.real), rel=1e-4)
+
+
+# ------------------------------------------------------------------ the map's own checks (issue 26)
+def _steady_post_reset(loop, t_final=40.0, dt=1e-3):
+    sim = fh.simulate(loop, t_final, dt)
+    ev = [e for e in sim.events if e.kind == "reset"]
+    return ev[-1].state_after, np.diff([e.time for e in ev])[-4:]
+
+
+@pytest.mark.parametrize(
+    "reset_map",
+    [
+        fh.StateFeedbackValue((0.3,), 0.2),  # v = 0.3 x_p + 0.2 r: reads the plant state and r
+        fh.CallableValue(lambda ctx: 0.1 * ctx.r - 2.0 * ctx.e + 0.2 * float(ctx.x_p[0])),  # e = 0 there
+    ],
+)
+def test_reset_maps_that_read_the_context_match_the_simulated_orbit(reset_map):
+    loop = fh.Loop("1/(s+1)", fh.reset_pi(1.0, 0.1, reset_map=reset_map), reference=2.0)
+    c = poincare_limit_cycle(loop, t_final=40.0, dt=1e-3)
+    assert c.found
+    x_sim, taus = _steady_post_reset(loop)
+    np.testing.assert_allclose(c.post_reset_state, x_sim, rtol=0, atol=2e-3)
+    assert c.period == pytest.approx(float(np.sum(taus[-c.resets_per_period :])), abs=3e-3)
+
+
+def test_a_reset_map_that_reads_the_time_is_refused():
+    timed = fh.CallableValue(lambda ctx: 0.01 * ctx.t)
+    loop = fh.Loop("1/(s+1)", fh.reset_pi(1.0, 0.1, reset_map=timed), reference=2.0)
+    with pytest.raises(fh.ModelError, match="may not read the time"):
+        poincare_limit_cycle(loop, 1.0, np.array([2.0, 1.0]))
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "match"),
+    [
+        ({"reference": lambda t: 1.0 + 0.0 * t}, "constant reference"),  # a function: not known constant
+        ({"disturbance": 0.1}, "without disturbance"),
+        ({"noise": lambda t: 0.01 * np.sin(t)}, "without noise"),
+    ],
+)
+def test_inputs_the_map_does_not_model_are_refused(kwargs, match):
+    with pytest.raises(fh.ModelError, match=match):
+        poincare_limit_cycle(fh.Loop("1/(s+1)", fh.clegg(1.0), **kwargs), t_final=5.0, dt=1e-2)
+
+
+def test_a_simulation_needs_both_its_horizon_and_step():
+    for kw in ({"t_final": 5.0}, {"dt": 0.01}):
+        with pytest.raises(fh.ModelError, match="give t_guess and x_guess, or t_final and dt"):
+            poincare_limit_cycle(fh.Loop("1/(s+1)", fh.clegg(1.0)), **kw)
+    with pytest.raises(fh.ModelError, match="x_guess must have the loop's 2 states"):
+        poincare_limit_cycle(fh.Loop("1/(s+1)", fh.clegg(1.0)), 3.6, np.zeros(3))
+
+
+def test_an_equilibrium_is_not_an_orbit():
+    """r = 0 from rest: any period closes the map at x = 0, but the error never leaves zero: there is
+    no crossing, hence no orbit (it was reported as one, with the guessed period)."""
+    loop = fh.Loop("1/(s+1)", fh.clegg(1.0), reference=0.0)
+    c = poincare_limit_cycle(loop, 2.0, np.zeros(2))
+    assert c.found is False
+    assert math.isnan(c.period)
+    assert c.resets_per_period == 0
+    assert c.amplitude == 0.0
+    assert c.residual == math.inf
+    assert c.multipliers.dtype == complex
+    assert c.multipliers.size == 0
+    assert c.post_reset_state.dtype == float
+    assert c.post_reset_state.tolist() == [0.0, 0.0]
+
+
+def test_the_clegg_period_is_exact_to_round_off():
+    """1/(s+1) with a Clegg integrator: period 2π/√3 (the closed form) to 1e-13."""
+    c = poincare_limit_cycle(fh.Loop("1/(s+1)", fh.clegg(1.0)), t_final=30.0, dt=1e-2)
+    assert abs(c.period - 2 * math.pi / math.sqrt(3)) < 1e-13 * c.period
+    assert c.residual < 1e-12
+
+
+@pytest.mark.parametrize(
+    ("es", "direction", "crosses"),
+    [
+        ([0.0, 1.0, -1.0, 0.0], "either", True),
+        ([0.0, 1.0, -1.0, 0.0], "rising", False),
+        ([0.0, 1.0, -1.0, 0.0], "falling", True),
+        ([0.0, -1.0, 1.0, 0.0], "rising", True),
+        ([0.0, -1.0, 1.0, 0.0], "falling", False),
+        ([5.0, 1.0, 2.0, -5.0], "either", False),  # the ends are the resets: not inside
+        ([0.0, 1.0, 1e-10, 1.0, 0.0], "either", False),  # within 1e-9 of the largest: no sign
+        ([0.0, 1.0, -2e-9, 1.0, 0.0], "either", True),
+        ([0.0, 1.0, 0.0], "either", False),  # one inner sample: no change
+        ([0.0, 1.0, -1.0], "either", False),  # the last sample is the reset itself
+        ([-1.0, 1.0, 1.0, 1.0], "either", False),  # nor is the first
+        ([0.0, 1e-5, -1e-10, 1e-5, 0.0], "either", True),  # the round-off scale is the data's
+        ([0.0, 1e-5, -1e-15, 1e-5, 0.0], "either", False),
+    ],
+)
+def test_crossings_strictly_inside_a_flow_interval(es, direction, crosses):
+    from frachybrid.reset.limitcycle import _crosses_inside
+
+    assert _crosses_inside(np.array(es), direction) is crosses
+
+
+def test_harmonic_balance_where_the_phase_rises_through_180_degrees():
+    """A lead plant (s+1)^3 with the Clegg DF (phase -90° + atan(4/π)): arg rises through +180°
+    at tan((π - arg N)/3); the first crossing is found with its own branch of the phase."""
+    arg_n = -math.pi / 2 + math.atan(4 / math.pi)
+    hb = harmonic_balance(fh.clegg(1.0), "(s+1)^3")
+    assert hb["omega_pi"] == pytest.approx(math.tan((math.pi - arg_n) / 3), rel=1e-10)
+
+
+def test_harmonic_balance_finds_a_crossing_up_to_1e4_rad_s_and_in_a_grids_last_interval():
+    arg_n = -math.pi / 2 + math.atan(4 / math.pi)
+    w_pi = 5000 * math.tan((math.pi + arg_n) / 3)  # about 5.4e3 rad/s
+    hb = harmonic_balance(fh.clegg(1.0), "1/(s/5000+1)^3")
+    assert hb["omega_pi"] == pytest.approx(w_pi, rel=1e-10)
+    last = harmonic_balance(fh.clegg(1.0), "1/(s/5000+1)^3", np.array([10.0, 100.0, 1000.0, 9000.0]))
+    assert last["omega_pi"] == pytest.approx(w_pi, rel=1e-10)
+    with pytest.raises(fh.ModelError, match=r"^plant: "):
+        harmonic_balance(fh.clegg(1.0), object())

@@ -37,6 +37,7 @@ from numpy.typing import NDArray
 from frachybrid.errors import ModelError
 from frachybrid.hybrid.loop import Loop
 from frachybrid.hybrid.reset_controllers import ResetContext, ZeroCrossing
+from frachybrid.hybrid.signals import Constant
 from frachybrid.timesim.lti import foh_state
 
 __all__ = ["PoincareCycle", "harmonic_balance", "poincare_limit_cycle"]
@@ -77,7 +78,7 @@ class PoincareCycle:
     residual: float
 
 
-def poincare_limit_cycle(  # noqa: C901, PLR0915 (issue 28: to split)
+def poincare_limit_cycle(
     loop: Loop,
     t_guess: float | None = None,
     x_guess: NDArray[np.float64] | None = None,
@@ -91,7 +92,8 @@ def poincare_limit_cycle(  # noqa: C901, PLR0915 (issue 28: to split)
     ----------
     loop : Loop
         Integer-order plant and :class:`~frachybrid.hybrid.reset_controllers.ResetController` with
-        zero-crossing resets; constant reference, no disturbance or noise.
+        zero-crossing resets; constant reference, no disturbance or noise.  The map is autonomous:
+        a reset map is called with ``t = nan`` (one that reads the time is refused).
     t_guess, x_guess : optional
         Initial guess of the period and post-reset state; by default from a
         simulation over ``t_final`` seconds with step ``dt``.
@@ -104,97 +106,147 @@ def poincare_limit_cycle(  # noqa: C901, PLR0915 (issue 28: to split)
     >>> c.found, round(c.period / (2 * math.pi / math.sqrt(3)), 10)
     (True, 1.0)
     """
+    rmap = _ResetToReset.of(loop)
+    guesses = _guesses(loop, rmap.n, t_guess, x_guess, t_final, dt)
+    if guesses is None:
+        return PoincareCycle(False, math.nan, 0, np.zeros(rmap.n), 0.0, np.zeros(0, complex), math.inf)
+    for k in (1, 2):
+        cycle = rmap.fixed_point(*guesses[k])
+        if cycle is not None:
+            return cycle
+    return PoincareCycle(False, math.nan, 0, guesses[2][0], 0.0, np.zeros(0, complex), math.inf)
+
+
+def _guesses(
+    loop: Loop,
+    n: int,
+    t_guess: float | None,
+    x_guess: NDArray[np.float64] | None,
+    t_final: float | None,
+    dt: float | None,
+) -> dict[int, tuple[NDArray[np.float64], NDArray[np.float64]]] | None:
+    """Post-reset state and flow times to start from, for 1 and 2 resets per period (None: the
+    simulation had fewer than 4 resets)."""
+    if t_guess is not None and x_guess is not None:
+        x0 = np.asarray(x_guess, dtype=float)
+        if x0.shape != (n,):
+            raise ModelError(f"x_guess must have the loop's {n} states, got shape {x0.shape}")
+        return {1: (x0, np.array([t_guess])), 2: (x0, np.array([t_guess / 2, t_guess / 2]))}
+    if t_final is None or dt is None:
+        raise ModelError("give t_guess and x_guess, or t_final and dt for a simulation")
     from frachybrid.hybrid.simulate import simulate
 
-    ctrl = loop.controller.reset
-    if ctrl is None or not isinstance(ctrl.condition, ZeroCrossing):
-        raise ModelError("poincare_limit_cycle needs a reset controller with zero-crossing resets")
-    if np.any(loop.alpha != 1.0):
-        raise ModelError("the exact Poincaré map needs integer-order dynamics (all orders 1)")
-    if loop.plant.n_modes != 1:
-        raise ModelError("switched plants are not supported by the Poincaré map")
-    r = float(loop.reference(np.array([0.0]))[0])
-    if loop.reference.breakpoints:
-        raise ModelError("the Poincaré map needs a constant reference")
-    m = loop.matrices(0)
-    A, b = m["A"], m["B"] @ np.array([r, 0.0, 0.0])
-    E, e0 = m["E"], float(m["Ew"] @ np.array([r, 0.0, 0.0]))
-    Y, y0 = m["Y"], float(m["Yw"] @ np.array([r, 0.0, 0.0]))
-    nP = loop.n_plant
-    n = A.shape[0]
+    ev = [e for e in simulate(loop, t_final, dt).events if e.kind == "reset"]
+    if len(ev) < 4:
+        return None
+    times = np.array([e.time for e in ev])
+    return {k: (ev[-1 - k].state_after, np.diff(times[-1 - k :])) for k in (1, 2)}
 
-    one = np.ones(1)
 
-    def flow(x: NDArray[np.float64], tau: float) -> NDArray[np.float64]:
-        # exact flow with the constant input (the first-order hold with w0 = w1)
+@dataclass(frozen=True)
+class _ResetToReset:
+    """The exact flow and reset of an integer-order reset loop with constant inputs."""
+
+    A: NDArray[np.float64]
+    b: NDArray[np.float64]
+    E: NDArray[np.float64]
+    e0: float
+    Y: NDArray[np.float64]
+    r: float
+    n_plant: int
+    ctrl: Any
+
+    @classmethod
+    def of(cls, loop: Loop) -> _ResetToReset:
+        ctrl = loop.controller.reset
+        if ctrl is None or not isinstance(ctrl.condition, ZeroCrossing):
+            raise ModelError("poincare_limit_cycle needs a reset controller with zero-crossing resets")
+        if np.any(loop.alpha != 1.0):
+            raise ModelError("the exact Poincaré map needs integer-order dynamics (all orders 1)")
+        if loop.plant.n_modes != 1:
+            raise ModelError("switched plants are not supported by the Poincaré map")
+        if not isinstance(loop.reference, Constant):
+            raise ModelError("the Poincaré map needs a constant reference")
+        for name in ("disturbance", "noise"):
+            sig = getattr(loop, name)
+            if not (isinstance(sig, Constant) and sig.value == 0.0):
+                raise ModelError(f"the Poincaré map needs a loop without {name} (got {sig!r})")
+        r = float(loop.reference.value)
+        m = loop.matrices(0)
+        w = np.array([r, 0.0, 0.0])
+        return cls(m["A"], m["B"] @ w, m["E"], float(m["Ew"] @ w), m["Y"], r, loop.n_plant, ctrl)
+
+    @property
+    def n(self) -> int:
+        return int(self.A.shape[0])
+
+    def flow(self, x: NDArray[np.float64], tau: float) -> NDArray[np.float64]:
+        """The state ``tau`` seconds on (exact: a first-order hold with equal ends is constant)."""
         if tau == 0.0:
-            return np.asarray(x, dtype=float).copy()
-        return foh_state(A, b[:, None], x, one, one, tau, tau)
+            return np.array(x, dtype=float)
+        one = np.ones(1)
+        return foh_state(self.A, self.b[:, None], x, one, one, tau, tau)
 
-    def reset(x: NDArray[np.float64]) -> NDArray[np.float64]:
-
-        ctx = ResetContext(0.0, r, 0.0, x[nP:], x[:nP])
+    def reset(self, x: NDArray[np.float64]) -> NDArray[np.float64]:
+        """The controller's reset at a zero crossing of the error (``e = 0``; ``t`` is not defined)."""
+        n_p = self.n_plant
         out = x.copy()
-        out[nP:] = ctrl.reset(ctx)
+        with np.errstate(invalid="ignore"):
+            out[n_p:] = self.ctrl.reset(ResetContext(math.nan, self.r, 0.0, x[n_p:], x[:n_p]))
+        if not np.all(np.isfinite(out[n_p:])):
+            raise ModelError(
+                "the reset map gave a non-finite state: the Poincaré map is autonomous, so a reset "
+                "map may not read the time (ctx.t)"
+            )
         return out
 
-    guesses: dict[int, tuple[NDArray[np.float64], NDArray[np.float64]]] = {}
-    if t_guess is not None and x_guess is not None:
-        guesses = {
-            1: (np.asarray(x_guess, dtype=float), np.array([t_guess])),
-            2: (np.asarray(x_guess, dtype=float), np.array([t_guess / 2, t_guess / 2])),
-        }
-    else:
-        if t_final is None or dt is None:
-            raise ModelError("give t_guess and x_guess, or t_final and dt for a simulation")
-        sim = simulate(loop, t_final, dt)
-        ev = [e for e in sim.events if e.kind == "reset"]
-        if len(ev) < 4:
-            return PoincareCycle(False, math.nan, 0, np.zeros(n), 0.0, np.zeros(0, complex), math.inf)
-        times = np.array([e.time for e in ev])
-        for k in (1, 2):
-            guesses[k] = (ev[-1 - k].state_after, np.diff(times[-1 - k :]))
-    for k in (1, 2):
-        x_guess, taus0 = guesses[k]
+    def residual(self, z: NDArray[np.float64]) -> NDArray[np.float64]:
+        """Closure and crossing equations of ``z = (post-reset state, flow times)``."""
+        n = self.n
+        x = z[:n]
+        res = []
+        for tau in np.abs(z[n:]):
+            x_end = self.flow(x, float(tau))
+            res.append(self.E @ x_end + self.e0)
+            x = self.reset(x_end)
+        return np.concatenate([x - z[:n], res])
 
-        def F(z: NDArray[np.float64], k: int = k) -> NDArray[np.float64]:
-            x = z[:n]
-            taus = np.abs(z[n:])
-            res = []
-            for tau in taus:
-                x_end = flow(x, float(tau))
-                res.append(E @ x_end + e0)
-                x = reset(x_end)
-            return np.concatenate([x - z[:n], res])
-
-        # unknowns: the post-reset state and k flow times; equations: k crossings and closure
-        z0 = np.concatenate([x_guess, taus0])
+    def fixed_point(self, x0: NDArray[np.float64], taus0: NDArray[np.float64]) -> PoincareCycle | None:
+        """The orbit with ``len(taus0)`` resets per period from this guess, or None."""
         from scipy.optimize import root
 
-        sol = root(F, z0, method="hybr", options={"xtol": 1e-13})
-        resid = float(np.max(np.abs(F(sol.x))))
-        if sol.success and resid < 1e-9 and np.all(np.abs(sol.x[n:]) > 1e-9):
-            x_star = sol.x[:n]
-            taus = np.abs(sol.x[n:])
-            T = float(np.sum(taus))
-            # the output over one period, and the error inside each flow interval: a crossing there
-            # would have reset the loop earlier (a spurious fixed point of the map: rejected)
-            ys: list[float] = []
-            x = x_star
-            crossed = False
-            for tau in taus:
-                xs = [flow(x, float(s)) for s in np.linspace(0.0, float(tau), CHECK_POINTS)]
-                ys += [float(Y @ xi + y0) for xi in xs]
-                es = np.array([float(E @ xi + e0) for xi in xs])
-                crossed = crossed or _crosses_inside(es, ctrl.condition.direction)
-                x = reset(flow(x, float(tau)))
-            if crossed:
-                continue
-            mult = _multipliers(F, sol.x, n)
-            return PoincareCycle(True, T, k, x_star, 0.5 * (max(ys) - min(ys)), mult, resid)
-    return PoincareCycle(
-        False, math.nan, 0, np.asarray(x_guess, dtype=float), 0.0, np.zeros(0, complex), math.inf
-    )
+        n = self.n
+        sol = root(self.residual, np.concatenate([x0, taus0]), method="hybr", options={"xtol": 1e-13})
+        resid = float(np.max(np.abs(self.residual(sol.x))))
+        if not (sol.success and resid < 1e-9 and np.all(np.abs(sol.x[n:]) > 1e-9)):
+            return None
+        x_star, taus = sol.x[:n], np.abs(sol.x[n:])
+        amplitude = self._checked_amplitude(x_star, taus)
+        if amplitude is None:
+            return None
+        mult = _multipliers(self.residual, sol.x, n)
+        return PoincareCycle(True, float(np.sum(taus)), taus.size, x_star, amplitude, mult, resid)
+
+    def _checked_amplitude(self, x_star: NDArray[np.float64], taus: NDArray[np.float64]) -> float | None:
+        """Half the output's peak-to-peak over one period; None for a spurious fixed point of the
+        map: an error that crosses zero inside a flow interval (it would have reset earlier), or
+        one that never leaves zero (an equilibrium, not a crossing)."""
+        ys: list[float] = []
+        x = x_star
+        for tau in taus:
+            xs = [self.flow(x, float(s)) for s in np.linspace(0.0, float(tau), CHECK_POINTS)]
+            ys += [float(self.Y @ xi) for xi in xs]  # y0 (a constant) cancels in the peak-to-peak
+            es = np.array([float(self.E @ xi + self.e0) for xi in xs])
+            if _crosses_inside(es, self.ctrl.condition.direction) or not _leaves_zero(es, x):
+                return None
+            x = self.reset(self.flow(x, float(tau)))
+        return 0.5 * (max(ys) - min(ys))
+
+
+def _leaves_zero(es: NDArray[np.float64], x: NDArray[np.float64]) -> bool:
+    """Whether the error inside a flow interval is nonzero beyond round-off of the state."""
+    scale = max(float(np.max(np.abs(x))), 1.0)
+    return bool(np.max(np.abs(es[1:-1])) > 1e-12 * scale)
 
 
 #: Points per flow interval on which an orbit's output (amplitude) and error (no crossing inside
