@@ -1,0 +1,228 @@
+"""Describing functions checked piece by piece (issue 26's mutation pass): the closed form of
+integer-order elements against their simulated periodic steady state, the parameters each named
+in its error, split elements' feedthrough and gains, the steady-state driver's convergence rules
+and the Richardson extrapolation on sequences whose limit is known."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+import frachybrid as fh
+from frachybrid.reset import describing as dfm
+from frachybrid.reset.describing import _richardson, cialpha_df, describing_function, linear_reset_hosidf
+
+FORE_HALF = fh.ResetController(-1.0, 1.0, 1.0, 0.0, 1.0, fh.ZeroCrossing(), A_R=0.5)
+FORE_FEED = fh.ResetController(-2.0, 1.5, 2.0, 0.3, 1.0, fh.ZeroCrossing(), A_R=0.2)
+COUPLED = fh.ResetController(
+    [[-1.0, 2.0], [-0.5, -3.0]],
+    [1.0, 0.5],
+    [1.0, -1.0],
+    0.1,
+    1.0,
+    fh.ZeroCrossing(),
+    A_R=[[0.3, 0.1], [0.0, 0.0]],
+)
+
+
+@pytest.mark.parametrize(
+    "element", [FORE_HALF, FORE_FEED, COUPLED], ids=["fore-half", "fore-feed", "coupled"]
+)
+@pytest.mark.parametrize("omega", [0.7, 3.0])
+def test_closed_form_hosidfs_equal_the_simulated_steady_state(element, omega):
+    """H_1, H_3, H_5 of an integer-order element (partial reset, feedthrough, coupled states)."""
+    closed = linear_reset_hosidf(element, [omega], 5)[0]
+    numeric = describing_function(
+        element, [omega], "numerical", harmonics=5, tol=1e-7, points_per_period=8000
+    )[0]
+    np.testing.assert_allclose(numeric, closed, rtol=0, atol=3e-5 * abs(closed[0]))
+    assert abs(closed[0] - describing_function(element, [omega])[0]) == 0.0
+
+
+def test_hosidf_columns_follow_the_highest_harmonic():
+    assert linear_reset_hosidf(fh.clegg(), [1.0], 1).shape == (1, 1)
+    assert linear_reset_hosidf(fh.clegg(), [1.0], 2).shape == (1, 1)  # up to 2: only the first
+    assert linear_reset_hosidf(fh.clegg(), [1.0, 2.0], 5).shape == (2, 3)
+    with pytest.raises(fh.ModelError, match="harmonics must be >= 1"):
+        linear_reset_hosidf(fh.clegg(), [1.0], 0)
+
+
+@pytest.mark.parametrize(
+    ("element", "match"),
+    [
+        (
+            fh.ResetController(
+                [[0.0, 1.0], [-1.0, 0.0]], [0.0, 1.0], [1.0, 0.0], 0.0, 1.0, fh.ZeroCrossing()
+            ),
+            r"jωI - A_r at ω = 1 is singular",
+        ),
+        (
+            fh.ResetController(0.0, 1.0, 1.0, 0.0, 1.0, fh.ZeroCrossing(), A_R=-1.0),
+            r"I \+ A_R e\^\(A_r π/ω\) at ω = 1 is singular",
+        ),
+        (
+            fh.ResetController(
+                [[0.0, 3.0], [-3.0, 0.0]], [0.0, 1.0], [1.0, 0.0], 0.0, 1.0, fh.ZeroCrossing()
+            ),
+            r"jnωI - A_r is singular",
+        ),
+    ],
+)
+def test_no_periodic_steady_state_names_the_singular_matrix(element, match):
+    with pytest.raises(fh.ModelError, match=match):
+        linear_reset_hosidf(element, [1.0], 3)
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "match"),
+    [
+        ({"harmonics": 0}, "harmonics must be >= 1, got 0"),
+        ({"harmonics": 2}, "harmonics must be an odd positive integer, got 2"),
+        ({"harmonics": "3"}, "harmonics"),
+        ({"periods": 1}, "periods must be >= 2, got 1"),
+        ({"periods": 10_001}, "periods must be <= 10000, got 10001"),
+        ({"points_per_period": 15}, "points_per_period must be >= 16, got 15"),
+        ({"points_per_period": 10**7 + 1}, "points_per_period must be <= 10000000"),
+        ({"tol": 0.0}, "tol must be > 0, got 0.0"),
+        ({"tol": -1e-3}, "tol must be > 0"),
+        ({"method": "exact"}, "method must be 'closed_form' or 'numerical'"),
+    ],
+)
+def test_describing_function_arguments_are_named(kwargs, match):
+    with pytest.raises(fh.ModelError, match=match):
+        describing_function(fh.clegg(1.0), [1.0], **kwargs)
+
+
+def test_the_smallest_allowed_runs_are_accepted():
+    n = describing_function(fh.clegg(1.0), [1.0], "numerical", periods=2, points_per_period=16, tol=0.5)
+    assert n.shape == (1,)
+    assert describing_function(fh.clegg(1.0), [1.0], periods=10_000, points_per_period=10**7).shape == (1,)
+
+
+@pytest.mark.parametrize(
+    "condition", [fh.FixedInstants(period=1.0), fh.ZeroCrossing("rising"), fh.ZeroCrossing("falling")]
+)
+def test_only_resets_at_every_zero_crossing_have_a_describing_function(condition):
+    with pytest.raises(fh.ModelError, match="every zero crossing"):
+        describing_function(fh.clegg(1.0, condition=condition), [1.0])
+
+
+def test_cialpha_arguments():
+    with pytest.raises(fh.ModelError, match="harmonic must be an odd positive integer, got 2"):
+        cialpha_df([1.0], 0.5, 2)
+    with pytest.raises(fh.ModelError, match=r"^harmonic"):
+        cialpha_df([1.0], 0.5, 0)
+    with pytest.raises(fh.ModelError, match=r"^alpha"):
+        cialpha_df([1.0], 3.5)
+    with pytest.raises(fh.ModelError, match="memory"):
+        cialpha_df([1.0], 0.5, 1, "forget")
+    with pytest.raises(fh.ModelError, match=r"^alpha"):
+        dfm.paper_cialpha_df([1.0], -1.0)
+    n = cialpha_df([1.0, 2.0], 0.5)
+    assert n.dtype == np.complex128
+    assert fh.clegg_df([1.0]).dtype == np.complex128
+
+
+def test_split_elements_add_feedthrough_and_each_states_gain():
+    """Independent states: D + Σ C_i B_i N_i, a never-reset state by its frequency response."""
+    w = np.array([0.5, 2.0])
+    el = fh.ResetController(
+        [[0.0, 0.0], [0.0, -2.0]],
+        [2.0, 1.0],
+        [3.0, 0.5],
+        0.4,
+        [0.5, 1.0],
+        fh.ZeroCrossing(),
+        A_R=[[0.0, 0.0], [0.0, 1.0]],
+    )
+    expected = 0.4 + 6.0 * cialpha_df(w, 0.5) + 0.5 / (1j * w + 2.0)
+    np.testing.assert_allclose(describing_function(el, w), expected, rtol=1e-13)
+    fore = fh.ResetController(
+        [[-1.0, 0.0], [0.0, -3.0]],
+        [1.0, 2.0],
+        [1.0, 1.0],
+        0.0,
+        1.0,
+        fh.ZeroCrossing(),
+        A_R=[[0.0, 0.0], [0.0, 1.0]],
+    )
+    one = fh.ResetController(-1.0, 1.0, 1.0, 0.0, 1.0, fh.ZeroCrossing())
+    expected = linear_reset_hosidf(one, w, 1)[:, 0] + 2.0 / (1j * w + 3.0)
+    np.testing.assert_allclose(describing_function(fore, w), expected, rtol=1e-13)
+    numeric = describing_function(fore, [2.0], "numerical", tol=1e-7)
+    np.testing.assert_allclose(numeric, expected[1:], rtol=1e-4)
+
+
+def test_the_feedforward_is_not_part_of_the_describing_function():
+    plain = fh.reset_pi(1.0, 0.5)
+    fed = fh.reset_pi(1.0, 0.5, feedforward=0.7)
+    a = describing_function(plain, [1.5], "numerical", tol=1e-6)
+    b = describing_function(fed, [1.5], "numerical", tol=1e-6)
+    np.testing.assert_allclose(b, a, rtol=1e-9)
+
+
+# ----------------------------------------------------------------------------- the steady-state driver
+@pytest.mark.parametrize("p", [0.5, 1.0, 1.7])
+def test_richardson_is_exact_for_an_algebraic_transient(p):
+    m = np.arange(1, 17, dtype=float)
+    limit = np.array([0.3 - 0.2j, 1.5 + 0.0j])
+    h = limit[None, :] + np.outer(m**-p, [0.1 + 0.05j, -0.4j])
+    for k in (1, 2, 4):
+        np.testing.assert_allclose(_richardson(h, k), limit, rtol=0, atol=1e-14)
+
+
+def test_richardson_keeps_the_last_value_when_nothing_decays():
+    h = np.array([[1.0 + 0j], [2.0], [3.0], [4.0]])  # growing: no extrapolation
+    assert _richardson(h, 1)[0] == 4.0
+    flat = np.ones((4, 1), dtype=complex)  # no change: 0/0
+    assert _richardson(flat, 1)[0] == 1.0
+
+
+def _driver(monkeypatch, sequence, **kw):
+    calls: list[int] = []
+
+    def fake(element, omega, ks, memory, periods, points_per_period):
+        calls.append(periods)
+        return np.array([[sequence(m)] for m in range(1, periods + 1)], dtype=complex)
+
+    monkeypatch.setattr(dfm, "_period_harmonics", fake)
+    out = dfm._steady_harmonics(
+        fh.clegg(), 1.0, [1], "restart", kw.get("periods", 6), 100, kw.get("tol", 1e-6)
+    )
+    return out, calls
+
+
+def test_a_settled_run_returns_its_last_period(monkeypatch):
+    out, calls = _driver(monkeypatch, lambda m: 2.0 + 1e-3 * 0.1**m)
+    assert calls == [6]  # periods 3 and 6 agree to 1e-6: done
+    assert out[0] == pytest.approx(2.0 + 1e-3 * 0.1**6, abs=0)
+
+
+def test_a_slow_transient_doubles_the_run(monkeypatch):
+    out, calls = _driver(monkeypatch, lambda m: 2.0 + 0.5**m)
+    assert calls == [6, 12, 24, 48]  # 0.5^24 vs 0.5^48: within 1e-6 of 2 at 48
+    assert out[0] == pytest.approx(2.0 + 0.5**48, rel=1e-15)
+
+
+def test_an_algebraic_transient_is_extrapolated(monkeypatch):
+    out, calls = _driver(monkeypatch, lambda m: 1.0 + 1.0 / m, periods=8)
+    assert calls == [8]  # Richardson over 1, 2, 4 and 2, 4, 8 agree exactly
+    assert out[0] == pytest.approx(1.0, abs=1e-12)
+
+
+def test_a_transient_that_never_settles_is_an_analysis_error(monkeypatch):
+    with pytest.raises(fh.AnalysisError, match="did not settle to tol = 1e-06 within 1536 periods"):
+        _driver(monkeypatch, lambda m: 1.0 + 0.1 * math.sin(m), periods=6)
+    monkeypatch.setattr(dfm, "MAX_PERIODS", 12)
+    with pytest.raises(fh.AnalysisError, match="within 12 periods"):
+        _driver(monkeypatch, lambda m: 1.0 + 0.1 * math.sin(m), periods=6)
+
+
+def test_the_tolerance_is_relative_to_the_harmonic(monkeypatch):
+    _, calls = _driver(monkeypatch, lambda m: 1e6 * (1.0 + 1e-7 * 0.9**m))
+    assert calls == [6]  # a change of 1e-1 on 1e6 is below 1e-6 relative
+    _, calls = _driver(monkeypatch, lambda m: 1e-6 * (1.0 + 0.5**m))
+    assert calls[0] == 6
+    assert len(calls) > 1  # 1e-6 * 0.5^6 is tiny, but not relative to 1e-6
