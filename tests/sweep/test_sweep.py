@@ -292,4 +292,8 @@ def test_a_scheduler_and_two_workers_started_as_separate_processes(tmp_path):
         for p in reversed(procs):
             p.terminate()
         for p in procs:
-            p.wait(timeout=30)
+            try:
+                p.wait(timeout=10)
+            except subprocess.TimeoutExpired:  # a worker still closing its connections: stop it
+                p.kill()
+                p.wait(timeout=10)

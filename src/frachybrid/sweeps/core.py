@@ -31,6 +31,7 @@ import sys
 import time
 from collections.abc import Callable, Iterable, Iterator, Mapping, Sequence
 from dataclasses import dataclass, field
+from functools import lru_cache
 from pathlib import Path
 from typing import Any
 
@@ -190,12 +191,24 @@ def run_chunk_single_threaded(spec: _Spec, indices: Sequence[int]) -> list[dict[
     the threads of long transforms (:func:`frachybrid.timesim.fft.threads`).  The limits are
     lifted when the chunk is done, so a worker of a user's cluster is left as it was.
     """
-    from threadpoolctl import threadpool_limits
-
     from frachybrid.timesim import fft
 
-    with threadpool_limits(limits=1, user_api="blas"), fft.use(threads=1):
+    with _blas_controller().limit(limits=1, user_api="blas"), fft.use(threads=1):
         return run_chunk(spec, indices)
+
+
+def _blas_controller() -> Any:
+    """threadpoolctl's controller of the loaded BLAS libraries, made once per process and again
+    when scipy.linalg (which brings its own OpenBLAS) is loaded later (``threadpool_limits`` scans
+    every loaded library on each call: 1.4 ms and more per chunk)."""
+    return _controller_for("scipy.linalg" in sys.modules)
+
+
+@lru_cache(maxsize=2)
+def _controller_for(with_scipy_linalg: bool) -> Any:
+    from threadpoolctl import ThreadpoolController
+
+    return ThreadpoolController()
 
 
 # ----------------------------------------------------------------------------- the specification
