@@ -56,9 +56,12 @@ def main() -> None:
     plants = [fh.tf(f"{k}/(s+{a})") for k, a in zip(ks, poles, strict=True)]
     t = best(lambda: fh.tune_switching(plants, "fpi", phase_margin=80, crossover=0.8, n_starts=16), 1)
     r = fh.tune_switching(plants, "fpi", phase_margin=80, crossover=0.8, n_starts=16)
+    pm, wc = (row for row in r.table if row.name in ("phase_margin", "gain_crossover"))
     print(
         f"50 plants (k 4.39..4.45, pole 0.1746..0.445), FPI, 16 starts: {t:.2f} s, feasible={r.feasible}, "
-        f"{r.diagnostics['function_evaluations']} evaluations, parameters { {k: round(v, 5) for k, v in r.parameters.items()} }"
+        f"{r.diagnostics['function_evaluations']} evaluations; the specs met: PM {pm.achieved:.4f} deg on "
+        f"the worst plant, |L(j0.8)| {wc.achieved:+.1e} dB (invariant); this member of the one-parameter "
+        f"family of solutions: { {k: round(v, 5) for k, v in r.parameters.items()} }"
     )
     specs = _shortcut_specs({"phase_margin": 80, "crossover": 0.8})
     K = r.controller
