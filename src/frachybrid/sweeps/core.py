@@ -462,7 +462,7 @@ def _dask(
 
 
 # ----------------------------------------------------------------------------- sweep
-def sweep(  # noqa: C901, PLR0912, PLR0915 (issue 28: to split)
+def sweep(
     base: Any,
     grid: Mapping[str, Iterable[float]] | None = None,
     samples: int | None = None,
@@ -529,31 +529,73 @@ def sweep(  # noqa: C901, PLR0912, PLR0915 (issue 28: to split)
         raise ModelError(f"executor must be one of {EXECUTORS}, got {executor!r}")
     if (grid is None) == (samples is None):
         raise ModelError("give exactly one of grid (a parameter grid) and samples (Monte Carlo draws)")
-    names: tuple[str, ...]
-    evaluate_fn = None
+    names, evaluate_fn = _evaluations(evaluate)
+    base_fn, base_data = _base(base, settings)
+    grid_t, dists = _parameters(grid, samples, vary, base_fn, base_data)
+    spec = _Spec(base_data, grid_t, samples, dists, int(seed), names, dict(settings), base_fn, evaluate_fn)
+    n = spec.n_cases
+    if n > MAX_CASES:
+        raise ModelError(f"{n} cases: a sweep holds at most {MAX_CASES:.0e} cases; split it into several")
+    w = max(1, int(workers if workers is not None else (os.cpu_count() or 1)))
+    size = chunk_size or default_chunk_size(n)
+    outdir = None if out is None else Path(out)
+    rows = _resume(outdir, spec, n, size) if outdir is not None else {}
+    todo: list[tuple[int, Sequence[int]]] = [
+        (k, idx) for k, idx in enumerate(_chunks(n, size)) if k not in rows
+    ]
+    stream = _stream(executor, spec, todo, w, address, dask_processes)
+    _collect(stream, rows, n, outdir, spec, sys.stderr.isatty() if progress is None else bool(progress))
+    all_rows = [r for k in sorted(rows) for r in rows[k]]
+    _report_failures(all_rows, n)
+    data, flags = _assemble(spec, all_rows)
+    kind = "samples" if samples is not None else "grid"
+    varied = tuple(p for p, _ in grid_t) or tuple(p for p, _ in dists)
+    result = SweepResult(
+        data, kind, int(seed), _versions(), varied, time.perf_counter() - t0, executor, flags
+    )
+    if hasattr(data, "attrs"):
+        data.attrs.update({"seed": int(seed), "frachybrid": result.versions["frachybrid"], "kind": kind})
+    return result
+
+
+def _evaluations(
+    evaluate: str | Sequence[str] | Callable[[Any], dict[str, Any]],
+) -> tuple[tuple[str, ...], Callable[[Any], dict[str, Any]] | None]:
+    """The named evaluations (checked against :data:`EVALUATIONS`), or a user's callable."""
     if callable(evaluate):
-        names, evaluate_fn = (), evaluate
-    else:
-        names = (evaluate,) if isinstance(evaluate, str) else tuple(evaluate)
-        for name in names:
-            if name not in EVALUATIONS:
-                raise ModelError(f"unknown evaluation {name!r}; valid: {', '.join(EVALUATIONS)}")
-    base_fn = None
-    base_data: dict[str, Any] = {}
+        return (), evaluate
+    names = (evaluate,) if isinstance(evaluate, str) else tuple(evaluate)
+    for name in names:
+        if name not in EVALUATIONS:
+            raise ModelError(f"unknown evaluation {name!r}; valid: {', '.join(EVALUATIONS)}")
+    return names, None
+
+
+def _base(base: Any, settings: Mapping[str, Any]) -> tuple[Callable[..., Any] | None, dict[str, Any]]:
+    """``(callable, {})`` for a function base (which needs ``t_final`` and ``dt``), else
+    ``(None, scenario data)`` for a scenario object, file or shipped name."""
     if callable(base) and not hasattr(base, "model_dump"):
-        base_fn = base
         if not settings.get("t_final") or not settings.get("dt"):
             raise ModelError(
                 "a function base needs t_final and dt (simulation settings) as keyword arguments"
             )
-    else:
-        from frachybrid.scenario import load
-        from frachybrid.scenario.schema import Scenario
+        return base, {}
+    from frachybrid.scenario import load
+    from frachybrid.scenario.schema import Scenario
 
-        s = base if isinstance(base, Scenario) else load(base)
-        base_data = s.model_dump(mode="json", exclude_none=True)
-    grid_t: tuple[tuple[str, tuple[float, ...]], ...] = ()
-    dists: tuple[tuple[str, Distribution], ...] = ()
+    s = base if isinstance(base, Scenario) else load(base)
+    return None, s.model_dump(mode="json", exclude_none=True)
+
+
+def _parameters(
+    grid: Mapping[str, Iterable[float]] | None,
+    samples: int | None,
+    vary: Mapping[str, Distribution | str] | None,
+    base_fn: Callable[..., Any] | None,
+    base_data: dict[str, Any],
+) -> tuple[tuple[tuple[str, tuple[float, ...]], ...], tuple[tuple[str, Distribution], ...]]:
+    """The grid's values or the draws' distributions, each path checked against the base now (a
+    clear error here, not in a worker)."""
     if grid is not None:
         if not grid:
             raise ModelError("grid is empty")
@@ -562,42 +604,50 @@ def sweep(  # noqa: C901, PLR0912, PLR0915 (issue 28: to split)
             if not v:
                 raise ModelError(f"grid[{p!r}] has no values")
             if base_fn is None:
-                get_path(base_data, p)  # the path exists (or a clear error now, not in a worker)
-    else:
-        if not isinstance(samples, int) or samples < 1:
-            raise ModelError(f"samples must be a positive integer, got {samples!r}")
-        if not vary:
-            raise ModelError("samples need vary={path: distribution}")
-        dists = tuple(
-            (str(p), d if isinstance(d, Distribution) else parse_distribution(d)) for p, d in vary.items()
-        )
-        if base_fn is None:
-            for p, _ in dists:
                 get_path(base_data, p)
-    spec = _Spec(base_data, grid_t, samples, dists, int(seed), names, dict(settings), base_fn, evaluate_fn)
-    n = spec.n_cases
-    if n > MAX_CASES:
-        raise ModelError(f"{n} cases: a sweep holds at most {MAX_CASES:.0e} cases; split it into several")
-    w = max(1, int(workers if workers is not None else (os.cpu_count() or 1)))
-    size = chunk_size or default_chunk_size(n)
-    chunks = _chunks(n, size)
-    rows: dict[int, list[dict[str, Any]]] = {}
-    outdir = None if out is None else Path(out)
-    if outdir is not None:
-        rows.update(_resume(outdir, spec, n, size))
-    todo: list[tuple[int, Sequence[int]]] = [(k, idx) for k, idx in enumerate(chunks) if k not in rows]
-    show = sys.stderr.isatty() if progress is None else bool(progress)
+        return grid_t, ()
+    if not isinstance(samples, int) or samples < 1:
+        raise ModelError(f"samples must be a positive integer, got {samples!r}")
+    if not vary:
+        raise ModelError("samples need vary={path: distribution}")
+    dists = tuple(
+        (str(p), d if isinstance(d, Distribution) else parse_distribution(d)) for p, d in vary.items()
+    )
+    if base_fn is None:
+        for p, _ in dists:
+            get_path(base_data, p)
+    return (), dists
+
+
+def _stream(
+    executor: str,
+    spec: _Spec,
+    todo: list[tuple[int, Sequence[int]]],
+    workers: int,
+    address: Any,
+    dask_processes: bool,
+) -> Iterator[tuple[int, Any]]:
+    """``(chunk index, rows)`` as the executor finishes them."""
+    if executor == "serial":
+        return _serial(spec, todo)
+    if executor == "processes":
+        return _processes(spec, todo, workers)
+    return _dask(spec, todo, workers, address, dask_processes)
+
+
+def _collect(
+    stream: Iterator[tuple[int, Any]],
+    rows: dict[int, list[dict[str, Any]]],
+    n: int,
+    outdir: Path | None,
+    spec: _Spec,
+    show: bool,
+) -> None:
+    """Take the chunks as they come into ``rows`` (streamed to ``outdir``), with a progress bar."""
     from tqdm import tqdm
 
-    bar = tqdm(
-        total=n, initial=sum(len(v) for v in rows.values()), unit="case", disable=not show, file=sys.stderr
-    )
-    if executor == "serial":
-        stream = _serial(spec, todo)
-    elif executor == "processes":
-        stream = _processes(spec, todo, w)
-    else:
-        stream = _dask(spec, todo, w, address, dask_processes)
+    done = sum(len(v) for v in rows.values())
+    bar = tqdm(total=n, initial=done, unit="case", disable=not show, file=sys.stderr)
     try:
         for k, chunk_rows in stream:
             rows[k] = chunk_rows
@@ -606,23 +656,6 @@ def sweep(  # noqa: C901, PLR0912, PLR0915 (issue 28: to split)
             bar.update(len(chunk_rows))
     finally:
         bar.close()
-    all_rows = [r for k in sorted(rows) for r in rows[k]]
-    _report_failures(all_rows, n)
-    data, flags = _assemble(spec, all_rows)
-    kind = "samples" if samples is not None else "grid"
-    result = SweepResult(
-        data,
-        kind,
-        int(seed),
-        _versions(),
-        tuple(p for p, _ in grid_t) or tuple(p for p, _ in dists),
-        time.perf_counter() - t0,
-        executor,
-        flags,
-    )
-    if hasattr(data, "attrs"):
-        data.attrs.update({"seed": int(seed), "frachybrid": result.versions["frachybrid"], "kind": kind})
-    return result
 
 
 def _report_failures(rows: list[dict[str, Any]], n: int) -> None:
