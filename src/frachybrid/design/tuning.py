@@ -242,7 +242,7 @@ def _shortcut_specs(kwargs: dict[str, Any]) -> list[Spec]:
     return specs
 
 
-def tune_switching(  # noqa: C901, PLR0915 (issue 28: to split)
+def tune_switching(
     plants: Sequence[Any],
     family: str | Family | Callable[..., Any],
     specs: Sequence[Spec] | None = None,
@@ -296,12 +296,52 @@ def tune_switching(  # noqa: C901, PLR0915 (issue 28: to split)
     >>> r.feasible
     True
     """
-    from scipy.optimize import differential_evolution, minimize
     from scipy.stats import qmc
 
     t_start = time.perf_counter()
     gs = [as_ftf(g, f"plants[{i}]") for i, g in enumerate(models(plants, "plants", TuningError))]
     fam = _resolve_family(family, bounds)
+    spec_list = _spec_list(specs, shortcuts)
+    obj_idx = _objective_index(objective, spec_list)
+    n_starts = integer(n_starts, "n_starts", TuningError, low=1)
+    seed = integer(seed, "seed", TuningError, low=0)
+    tol = real(tol, "tol", TuningError, low=0.0, low_open=True)
+    global_stage = boolean(global_stage, "global_stage", TuningError)
+    problem = _Problem(fam, gs, spec_list[obj_idx], [s for k, s in enumerate(spec_list) if k != obj_idx])
+    starts = list(qmc.Sobol(len(problem.box.lo), scramble=True, seed=seed).random(n_starts))
+    if x0 is not None:
+        starts.insert(0, problem.box.to_unit(_start_point(x0, fam)))
+    messages: list[str] = []
+    candidates = [problem.local(u0, messages) for u0 in starts]
+    successes = problem.successes
+    if global_stage:
+        candidates.append(problem.global_then_local(seed, messages))
+    ranked = sorted(candidates, key=lambda u: problem.rank(u, tol))
+    params = problem.box.to_params(ranked[0])
+    K = fam.build(*params)
+    table = spec_table([problem.obj_spec, *problem.cons, problem.stable_spec], K, gs)
+    unmet = tuple(r.name for r in table if not r.passed)
+    q = None if any(g.delay for g in gs) else quadratic_stability(gs, K)
+    return TuningResult(
+        controller=K,
+        parameters=dict(zip(fam.parameters, (float(p) for p in params), strict=True)),
+        table=table,
+        quadratic=q,
+        feasible=not unmet,
+        unmet=unmet,
+        diagnostics={
+            "starts": len(starts),
+            "local_successes": successes,
+            "function_evaluations": problem.nfev,
+            "messages": messages,
+            "feasible_candidates": sum(problem.rank(c, tol)[0] == 0 for c in candidates),
+        },
+        elapsed=time.perf_counter() - t_start,
+    )
+
+
+def _spec_list(specs: Sequence[Spec] | None, shortcuts: dict[str, Any]) -> list[Spec]:
+    """The specifications: given, or built from the shortcut keywords (not both), checked."""
     if specs is not None and (isinstance(specs, (str, bytes)) or not isinstance(specs, (list, tuple))):
         raise TuningError(f"specs: expected a list of Spec objects, got {type(specs).__name__} {show(specs)}")
     spec_list = list(specs) if specs is not None else _shortcut_specs(dict(shortcuts))
@@ -310,27 +350,36 @@ def tune_switching(  # noqa: C901, PLR0915 (issue 28: to split)
     if not spec_list:
         raise TuningError("no specifications given")
     check_specs(spec_list)
+    return spec_list
+
+
+def _objective_index(objective: int | str, spec_list: list[Spec]) -> int:
+    """Index of the objective spec, by name or position."""
     if isinstance(objective, str):
         names = [s.name for s in spec_list]
         if objective not in names:
             raise TuningError(f"objective {objective!r} is not among the specs {names}")
-        obj_idx = names.index(objective)
-    else:
-        obj_idx = integer(objective, "objective", TuningError)
-        if not 0 <= obj_idx < len(spec_list):
-            raise TuningError(f"objective index {objective!r} out of range for {len(spec_list)} specs")
-    n_starts = integer(n_starts, "n_starts", TuningError, low=1)
-    seed = integer(seed, "seed", TuningError, low=0)
-    tol = real(tol, "tol", TuningError, low=0.0, low_open=True)
-    global_stage = boolean(global_stage, "global_stage", TuningError)
-    obj_spec = spec_list[obj_idx]
-    cons = [s for k, s in enumerate(spec_list) if k != obj_idx]
-    lo = np.array([b[0] for b in fam.bounds])
-    hi = np.array([b[1] for b in fam.bounds])
-    # optimise in normalised coordinates u in [0, 1]; log scale for positive wide ranges
-    logs = (lo > 0) & (hi / np.maximum(lo, 1e-300) > 50)
+        return names.index(objective)
+    obj_idx = integer(objective, "objective", TuningError)
+    if not 0 <= obj_idx < len(spec_list):
+        raise TuningError(f"objective index {objective!r} out of range for {len(spec_list)} specs")
+    return obj_idx
 
-    def to_params(u: NDArray[np.float64]) -> NDArray[np.float64]:
+
+@dataclass(frozen=True)
+class _UnitBox:
+    """Normalised coordinates ``u`` in ``[0, 1]`` for the parameter bounds; logarithmic for positive
+    ranges wider than 50x."""
+
+    lo: NDArray[np.float64]
+    hi: NDArray[np.float64]
+
+    @property
+    def logs(self) -> NDArray[np.bool_]:
+        return (self.lo > 0) & (self.hi / np.maximum(self.lo, 1e-300) > 50)
+
+    def to_params(self, u: NDArray[np.float64]) -> NDArray[np.float64]:
+        lo, hi, logs = self.lo, self.hi, self.logs
         u = np.clip(u, 0.0, 1.0)
         lin = lo + u * (hi - lo)
         lg = np.exp(
@@ -339,26 +388,44 @@ def tune_switching(  # noqa: C901, PLR0915 (issue 28: to split)
         )
         return np.where(logs, lg, lin)
 
-    def to_unit(p: NDArray[np.float64]) -> NDArray[np.float64]:
+    def to_unit(self, p: NDArray[np.float64]) -> NDArray[np.float64]:
+        lo, hi, logs = self.lo, self.hi, self.logs
         lin = (p - lo) / (hi - lo)
         lg = (np.log(np.maximum(p, 1e-300)) - np.log(np.where(logs, lo, 1.0))) / (
             np.log(np.where(logs, hi, 1.0)) - np.log(np.where(logs, lo, 1.0)) + (~logs)
         )
         return np.where(logs, lg, lin)
 
-    cache: dict[bytes, tuple[float, NDArray[np.float64], NDArray[np.float64]]] = {}
-    nfev = [0]
 
-    def evaluate(u: NDArray[np.float64]) -> tuple[float, NDArray[np.float64], NDArray[np.float64]]:
+class _Problem:
+    """The constrained problem in unit coordinates: objective, constraint residuals (cached per
+    point), local and global searches, and the ranking of their results."""
+
+    def __init__(self, fam: Family, gs: list[FractionalTransferFunction], obj_spec: Spec, cons: list[Spec]):
+        self.fam, self.gs, self.obj_spec, self.cons = fam, gs, obj_spec, cons
+        self.box = _UnitBox(np.array([b[0] for b in fam.bounds]), np.array([b[1] for b in fam.bounds]))
+        self.cache: dict[bytes, tuple[float, NDArray[np.float64], NDArray[np.float64]]] = {}
+        self.nfev = 0
+        self.successes = 0
+        self.stable_spec = ClosedLoopStable()
+        self.constraints: list[dict[str, Any]] = []
+        if any(s.kind == "ineq" for s in cons):
+            self.constraints.append({"type": "ineq", "fun": lambda u: self.evaluate(u)[1]})
+        if any(s.kind == "eq" for s in cons):
+            self.constraints.append({"type": "eq", "fun": lambda u: self.evaluate(u)[2]})
+
+    def evaluate(self, u: NDArray[np.float64]) -> tuple[float, NDArray[np.float64], NDArray[np.float64]]:
+        """``(objective, normalised inequality residuals, equality residuals)`` at ``u``."""
         key = np.asarray(u, dtype=float).tobytes()
-        if key in cache:
-            return cache[key]
-        nfev[0] += 1
+        if key in self.cache:
+            return self.cache[key]
+        self.nfev += 1
+        cons = self.cons
         try:
-            K = fam.build(*to_params(np.asarray(u, dtype=float)))
-            ov = obj_spec.measure(K, gs)
-            vals = [s.measure(K, gs) for s in cons]
-            f = obj_spec.objective(ov)
+            K = self.fam.build(*self.box.to_params(np.asarray(u, dtype=float)))
+            ov = self.obj_spec.measure(K, self.gs)
+            vals = [s.measure(K, self.gs) for s in cons]
+            f = self.obj_spec.objective(ov)
             ineq = np.array(
                 [v.residual / s.scale for v, s in zip(vals, cons, strict=True) if s.kind == "ineq"]
             )
@@ -374,85 +441,51 @@ def tune_switching(  # noqa: C901, PLR0915 (issue 28: to split)
                 1e3 * np.ones(sum(s.kind == "eq" for s in cons)),
             )
         out = (float(f), ineq, eq)
-        cache[key] = out
+        self.cache[key] = out
         return out
 
-    def violation(u: NDArray[np.float64]) -> float:
-
-        _, ineq, eq = evaluate(u)
+    def violation(self, u: NDArray[np.float64]) -> float:
+        _, ineq, eq = self.evaluate(u)
         return float(np.sum(np.maximum(0.0, -ineq)) + np.sum(np.abs(eq)))
 
-    constraints = []
-    if any(s.kind == "ineq" for s in cons):
-        constraints.append({"type": "ineq", "fun": lambda u: evaluate(u)[1]})
-    if any(s.kind == "eq" for s in cons):
-        constraints.append({"type": "eq", "fun": lambda u: evaluate(u)[2]})
-    starts = list(qmc.Sobol(len(lo), scramble=True, seed=seed).random(n_starts))
-    if x0 is not None:
-        starts.insert(0, to_unit(_start_point(x0, fam)))
-    messages: list[str] = []
-    candidates: list[NDArray[np.float64]] = []
-    successes = 0
-    for u0 in starts:
-        res = minimize(
-            lambda u: evaluate(u)[0],
+    def _slsqp(self, u0: NDArray[np.float64]) -> Any:
+        from scipy.optimize import minimize
+
+        return minimize(
+            lambda u: self.evaluate(u)[0],
             u0,
             method="SLSQP",
-            bounds=[(0.0, 1.0)] * len(lo),
-            constraints=constraints,
+            bounds=[(0.0, 1.0)] * len(self.box.lo),
+            constraints=self.constraints,
             options={"maxiter": 100, "ftol": 1e-10},
         )
-        successes += bool(res.success)
+
+    def local(self, u0: NDArray[np.float64], messages: list[str]) -> NDArray[np.float64]:
+        """SLSQP from ``u0``; its end point (inside the box)."""
+        res = self._slsqp(u0)
+        self.successes += bool(res.success)
         messages.append(str(res.message))
-        candidates.append(np.clip(res.x, 0.0, 1.0))
-    if global_stage:
+        return np.clip(res.x, 0.0, 1.0)
+
+    def global_then_local(self, seed: int, messages: list[str]) -> NDArray[np.float64]:
+        """Differential evolution on a penalty function, polished by SLSQP."""
+        from scipy.optimize import differential_evolution
 
         def penalty(u: NDArray[np.float64]) -> float:
-            return evaluate(u)[0] + 1e3 * violation(u)
+            return self.evaluate(u)[0] + 1e3 * self.violation(u)
 
         de = differential_evolution(
-            penalty, [(0.0, 1.0)] * len(lo), seed=seed, maxiter=60, tol=1e-8, polish=False
+            penalty, [(0.0, 1.0)] * len(self.box.lo), seed=seed, maxiter=60, tol=1e-8, polish=False
         )
-        res = minimize(
-            lambda u: evaluate(u)[0],
-            de.x,
-            method="SLSQP",
-            bounds=[(0.0, 1.0)] * len(lo),
-            constraints=constraints,
-            options={"maxiter": 100, "ftol": 1e-10},
-        )
+        res = self._slsqp(de.x)
         messages.append("global: " + str(res.message))
-        candidates.append(np.clip(res.x, 0.0, 1.0))
+        return np.clip(res.x, 0.0, 1.0)
 
-    stable_spec = ClosedLoopStable()
-
-    def rank(u: NDArray[np.float64]) -> tuple[int, float, float]:
-        K = fam.build(*to_params(u))
-        unstable = stable_spec.measure(K, gs).achieved
-        v = violation(u)
+    def rank(self, u: NDArray[np.float64], tol: float) -> tuple[int, float, float]:
+        """Feasible first (within ``tol`` and closed-loop stable on every plant), then by objective;
+        infeasible ones by their violation."""
+        K = self.fam.build(*self.box.to_params(u))
+        unstable = self.stable_spec.measure(K, self.gs).achieved
+        v = self.violation(u)
         feasible = v <= tol and unstable == 0
-        return (0 if feasible else 1, evaluate(u)[0] if feasible else v + unstable, v)
-
-    ranked = sorted(candidates, key=rank)
-    best = ranked[0]
-    params = to_params(best)
-    K = fam.build(*params)
-    table = spec_table([obj_spec, *cons, stable_spec], K, gs)
-    unmet = tuple(r.name for r in table if not r.passed)
-    q = None if any(g.delay for g in gs) else quadratic_stability(gs, K)
-    return TuningResult(
-        controller=K,
-        parameters=dict(zip(fam.parameters, (float(p) for p in params), strict=True)),
-        table=table,
-        quadratic=q,
-        feasible=not unmet,
-        unmet=unmet,
-        diagnostics={
-            "starts": len(starts),
-            "local_successes": successes,
-            "function_evaluations": nfev[0],
-            "messages": messages,
-            "feasible_candidates": sum(rank(c)[0] == 0 for c in candidates),
-        },
-        elapsed=time.perf_counter() - t_start,
-    )
+        return (0 if feasible else 1, self.evaluate(u)[0] if feasible else v + unstable, v)
