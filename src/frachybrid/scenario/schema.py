@@ -12,10 +12,32 @@ seconds, ``kp``/``ki``/``kd``/``lam``/``mu`` as in :func:`frachybrid.fpid`.
 from __future__ import annotations
 
 import math
-from typing import Annotated, Any, Literal
+from typing import TYPE_CHECKING, Annotated, Any, Literal
 
 from pydantic import AfterValidator, BaseModel, ConfigDict, Field, model_validator
 from pydantic_core import PydanticCustomError
+
+from frachybrid.discrete.methods import DISCRETIZATION_METHODS
+from frachybrid.discrete.reset import DISCRETE_MEMORY
+from frachybrid.hybrid.memory import MEMORY
+from frachybrid.hybrid.zeno import ON_ZENO
+from frachybrid.timesim.methods import METHODS
+
+# The names a file may give are read from the registries where each kind is defined, so that a new
+# memory policy, solver, Zeno rule or discretization method is registered once (issue 28); the
+# type checker sees plain strings.
+if TYPE_CHECKING:
+    MemoryName = str
+    MethodName = str
+    OnZenoName = str
+    DiscretizationName = str
+    DiscreteMemoryName = str
+else:
+    MemoryName = Literal[tuple(MEMORY)]
+    MethodName = Literal[tuple(METHODS)]
+    OnZenoName = Literal[tuple(ON_ZENO)]
+    DiscretizationName = Literal[tuple(DISCRETIZATION_METHODS)]
+    DiscreteMemoryName = Literal[tuple(DISCRETE_MEMORY)]
 
 __all__ = [
     "ANALYSES",
@@ -461,12 +483,12 @@ class SimulationSpec(_Base):
 
     t_final: Positive
     dt: Positive
-    method: Literal["trapezoidal", "trapezoidal-plain", "gl", "gl-plain"] = "trapezoidal"
-    memory: Literal["restart", "keep", "oustaloup", "reset-restart"] | None = None
+    method: MethodName = "trapezoidal"
+    memory: MemoryName | None = None
     oustaloup: OustaloupSpec | None = None
     min_dwell: NonNegative = 0.0
     max_events: Annotated[int, Field(ge=0)] = 10_000
-    on_zeno: Literal["regularize", "stop", "raise"] = "regularize"
+    on_zeno: OnZenoName = "regularize"
     derivative_filter: Positive | None = None
 
     @model_validator(mode="after")
@@ -565,9 +587,9 @@ class DiscreteSpec(_Base):
 
     #: within :data:`frachybrid.discrete.controller.TS_RANGE` (a test keeps the two equal)
     Ts: Annotated[Positive, Field(ge=1e-15, le=1e12)]
-    method: Literal["tustin-cfe", "al-alaoui-cfe", "oustaloup-tustin", "gl"] = "oustaloup-tustin"
+    method: DiscretizationName = "oustaloup-tustin"
     order: Annotated[int, Field(ge=1, le=100000)] | None = None
-    memory: Literal["restart", "keep"] = "restart"
+    memory: DiscreteMemoryName = "restart"
     #: ``(omega_low, omega_high)`` rad/s the discrete controller must follow ``K(jω)`` over.
     band: tuple[Positive, Positive] | None = None
 
