@@ -107,3 +107,10 @@ def test_every_registered_kind_builds_samples_and_exports_from_a_file(condition,
     assert sampled.diverged is None
     files = codegen.generate(Kd, "registry_case")
     assert any("registry_case" in text for text in files.values())
+
+
+def test_every_analysis_the_schema_names_has_a_function():
+    from frachybrid.scenario.run import _SKIPS, ANALYSES
+
+    assert set(typing.get_args(sc.Analysis)) == set(ANALYSES) | {"poincare"}
+    assert set(_SKIPS) == set(ANALYSES)

@@ -4,6 +4,7 @@ and a JSON-ready summary (numbers as floats, ``None`` for undefined values, neve
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from typing import Any
 
 from frachybrid.errors import ScenarioError
@@ -261,12 +262,9 @@ def _poincare(s: sc.Scenario, is_reset: bool) -> dict[str, Any]:
     }
 
 
-def analyze(s: sc.Scenario) -> dict[str, Any]:  # noqa: C901, PLR0912, PLR0915 (issue 28: to split)
+def analyze(s: sc.Scenario) -> dict[str, Any]:
     """Margins per subsystem, stability, quadratic stability, DF margins, limit cycles predicted by
-    harmonic balance and found by the exact Poincaré map."""
-    from frachybrid.frequency.margins import margins
-    from frachybrid.frequency.stability import closed_loop_stability
-
+    harmonic balance and found by the exact Poincaré map (``s.analyses``, in that order)."""
     plants = build.build_plants(s.plant)
     K = build.build_controller(s.controller)
     is_reset = s.controller.kind in sc.RESET_KINDS
@@ -275,107 +273,124 @@ def analyze(s: sc.Scenario) -> dict[str, Any]:  # noqa: C901, PLR0912, PLR0915 (
         "controller": str(getattr(K, "name", K)),
         "plants": [str(g) for g in plants],
     }
-    rows: list[dict[str, Any]]
     for a in s.analyses:
-        if a == "margins":
-            if is_reset:
-                out["margins"] = {"skipped": "a reset controller has no transfer function; see df_margins"}
-                continue
-            rows = []
-            for i, g in enumerate(plants):
-                m = margins(K * g)
-                rows.append(
-                    {
-                        "subsystem": i,
-                        "gain_crossover": m.gain_crossover,
-                        "phase_margin_deg": m.phase_margin,
-                        "phase_crossover": m.phase_crossover,
-                        "gain_margin_db": m.gain_margin,
-                    }
-                )
-            out["margins"] = rows
-        elif a == "stability":
-            if is_reset:
-                out["stability"] = {
-                    "skipped": "closed-loop stability of a reset loop: see limit_cycle and H_beta"
-                }
-                continue
-            rows = []
-            for i, g in enumerate(plants):
-                rep = closed_loop_stability(K, g)
-                rows.append(
-                    {
-                        "subsystem": i,
-                        "stable": rep.is_stable,
-                        "verdict": rep.verdict,
-                        "closed_loop_unstable": rep.closed_loop_unstable,
-                        "open_loop_unstable": rep.open_loop_unstable,
-                        "encirclements": rep.encirclements,
-                        "reason": rep.reason,
-                    }
-                )
-            out["stability"] = rows
-        elif a == "quadratic_stability":
-            if is_reset:
-                out["quadratic_stability"] = {"skipped": "defined for linear controllers"}
-                continue
-            from frachybrid.design.quadratic import quadratic_stability
-
-            if len(plants) < 2:
-                one = closed_loop_stability(K, plants[0])
-                out["quadratic_stability"] = {
-                    "note": "one subsystem: no pair to compare, so the condition holds trivially",
-                    "max_phase_difference_deg": 0.0,
-                    "bound_deg": 90.0,
-                    "quadratically_stable": one.is_stable,
-                }
-                continue
-            if any(g.delay for g in plants):
-                out["quadratic_stability"] = {
-                    "skipped": "delayed subsystems: the phase-difference test is for quasi-polynomials "
-                    "(approximate the delays first)"
-                }
-                continue
-            q = quadratic_stability(plants, K)
-            worst = max(q.pairs, key=lambda p: p.max_deg)
-            out["quadratic_stability"] = {
-                "max_phase_difference_deg": q.max_phase_difference,
-                "at_omega": worst.omega_at_max,
-                "pair": [worst.i, worst.j],
-                "bound_deg": 90.0,
-                "quadratically_stable": q.is_quadratically_stable,
-            }
-        elif a == "df_margins":
-            if not is_reset:
-                out["df_margins"] = {"skipped": "describing functions are for reset controllers"}
-                continue
-            from frachybrid.reset.analysis import describing_function_margins
-
-            rows = []
-            for i, g in enumerate(plants):
-                row: dict[str, Any] = {"subsystem": i}
-                for mem in ("restart", "keep"):
-                    try:
-                        wc, pm = describing_function_margins(K, g, memory=mem)
-                        row[mem] = {"gain_crossover": wc, "phase_margin_deg": pm}
-                    except Exception as exc:  # not defined for this controller: say why
-                        row[mem] = {"skipped": " ".join(str(exc).split())}
-                rows.append(row)
-            out["df_margins"] = rows
-        elif a == "limit_cycle":
-            if not is_reset:
-                out["limit_cycle"] = {"skipped": "limit-cycle prediction is for reset controllers"}
-                continue
-            from frachybrid.reset.limitcycle import harmonic_balance
-
-            rows = []
-            for i, g in enumerate(plants):
-                try:
-                    hb = harmonic_balance(K, g)
-                    rows.append({"subsystem": i, "method": "harmonic balance (approximate)", **hb})
-                except Exception as exc:
-                    rows.append({"subsystem": i, "skipped": " ".join(str(exc).split())})
-            out["limit_cycle"] = rows
-        elif a == "poincare":
-            out["poincare"] = _poincare(s, is_reset)
+        if a == "poincare":
+            out[a] = _poincare(s, is_reset)
+            continue
+        linear_only, analysis = ANALYSES[a]
+        skip = _SKIPS[a] if linear_only == is_reset else None
+        out[a] = {"skipped": skip} if skip else analysis(K, plants)
     return clean(out)
+
+
+def _margins_rows(K: Any, plants: list[Any]) -> list[dict[str, Any]]:
+    from frachybrid.frequency.margins import margins
+
+    rows = []
+    for i, g in enumerate(plants):
+        m = margins(K * g)
+        rows.append(
+            {
+                "subsystem": i,
+                "gain_crossover": m.gain_crossover,
+                "phase_margin_deg": m.phase_margin,
+                "phase_crossover": m.phase_crossover,
+                "gain_margin_db": m.gain_margin,
+            }
+        )
+    return rows
+
+
+def _stability_rows(K: Any, plants: list[Any]) -> list[dict[str, Any]]:
+    from frachybrid.frequency.stability import closed_loop_stability
+
+    rows = []
+    for i, g in enumerate(plants):
+        rep = closed_loop_stability(K, g)
+        rows.append(
+            {
+                "subsystem": i,
+                "stable": rep.is_stable,
+                "verdict": rep.verdict,
+                "closed_loop_unstable": rep.closed_loop_unstable,
+                "open_loop_unstable": rep.open_loop_unstable,
+                "encirclements": rep.encirclements,
+                "reason": rep.reason,
+            }
+        )
+    return rows
+
+
+def _quadratic(K: Any, plants: list[Any]) -> dict[str, Any]:
+    from frachybrid.design.quadratic import quadratic_stability
+    from frachybrid.frequency.stability import closed_loop_stability
+
+    if len(plants) < 2:
+        one = closed_loop_stability(K, plants[0])
+        return {
+            "note": "one subsystem: no pair to compare, so the condition holds trivially",
+            "max_phase_difference_deg": 0.0,
+            "bound_deg": 90.0,
+            "quadratically_stable": one.is_stable,
+        }
+    if any(g.delay for g in plants):
+        return {
+            "skipped": "delayed subsystems: the phase-difference test is for quasi-polynomials "
+            "(approximate the delays first)"
+        }
+    q = quadratic_stability(plants, K)
+    worst = max(q.pairs, key=lambda p: p.max_deg)
+    return {
+        "max_phase_difference_deg": q.max_phase_difference,
+        "at_omega": worst.omega_at_max,
+        "pair": [worst.i, worst.j],
+        "bound_deg": 90.0,
+        "quadratically_stable": q.is_quadratically_stable,
+    }
+
+
+def _df_margins_rows(K: Any, plants: list[Any]) -> list[dict[str, Any]]:
+    from frachybrid.reset.analysis import describing_function_margins
+
+    rows = []
+    for i, g in enumerate(plants):
+        row: dict[str, Any] = {"subsystem": i}
+        for mem in ("restart", "keep"):
+            try:
+                wc, pm = describing_function_margins(K, g, memory=mem)
+                row[mem] = {"gain_crossover": wc, "phase_margin_deg": pm}
+            except Exception as exc:  # not defined for this controller: say why
+                row[mem] = {"skipped": " ".join(str(exc).split())}
+        rows.append(row)
+    return rows
+
+
+def _limit_cycle_rows(K: Any, plants: list[Any]) -> list[dict[str, Any]]:
+    from frachybrid.reset.limitcycle import harmonic_balance
+
+    rows = []
+    for i, g in enumerate(plants):
+        try:
+            hb = harmonic_balance(K, g)
+            rows.append({"subsystem": i, "method": "harmonic balance (approximate)", **hb})
+        except Exception as exc:
+            rows.append({"subsystem": i, "skipped": " ".join(str(exc).split())})
+    return rows
+
+
+#: Analysis name -> (for linear controllers only?, function of the controller and the plants).
+ANALYSES: dict[str, tuple[bool, Callable[[Any, list[Any]], Any]]] = {
+    "margins": (True, _margins_rows),
+    "stability": (True, _stability_rows),
+    "quadratic_stability": (True, _quadratic),
+    "df_margins": (False, _df_margins_rows),
+    "limit_cycle": (False, _limit_cycle_rows),
+}
+#: Why an analysis is skipped for the other kind of controller.
+_SKIPS = {
+    "margins": "a reset controller has no transfer function; see df_margins",
+    "stability": "closed-loop stability of a reset loop: see limit_cycle and H_beta",
+    "quadratic_stability": "defined for linear controllers",
+    "df_margins": "describing functions are for reset controllers",
+    "limit_cycle": "limit-cycle prediction is for reset controllers",
+}
