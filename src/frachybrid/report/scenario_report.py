@@ -10,6 +10,7 @@ import base64
 import html
 import io
 import json
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -74,7 +75,7 @@ def _figures(s: Any, sim_result: Any) -> list[tuple[str, str, Any]]:
     return figs
 
 
-def scenario_report(  # noqa: C901, PLR0912, PLR0915 (issue 28: to split)
+def scenario_report(
     s: Any, out: str | Path, formats: list[str] | None = None, command: str | None = None
 ) -> dict[str, Any]:
     """Analyse (and simulate, when the scenario has a ``[simulation]``) and write the report.
@@ -93,10 +94,7 @@ def scenario_report(  # noqa: C901, PLR0912, PLR0915 (issue 28: to split)
     dict
         The JSON document.
     """
-    from frachybrid.plotting.frequency import detached_figures
-    from frachybrid.plotting.text import save_figure
     from frachybrid.scenario import dump, run
-    from frachybrid.scenario.schema import RESET_KINDS
 
     fmts = list(rb.FORMATS) if formats is None else formats
     for f in fmts:
@@ -105,62 +103,12 @@ def scenario_report(  # noqa: C901, PLR0912, PLR0915 (issue 28: to split)
     outdir = Path(out)
     outdir.mkdir(parents=True, exist_ok=True)
     analyses = run.analyze(s)
-    tables: dict[str, dict[str, Any]] = {}
-    skipped: dict[str, str] = {}
-    for key, val in analyses.items():
-        if key in ("scenario", "controller", "plants"):
-            continue
-        t = _rows(val)
-        if t is None:
-            skipped[key] = val["skipped"]
-        else:
-            tables[key.replace("_", " ")] = t
-    if s.specs and s.controller.kind not in RESET_KINDS:
-        from frachybrid.scenario import build
-
-        K = build.build_controller(s.controller)
-        plants = build.build_plants(s.plant)
-        from frachybrid.design.specs import spec_table
-
-        rows = []
-        for v in spec_table(build.build_specs(s.specs), K, plants):
-            rows.append(
-                {
-                    "spec": v.name,
-                    "target": v.target,
-                    "achieved": v.achieved,
-                    "unit": v.unit,
-                    "status": "pass" if v.passed else ("undefined" if not v.defined else "FAIL"),
-                    "note": v.note,
-                }
-            )
-        tables["specs (this controller)"] = {"columns": list(rows[0]), "rows": rows}
-    sim = None
-    summary = None
-    if s.simulation is not None:
-        sim, summary = run.simulate(s)
-        m = summary["metrics"]
-        tables["simulation metrics"] = {
-            "columns": ["metric", "value"],
-            "rows": [
-                {"metric": k, "value": "not reached" if v is None else v}
-                for k, v in m.items()
-                if k != "limit_cycle"
-            ]
-            + [
-                {"metric": "limit cycle", "value": bool(m["limit_cycle"].get("detected"))},
-                {"metric": "resets", "value": len(summary["reset_times"])},
-                {"metric": "switches", "value": len(summary["switch_times"])},
-            ],
-        }
-    figs = []
-    with detached_figures():
-        for stem, caption, fig in _figures(s, sim):
-            buf = io.BytesIO()  # rendered first: a figure that cannot render writes no file
-            fig.savefig(buf, format="png", dpi=110)
-            save_figure(fig, outdir / f"{stem}.png", dpi=110)
-            save_figure(fig, outdir / f"{stem}.svg")
-            figs.append((stem, caption, base64.b64encode(buf.getvalue()).decode("ascii")))
+    tables, skipped = _analysis_tables(analyses)
+    tables.update(_spec_tables(s))
+    sim, summary = run.simulate(s) if s.simulation is not None else (None, None)
+    if summary is not None:
+        tables["simulation metrics"] = _metrics_table(summary)
+    figs = _rendered_figures(s, sim, outdir)
     doc = {
         "schema_version": rb.SCHEMA_VERSION,
         "scenario": s.name,
@@ -178,59 +126,132 @@ def scenario_report(  # noqa: C901, PLR0912, PLR0915 (issue 28: to split)
         "skipped": skipped,
         "figures": [f"{stem}.svg" for stem, _, _ in figs],
     }
-    toml_text = dump(s)
+    page = _Page(s.name, s.description, tables, skipped, figs, dump(s), doc["provenance"])
     if "json" in fmts:
         (outdir / "results.json").write_text(json.dumps(doc, indent=2, ensure_ascii=False), encoding="utf-8")
     if "md" in fmts:
-        parts = [f"# Scenario {s.name}", "", s.description, ""]
-        for k, t in tables.items():
+        (outdir / "report.md").write_text(page.markdown(), encoding="utf-8")
+    if "html" in fmts:
+        (outdir / "report.html").write_text(page.html(), encoding="utf-8")
+    return doc
+
+
+def _analysis_tables(analyses: dict[str, Any]) -> tuple[dict[str, dict[str, Any]], dict[str, str]]:
+    """The analyses as tables, and the reason of each one skipped."""
+    tables: dict[str, dict[str, Any]] = {}
+    skipped: dict[str, str] = {}
+    for key, val in analyses.items():
+        if key in ("scenario", "controller", "plants"):
+            continue
+        t = _rows(val)
+        if t is None:
+            skipped[key] = val["skipped"]
+        else:
+            tables[key.replace("_", " ")] = t
+    return tables, skipped
+
+
+def _spec_tables(s: Any) -> dict[str, dict[str, Any]]:
+    """The scenario's specs evaluated on its own (linear) controller."""
+    from frachybrid.scenario.schema import RESET_KINDS
+
+    if not s.specs or s.controller.kind in RESET_KINDS:
+        return {}
+    from frachybrid.design.specs import spec_table
+    from frachybrid.scenario import build
+
+    K = build.build_controller(s.controller)
+    plants = build.build_plants(s.plant)
+    rows = [
+        {
+            "spec": v.name,
+            "target": v.target,
+            "achieved": v.achieved,
+            "unit": v.unit,
+            "status": "pass" if v.passed else ("undefined" if not v.defined else "FAIL"),
+            "note": v.note,
+        }
+        for v in spec_table(build.build_specs(s.specs), K, plants)
+    ]
+    return {"specs (this controller)": {"columns": list(rows[0]), "rows": rows}}
+
+
+def _metrics_table(summary: dict[str, Any]) -> dict[str, Any]:
+    m = summary["metrics"]
+    return {
+        "columns": ["metric", "value"],
+        "rows": [
+            {"metric": k, "value": "not reached" if v is None else v}
+            for k, v in m.items()
+            if k != "limit_cycle"
+        ]
+        + [
+            {"metric": "limit cycle", "value": bool(m["limit_cycle"].get("detected"))},
+            {"metric": "resets", "value": len(summary["reset_times"])},
+            {"metric": "switches", "value": len(summary["switch_times"])},
+        ],
+    }
+
+
+def _rendered_figures(s: Any, sim: Any, outdir: Path) -> list[tuple[str, str, str]]:
+    """Each figure written as PNG and SVG; ``(stem, caption, base64 PNG)``."""
+    from frachybrid.plotting.frequency import detached_figures
+    from frachybrid.plotting.text import save_figure
+
+    figs = []
+    with detached_figures():
+        for stem, caption, fig in _figures(s, sim):
+            buf = io.BytesIO()  # rendered first: a figure that cannot render writes no file
+            fig.savefig(buf, format="png", dpi=110)
+            save_figure(fig, outdir / f"{stem}.png", dpi=110)
+            save_figure(fig, outdir / f"{stem}.svg")
+            figs.append((stem, caption, base64.b64encode(buf.getvalue()).decode("ascii")))
+    return figs
+
+
+@dataclass(frozen=True)
+class _Page:
+    """The report's content, written as Markdown or HTML."""
+
+    name: str
+    description: str
+    tables: dict[str, dict[str, Any]]
+    skipped: dict[str, str]
+    figs: list[tuple[str, str, str]]
+    toml_text: str
+    provenance: dict[str, Any]
+
+    def markdown(self) -> str:
+        parts = [f"# Scenario {self.name}", "", self.description, ""]
+        for k, t in self.tables.items():
             parts += [f"## {k}", "", rb._table_md(t), ""]
-        for k, why in skipped.items():
+        for k, why in self.skipped.items():
             parts += [f"- {k.replace('_', ' ')} skipped: {why}"]
         parts += ["", "## Figures", ""]
-        for stem, caption, _ in figs:
+        for stem, caption, _ in self.figs:
             parts += [f"![{caption}]({stem}.png)", "", f"*{caption}* ([SVG]({stem}.svg))", ""]
-        parts += [
-            "## Scenario",
-            "",
-            "```toml",
-            toml_text,
-            "```",
-            "",
-            "## Provenance",
-            "",
-            "```json",
-            json.dumps(doc["provenance"], indent=2),
-            "```",
-            "",
-        ]
-        (outdir / "report.md").write_text("\n".join(parts), encoding="utf-8")
-    if "html" in fmts:
-        sections = list(tables) + (["figures"] if figs else []) + ["scenario", "provenance"]
+        parts += ["## Scenario", "", "```toml", self.toml_text, "```", ""]
+        parts += ["## Provenance", "", "```json", json.dumps(self.provenance, indent=2), "```", ""]
+        return "\n".join(parts)
+
+    def html(self) -> str:
+        sections = list(self.tables) + (["figures"] if self.figs else []) + ["scenario", "provenance"]
         body = [
-            f"<h1>Scenario {html.escape(s.name)}</h1><p>{html.escape(s.description)}</p>",
+            f"<h1>Scenario {html.escape(self.name)}</h1><p>{html.escape(self.description)}</p>",
             rb.toc_html([(rb.anchor(k), k) for k in sections]),
         ]
-        for k, t in tables.items():
+        for k, t in self.tables.items():
             body.append(f"<h2 id='{rb.anchor(k)}'>{html.escape(k)}</h2>{rb._table_html(t)}")
-        if skipped:
-            body.append(
-                "<ul>"
-                + "".join(
-                    f"<li>{html.escape(k.replace('_', ' '))} skipped: {html.escape(w)}</li>"
-                    for k, w in skipped.items()
-                )
-                + "</ul>"
+        if self.skipped:
+            items = "".join(
+                f"<li>{html.escape(k.replace('_', ' '))} skipped: {html.escape(w)}</li>"
+                for k, w in self.skipped.items()
             )
-        if figs:
+            body.append(f"<ul>{items}</ul>")
+        if self.figs:
             body.append("<h2 id='figures'>figures</h2>")
-            for stem, caption, b64 in figs:
-                body.append(rb.figure_html(stem, caption, b64))
-        body.append(f"<h2 id='scenario'>scenario</h2><pre>{html.escape(toml_text)}</pre>")
-        body.append(
-            f"<h2 id='provenance'>provenance</h2><pre>{html.escape(json.dumps(doc['provenance'], indent=2))}</pre>"
-        )
-        (outdir / "report.html").write_text(
-            rb.page_html(f"frachybrid scenario {s.name}", "".join(body)), encoding="utf-8"
-        )
-    return doc
+            body += [rb.figure_html(stem, caption, b64) for stem, caption, b64 in self.figs]
+        body.append(f"<h2 id='scenario'>scenario</h2><pre>{html.escape(self.toml_text)}</pre>")
+        prov = html.escape(json.dumps(self.provenance, indent=2))
+        body.append(f"<h2 id='provenance'>provenance</h2><pre>{prov}</pre>")
+        return rb.page_html(f"frachybrid scenario {self.name}", "".join(body))
