@@ -164,8 +164,6 @@ C_RESET_VALUES: dict[type, Callable[[Any, str], str]] = {
     VariableValue: _variable_value,
     StateFeedbackValue: _state_feedback_value,
 }
-#: Reset conditions the generated C fires (every one of ``RESET_CONDITIONS``).
-C_RESET_CONDITIONS: tuple[type, ...] = (ZeroCrossing, FixedInstants)
 
 
 def _reset_value(rm: Any, ctype: str) -> str:
@@ -183,7 +181,90 @@ def _instants(cond: Any, Ts: float) -> tuple[list[int], tuple[float, float] | No
     return times, period
 
 
-def generate(ctrl: Any, name: str, dtype: str = "double", directory: Any = None) -> dict[str, str]:  # noqa: C901, PLR0912, PLR0915 (issue 28: to split)
+def _zero_crossing_code(cond: Any, name: str, Ts: float) -> tuple[str, list[str]]:
+    """The C that sets ``fired`` at a sign change of ``e`` in the condition's direction."""
+    want = {
+        "either": "sg != s->last_sign",
+        "rising": "sg > 0 && s->last_sign < 0",
+        "falling": "sg < 0 && s->last_sign > 0",
+    }[cond.direction]
+    return "", [
+        "        int sg = (e > 0) - (e < 0);",
+        f"        if (sg != 0 && s->last_sign != 0 && {want}) fired = 1;",
+        "        if (sg != 0) s->last_sign = sg;",
+    ]
+
+
+def _fixed_instants_code(cond: Any, name: str, Ts: float) -> tuple[str, list[str]]:
+    """A table of the reset samples and/or the periodic test, setting ``fired``."""
+    times, period = _instants(cond, Ts)
+    data, body = "", []
+    if times:
+        table = f"{name}_RESET_SAMPLES"
+        data = f"static const long {table}[{len(times)}] = {{{', '.join(map(str, times))}}};\n"
+        body += [f"        for (j = 0; j < {len(times)}; ++j) if ({table}[j] == s->k) fired = 1;"]
+    if period is not None:
+        P, off = period
+        off_c, period_c = _num(off, "double"), _num(P, "double")
+        body += [
+            "        if (s->k > 0) {",
+            f"            double m_real = ((double)s->k - {off_c}) / {period_c};",
+            "            long m = (long)(m_real + 0.5);",
+            f"            long kk = (long)({off_c} + (double)m * {period_c} + 0.5);",
+            "            if (m >= 1 && kk == s->k) fired = 1;",
+            "        }",
+        ]
+    return data, body
+
+
+#: The C of each reset condition (``data`` at file scope, lines setting ``fired``), by the
+#: condition's class: every one of ``RESET_CONDITIONS`` that a sampled controller can fire.
+C_RESET_CODE: dict[type, Callable[[Any, str, float], tuple[str, list[str]]]] = {
+    ZeroCrossing: _zero_crossing_code,
+    FixedInstants: _fixed_instants_code,
+}
+#: Reset conditions the generated C fires.
+C_RESET_CONDITIONS: tuple[type, ...] = tuple(C_RESET_CODE)
+
+
+def _condition_code(cond: Any, name: str, Ts: float) -> tuple[str, list[str]]:
+    for cls in type(cond).__mro__:
+        if cls in C_RESET_CODE:
+            return C_RESET_CODE[cls](cond, name, Ts)
+    raise ModelError(
+        f"C export supports ZeroCrossing and FixedInstants conditions, got {type(cond).__name__}"
+    )
+
+
+def _reset_step(reset: Any, filters: list[Any], name: str, dtype: str, real: str) -> tuple[str, list[str]]:
+    """File-scope data and the body of ``step`` for a reset controller: the filters, the
+    condition, the reset of each reset state under the memory policy, and the output."""
+    K, n = reset.model, len(filters)
+    body = []
+    for i, f in enumerate(filters):
+        call = _call(f"{name}_f{i}", f, "s", f"{_num(K.B_r[i], dtype)} * e")
+        body.append(f"    s->x[{i}] = {call} + s->offset[{i}];")
+    data, fire = _condition_code(K.condition, name, reset.Ts)
+    body += ["    {\n        int fired = 0;", *fire]
+    v = _reset_value(K.reset_map, dtype)
+    body += ["        if (fired) {", f"            {real} v = {v};", f"            {real} target[{n}];"]
+    for i in range(n):
+        row = " + ".join(f"{_num(K.A_R[i, j], dtype)} * s->x[{j}]" for j in range(n) if K.A_R[i, j] != 0)
+        body.append(f"            target[{i}] = {row or '0'} + {_num(K.B_R[i], dtype)} * v;")
+    for i in np.nonzero(np.asarray(K.reset_mask))[0].tolist():
+        if reset.memory == "restart":
+            body.append(f"            {_clear(f'{name}_f{i}', filters[i], 's')}")
+            body.append(f"            s->offset[{i}] = target[{i}];")
+        else:
+            body.append(f"            s->offset[{i}] += target[{i}] - s->x[{i}];")
+        body.append(f"            s->x[{i}] = target[{i}];")
+    body += ["        }", "    }", "    s->k += 1;"]
+    u = " + ".join(f"{_num(K.C_r[i], dtype)} * s->x[{i}]" for i in range(n))
+    body.append(f"    return {u} + {_num(K.D_r, dtype)} * e + {_num(K.feedforward, dtype)} * r;")
+    return data, body
+
+
+def generate(ctrl: Any, name: str, dtype: str = "double", directory: Any = None) -> dict[str, str]:
     """C sources for a :class:`DiscreteController` or :class:`DiscreteResetController`.
 
     Parameters
@@ -206,13 +287,10 @@ def generate(ctrl: Any, name: str, dtype: str = "double", directory: Any = None)
     if dtype not in ("double", "float"):
         raise ModelError(f"dtype must be 'double' or 'float', got {dtype!r}")
     real = f"{name}_real"
-    up = name.upper()
     if isinstance(ctrl, DiscreteController):
-        filters = [ctrl]
-        reset = None
+        filters, reset = [ctrl], None
     elif isinstance(ctrl, DiscreteResetController):
-        filters = list(ctrl.filters)
-        reset = ctrl
+        filters, reset = list(ctrl.filters), ctrl
     else:
         raise ModelError(
             f"C export needs a DiscreteController or DiscreteResetController, got {type(ctrl).__name__}"
@@ -221,70 +299,33 @@ def generate(ctrl: Any, name: str, dtype: str = "double", directory: Any = None)
     for i, f in enumerate(filters):
         m, d, st = _filter_code(f"{name}_f{i}", f, dtype, real)
         members, data, steps = members + m, data + d, steps + st
-    n = len(filters)
     body = ["    int j;", "    (void)j;", "    (void)r;", "    (void)xp;"]
-    init = [f"    static const {name}_state zero;  /* static storage: all zero */", "    *s = zero;"]
     if reset is None:
         body.append(f"    return {_call(name + '_f0', filters[0], 's', 'e')};")
         extra_members = ""
     else:
-        K = reset.model
+        n = len(filters)
         extra_members = f"    {real} x[{n}];\n    {real} offset[{n}];\n    int last_sign;\n    long k;\n"
-        cond = K.condition
-        for i, f in enumerate(filters):
-            call = _call(f"{name}_f{i}", f, "s", f"{_num(K.B_r[i], dtype)} * e")
-            body.append(f"    s->x[{i}] = {call} + s->offset[{i}];")
-        body.append("    {\n        int fired = 0;")
-        if isinstance(cond, ZeroCrossing):
-            want = {
-                "either": "sg != s->last_sign",
-                "rising": "sg > 0 && s->last_sign < 0",
-                "falling": "sg < 0 && s->last_sign > 0",
-            }[cond.direction]
-            body += [
-                "        int sg = (e > 0) - (e < 0);",
-                f"        if (sg != 0 && s->last_sign != 0 && {want}) fired = 1;",
-                "        if (sg != 0) s->last_sign = sg;",
-            ]
-        elif isinstance(cond, FixedInstants):
-            times, period = _instants(cond, reset.Ts)
-            if times:
-                table = f"{name}_RESET_SAMPLES"
-                data += f"static const long {table}[{len(times)}] = {{{', '.join(map(str, times))}}};\n"
-                body += [f"        for (j = 0; j < {len(times)}; ++j) if ({table}[j] == s->k) fired = 1;"]
-            if period is not None:
-                P, off = period
-                off_c, period_c = _num(off, "double"), _num(P, "double")
-                body += [
-                    "        if (s->k > 0) {",
-                    f"            double m_real = ((double)s->k - {off_c}) / {period_c};",
-                    "            long m = (long)(m_real + 0.5);",
-                    f"            long kk = (long)({off_c} + (double)m * {period_c} + 0.5);",
-                    "            if (m >= 1 && kk == s->k) fired = 1;",
-                    "        }",
-                ]
-        else:
-            raise ModelError(
-                f"C export supports ZeroCrossing and FixedInstants conditions, got {type(cond).__name__}"
-            )
-        v = _reset_value(K.reset_map, dtype)
-        mask = np.asarray(K.reset_mask)
-        body += ["        if (fired) {", f"            {real} v = {v};", f"            {real} target[{n}];"]
-        for i in range(n):
-            row = " + ".join(f"{_num(K.A_R[i, j], dtype)} * s->x[{j}]" for j in range(n) if K.A_R[i, j] != 0)
-            body.append(f"            target[{i}] = {row or '0'} + {_num(K.B_R[i], dtype)} * v;")
-        for i in np.nonzero(mask)[0].tolist():
-            if reset.memory == "restart":
-                body.append(f"            {_clear(f'{name}_f{i}', filters[i], 's')}")
-                body.append(f"            s->offset[{i}] = target[{i}];")
-            else:
-                body.append(f"            s->offset[{i}] += target[{i}] - s->x[{i}];")
-            body.append(f"            s->x[{i}] = target[{i}];")
-        body += ["        }", "    }", "    s->k += 1;"]
-        u = " + ".join(f"{_num(K.C_r[i], dtype)} * s->x[{i}]" for i in range(n))
-        body.append(f"    return {u} + {_num(K.D_r, dtype)} * e + {_num(K.feedforward, dtype)} * r;")
+        reset_data, reset_body = _reset_step(reset, filters, name, dtype, real)
+        data += reset_data
+        body += reset_body
+    files = {
+        f"{name}.h": _header(ctrl, name, dtype, real, members + extra_members),
+        f"{name}.c": _source(name, real, data, steps, body),
+        "main.c": _main(name, real),
+    }
+    if directory is not None:
+        out = Path(directory)
+        out.mkdir(parents=True, exist_ok=True)
+        for fname, text in files.items():
+            (out / fname).write_text(text, encoding="ascii", errors="replace")
+    return files
+
+
+def _header(ctrl: Any, name: str, dtype: str, real: str, members: str) -> str:
+    up = name.upper()
     ts_c = _num(ctrl.Ts, "double")
-    header = f"""/* {name}.h: generated by frachybrid from {comment_text(repr(ctrl))}.
+    return f"""/* {name}.h: generated by frachybrid from {comment_text(repr(ctrl))}.
  * Sampling period {ts_c} s; call {name}_step once per sample. Portable C99, no allocation. */
 #ifndef {up}_H
 #define {up}_H
@@ -294,7 +335,7 @@ typedef {dtype} {real};
 #define {up}_TS {ts_c}
 
 typedef struct {{
-{members}{extra_members}    int unused;
+{members}    int unused;
 }} {name}_state;
 
 /* Zero state (filters cleared, no reset yet). */
@@ -305,7 +346,11 @@ void {name}_init({name}_state *s);
 
 #endif
 """
-    source = f"""/* {name}.c: generated by frachybrid. */
+
+
+def _source(name: str, real: str, data: str, steps: str, body: list[str]) -> str:
+    init = [f"    static const {name}_state zero;  /* static storage: all zero */", "    *s = zero;"]
+    return f"""/* {name}.c: generated by frachybrid. */
 #include <stddef.h>
 #include "{name}.h"
 
@@ -321,7 +366,10 @@ void {name}_init({name}_state *s)
 {chr(10).join(body)}
 }}
 """
-    main = f"""/* main.c: reads lines "e r [xp0 xp1 ...]" from stdin, prints u per line (%.17g). */
+
+
+def _main(name: str, real: str) -> str:
+    return f"""/* main.c: reads lines "e r [xp0 xp1 ...]" from stdin, prints u per line (%.17g). */
 #include <stdio.h>
 #include <stdlib.h>
 #include "{name}.h"
@@ -349,10 +397,3 @@ int main(void)
     return 0;
 }}
 """
-    files = {f"{name}.h": header, f"{name}.c": source, "main.c": main}
-    if directory is not None:
-        out = Path(directory)
-        out.mkdir(parents=True, exist_ok=True)
-        for fname, text in files.items():
-            (out / fname).write_text(text, encoding="ascii", errors="replace")
-    return files
