@@ -285,32 +285,22 @@ class DesignApp:
         self._start_simulation(s)
 
     def _frequency_views(self, s: Any) -> None:
-        from frachybrid.frequency.margins import margins
         from frachybrid.frequency.response import bode
         from frachybrid.plotting.frequency import detached_figures
-        from frachybrid.scenario import build
-        from frachybrid.scenario.schema import RESET_KINDS
+        from frachybrid.scenario.study import Study
 
-        plants = build.build_plants(s.plant)
-        K = build.build_controller(s.controller)
-        is_reset = s.controller.kind in RESET_KINDS
+        study = Study(s)
+        plants, K, is_reset = study.plants, study.controller, study.is_reset
         with detached_figures():
             if not is_reset:
-                pms = []
-                curves = []
-                for g in plants:
-                    m = margins(K * g)
-                    pms.append((m.phase_margin, m.gain_crossover))
-                    curves.append((bode(K * g), m))
-                self.bode_views.update(curves)
-                worst = min(pms, key=lambda x: x[0])
+                self.bode_views.update([(bode(K * g), m) for g, m in zip(plants, study.margins, strict=True)])
+                worst = study.worst_margins()
                 self.pm_text.object = (
-                    f"**Phase margin (worst subsystem): {_fmt(worst[0], 5)}°** at {_fmt(worst[1])} rad/s"
+                    f"**Phase margin (worst subsystem): {_fmt(worst.phase_margin, 5)}°** at "
+                    f"{_fmt(worst.gain_crossover)} rad/s"
                 )
                 if len(plants) > 1:
-                    from frachybrid.design.quadratic import quadratic_stability
-
-                    q = quadratic_stability(plants, K)
+                    q = study.quadratic
                     self.phase_view.update(q)
                     verdict = (
                         "quadratically stable" if q.is_quadratically_stable else "NOT quadratically stable"
@@ -333,7 +323,7 @@ class DesignApp:
                     self.pm_text.object = f"DF margins: {exc}"
                     self.df.object = None
                 self.q_text.object = ""
-            self.specs.object = self._spec_table(s, K, plants, is_reset)
+            self.specs.object = self._spec_table(study)
 
     def _df_figure(self, K: Any, G: Any) -> Any:
         from frachybrid.plotting.frequency import _figure
@@ -358,20 +348,18 @@ class DesignApp:
         ax.set_ylim(-lim, lim)
         return fig
 
-    def _spec_table(self, s: Any, K: Any, plants: list[Any], is_reset: bool) -> str:
+    def _spec_table(self, study: Any) -> str:
         import html
 
-        from frachybrid.scenario import build
+        from frachybrid.scenario.study import spec_status
 
-        if not s.specs:
+        if not study.scenario.specs:
             return "<p>no specs in this scenario</p>"
-        if is_reset:
+        if study.is_reset:
             return "<p>specs apply to linear controllers (the base design)</p>"
-        from frachybrid.design.specs import spec_table
-
         rows = []
-        for v in spec_table(build.build_specs(s.specs), K, plants):
-            result = "pass" if v.passed else ("undefined" if not v.defined else "FAIL")
+        for v in study.spec_values:
+            result = spec_status(v)
             note = f"<br><small>{html.escape(v.note)}</small>" if v.note else ""
             rows.append(
                 f"<tr><td>{html.escape(v.name)}</td><td>{_fmt(v.target)}</td><td>{_fmt(v.achieved)}</td>"

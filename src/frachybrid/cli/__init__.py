@@ -93,13 +93,9 @@ def _tf_json(G: Any, args: argparse.Namespace) -> int:
         "stability": {"verdict": rep.verdict, "reason": rep.reason},
     }
     if args.margins:
-        m = fh.margins(G)
-        out["margins"] = {
-            "gain_crossover": m.gain_crossover,
-            "phase_margin_deg": m.phase_margin,
-            "phase_crossover": m.phase_crossover,
-            "gain_margin_db": m.gain_margin,
-        }
+        from frachybrid.scenario.study import margins_row
+
+        out["margins"] = margins_row(fh.margins(G))
     if args.step:
         sys_ = G.feedback() if args.closed_loop else G
         r = fh.step(sys_, args.t_final, args.t_final / 2000)

@@ -95,6 +95,7 @@ def scenario_report(
         The JSON document.
     """
     from frachybrid.scenario import dump, run
+    from frachybrid.scenario.study import Study
 
     fmts = list(rb.FORMATS) if formats is None else formats
     for f in fmts:
@@ -102,9 +103,10 @@ def scenario_report(
             raise ReportError(f"unknown format {f!r}; valid: {', '.join(rb.FORMATS)}")
     outdir = Path(out)
     outdir.mkdir(parents=True, exist_ok=True)
-    analyses = run.analyze(s)
+    study = Study(s)
+    analyses = run.analyze(study)
     tables, skipped = _analysis_tables(analyses)
-    tables.update(_spec_tables(s))
+    tables.update(_spec_tables(study))
     sim, summary = run.simulate(s) if s.simulation is not None else (None, None)
     if summary is not None:
         tables["simulation metrics"] = _metrics_table(summary)
@@ -151,28 +153,11 @@ def _analysis_tables(analyses: dict[str, Any]) -> tuple[dict[str, dict[str, Any]
     return tables, skipped
 
 
-def _spec_tables(s: Any) -> dict[str, dict[str, Any]]:
+def _spec_tables(study: Any) -> dict[str, dict[str, Any]]:
     """The scenario's specs evaluated on its own (linear) controller."""
-    from frachybrid.scenario.schema import RESET_KINDS
-
-    if not s.specs or s.controller.kind in RESET_KINDS:
+    if not study.scenario.specs or study.is_reset:
         return {}
-    from frachybrid.design.specs import spec_table
-    from frachybrid.scenario import build
-
-    K = build.build_controller(s.controller)
-    plants = build.build_plants(s.plant)
-    rows = [
-        {
-            "spec": v.name,
-            "target": v.target,
-            "achieved": v.achieved,
-            "unit": v.unit,
-            "status": "pass" if v.passed else ("undefined" if not v.defined else "FAIL"),
-            "note": v.note,
-        }
-        for v in spec_table(build.build_specs(s.specs), K, plants)
-    ]
+    rows = study.spec_rows()
     return {"specs (this controller)": {"columns": list(rows[0]), "rows": rows}}
 
 

@@ -10,6 +10,7 @@ from typing import Any
 from frachybrid.errors import ScenarioError
 from frachybrid.scenario import build
 from frachybrid.scenario import schema as sc
+from frachybrid.scenario.study import Study
 
 __all__ = ["analyze", "clean", "simulate", "tune", "tuned_scenario"]
 
@@ -262,51 +263,32 @@ def _poincare(s: sc.Scenario, is_reset: bool) -> dict[str, Any]:
     }
 
 
-def analyze(s: sc.Scenario) -> dict[str, Any]:
+def analyze(s: sc.Scenario | Study) -> dict[str, Any]:
     """Margins per subsystem, stability, quadratic stability, DF margins, limit cycles predicted by
     harmonic balance and found by the exact Poincaré map (``s.analyses``, in that order)."""
-    plants = build.build_plants(s.plant)
-    K = build.build_controller(s.controller)
-    is_reset = s.controller.kind in sc.RESET_KINDS
+    st = s if isinstance(s, Study) else Study(s)
+    sc_ = st.scenario
     out: dict[str, Any] = {
-        "scenario": s.name,
-        "controller": str(getattr(K, "name", K)),
-        "plants": [str(g) for g in plants],
+        "scenario": sc_.name,
+        "controller": str(getattr(st.controller, "name", st.controller)),
+        "plants": [str(g) for g in st.plants],
     }
-    for a in s.analyses:
+    for a in sc_.analyses:
         if a == "poincare":
-            out[a] = _poincare(s, is_reset)
+            out[a] = _poincare(sc_, st.is_reset)
             continue
         linear_only, analysis = ANALYSES[a]
-        skip = _SKIPS[a] if linear_only == is_reset else None
-        out[a] = {"skipped": skip} if skip else analysis(K, plants)
+        skip = _SKIPS[a] if linear_only == st.is_reset else None
+        out[a] = {"skipped": skip} if skip else analysis(st)
     return clean(out)
 
 
-def _margins_rows(K: Any, plants: list[Any]) -> list[dict[str, Any]]:
-    from frachybrid.frequency.margins import margins
-
-    rows = []
-    for i, g in enumerate(plants):
-        m = margins(K * g)
-        rows.append(
-            {
-                "subsystem": i,
-                "gain_crossover": m.gain_crossover,
-                "phase_margin_deg": m.phase_margin,
-                "phase_crossover": m.phase_crossover,
-                "gain_margin_db": m.gain_margin,
-            }
-        )
-    return rows
-
-
-def _stability_rows(K: Any, plants: list[Any]) -> list[dict[str, Any]]:
+def _stability_rows(st: Study) -> list[dict[str, Any]]:
     from frachybrid.frequency.stability import closed_loop_stability
 
     rows = []
-    for i, g in enumerate(plants):
-        rep = closed_loop_stability(K, g)
+    for i, g in enumerate(st.plants):
+        rep = closed_loop_stability(st.controller, g)
         rows.append(
             {
                 "subsystem": i,
@@ -321,12 +303,12 @@ def _stability_rows(K: Any, plants: list[Any]) -> list[dict[str, Any]]:
     return rows
 
 
-def _quadratic(K: Any, plants: list[Any]) -> dict[str, Any]:
-    from frachybrid.design.quadratic import quadratic_stability
+def _quadratic(st: Study) -> dict[str, Any]:
     from frachybrid.frequency.stability import closed_loop_stability
 
+    plants = st.plants
     if len(plants) < 2:
-        one = closed_loop_stability(K, plants[0])
+        one = closed_loop_stability(st.controller, plants[0])
         return {
             "note": "one subsystem: no pair to compare, so the condition holds trivially",
             "max_phase_difference_deg": 0.0,
@@ -338,7 +320,7 @@ def _quadratic(K: Any, plants: list[Any]) -> dict[str, Any]:
             "skipped": "delayed subsystems: the phase-difference test is for quasi-polynomials "
             "(approximate the delays first)"
         }
-    q = quadratic_stability(plants, K)
+    q = st.quadratic
     worst = max(q.pairs, key=lambda p: p.max_deg)
     return {
         "max_phase_difference_deg": q.max_phase_difference,
@@ -349,15 +331,15 @@ def _quadratic(K: Any, plants: list[Any]) -> dict[str, Any]:
     }
 
 
-def _df_margins_rows(K: Any, plants: list[Any]) -> list[dict[str, Any]]:
+def _df_margins_rows(st: Study) -> list[dict[str, Any]]:
     from frachybrid.reset.analysis import describing_function_margins
 
     rows = []
-    for i, g in enumerate(plants):
+    for i, g in enumerate(st.plants):
         row: dict[str, Any] = {"subsystem": i}
         for mem in ("restart", "keep"):
             try:
-                wc, pm = describing_function_margins(K, g, memory=mem)
+                wc, pm = describing_function_margins(st.controller, g, memory=mem)
                 row[mem] = {"gain_crossover": wc, "phase_margin_deg": pm}
             except Exception as exc:  # not defined for this controller: say why
                 row[mem] = {"skipped": " ".join(str(exc).split())}
@@ -365,22 +347,22 @@ def _df_margins_rows(K: Any, plants: list[Any]) -> list[dict[str, Any]]:
     return rows
 
 
-def _limit_cycle_rows(K: Any, plants: list[Any]) -> list[dict[str, Any]]:
+def _limit_cycle_rows(st: Study) -> list[dict[str, Any]]:
     from frachybrid.reset.limitcycle import harmonic_balance
 
     rows = []
-    for i, g in enumerate(plants):
+    for i, g in enumerate(st.plants):
         try:
-            hb = harmonic_balance(K, g)
+            hb = harmonic_balance(st.controller, g)
             rows.append({"subsystem": i, "method": "harmonic balance (approximate)", **hb})
         except Exception as exc:
             rows.append({"subsystem": i, "skipped": " ".join(str(exc).split())})
     return rows
 
 
-#: Analysis name -> (for linear controllers only?, function of the controller and the plants).
-ANALYSES: dict[str, tuple[bool, Callable[[Any, list[Any]], Any]]] = {
-    "margins": (True, _margins_rows),
+#: Analysis name -> (for linear controllers only?, function of the study).
+ANALYSES: dict[str, tuple[bool, Callable[[Study], Any]]] = {
+    "margins": (True, Study.margins_rows),
     "stability": (True, _stability_rows),
     "quadratic_stability": (True, _quadratic),
     "df_margins": (False, _df_margins_rows),

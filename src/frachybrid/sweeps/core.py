@@ -71,47 +71,35 @@ def _eval_limit_cycle(s: Any, r: Any) -> dict[str, Any]:
     }
 
 
-def _eval_margins(s: Any) -> dict[str, Any]:
-    from frachybrid.frequency.margins import margins
-    from frachybrid.scenario import build
-
-    K = build.build_controller(s.controller)
+def _eval_margins(st: Any) -> dict[str, Any]:
     out: dict[str, Any] = {}
-    pms = []
-    for i, g in enumerate(build.build_plants(s.plant)):
-        m = margins(K * g)
+    for i, m in enumerate(st.margins):
         out[f"pm_deg_{i}"] = float(m.phase_margin)
         out[f"wc_{i}"] = float(m.gain_crossover)
-        pms.append(float(m.phase_margin))
-    out["pm_min_deg"] = float(min(pms))
+    out["pm_min_deg"] = float(st.worst_margins().phase_margin)
     return out
 
 
-def _eval_quadratic(s: Any) -> dict[str, Any]:
-    from frachybrid.design.quadratic import quadratic_stability
-    from frachybrid.scenario import build
-
-    q = quadratic_stability(build.build_plants(s.plant), build.build_controller(s.controller))
+def _eval_quadratic(st: Any) -> dict[str, Any]:
+    q = st.quadratic
     return {
         "max_phase_difference_deg": float(q.max_phase_difference),
         "quadratically_stable": bool(q.is_quadratically_stable),
     }
 
 
-def _eval_specs(s: Any) -> dict[str, Any]:
-    from frachybrid.scenario import build
-
-    K = build.build_controller(s.controller)
-    plants = build.build_plants(s.plant)
-    out: dict[str, Any] = {}
-    ok = True
-    from frachybrid.design.specs import spec_table
-
-    for k, v in enumerate(spec_table(build.build_specs(s.specs), K, plants)):
-        out[f"spec{k}_{v.name}"] = bool(v.passed)
-        ok = ok and v.passed
-    out["all_specs"] = ok
+def _eval_specs(st: Any) -> dict[str, Any]:
+    out: dict[str, Any] = {f"spec{k}_{v.name}": bool(v.passed) for k, v in enumerate(st.spec_values)}
+    out["all_specs"] = all(v.passed for v in st.spec_values)
     return out
+
+
+#: The evaluations of a scenario's frequency-domain study (:class:`frachybrid.scenario.study.Study`).
+_STUDY_EVALUATIONS: dict[str, Callable[[Any], dict[str, Any]]] = {
+    "margins": _eval_margins,
+    "quadratic": _eval_quadratic,
+    "specs": _eval_specs,
+}
 
 
 def _evaluate_case(spec: _Spec, index: int) -> dict[str, Any]:
@@ -140,6 +128,9 @@ def _evaluate_case(spec: _Spec, index: int) -> dict[str, Any]:
     if spec.sim:
         data = {**data, "simulation": {**data.get("simulation", {}), **spec.sim}}
     s = parse(data, f"case {index}")
+    from frachybrid.scenario.study import Study
+
+    study = Study(s)
     out = {}
     result = None
     if callable(spec.evaluate_fn):
@@ -151,12 +142,8 @@ def _evaluate_case(spec: _Spec, index: int) -> dict[str, Any]:
 
                 result, _ = run_scenario(s)
             out.update(_eval_metrics(s, result) if name == "metrics" else _eval_limit_cycle(s, result))
-        elif name == "margins":
-            out.update(_eval_margins(s))
-        elif name == "quadratic":
-            out.update(_eval_quadratic(s))
-        elif name == "specs":
-            out.update(_eval_specs(s))
+        else:
+            out.update(_STUDY_EVALUATIONS[name](study))
     return {**params, **out}
 
 
