@@ -82,6 +82,7 @@ T_KEEP_DF_SIM = "tests/report/test_rows.py::test_keep_df_of_ci_alpha_is_simulate
 T_PICI_SUM = "tests/reset/test_reset_analysis.py::test_pi_ci_describing_function_is_sum_of_parts"
 T_POINCARE = "tests/reset/test_reset_analysis.py::test_poincare_clegg_cycle_matches_analytic_and_simulation"
 T_POINCARE_PZT = "tests/reset/test_reset_analysis.py::test_poincare_pzt_pci_cycle_matches_simulation"
+T_POINCARE_CLEGG_EXACT = "tests/reset/test_exact_analysis.py::test_the_clegg_period_is_exact_to_round_off"
 T_ANALYZE_POINCARE = "tests/test_metrics.py::test_the_cli_reports_the_cycle_and_the_poincare_analysis"
 T_GENERAL_JUMP = "tests/hybrid/test_simulate.py::test_general_reset_jumps_u_to_feedforward_value"
 T_LTI_PC = "tests/timesim/test_solver.py::test_integer_order_matches_python_control"
@@ -353,6 +354,8 @@ CLAIMS: dict[str, list[tuple[str, tuple[str, ...] | str]]] = {
     "src/frachybrid/reset/limitcycle.py": [
         ("the exact reset-to-reset (Poincaré) map", (T_POINCARE, T_POINCARE_PZT)),
         ("The loop flows exactly", (T_POINCARE,)),
+        ("The exact flow and reset of an integer-order reset loop", (T_POINCARE, T_POINCARE_CLEGG_EXACT)),
+        ("exact: a first-order hold with equal ends is constant", (T_POINCARE_CLEGG_EXACT,)),
     ],
     "src/frachybrid/scenario/run.py": [
         ("The exact reset-to-reset map's periodic orbit", (T_ANALYZE_POINCARE,)),
