@@ -257,3 +257,18 @@ def test_crossovers_near_infinity_extend_a_biproper_loop_upwards():
     assert found > w[-1]
     delayed = L * fh.tf("exp(-0.1*s)")  # a delay: no limit at infinity, nothing added above
     np.testing.assert_array_equal(_reach_end_crossings(delayed, w), w)
+
+
+def test_the_loop_is_named_in_errors():
+    for call in (lambda: margins(object()), lambda: gain_crossovers(object())):
+        with pytest.raises(fh.ModelError, match=r"^L: expected"):
+            call()
+
+
+def test_an_end_exactly_at_the_round_off_level_is_not_on_it():
+    """``|f| < 1e-12`` is on the level; an end at exactly 1e-12 (same sign, no change) is not."""
+
+    def f(x, sel):
+        return np.where(x == 1.0, 1e-12, 3e-12)
+
+    assert np.isnan(_bracketed_roots(f, np.array([1.0]), np.array([2.0]))[0])

@@ -275,3 +275,16 @@ def test_a_delayed_loop_whose_gain_does_not_fall_below_one_has_an_infinite_peak(
     assert p == fh.Peak(math.inf, math.inf)
     p = fh.closed_loop_peak(fh.tf("(s+2)/(s+1)") * fh.tf("exp(-s)"), "T", (0.0, math.inf))  # c = 1
     assert p == fh.Peak(math.inf, math.inf)
+
+
+def test_peak_functions_name_their_model_in_errors():
+    with pytest.raises(fh.ModelError, match=r"^G: expected"):
+        fh.peak_gain(object())
+    with pytest.raises(fh.ModelError, match=r"^L: expected"):
+        fh.closed_loop_peak(object(), "S", (0, 1))
+
+
+def test_the_delay_grid_scales_with_the_delay():
+    d = _grid(1.0, 5.0, 2.0)  # steps of 0.1 rad/s: the delay of 2 s turns by 0.2 rad a step
+    assert np.isin(np.linspace(1.0, 5.0, 41), d).all()
+    assert np.diff(d).max() <= 0.1 * (1 + 1e-12)

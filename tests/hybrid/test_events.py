@@ -340,3 +340,17 @@ def test_the_watcher_passes_the_zero_band_to_every_watch():
     loose = Watcher([fh.ZeroCrossing()], [0.0])
     loose.arm(0)
     assert loose.scan(t, sig, 0)[0] == 2  # without scales the round-off fires
+
+
+def test_an_edge_predicate_is_called_with_the_sample_time():
+    edge = Watch(fh.ZeroCrossing())
+    edge.arm(BecomesTrue(lambda t, s: t > 1.5), 0.0)
+    assert edge.scan(np.arange(4.0), _sig([0.0] * 4), 0, 4) == 2
+
+
+def test_a_value_just_below_the_level_within_its_band_is_no_sign():
+    """``y - 5`` of -3e-12 is zero within 1e-12 · 5: no rise through the level, no fall after it."""
+    w = Watch(fh.ZeroCrossing())
+    w.arm(Crossing("y", level=5.0), 0.0)
+    y = [4.0, 5.0 - 3e-12, 4.0]
+    assert w.scan(np.arange(3.0), _sig(y), 0, 3, {"y": np.zeros(3)}) is None

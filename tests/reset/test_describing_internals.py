@@ -112,7 +112,7 @@ def test_only_resets_at_every_zero_crossing_have_a_describing_function(condition
 def test_cialpha_arguments():
     with pytest.raises(fh.ModelError, match="harmonic must be an odd positive integer, got 2"):
         cialpha_df([1.0], 0.5, 2)
-    with pytest.raises(fh.ModelError, match=r"^harmonic"):
+    with pytest.raises(fh.ModelError, match=r"^harmonic must be >= 1, got 0"):
         cialpha_df([1.0], 0.5, 0)
     with pytest.raises(fh.ModelError, match=r"^alpha"):
         cialpha_df([1.0], 3.5)
@@ -226,3 +226,11 @@ def test_the_tolerance_is_relative_to_the_harmonic(monkeypatch):
     _, calls = _driver(monkeypatch, lambda m: 1e-6 * (1.0 + 0.5**m))
     assert calls[0] == 6
     assert len(calls) > 1  # 1e-6 * 0.5^6 is tiny, but not relative to 1e-6
+
+
+def test_higher_harmonics_come_as_columns():
+    assert describing_function(COUPLED, [1.0, 2.0], harmonics=3).shape == (2, 2)
+    assert describing_function(COUPLED, [1.0], harmonics=1).shape == (1,)
+    split = fh.clegg(1.0, 0.5)
+    assert describing_function(split, [1.0, 2.0], harmonics=5).shape == (2, 3)
+    assert describing_function(split, [1.0, 2.0]).shape == (2,)
