@@ -446,3 +446,12 @@ def test_pieces_hold_one_piece_at_a_time(name, most):
         tracemalloc.stop()
     assert k == 6
     assert peak / ((n // 2 + 1) * 16) <= most + 0.1
+
+
+def test_an_openmp_runtimes_default_is_no_limit(monkeypatch):
+    """With threadpoolctl and FFTW's OpenMP loaded (as after a sweep), an explicit count above the
+    runtime's default of one thread per core is kept: only a smaller OpenMP count is a limit."""
+    pytest.importorskip("threadpoolctl")
+    pytest.importorskip("pyfftw")
+    monkeypatch.setenv("FRACHYBRID_FFT_THREADS", "7")
+    assert fft.threads() == 7

@@ -24,11 +24,12 @@ for the process; the environment variable ``FRACHYBRID_FFT_THREADS``; ``OMP_NUM_
 Otherwise one thread (:data:`DEFAULT_THREADS`): on a quiet 2-core machine a second thread gained
 at most 3 % on a 10^6-step run, and with the other core busy it made the same run 4x slower
 (FFTW's threads wait for each other; ``python benchmarks/threads.py`` measures both in one run).
-A count above 1 is held, when threadpoolctl is imported, to its OpenMP limit (inside
-``with threadpool_limits(1):``, one thread).  The threads are the FFT library's own, started for
-the transform and done when it returns; nothing else in the process changes.  Results do not
-depend on the number beyond rounding (≈ 1e-16 relative).  Parallel sweeps run their cases with
-one thread each (:func:`frachybrid.sweep`: one worker per core).
+A count above 1 is held, when threadpoolctl is imported, to an OpenMP limit below the core
+count (inside ``with threadpool_limits(1):``, one thread; a runtime's default of one thread per
+core is no limit).  The threads are the FFT library's own, started for the transform and done
+when it returns; nothing else in the process changes.  Results do not depend on the number
+beyond rounding (≈ 1e-16 relative).  Parallel sweeps run their cases with one thread each
+(:func:`frachybrid.sweep`: one worker per core).
 
 Both compute the same sums; results differ at the rounding level (≈ 1e-16 relative), which the
 tests check.  The default ``"auto"`` uses FFTW when pyFFTW imports and scipy otherwise; set the
@@ -657,7 +658,17 @@ def _openmp_limit() -> int:
         ]
     except Exception:  # pragma: no cover - a threadpoolctl that cannot read a runtime
         return 1 << 30
-    return min(counts) if counts else 1 << 30
+    limit = min(counts) if counts else 1 << 30
+    # an OpenMP runtime's own default is one thread per core: only a smaller count is a limit
+    # someone set (threadpool_limits, omp_set_num_threads or OMP_NUM_THREADS at its start)
+    return limit if limit < _cores() else 1 << 30
+
+
+def _cores() -> int:
+    try:
+        return len(os.sched_getaffinity(0))
+    except (AttributeError, OSError):  # not on Linux
+        return os.cpu_count() or 1
 
 
 @lru_cache(maxsize=2)
