@@ -556,6 +556,9 @@ def test_the_clegg_period_is_exact_to_round_off():
         ([-1.0, 1.0, 1.0, 1.0], "either", False),  # nor is the first
         ([0.0, 1e-5, -1e-10, 1e-5, 0.0], "either", True),  # the round-off scale is the data's
         ([0.0, 1e-5, -1e-15, 1e-5, 0.0], "either", False),
+        ([0.0, -1.0, 1e-12, -1.0, 0.0], "either", False),  # a value within round-off is no sign
+        ([0.0, 1.0, 2.0, 0.0], "rising", False),  # no change of sign at all
+        ([0.0, -1.0, -2.0, 0.0], "falling", False),
     ],
 )
 def test_crossings_strictly_inside_a_flow_interval(es, direction, crosses):
@@ -581,3 +584,28 @@ def test_harmonic_balance_finds_a_crossing_up_to_1e4_rad_s_and_in_a_grids_last_i
     assert last["omega_pi"] == pytest.approx(w_pi, rel=1e-10)
     with pytest.raises(fh.ModelError, match=r"^plant: "):
         harmonic_balance(fh.clegg(1.0), object())
+
+
+def test_df_margins_find_a_crossover_up_to_1e5_rad_s_to_round_off():
+    """Clegg on a static gain k: |N| k = k |1 + 4j/π| / ω = 1 at ω = k |1 + 4j/π| (5011 rad/s for
+    k = 3100: above 3000, on the default grid's last decades, and in a custom grid's last interval)."""
+    k = 3100.0
+    wc_exact = k * abs(1 + 4j / math.pi)
+    wc, pm = describing_function_margins(fh.clegg(1.0), f"{k}")
+    assert abs(wc - wc_exact) <= 4e-15 * wc_exact
+    assert pm == pytest.approx(math.degrees(math.atan(4 / math.pi)) + 90.0, abs=1e-9)
+    wc2, _ = describing_function_margins(fh.clegg(1.0), f"{k}", omega=np.array([1.0, 10.0, 100.0, 1e4]))
+    assert abs(wc2 - wc_exact) <= 4e-15 * wc_exact
+
+
+def test_an_orbits_error_leaves_zero_beyond_the_states_round_off():
+    from frachybrid.reset.limitcycle import _leaves_zero
+
+    one = np.array([0.5])
+    assert _leaves_zero(np.array([0.0, 2e-12, 0.0]), one) is True
+    assert _leaves_zero(np.array([0.0, 5e-13, 0.0]), one) is False
+    assert _leaves_zero(np.array([0.0, 1e-12, 0.0]), one) is False  # exactly at the level: not beyond
+    big = np.array([100.0, -3.0])
+    assert _leaves_zero(np.array([0.0, 5e-11, 0.0]), big) is False  # 1e-12 of the state's 100
+    assert _leaves_zero(np.array([0.0, 2e-10, 0.0]), big) is True
+    assert _leaves_zero(np.array([5.0, 0.0, 0.0, -5.0]), one) is False  # the ends are the resets
