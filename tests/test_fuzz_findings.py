@@ -156,3 +156,14 @@ def test_an_oustaloup_band_without_the_oustaloup_memory_is_refused():
         fh.ScenarioError, match=r"applies to memory = \"oustaloup\" or \"reset-restart\", not 'keep'"
     ):
         scenario.parse(data)
+
+
+def test_a_power_whose_coefficients_overflow_is_a_typed_error_without_a_warning():
+    """Found by the parser's hypothesis test: ``(((s)+(40))^3)^64`` overflowed in the vectorised
+    product with a RuntimeWarning before the typed error."""
+    import warnings
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        with pytest.raises((fh.ModelError, fh.ParseError), match="overflows"):
+            fh.tf("(((s)+(40))^3)^64")

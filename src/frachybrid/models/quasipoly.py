@@ -96,7 +96,10 @@ def _canonical_vectorised(items: Any) -> Terms:
     snapped = np.array([snap_exponent(float(x)) for x in raw])
     uniq, inv_snap = np.unique(snapped, return_inverse=True)
     sums = np.zeros(uniq.size)
-    np.add.at(sums, inv_snap[inv_raw], c)
+    with np.errstate(over="ignore", invalid="ignore"):  # a sum past the float range: refused below
+        np.add.at(sums, inv_snap[inv_raw], c)
+    if not np.all(np.isfinite(sums)):
+        raise ModelError("a sum of coefficients overflows: rescale the model (e.g. change time units)")
     keep = sums != 0.0
     out = tuple(zip(sums[keep][::-1].tolist(), uniq[keep][::-1].tolist(), strict=True))
     _check_size(len(out), "a quasi-polynomial")
@@ -148,7 +151,8 @@ def mul(a: Terms, b: Terms) -> Terms:
         return canonical((_product(ca, cb, "*"), qa + qb) for ca, qa in a for cb, qb in b)
     A = np.asarray(a, dtype=float)
     B = np.asarray(b, dtype=float)
-    c = np.multiply.outer(A[:, 0], B[:, 0]).ravel()
+    with np.errstate(over="ignore", under="ignore"):  # refused just below, with a typed error
+        c = np.multiply.outer(A[:, 0], B[:, 0]).ravel()
     if np.any(c == 0.0) or not np.all(np.isfinite(c)):
         i = int(np.argmax((c == 0.0) | ~np.isfinite(c)))
         _product(float(A[i // len(b), 0]), float(B[i % len(b), 0]), "*")
