@@ -38,7 +38,9 @@ def _terms(model: str):
     ],
 )
 def test_verdicts_from_the_leading_terms(model, expected):
-    got = _delay_type(*_terms(model))
+    num, den = _terms(model)
+    c_inf = abs(num[0][0] / den[0][0]) if num[0][1] == den[0][1] else 0.0
+    got = _delay_type(num, den, c_inf)
     assert (got[:2] if got else None) == expected
 
 

@@ -177,11 +177,11 @@ def _delayed_count(num: qp.Terms, den: qp.Terms, tau: float) -> tuple[int, Verdi
     where ``1 + L`` stays in the right half-plane and cannot wind.  ``|c| > 1`` puts infinitely
     many zeros in ``Re s > 0`` (reported as ``Z = -1``); ``|c| = 1`` is marginal.
     """
-    early = _delay_type(num, den)
-    if early is not None:
-        return early
     qn, cn = den[0][1], den[0][0]
     c_inf = abs(num[0][0] / cn) if qp.degree(num) == qn else 0.0
+    early = _delay_type(num, den, c_inf)
+    if early is not None:
+        return early
     rho = max(0.5, (1.0 + c_inf) / 2)
     bottom, top = _tracked_band(num, den, rho)
     w, v = _refined_arg(_quasi(num, den, tau), _axis_grid(bottom, top, tau))
@@ -199,10 +199,10 @@ def _delayed_count(num: qp.Terms, den: qp.Terms, tau: float) -> tuple[int, Verdi
     return 0, "stable", f"no zeros of den + num e^(-s*{tau:g}) with Re s >= 0 (argument principle)"
 
 
-def _delay_type(num: qp.Terms, den: qp.Terms) -> tuple[int, Verdict, str] | None:
-    """The verdict an advanced or neutral quasi-polynomial has from its leading terms alone
-    (None: retarded, or neutral with ``|L(j∞)| < 1``, to be counted)."""
-    qn, cn = den[0][1], den[0][0]
+def _delay_type(num: qp.Terms, den: qp.Terms, c_inf: float) -> tuple[int, Verdict, str] | None:
+    """The verdict an advanced or neutral quasi-polynomial has from its leading terms alone, given
+    ``c_inf = |L(j∞)|`` (None: retarded, or neutral with ``|L(j∞)| < 1``, to be counted)."""
+    qn = den[0][1]
     if qp.degree(num) > qn:
         # advanced type: along |s| → ∞ the zeros need |e^{-sτ}| = |den/num| → 0, i.e. Re s → +∞
         return (
@@ -213,7 +213,6 @@ def _delay_type(num: qp.Terms, den: qp.Terms) -> tuple[int, Verdict, str] | None
                 "advanced type): infinitely many zeros of den + num e^(-sτ) in Re s > 0"
             ),
         )
-    c_inf = abs(num[0][0] / cn) if qp.degree(num) == qn else 0.0
     if c_inf > 1.0:
         return (
             -1,

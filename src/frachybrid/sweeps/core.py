@@ -31,7 +31,6 @@ import sys
 import time
 from collections.abc import Callable, Iterable, Iterator, Mapping, Sequence
 from dataclasses import dataclass, field
-from functools import lru_cache
 from pathlib import Path
 from typing import Any
 
@@ -180,22 +179,8 @@ def run_chunk_single_threaded(spec: _Spec, indices: Sequence[int]) -> list[dict[
     """
     from frachybrid.timesim import fft
 
-    with _blas_controller().limit(limits=1, user_api="blas"), fft.use(threads=1):
+    with fft.threadpool_controller().limit(limits=1, user_api="blas"), fft.use(threads=1):
         return run_chunk(spec, indices)
-
-
-def _blas_controller() -> Any:
-    """threadpoolctl's controller of the loaded BLAS libraries, made once per process and again
-    when scipy.linalg (which brings its own OpenBLAS) is loaded later (``threadpool_limits`` scans
-    every loaded library on each call: 1.4 ms and more per chunk)."""
-    return _controller_for("scipy.linalg" in sys.modules)
-
-
-@lru_cache(maxsize=2)
-def _controller_for(with_scipy_linalg: bool) -> Any:
-    from threadpoolctl import ThreadpoolController
-
-    return ThreadpoolController()
 
 
 # ----------------------------------------------------------------------------- the specification

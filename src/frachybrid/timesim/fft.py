@@ -78,6 +78,7 @@ __all__ = [
     "range_pieces",
     "scope",
     "set_threads",
+    "threadpool_controller",
     "threads",
     "use",
 ]
@@ -653,7 +654,7 @@ def _openmp_limit() -> int:
     try:
         counts = [
             int(info["num_threads"])
-            for info in _threadpool_controller("pyfftw" in sys.modules).select(user_api="openmp").info()
+            for info in threadpool_controller().select(user_api="openmp").info()
             if info.get("num_threads")
         ]
     except Exception:  # pragma: no cover - a threadpoolctl that cannot read a runtime
@@ -664,16 +665,39 @@ def _openmp_limit() -> int:
     return limit if limit < _cores() else 1 << 30
 
 
+@lru_cache(maxsize=1)
 def _cores() -> int:
+    """The cores this process may run on, read once."""
     try:
         return len(os.sched_getaffinity(0))
     except (AttributeError, OSError):  # not on Linux
         return os.cpu_count() or 1
 
 
-@lru_cache(maxsize=2)
-def _threadpool_controller(with_fftw: bool) -> Any:
-    """threadpoolctl's view of the loaded runtimes, made again once pyFFTW (and its OpenMP) loads."""
+#: Modules that bring thread pools of their own when imported (FFTW's OpenMP, scipy's OpenBLAS).
+_POOL_MODULES = ("pyfftw", "scipy.linalg")
+
+
+def threadpool_controller() -> Any:
+    """threadpoolctl's view of the loaded thread pools, made once and again only when a module of
+    :data:`_POOL_MODULES` has been imported since (a fresh controller scans every loaded library:
+    1.4 ms and more).
+
+    Returns
+    -------
+    threadpoolctl.ThreadpoolController
+
+    Examples
+    --------
+    >>> from frachybrid.timesim import fft
+    >>> fft.threadpool_controller() is fft.threadpool_controller()
+    True
+    """
+    return _controller(tuple(m in sys.modules for m in _POOL_MODULES))
+
+
+@lru_cache(maxsize=4)
+def _controller(loaded: tuple[bool, ...]) -> Any:
     import threadpoolctl
 
     return threadpoolctl.ThreadpoolController()
