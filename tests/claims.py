@@ -11,6 +11,9 @@ from __future__ import annotations
 
 TERM = "term: "
 
+CL = "tests/reset/test_closedloop.py::"
+EL = "tests/reset/test_elements.py::"
+
 T_MARGINS = "tests/frequency/test_margins.py::test_margins_match_python_control"
 T_FPI_MARGINS = "tests/frequency/test_margins.py::test_vehicle_fpi_margins_independent"
 T_EXACT_FRAC = "tests/models/test_transfer.py::test_exact_fractional_values"
@@ -273,6 +276,10 @@ CLAIMS: dict[str, list[tuple[str, tuple[str, ...] | str]]] = {
         ("reset states exact", (T_RR,)),
     ],
     "src/frachybrid/hybrid/reset_controllers.py": [
+        (
+            "response is exact.",
+            TERM + "FractionalStateSpace's exact frequency response, named as the alternative",
+        ),
         ("that stays exactly at zero after a reset never re-fires", (T_K_R, T_CROSS_HELD)),
         (
             "``signals`` holds ``r, y, u, e, d, n``",
@@ -342,7 +349,31 @@ CLAIMS: dict[str, list[tuple[str, tuple[str, ...] | str]]] = {
     "src/frachybrid/reset/analysis.py": [
         ("Which exact closed-form CI^α describing function", (T_DF_MARGINS,)),
     ],
+    "src/frachybrid/reset/closedloop.py": [
+        (
+            "is found exactly in the frequency domain",
+            (
+                CL + "test_agrees_with_the_simulator_where_two_resets_hold",
+                CL + "test_more_harmonics_converge",
+            ),
+        ),
+        ("the exact jump response", (CL + "test_agrees_with_the_simulator_where_two_resets_hold",)),
+        ("Everything but the harmonic sums is exact", (CL + "test_more_harmonics_converge",)),
+        (
+            "(2 where the assumption holds)",
+            (CL + "test_flags_where_the_assumption_fails_and_shows_the_disagreement",),
+        ),
+        (
+            "Where the two-resets-per-period assumption holds",
+            (CL + "test_flags_where_the_assumption_fails_and_shows_the_disagreement",),
+        ),
+    ],
     "src/frachybrid/reset/describing.py": [
+        ("so even harmonics are exactly 0", (EL + "test_hosidf_shapes_even_harmonics_and_errors",)),
+        (
+            "each one exact solve of",
+            (EL + "test_periodic_restart_matches_the_cialpha_closed_form",),
+        ),
         ("this is the exact describing function of the CI^α under memory restart", (T_CIA_QUAD,)),
         ("where it equals ``∓ω^{-α} sin φ``", (T_KEEP_DF, T_KEEP_DF_SIM)),
         ("Its first harmonic is exactly", (T_KEEP_DF, T_KEEP_DF_SIM)),

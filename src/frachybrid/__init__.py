@@ -107,7 +107,9 @@ if TYPE_CHECKING:
     from frachybrid.models.parser import parse
     from frachybrid.models.statespace import FractionalStateSpace, realize
     from frachybrid.models.transfer import FractionalTransferFunction, tf
-    from frachybrid.reset.describing import cialpha_df, clegg_df, describing_function
+    from frachybrid.reset.closedloop import PseudoSensitivity, pseudo_sensitivity
+    from frachybrid.reset.describing import cialpha_df, clegg_df, describing_function, hosidf
+    from frachybrid.reset.elements import CgLpDesign, cglp, cglp_design, fore, pi_cglp, sore
     from frachybrid.reset.hbeta import HBetaResult, hbeta_condition
     from frachybrid.reset.limitcycle import PoincareCycle, harmonic_balance, poincare_limit_cycle
     from frachybrid.sweeps.core import SweepResult, sweep
@@ -208,6 +210,15 @@ _LAZY: dict[str, str] = {
     "cialpha_df": "frachybrid.reset.describing",
     "clegg_df": "frachybrid.reset.describing",
     "describing_function": "frachybrid.reset.describing",
+    "hosidf": "frachybrid.reset.describing",
+    "PseudoSensitivity": "frachybrid.reset.closedloop",
+    "pseudo_sensitivity": "frachybrid.reset.closedloop",
+    "CgLpDesign": "frachybrid.reset.elements",
+    "cglp": "frachybrid.reset.elements",
+    "cglp_design": "frachybrid.reset.elements",
+    "fore": "frachybrid.reset.elements",
+    "pi_cglp": "frachybrid.reset.elements",
+    "sore": "frachybrid.reset.elements",
     "HBetaResult": "frachybrid.reset.hbeta",
     "hbeta_condition": "frachybrid.reset.hbeta",
     "PoincareCycle": "frachybrid.reset.limitcycle",
@@ -230,6 +241,7 @@ __all__ = [
     "BecomesTrue",
     "BodeData",
     "CallableValue",
+    "CgLpDesign",
     "ClosedLoopStability",
     "ClosedLoopStable",
     "Crossing",
@@ -266,6 +278,7 @@ __all__ = [
     "PoincareCycle",
     "PredicateReset",
     "ProductTrapezoidal",
+    "PseudoSensitivity",
     "QuadraticStability",
     "QuadraticStabilityReport",
     "RandomSwitching",
@@ -306,6 +319,8 @@ __all__ = [
     "approximate",
     "approximation_error",
     "bode",
+    "cglp",
+    "cglp_design",
     "cialpha_df",
     "clegg",
     "clegg_df",
@@ -314,12 +329,14 @@ __all__ = [
     "complementary_sensitivity",
     "describing_function",
     "discretize",
+    "fore",
     "fpd",
     "fpi",
     "fpid",
     "gain_crossovers",
     "harmonic_balance",
     "hbeta_condition",
+    "hosidf",
     "impulse",
     "lsim",
     "margins",
@@ -329,9 +346,11 @@ __all__ = [
     "paper",
     "parse",
     "peak_gain",
+    "pi_cglp",
     "pi_ci",
     "pid",
     "poincare_limit_cycle",
+    "pseudo_sensitivity",
     "quadratic_stability",
     "realize",
     "reset_pi",
@@ -339,6 +358,7 @@ __all__ = [
     "set_threads",
     "simulate",
     "solve_fde",
+    "sore",
     "spec_table",
     "stability",
     "step",

@@ -87,7 +87,7 @@ def test_no_periodic_steady_state_names_the_singular_matrix(element, match):
         ({"points_per_period": 10**7 + 1}, "points_per_period must be <= 10000000"),
         ({"tol": 0.0}, "tol must be > 0, got 0.0"),
         ({"tol": -1e-3}, "tol must be > 0"),
-        ({"method": "exact"}, "method must be 'closed_form' or 'numerical'"),
+        ({"method": "exact"}, "method must be 'closed_form', 'periodic' or 'numerical'"),
     ],
 )
 def test_describing_function_arguments_are_named(kwargs, match):

@@ -559,12 +559,41 @@ class ResetController:
     def base(self) -> Any:
         """The base linear controller (no resets) as a transfer function ``C_r (s^α - A_r)^{-1} B_r + D_r``.
 
-        Only for diagonal ``A_r`` (independent states, as in every strategy of the paper).
+        Independent states (diagonal ``A_r``) give a sum of first-order terms; coupled states of one
+        common order ``α`` give the rational function of ``λ = s^α`` of the state space (by
+        ``scipy.signal.ss2tf``).  Coupled states of different orders have no such form and are
+        refused: use ``fh.FractionalStateSpace(A_r, B_r, C_r, D_r, alpha)``, whose frequency
+        response is exact.
+
+        Returns
+        -------
+        FractionalTransferFunction
+
+        Examples
+        --------
+        >>> import frachybrid as fh
+        >>> G = fh.sore(2.0, 0.5).base()  # 4/(s² + 2 s + 4)
+        >>> bool(abs(G.freqresp([2.0])[0] + 1j) < 1e-12)  # -j at ω = ω_r
+        True
         """
         from frachybrid.models.transfer import FractionalTransferFunction
 
         if np.any(self.A_r - np.diag(np.diag(self.A_r))):
-            raise ModelError("base(): only diagonal A_r is supported")
+            if np.any(self.alpha != self.alpha[0]):
+                raise ModelError(
+                    "base(): coupled states (A_r not diagonal) of different orders "
+                    f"{self.alpha.tolist()} have no transfer function in one power of s; use "
+                    "FractionalStateSpace(A_r, B_r, C_r, D_r, alpha)"
+                )
+            from scipy.signal import ss2tf
+
+            num, den = ss2tf(self.A_r, self.B_r[:, None], self.C_r[None, :], [[self.D_r]])
+            a, n = float(self.alpha[0]), self.nstates
+
+            def terms(p: Any) -> tuple[tuple[float, float], ...]:
+                return tuple((float(c), a * (n - i)) for i, c in enumerate(p) if c != 0) or ((0.0, 0.0),)
+
+            return FractionalTransferFunction(terms(np.ravel(num)), terms(np.ravel(den)))
         K = FractionalTransferFunction(((self.D_r, 0.0),))
         for i in range(self.nstates):
             term = FractionalTransferFunction(

@@ -192,3 +192,45 @@ def nyquist_plot(
     if label:
         ax.legend(fontsize=8)
     return fig
+
+
+def pseudo_sensitivity_plot(ps: Any, *, label: str | None = None, fig: Any = None) -> Any:
+    """Pseudo-sensitivity ``|S_∞|`` against the base loop's ``|S|`` and the first HOSISFs (dB).
+
+    Frequencies where the two-resets-per-period assumption fails are marked with crosses (the
+    values there are not the loop's).
+    """
+    import numpy as np
+
+    if fig is None:
+        fig, ax = _figure(1, figsize=(6, 4))
+    else:
+        ax = fig.axes[0]
+    db = 20 * np.log10(np.maximum(ps.magnitude, 1e-300))
+    ax.semilogx(ps.omega, db, label=literal(label or "pseudo-sensitivity |S∞|"))
+    ax.semilogx(ps.omega, 20 * np.log10(np.abs(ps.linear)), "--", label="linear |S| (base)")
+    for i, n in enumerate(ps.harmonics[:3]):
+        ax.semilogx(ps.omega, 20 * np.log10(np.maximum(np.abs(ps.S[:, i]), 1e-300)), lw=0.8, label=f"|S_{n}|")
+    bad = ~ps.two_resets
+    if np.any(bad):
+        ax.semilogx(ps.omega[bad], db[bad], "x", color="k", label="more than two resets per period")
+    ax.set_xlabel("ω (rad/s)")
+    ax.set_ylabel("magnitude (dB)")
+    ax.grid(True, which="major", alpha=0.4)
+    ax.legend(fontsize="small")
+    return fig
+
+
+def hosidf_plot(omega: Any, H: Any, n: Any, *, title: str | None = None, fig: Any = None) -> Any:
+    """Bode plot of HOSIDFs: ``H`` of shape ``(len(omega), len(n))`` from :func:`frachybrid.hosidf`."""
+    import numpy as np
+
+    H = np.asarray(H).reshape(len(omega), -1)
+    mags = 20 * np.log10(np.maximum(np.abs(H), 1e-300))
+    phases = np.degrees(np.unwrap(np.angle(H), axis=0))
+    fig = two_axes(fig, omega, mags, phases, ("magnitude (dB)", "phase (°)", "ω (rad/s)"), None, "semilogx")
+    for ax in fig.axes:
+        ax.legend([f"H_{k}" for k in np.atleast_1d(n)], fontsize="small")
+    if title:
+        fig.axes[0].set_title(literal(title))
+    return fig

@@ -63,7 +63,15 @@ from frachybrid._checks import frequencies, integer, order, real, show
 from frachybrid.errors import ModelError
 from frachybrid.hybrid.reset_controllers import ResetController, ZeroCrossing
 
-__all__ = ["cialpha_df", "clegg_df", "describing_function", "linear_reset_hosidf", "paper_cialpha_df"]
+__all__ = [
+    "cialpha_df",
+    "clegg_df",
+    "describing_function",
+    "hosidf",
+    "linear_reset_hosidf",
+    "paper_cialpha_df",
+    "periodic_restart_hosidf",
+]
 
 #: Gauss-Legendre nodes of the restart CI^α quadrature (computed on first use: an eigen-solve
 #: at import took 1.7 s on a busy machine).
@@ -371,7 +379,9 @@ def describing_function(
         ``"closed_form"``: every integer-order element (any ``A_r``, partial resets ``A_R``; see
         :func:`linear_reset_hosidf`), and fractional elements whose states are independent and
         each fully reset or never reset (CI^α closed forms under ``"restart"`` or ``"keep"``).
-        Anything else is refused with the reason.  ``"numerical"``: the periodic steady state of
+        Anything else is refused with the reason.  ``"periodic"`` (restart memory, orders in
+        (0, 1]): the restart steady state solved over one half period
+        (:func:`periodic_restart_hosidf`), to ``tol``.  ``"numerical"``: the periodic steady state of
         the element simulated with its own ``A_R`` (split into single states where they are
         independent and fully reset or never reset, so that no other state's memory is cut).
     harmonics : int
@@ -403,8 +413,13 @@ def describing_function(
         raise ModelError(f"element must be a ResetController, got {type(element).__name__}")
     if not isinstance(element.condition, ZeroCrossing) or element.condition.direction != "either":
         raise ModelError("describing functions are defined here for resets at every zero crossing of e")
-    if not isinstance(method, str) or method not in ("closed_form", "numerical"):
-        raise ModelError(f"method must be 'closed_form' or 'numerical', got {show(method)}")
+    if not isinstance(method, str) or method not in ("closed_form", "periodic", "numerical"):
+        raise ModelError(f"method must be 'closed_form', 'periodic' or 'numerical', got {show(method)}")
+    if method == "periodic" and _memory_name(memory) != "restart":
+        raise ModelError(
+            f"method='periodic' solves the restart steady state; got memory = {show(memory)} "
+            "(use method='numerical' for other policies)"
+        )
     harmonics = integer(harmonics, "harmonics", low=1)
     if harmonics % 2 == 0:
         raise ModelError(f"harmonics must be an odd positive integer, got {harmonics!r}")
@@ -428,6 +443,8 @@ def describing_function(
                     "reset (A_R not 0/1 on its diagonal); use method='numerical'"
                 )
             out = linear_reset_hosidf(element, w, harmonics)
+        elif method == "periodic":
+            out = periodic_restart_hosidf(element, w, ks, tol=tol)
         else:
             out = np.array(
                 [
@@ -464,6 +481,8 @@ def _state_harmonics(
         out[:, 0] = 1.0 / ((1j * w) ** a - aii)
         return out
     one = ResetController(aii, 1.0, 1.0, 0.0, a, ZeroCrossing())
+    if method == "periodic":
+        return periodic_restart_hosidf(one, w, ks, tol=tol)
     if method == "numerical":
         return np.array(
             [_steady_harmonics(one, float(wk), ks, memory, periods, points_per_period, tol) for wk in w]
@@ -476,3 +495,213 @@ def _state_harmonics(
             "use method='numerical'"
         )
     return np.stack([cialpha_df(w, a, k, memory) for k in ks], axis=1)
+
+
+def _memory_name(memory: Any) -> str | None:
+    """``"restart"``/``"keep"`` for those policies (by name or instance), else None."""
+    name = memory if isinstance(memory, str) else getattr(type(memory), "name", None)
+    return name if name in ("restart", "keep") else None
+
+
+def _has_closed_form(element: ResetController, memory: Any) -> bool:
+    """Whether ``method="closed_form"`` applies: integer order, or independent states fully reset or
+    never reset whose fractional reset states are pure CI^α under restart or keep."""
+    if np.all(np.asarray(element.alpha) == 1.0):
+        return True
+    if not _splits_into_states(element) or _memory_name(memory) is None:
+        return False
+    frac_reset = (np.asarray(element.alpha) != 1.0) & element.reset_mask
+    return bool(np.all(np.diag(np.asarray(element.A_r))[frac_reset] == 0.0))
+
+
+def _auto_method(element: ResetController, memory: Any) -> str:
+    """The closed form where one exists, else the one-half-period restart solution, else simulation."""
+    if _has_closed_form(element, memory):
+        return "closed_form"
+    if _memory_name(memory) == "restart" and np.all(np.asarray(element.alpha) <= 1.0):
+        return "periodic"
+    return "numerical"
+
+
+def hosidf(
+    element: Any,
+    omega: ArrayLike,
+    n: Any = 1,
+    memory: Any = "restart",
+    *,
+    method: str = "auto",
+    tol: float = 1e-4,
+) -> NDArray[np.complex128]:
+    """Higher-order sinusoidal-input describing functions ``H_n(ω)`` of a reset element.
+
+    For ``e = sin(ωt)`` the periodic steady-state output is ``Σ_n |H_n| sin(nωt + arg H_n)``;
+    ``n = 1`` is the describing function (:func:`describing_function`).  Resets at every zero
+    crossing of ``e`` make the steady state half-wave antisymmetric, so even harmonics are exactly 0.
+
+    Parameters
+    ----------
+    element : ResetController
+        Reset to zero (``ToZero``, with any partial reset ``A_R``) at every zero crossing of ``e``.
+    omega : array_like
+        Frequencies in rad/s (``> 0``).
+    n : int or sequence of int
+        Harmonic(s), each ``>= 1``.
+    memory : str or MemoryPolicy
+        Memory semantics of fractional states (irrelevant at integer order).
+    method : {"auto", "closed_form", "periodic", "numerical"}
+        ``"auto"``: the closed form where one exists (every integer-order element, with coupled
+        ``A_r``, partial ``A_R`` and ``D_r``; independent CI^α states under ``"restart"`` or
+        ``"keep"``); else, under ``"restart"`` with orders in (0, 1], the steady state solved over
+        one half period (:func:`periodic_restart_hosidf`, no transient); else the simulated
+        periodic steady state converged to ``tol`` (see :func:`describing_function`).
+    tol : float
+        Relative tolerance of the ``"periodic"`` and ``"numerical"`` steady states.
+
+    Returns
+    -------
+    ndarray of complex
+        Shape ``(len(omega),)`` for an int ``n``, ``(len(omega), len(n))`` for a sequence.
+
+    Examples
+    --------
+    >>> import frachybrid as fh
+    >>> H = fh.hosidf(fh.clegg(), [1.0], n=[1, 2, 3])
+    >>> np.round(np.abs(H[0]), 4).tolist()  # |H_3| = 4/(3π) for the Clegg integrator
+    [1.619, 0.0, 0.4244]
+    """
+    if not isinstance(element, ResetController):
+        raise ModelError(f"element must be a ResetController, got {type(element).__name__}")
+    scalar = isinstance(n, (int, np.integer)) and not isinstance(n, bool)
+    ns = [
+        integer(k, "n", low=1)
+        for k in ([n] if scalar else np.atleast_1d(np.asarray(n, dtype=object)).tolist())
+    ]
+    if not ns:
+        raise ModelError("n: give at least one harmonic")
+    if not isinstance(method, str) or method not in ("auto", "closed_form", "periodic", "numerical"):
+        raise ModelError(
+            f"method must be 'auto', 'closed_form', 'periodic' or 'numerical', got {show(method)}"
+        )
+    w = frequencies(omega)
+    odd = sorted({k for k in ns if k % 2 == 1})
+    out = np.zeros((w.size, len(ns)), dtype=complex)
+    if odd:
+        if method == "auto":
+            method = _auto_method(element, memory)
+        top = odd[-1]
+        h = describing_function(element, w, method, top, memory, tol=tol).reshape(w.size, -1)
+        for col, k in enumerate(ns):
+            if k % 2 == 1:
+                out[:, col] = h[:, (k - 1) // 2]
+    return out[:, 0] if scalar else out
+
+
+#: Most steps per half period of the semi-analytic restart steady state.
+MAX_HALF_STEPS = 2**17
+
+
+def _half_period(
+    element: ResetController, w: float, m: int
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """Times and output over the first half period of the restart steady state, ``m`` steps.
+
+    Under restart every state's lower terminal moves to each reset, so on ``[0, π/ω)`` the state is
+    ``x(t) = Φ(t) x⁺ + F(t)``: ``Φ`` the responses to unit initial states and ``F`` the response to
+    ``sin ωt`` from rest (each one exact solve of ``D^α x = A x + b``, order 2).  Half-wave symmetry
+    and the reset give ``x⁺ = -A_R x(π/ω⁻)``, i.e. ``(I + A_R Φ(π/ω)) x⁺ = -A_R F(π/ω)``.
+    """
+    from frachybrid.timesim.api import solve_fde
+
+    A, B = np.asarray(element.A_r), np.asarray(element.B_r)
+    n, h = element.nstates, math.pi / w
+    dt = h / m
+    alpha = np.asarray(element.alpha)
+    cols = [solve_fde(A, alpha, np.eye(n)[j], h, dt).x for j in range(n)]
+    F = solve_fde(A, alpha, np.zeros(n), h, dt, forcing=lambda t: np.outer(np.sin(w * t), B)).x
+    Phi = np.stack(cols, axis=2)  # (m+1, n, n)
+    R = np.asarray(element.A_R)
+    x0 = np.real(
+        _solve((np.eye(n) + R @ Phi[-1]).astype(complex), (-R @ F[-1]).astype(complex), "I + A_R Φ(π/ω)")
+    )
+    x = Phi @ x0 + F
+    t = np.linspace(0.0, h, m + 1)
+    return t, x @ np.asarray(element.C_r) + element.D_r * np.sin(w * t)
+
+
+def _half_harmonics(
+    t: NDArray[np.float64], u: NDArray[np.float64], w: float, ks: list[int]
+) -> NDArray[np.complex128]:
+    """Odd harmonics ``b_k + j a_k`` of the antiperiodic extension of ``u`` on ``[0, π/ω]``
+    (composite Simpson: ``m`` even)."""
+    h = t[1] - t[0]
+    wts = np.ones(t.size)
+    wts[1:-1:2], wts[2:-1:2] = 4.0, 2.0
+    wts *= h / 3
+    out = np.empty(len(ks), dtype=complex)
+    for i, k in enumerate(ks):
+        out[i] = (2 * w / math.pi) * np.sum(wts * u * np.exp(-1j * k * w * t)) * 1j
+    return out
+
+
+def periodic_restart_hosidf(
+    element: ResetController, omega: ArrayLike, ks: list[int], *, tol: float = 1e-8
+) -> NDArray[np.complex128]:
+    """HOSIDFs of a (fractional) reset element under ``memory="restart"``, from one half period.
+
+    The periodic steady state is solved for directly (:func:`_half_period`): no start-up transient,
+    no simulated periods.  The half period is resolved with ``m = 256, 512, ...`` steps until two
+    consecutive results agree to ``tol`` relative to the largest harmonic, then the last one is
+    returned (the solver is order 2 and Simpson's rule order ``1 + α`` or better at the
+    fractional start, so the last difference bounds the error).  Orders must be in (0, 1] (a
+    restarted state of order in (1, 2] also needs its derivative's value, not defined by ``A_R``).
+
+    Parameters
+    ----------
+    element : ResetController
+        Reset to zero at every zero crossing of ``e``, any ``A_r`` and partial ``A_R``.
+    omega : array_like
+        Frequencies in rad/s.
+    ks : list of int
+        Odd harmonics.
+    tol : float
+        Relative tolerance.
+
+    Returns
+    -------
+    ndarray of complex
+        Shape ``(len(omega), len(ks))``.
+
+    Examples
+    --------
+    >>> import frachybrid as fh
+    >>> H = periodic_restart_hosidf(fh.clegg(1.0, 0.5), [1.0], [1])
+    >>> bool(abs(H[0, 0] - fh.cialpha_df([1.0], 0.5)[0]) < 1e-7)
+    True
+    """
+    from frachybrid.errors import AnalysisError
+
+    if np.any(np.asarray(element.alpha) > 1.0):
+        raise ModelError(
+            "the restart steady state is defined here for orders in (0, 1]; a restarted state of "
+            f"order above 1 also needs a derivative value (orders {np.asarray(element.alpha).tolist()})"
+        )
+    w = frequencies(omega)
+    tol = real(tol, "tol", low=0.0, low_open=True)
+    out = np.empty((w.size, len(ks)), dtype=complex)
+    for i, wk in enumerate(w.tolist()):
+        m = 256
+        prev = _half_harmonics(*_half_period(element, wk, m), wk, ks)
+        while True:
+            m *= 2
+            cur = _half_harmonics(*_half_period(element, wk, m), wk, ks)
+            change = float(np.max(np.abs(cur - prev))) / max(float(np.max(np.abs(cur))), 1e-300)
+            if change <= tol:
+                break
+            if m >= MAX_HALF_STEPS:
+                raise AnalysisError(
+                    f"the restart steady state at omega = {wk:g} rad/s did not settle to tol = {tol:g} "
+                    f"within {m} steps per half period (last change {change:.2g})"
+                )
+            prev = cur
+        out[i] = cur
+    return out

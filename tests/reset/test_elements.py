@@ -1,0 +1,151 @@
+"""Reset element families (FORE, SORE, CgLp, PI+CgLp), their base systems, DFs and HOSIDFs."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+import frachybrid as fh
+from frachybrid.errors import ModelError, TuningError
+
+W = np.array([0.1, 1.0, 7.0, 40.0])
+
+
+@pytest.mark.parametrize("alpha", [1.0, 0.5, 1.3])
+def test_fore_base(alpha: float) -> None:
+    C = fh.fore(2.0, 0.3, k=1.5, alpha=alpha)
+    expect = 1.5 / ((1j * W / 2.0) ** alpha + 1)
+    assert np.allclose(C.base().freqresp(W), expect, rtol=1e-12)
+
+
+def test_sore_base_is_the_state_space_response() -> None:
+    C = fh.sore(3.0, 0.4, gamma=0.2, k=2.0)
+    s = 1j * W
+    assert np.allclose(C.base().freqresp(W), 2.0 / (s**2 / 9 + 0.8 * s / 3 + 1), rtol=1e-12)
+    ss = fh.FractionalStateSpace(C.A_r, C.B_r[:, None], C.C_r[None, :], C.D_r, C.alpha)
+    assert np.allclose(C.base().freqresp(W), ss.freqresp(W), rtol=1e-12)
+
+
+def test_cglp_and_pi_cglp_bases() -> None:
+    s = 1j * W
+    assert np.allclose(fh.cglp(1.0, 100.0, 0.0, k=3.0).base().freqresp(W), 3.0 / (s / 100 + 1), rtol=1e-12)
+    pic = fh.pi_cglp(2.0, 0.5, 1.0, 100.0, 0.0)
+    assert np.allclose(pic.base().freqresp(W), 2.0 * (1 + 0.5 / s) / (s / 100 + 1), rtol=1e-12)
+
+
+def test_mixed_order_coupled_base_refused() -> None:
+    with pytest.raises(ModelError, match="different orders"):
+        fh.cglp(1.0, 100.0, 0.0, alpha=0.5).base()
+
+
+@pytest.mark.parametrize(
+    "element",
+    [
+        fh.fore(2.0, 0.0),
+        fh.fore(2.0, 0.5),
+        fh.fore(2.0, -0.4),
+        fh.sore(3.0, 0.4, gamma=0.2),
+        fh.cglp(1.0, 30.0, 0.3),
+    ],
+    ids=["FORE", "GFORE 0.5", "GFORE -0.4", "GSORE", "CgLp"],
+)
+def test_closed_form_hosidf_matches_the_simulated_steady_state(element: fh.ResetController) -> None:
+    w = [0.7, 4.0]
+    closed = fh.hosidf(element, w, n=[1, 3, 5])
+    numerical = fh.hosidf(element, w, n=[1, 3, 5], method="numerical", tol=1e-6)
+    assert np.allclose(closed, numerical, atol=2e-4 * np.max(np.abs(closed)), rtol=0)
+
+
+def test_partial_reset_is_not_the_full_reset() -> None:
+    half, full = fh.fore(1.0, 0.5), fh.fore(1.0, 0.0)
+    assert abs(fh.hosidf(half, [1.0])[0] - fh.hosidf(full, [1.0])[0]) > 0.05
+    lin = fh.fore(1.0, 1.0)  # γ = 1: the linear FORE
+    assert np.allclose(fh.hosidf(lin, W), 1 / (1j * W + 1), rtol=1e-12)
+    assert np.all(np.abs(fh.hosidf(lin, W, n=3)) < 1e-12)
+
+
+def test_hosidf_shapes_even_harmonics_and_errors() -> None:
+    C = fh.cglp(1.0, 100.0, 0.2)
+    H = fh.hosidf(C, W, n=[1, 2, 3, 4, 5])
+    assert H.shape == (W.size, 5)
+    assert np.all(H[:, [1, 3]] == 0)
+    assert np.array_equal(fh.hosidf(C, W, n=3), H[:, 2])
+    assert np.array_equal(fh.hosidf(C, W), fh.describing_function(C, W))
+    with pytest.raises(ModelError, match="n"):
+        fh.hosidf(C, W, n=0)
+    with pytest.raises(ModelError, match="omega"):
+        fh.hosidf(C, [-1.0])
+    with pytest.raises(ModelError, match="method"):
+        fh.hosidf(C, W, method="magic")
+
+
+@pytest.mark.parametrize(
+    "element",
+    [fh.fore(2.0, 0.0, alpha=0.6), fh.fore(2.0, 0.4, alpha=0.8), fh.cglp(1.0, 30.0, 0.2, alpha=0.7)],
+    ids=["FORE^0.6", "GFORE^0.8 partial", "CgLp with a fractional reset state"],
+)
+def test_fractional_restart_steady_state_from_one_half_period(element: fh.ResetController) -> None:
+    """No closed form: 'auto' solves the restart steady state over one half period, which agrees
+    with the simulated steady state (many periods, the simulator's own restart events)."""
+    with pytest.raises(ModelError, match="closed form"):
+        fh.hosidf(element, [1.0], method="closed_form")
+    w = [0.5, 3.0]
+    H = fh.hosidf(element, w, n=[1, 3], tol=1e-6)
+    sim = fh.describing_function(element, w, "numerical", 3, "restart", points_per_period=16000, tol=1e-6)
+    assert np.allclose(H, sim, atol=1e-5 * np.max(np.abs(H)), rtol=0)
+
+
+@pytest.mark.parametrize("alpha", [0.3, 0.5, 0.8, 1.0])
+def test_periodic_restart_matches_the_cialpha_closed_form(alpha: float) -> None:
+    from frachybrid.reset.describing import periodic_restart_hosidf
+
+    w = np.array([0.5, 5.0])
+    H = periodic_restart_hosidf(fh.clegg(1.0, alpha), w, [1, 3], tol=1e-9)
+    assert np.allclose(H[:, 0], fh.cialpha_df(w, alpha), rtol=1e-8, atol=0)
+    assert np.allclose(H[:, 1], fh.cialpha_df(w, alpha, 3), rtol=0, atol=1e-8 * np.abs(H[:, 0]).max())
+
+
+def test_periodic_refusals() -> None:
+    with pytest.raises(ModelError, match="restart steady state"):
+        fh.hosidf(fh.fore(1.0, alpha=0.5), [1.0], method="periodic", memory="keep")
+    with pytest.raises(ModelError, match="orders in"):
+        fh.hosidf(fh.fore(1.0, alpha=1.5), [1.0], method="periodic")
+
+
+def test_keep_memory_uses_the_closed_form_or_the_simulation() -> None:
+    ci = fh.clegg(1.0, 0.5)
+    assert np.allclose(fh.hosidf(ci, W, memory="keep"), fh.cialpha_df(W, 0.5, memory="keep"))
+
+
+@pytest.mark.parametrize("theta", [10.0, 30.0, 45.0])
+def test_cglp_design_gives_the_lead_at_unit_gain(theta: float) -> None:
+    d = fh.cglp_design(theta, 8.0)
+    N = fh.describing_function(d.element(), [8.0])[0]
+    assert abs(N) == pytest.approx(1.0, abs=1e-12)
+    assert math.degrees(np.angle(N)) == pytest.approx(theta, abs=1e-9)
+    assert d.omega_r == pytest.approx(0.8)
+    assert d.omega_f == pytest.approx(80.0)
+
+
+def test_cglp_design_out_of_range() -> None:
+    with pytest.raises(TuningError, match="reaches leads from"):
+        fh.cglp_design(89.0, 8.0)
+
+
+@pytest.mark.parametrize(
+    ("make", "match"),
+    [
+        (lambda: fh.fore(0.0), "omega_r"),
+        (lambda: fh.fore(1.0, gamma=1.5), "gamma"),
+        (lambda: fh.fore(1.0, gamma=-1.0), "gamma"),
+        (lambda: fh.sore(1.0, 0.0), "zeta"),
+        (lambda: fh.cglp(10.0, 5.0, 0.0), "omega_f must exceed"),
+        (lambda: fh.pi_cglp(1.0, 0.0, 1.0, 10.0, 0.0), "omega_i"),
+        (lambda: fh.fore(1.0, alpha=2.5), "alpha"),
+    ],
+)
+def test_bad_parameters(make, match) -> None:
+    with pytest.raises(ModelError, match=match):
+        make()
