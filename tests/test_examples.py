@@ -13,6 +13,11 @@ EXAMPLES = sorted((Path(__file__).parent.parent / "examples").glob("*.py"))
 #: What each example must print: regular expressions, checked against independently known values
 #: (margins from python-control on the integer-order PID loop; the exact FPI numbers of the report).
 EXPECTED = {
+    "cglp_loop_shaping.py": [
+        r"CgLp first harmonic at 3 rad/s: gain 1\.000000, lead 25\.0000 deg",
+        r"\|N_1 P\| at 3 rad/s = 1\.000000",
+        r"relative difference \d\.\de-0[5-9]",
+    ],
     "vehicle_margins.py": [
         r"FPI on throttle G1: crossover 0\.8497 rad/s, phase margin 80\.69 deg, closed loop stable",
         r"PID on throttle G1: crossover 0\.5414 rad/s, phase margin 68\.38 deg, closed loop stable",

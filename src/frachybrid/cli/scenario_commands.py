@@ -186,6 +186,8 @@ def _cmd_analyze(args: argparse.Namespace) -> int:
     from frachybrid.scenario import run
 
     s = _load(args.scenario)
+    if getattr(args, "closed_loop", False) and "closed_loop" not in s.analyses:
+        s = s.model_copy(update={"analyses": [*s.analyses, "closed_loop"]})
     with _progress(args, f"analysing {s.name}"):
         out = run.analyze(s)
     if args.json:
@@ -498,6 +500,11 @@ def add_commands(sub: Any) -> None:
     sp.set_defaults(func=_cmd_tune)
     sp = sub.add_parser("analyze", help="margins, stability, quadratic stability, DF margins, limit cycles")
     common(sp)
+    sp.add_argument(
+        "--closed-loop",
+        action="store_true",
+        help="add the closed-loop analysis of a reset loop: pseudo-sensitivity and HOSISFs",
+    )
     sp.set_defaults(func=_cmd_analyze)
     sp = sub.add_parser("report", help="an HTML/Markdown/JSON report of a scenario")
     common(sp)

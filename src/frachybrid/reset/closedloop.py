@@ -82,6 +82,10 @@ class PseudoSensitivity:
         Where the two-resets-per-period assumption holds (elsewhere the values are not the loop's).
     harmonics_used : ndarray of int
         Truncation of the harmonic sums reached per frequency (see ``tol``).
+    error_estimate : ndarray
+        Relative change of the peak and HOSISFs at the last refinement (NaN where none was made):
+        ``<= tol`` where two resets per period hold.  Where they do not, refinement stops once the
+        flag is settled, and this says how far the (not physical) values still moved.
     settings : dict
         ``harmonics``, ``tol`` and ``memory`` as given.
 
@@ -104,6 +108,7 @@ class PseudoSensitivity:
     resets_per_period: NDArray[np.int64]
     two_resets: NDArray[np.bool_]
     harmonics_used: NDArray[np.int64]
+    error_estimate: NDArray[np.float64]
     settings: dict[str, Any] = field(default_factory=dict)
 
     def to_pandas(self) -> Any:
@@ -245,7 +250,8 @@ def pseudo_sensitivity(
     tol : float or None
         Relative tolerance of the harmonic sums: at each frequency the truncation is tripled
         (``N, 3N, 9N, ...``, at most :data:`MAX_HARMONICS`) until the peak and the returned
-        HOSISFs change by at most ``tol`` relative to the peak.  ``None`` keeps ``N`` harmonics
+        HOSISFs change by at most ``tol`` relative to the peak (where more than two resets per
+        period happen, only until that flag is the same at two truncations).  ``None`` keeps ``N`` harmonics
         (the fastest; its error is that of the truncation).
 
     Returns
@@ -286,15 +292,19 @@ def pseudo_sensitivity(
             raise AnalysisError(
                 f"pseudo_sensitivity: the harmonic sums did not settle to tol = {tol:g} within "
                 f"{n_cur} harmonics at omega = {w[pending[0]]:g} rad/s (last relative change "
-                f"{last[pending[0]]:.2g})"
+                f"{last[pending[0]]:.2g}); where two resets per period hold, values to that accuracy "
+                "come from tol=None with many harmonics"
             )
         n_cur *= 3
         finer = _solve_chunked(parts, loop.feedforward, w[pending], n_cur, N)
         last[pending] = _changes(sol, finer, pending)
+        # where more resets happen the two-reset values are not the loop's: refine only until the
+        # flag itself is settled (the same crossing count at two truncations)
+        settled_flag = (finer["crossings"] > 0) & (finer["crossings"] == sol["crossings"][pending])
         for key, val in finer.items():
             sol[key][pending] = val
         used[pending] = n_cur
-        pending = pending[last[pending] > tol]
+        pending = pending[(last[pending] > tol) & ~settled_flag]
     crossings = sol["crossings"]
     return PseudoSensitivity(
         omega=w,
@@ -307,6 +317,7 @@ def pseudo_sensitivity(
         resets_per_period=2 + 2 * crossings,
         two_resets=crossings == 0,
         harmonics_used=used,
+        error_estimate=last,
         settings={"harmonics": N, "tol": tol, "memory": _policy_name(memory)},
     )
 

@@ -116,6 +116,10 @@ def build_controller(c: Any) -> Any:
             c.feedforward,
             c.name,
         )
+    if isinstance(c, (sc.ForeSpec, sc.SoreSpec, sc.CgLpSpec, sc.PICgLpSpec)):
+        from frachybrid.reset import elements
+
+        return getattr(elements, c.kind)(**c.model_dump(exclude={"kind"}))
     A = np.array(c.A_r, dtype=float)
     n = A.shape[0] if A.ndim == 2 else 0
     A_R = None if c.A_R is None else np.array(c.A_R, dtype=float)

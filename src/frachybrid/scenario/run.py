@@ -360,6 +360,57 @@ def _limit_cycle_rows(st: Study) -> list[dict[str, Any]]:
     return rows
 
 
+#: Frequencies of the closed-loop (pseudo-sensitivity) analysis: decades either side of the base
+#: loop's crossover, and points per decade.
+CLOSED_LOOP_DECADES, CLOSED_LOOP_POINTS = 2.0, 50
+
+
+def _base_crossover(controller: Any, plant: Any) -> float:
+    """The base linear loop's (first) gain crossover in rad/s, 1 rad/s where it has none."""
+    from frachybrid.frequency.margins import margins
+
+    try:
+        wc = margins(controller.base() * plant).gain_crossover
+    except Exception:  # no base transfer function or no crossover: a neutral centre
+        return 1.0
+    return float(wc) if math.isfinite(wc) and wc > 0 else 1.0
+
+
+def _closed_loop_rows(st: Study) -> list[dict[str, Any]]:
+    """Pseudo-sensitivity of each subsystem's reset loop (:func:`frachybrid.pseudo_sensitivity`)."""
+    import numpy as np
+
+    from frachybrid.hybrid.loop import Loop
+    from frachybrid.reset.closedloop import pseudo_sensitivity
+
+    rows = []
+    for i, g in enumerate(st.plants):
+        wc = _base_crossover(st.controller, g)
+        n = int(2 * CLOSED_LOOP_DECADES * CLOSED_LOOP_POINTS) + 1
+        w = np.logspace(math.log10(wc) - CLOSED_LOOP_DECADES, math.log10(wc) + CLOSED_LOOP_DECADES, n)
+        try:
+            ps = pseudo_sensitivity(Loop(g, st.controller), w)
+        except Exception as exc:  # the analysis does not describe this loop: say why
+            rows.append({"subsystem": i, "skipped": " ".join(str(exc).split())})
+            continue
+        k, kl = int(np.argmax(ps.magnitude)), int(np.argmax(np.abs(ps.linear)))
+        bad = ps.omega[~ps.two_resets]
+        rows.append(
+            {
+                "subsystem": i,
+                "peak_pseudo_sensitivity_db": 20 * math.log10(float(ps.magnitude[k])),
+                "at_omega": float(ps.omega[k]),
+                "peak_linear_sensitivity_db": 20 * math.log10(float(abs(ps.linear[kl]))),
+                "linear_at_omega": float(ps.omega[kl]),
+                "two_resets_everywhere": bool(ps.two_resets.all()),
+                "more_resets_between": [float(bad.min()), float(bad.max())] if bad.size else None,
+                "omega_range": [float(w[0]), float(w[-1])],
+                "max_harmonics_used": int(ps.harmonics_used.max()),
+            }
+        )
+    return rows
+
+
 #: Analysis name -> (for linear controllers only?, function of the study).
 ANALYSES: dict[str, tuple[bool, Callable[[Study], Any]]] = {
     "margins": (True, Study.margins_rows),
@@ -367,6 +418,7 @@ ANALYSES: dict[str, tuple[bool, Callable[[Study], Any]]] = {
     "quadratic_stability": (True, _quadratic),
     "df_margins": (False, _df_margins_rows),
     "limit_cycle": (False, _limit_cycle_rows),
+    "closed_loop": (False, _closed_loop_rows),
 }
 #: Why an analysis is skipped for the other kind of controller.
 _SKIPS = {
@@ -375,4 +427,5 @@ _SKIPS = {
     "quadratic_stability": "defined for linear controllers",
     "df_margins": "describing functions are for reset controllers",
     "limit_cycle": "limit-cycle prediction is for reset controllers",
+    "closed_loop": "the pseudo-sensitivity is for reset controllers; see margins and |S|",
 }

@@ -102,6 +102,13 @@ def _fraction(v: float) -> float:
     return v
 
 
+def _gamma(v: float) -> float:
+    _finite(v)
+    if not -1 < v <= 1:
+        raise _bad(f"{_show(v)} is outside (-1, 1] (the partial reset x⁺ = γ x)")
+    return v
+
+
 def _model(v: str) -> str:
     from frachybrid.errors import FrachybridError
     from frachybrid.models.transfer import tf
@@ -119,6 +126,7 @@ NonNegative = Annotated[float, AfterValidator(_nonnegative)]
 Order = Annotated[float, AfterValidator(_order)]
 Fraction = Annotated[float, AfterValidator(_fraction)]
 ModelString = Annotated[str, AfterValidator(_model)]
+Gamma = Annotated[float, AfterValidator(_gamma)]
 Mode = Annotated[int, Field(ge=0)]
 
 
@@ -411,6 +419,61 @@ class ResetSpec(_Base):
         return self
 
 
+class ForeSpec(_Base):
+    """First-order reset element (:func:`frachybrid.fore`): base ``k/((s/ω_r)^α + 1)``, ``x⁺ = γ x``."""
+
+    kind: Literal["fore"]
+    omega_r: Positive
+    gamma: Gamma = 0.0
+    k: Real = 1.0
+    alpha: Order = 1.0
+
+
+class SoreSpec(_Base):
+    """Second-order reset element (:func:`frachybrid.sore`): base ``k/(s²/ω_r² + 2ζ s/ω_r + 1)``."""
+
+    kind: Literal["sore"]
+    omega_r: Positive
+    zeta: Positive
+    gamma: Gamma = 0.0
+    k: Real = 1.0
+
+
+class CgLpSpec(_Base):
+    """CgLp (:func:`frachybrid.cglp`): a GFORE at ``ω_r`` and the lead ``(s/ω_r + 1)/(s/ω_f + 1)``."""
+
+    kind: Literal["cglp"]
+    omega_r: Positive
+    omega_f: Positive
+    gamma: Gamma
+    k: Real = 1.0
+    alpha: Order = 1.0
+
+    @model_validator(mode="after")
+    def _corners(self) -> CgLpSpec:
+        if self.omega_f <= self.omega_r:
+            raise _bad(f"omega_f = {_show(self.omega_f)} must exceed omega_r = {_show(self.omega_r)}")
+        return self
+
+
+class PICgLpSpec(_Base):
+    """PI+CgLp (:func:`frachybrid.pi_cglp`): the CgLp followed by ``k_p (1 + ω_i/s)``."""
+
+    kind: Literal["pi_cglp"]
+    kp: Real
+    omega_i: Positive
+    omega_r: Positive
+    omega_f: Positive
+    gamma: Gamma
+    alpha: Order = 1.0
+
+    @model_validator(mode="after")
+    def _corners(self) -> PICgLpSpec:
+        if self.omega_f <= self.omega_r:
+            raise _bad(f"omega_f = {_show(self.omega_f)} must exceed omega_r = {_show(self.omega_r)}")
+        return self
+
+
 ControllerSpec = Annotated[
     PIDSpec
     | FPISpec
@@ -421,7 +484,11 @@ ControllerSpec = Annotated[
     | CleggSpec
     | PICISpec
     | ResetPISpec
-    | ResetSpec,
+    | ResetSpec
+    | ForeSpec
+    | SoreSpec
+    | CgLpSpec
+    | PICgLpSpec,
     Field(discriminator="kind"),
 ]
 
@@ -429,7 +496,7 @@ FAMILY_KINDS = ("pid", "fpi", "fpd", "npid", "fpid")
 #: Families ``[tuning] family`` may name: the controller families and the PI (tuned as a ``pid``
 #: controller with ``kd = 0``).
 TUNING_FAMILIES = ("pi", *FAMILY_KINDS)
-RESET_KINDS = ("clegg", "pi_ci", "reset_pi", "reset")
+RESET_KINDS = ("clegg", "pi_ci", "reset_pi", "reset", "fore", "sore", "cglp", "pi_cglp")
 
 
 # ----------------------------------------------------------------------------- signals
@@ -601,7 +668,9 @@ class UnitsSpec(_Base):
     control: str = ""
 
 
-Analysis = Literal["margins", "stability", "quadratic_stability", "df_margins", "limit_cycle", "poincare"]
+Analysis = Literal[
+    "margins", "stability", "quadratic_stability", "df_margins", "limit_cycle", "poincare", "closed_loop"
+]
 DEFAULT_ANALYSES: tuple[Analysis, ...] = ("margins", "stability", "quadratic_stability")
 ANALYSES: tuple[str, ...] = (
     "margins",
