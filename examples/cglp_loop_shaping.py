@@ -42,9 +42,9 @@ def main() -> None:
     loop = fh.Loop(PLANT, C)
     w = np.logspace(-1, 2, 300)
     ps = fh.pseudo_sensitivity(loop, w)
-    k, kl = int(np.argmax(ps.magnitude)), int(np.argmax(np.abs(ps.linear)))
+    k, kl = ps.valid_peak_index(), int(np.argmax(np.abs(ps.linear)))
     print(
-        f"peak |S_inf| {20 * math.log10(ps.magnitude[k]):.3f} dB at {w[k]:.3g} rad/s; "
+        f"peak |S_inf| (two resets) {20 * math.log10(ps.magnitude[k]):.3f} dB at {w[k]:.3g} rad/s; "
         f"peak linear |S| {20 * math.log10(abs(ps.linear[kl])):.3f} dB at {w[kl]:.3g} rad/s"
     )
     bad = w[~ps.two_resets]

@@ -217,6 +217,10 @@ RESETS = {
         lambda: fh.paper.zheng_reset(0.08, 8 / 3 * 1e-4, (-2.8e-4, -6.8e-7), 0.0014, 1e-3),
         "restart",
     ),
+    "GFORE partial keep": (lambda: fh.fore(500.0, 0.5), "keep"),
+    "GSORE restart": (lambda: fh.sore(800.0, 0.5, gamma=0.3), "restart"),
+    "PI+CgLp (coupled) restart": (lambda: fh.pi_cglp(1.0, 100.0, 300.0, 3e4, 0.2), "restart"),
+    "fractional CgLp (coupled) keep": (lambda: fh.cglp(300.0, 3e4, 0.2, alpha=0.6), "keep"),
 }
 
 

@@ -88,8 +88,9 @@ def _array(values: Any, ctype: str) -> str:
     return "{" + ", ".join(_num(v, ctype) for v in np.ravel(values)) + "}"
 
 
-def _filter_code(prefix: str, f: Any, ctype: str, real: str) -> tuple[str, str, str]:
-    """(struct members, static data, step function) of one filter."""
+def _filter_code(prefix: str, f: Any, ctype: str, real: str, peek: bool = False) -> tuple[str, str, str]:
+    """(struct members, static data, step function) of one filter (and its ``peek``, the output
+    for a zero input without advancing, when asked: reset controllers solve each sample with it)."""
     if f.sos is not None:
         ns = f.sos.shape[0]
         rows = ",\n    ".join(_array(s, ctype) for s in f.sos)
@@ -104,6 +105,12 @@ def _filter_code(prefix: str, f: Any, ctype: str, real: str) -> tuple[str, str, 
             f"        z[i][1] = c[2] * x - c[5] * y;\n"
             f"        x = y;\n    }}\n    return x;\n}}\n"
         )
+        if peek:
+            step += (
+                f"static {real} {prefix}_peek({real} (*z)[2])\n{{\n"
+                f"    int i;\n    {real} x = 0;\n    for (i = 0; i < {ns}; ++i) {{\n"
+                f"        x = {prefix}_SOS[i][0] * x + z[i][0];\n    }}\n    return x;\n}}\n"
+            )
         return members, data, step
     nb, na = len(f.b) - 1, len(f.a) - 1
     data = f"static const {real} {prefix}_B[{nb + 1}] = {_array(f.b, ctype)};\n"
@@ -120,6 +127,15 @@ def _filter_code(prefix: str, f: Any, ctype: str, real: str) -> tuple[str, str, 
         f"    if ({na} > 0) uh[0] = acc;\n"
         f"    return acc;\n}}\n"
     )
+    if peek:
+        step += (
+            f"static {real} {prefix}_peek({real} *eh, {real} *uh)\n{{\n"
+            f"    int j;\n    {real} acc = 0;\n"
+            f"    (void)eh;\n    (void)uh;\n"
+            f"    for (j = 1; j <= {nb}; ++j) acc += {prefix}_B[j] * eh[j - 1];\n"
+            f"    for (j = 1; j <= {na}; ++j) acc -= {prefix}_A[j] * uh[j - 1];\n"
+            f"    return acc;\n}}\n"
+        )
     return members, data, step
 
 
@@ -127,6 +143,13 @@ def _call(prefix: str, f: Any, state: str, x: str) -> str:
     if f.sos is not None:
         return f"{prefix}_step({state}->{prefix}_z, {x})"
     return f"{prefix}_step({state}->{prefix}_eh, {state}->{prefix}_uh, {x})"
+
+
+def _peek(prefix: str, f: Any, state: str) -> str:
+    """The filter's output for a zero input (its state's contribution), without advancing it."""
+    if f.sos is not None:
+        return f"{prefix}_peek({state}->{prefix}_z)"
+    return f"{prefix}_peek({state}->{prefix}_eh, {state}->{prefix}_uh)"
 
 
 def _clear(prefix: str, f: Any, state: str) -> str:
@@ -240,10 +263,18 @@ def _reset_step(reset: Any, filters: list[Any], name: str, dtype: str, real: str
     """File-scope data and the body of ``step`` for a reset controller: the filters, the
     condition, the reset of each reset state under the memory policy, and the output."""
     K, n = reset.model, len(filters)
-    body = []
-    for i, f in enumerate(filters):
-        call = _call(f"{name}_f{i}", f, "s", f"{_num(K.B_r[i], dtype)} * e")
-        body.append(f"    s->x[{i}] = {call} + s->offset[{i}];")
+    d, Minv, A = reset.feedthrough, reset.loop_inverse, np.asarray(K.A_r)
+    body = [f"    {real} w[{n}], v[{n}];"]
+    for i, f in enumerate(filters):  # w = d ⊙ B_r e + q + o
+        dB = _num(d[i] * K.B_r[i], dtype)
+        body.append(f"    w[{i}] = {dB} * e + {_peek(f'{name}_f{i}', f, 's')} + s->offset[{i}];")
+    for i in range(n):  # x = (I - diag(d) A_r)^{-1} w
+        row = " + ".join(f"{_num(Minv[i, j], dtype)} * w[{j}]" for j in range(n) if Minv[i, j] != 0)
+        body.append(f"    s->x[{i}] = {row or '0'};")
+    for i, f in enumerate(filters):  # v = A_r x + B_r e drives the integrators
+        row = " + ".join(f"{_num(A[i, j], dtype)} * s->x[{j}]" for j in range(n) if A[i, j] != 0)
+        body.append(f"    v[{i}] = {row + ' + ' if row else ''}{_num(K.B_r[i], dtype)} * e;")
+        body.append(f"    (void){_call(f'{name}_f{i}', f, 's', f'v[{i}]')};")
     data, fire = _condition_code(K.condition, name, reset.Ts)
     body += ["    {\n        int fired = 0;", *fire]
     v = _reset_value(K.reset_map, dtype)
@@ -297,7 +328,7 @@ def generate(ctrl: Any, name: str, dtype: str = "double", directory: Any = None)
         )
     members, data, steps = "", "", ""
     for i, f in enumerate(filters):
-        m, d, st = _filter_code(f"{name}_f{i}", f, dtype, real)
+        m, d, st = _filter_code(f"{name}_f{i}", f, dtype, real, peek=reset is not None)
         members, data, steps = members + m, data + d, steps + st
     body = ["    int j;", "    (void)j;", "    (void)r;", "    (void)xp;"]
     if reset is None:

@@ -1,13 +1,18 @@
 """Sampled reset controllers: :class:`DiscreteResetController`.
 
-A continuous reset controller ``D^α x = A_r x + B_r e``, ``u = C_r x + D_r e + K_ff r`` with diagonal
-``A_r`` (independent states, as in every strategy of the paper) is sampled state by state: state
-``i`` is the output of the discrete filter ``F_i ≈ 1/(s^α_i - a_ii)`` driven by ``B_r[i] e`` plus an
-output offset ``o_i`` (zero until the first reset).
+A continuous reset controller ``D^α x = A_r x + B_r e``, ``u = C_r x + D_r e + K_ff r`` (any
+``A_r``: coupled states too) is sampled as its integrators: state ``i`` is the output of the
+discrete filter ``F_i ≈ s^{-α_i}`` driven by ``v_i = (A_r x + B_r e)_i``, plus an output offset
+``o_i`` (zero until the first reset), ``x_i = F_i(v_i) + o_i``; this is the continuous definition
+``x = x(t_k) + I^α_{t_k}[A_r x + B_r e]`` of a restart at ``t_k`` and ``x = Σ J_k H(t - t_k) +
+I^α[A_r x + B_r e]`` under keep, sample by sample.
 
 At every sample ``k``:
 
-1. ``e_k`` is read; each filter advances with it, ``x_i = F_i(B_r[i] e)_k + o_i``;
+1. ``e_k`` is read.  Each filter's output is ``d_i v_i + q_i``, its feedthrough ``d_i`` times the
+   new input plus ``q_i``, what its state alone gives; so ``x = d ⊙ (A_r x + B_r e) + q + o`` is
+   solved, ``x = (I - diag(d) A_r)^{-1} (d ⊙ B_r e + q + o)``, and every filter advances with
+   ``v = A_r x + B_r e`` (a diagonal ``A_r = 0``, the Clegg and CI^α states, has ``x = d B_r e + q + o``);
 2. the condition is evaluated at the sample: a zero crossing fires when the sign of ``e_k`` differs
    from the last non-zero sign in the continuous condition's direction; fixed instants fire at the
    sample nearest each instant (``round(t/Ts)``);
@@ -19,22 +24,28 @@ At every sample ``k``:
        the filter state is cleared and ``o_i = x⁺_i``: the fractional integral starts again from
        the reset, the discrete counterpart of ``memory="restart"``;
    ``"keep"``
-       the filter state (its memory of past errors) is kept and ``o_i`` absorbs the jump,
+       the filter state (its memory of past inputs) is kept and ``o_i`` absorbs the jump,
        ``o_i += x⁺_i - x_i``: the counterpart of ``memory="keep"``.
 
    For an integer-order state (``α = 1``) both give the same sequence under ``"gl"`` only (its
-   integrator is a running sum of ``T e_k``).  The Tustin-based methods (``"tustin-cfe"``,
-   ``"oustaloup-tustin"``) integrate by ``g (e_k + e_{k-1})`` (``g = T/2``, or ``tan(pT/2)/p``
-   prewarped at ``p``): the filter state cleared by ``"restart"`` holds the pending ``g e_k``, so
-   until the next reset the two differ by ``g·e_k``, ``k`` the last reset sample (the reset
+   integrator is a running sum of ``T v_k``).  The Tustin-based methods (``"tustin-cfe"``,
+   ``"oustaloup-tustin"``) integrate by ``g (v_k + v_{k-1})`` (``g = T/2``, or ``tan(pT/2)/p``
+   prewarped at ``p``): the filter state cleared by ``"restart"`` holds the pending ``g v_k``, so
+   until the next reset the two differ by ``g·v_k``, ``k`` the last reset sample (the reset
    sample's half of the trapezoid);
 4. ``u_k = C_r x + D_r e_k + K_ff r_k``.
+
+A state with its own dynamics (``a_ii ≠ 0``, a FORE) keeps them after a reset: the offset is
+integrated through ``A_r`` like any value of ``x``.  (Until 0.x the sampled state was the filter
+``1/(s^α - a_ii)`` of ``e`` plus a constant offset, which froze a partial reset's value instead of
+letting it decay: a FORE with ``γ = 0.5`` was off by a third of its amplitude.)
 """
 
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from functools import cached_property
 from typing import Any
 
 import numpy as np
@@ -65,7 +76,7 @@ class DiscreteResetController(SampledController):
     Ts : float
         Sampling period (s).
     filters : tuple of DiscreteController
-        ``F_i ≈ 1/(s^α_i - a_ii)``, one per state.
+        ``F_i ≈ s^{-α_i}``, one per state (the integrators; ``A_r`` is closed around them).
     memory : {"restart", "keep"}
 
     Examples
@@ -86,6 +97,17 @@ class DiscreteResetController(SampledController):
     def reset_mask(self) -> NDArray[np.bool_]:
         """The states a reset changes."""
         return np.asarray(self.model.reset_mask)
+
+    @cached_property
+    def feedthrough(self) -> NDArray[np.float64]:
+        """``d_i``: each filter's output for a unit input from the zero state."""
+        return np.array([f.step(1.0, f.initial_state())[0] for f in self.filters])
+
+    @cached_property
+    def loop_inverse(self) -> NDArray[np.float64]:
+        """``(I - diag(d) A_r)^{-1}``, which solves the sample's ``x`` (see the module docstring)."""
+        M = np.eye(len(self.filters)) - self.feedthrough[:, None] * np.asarray(self.model.A_r)
+        return np.asarray(np.linalg.inv(M))
 
     def runner(self) -> _ResetRunner:
         """A fresh evaluator with ``update(t, e, r, xp) -> (u, reset fired)``."""
@@ -162,11 +184,14 @@ class _ResetRunner(SampleRunner):
         )
 
     def update(self, t: float, e: float, r: float, xp: NDArray[np.float64]) -> tuple[float, bool]:
-        K = self.c.model
-        x = np.empty(len(self.c.filters))
-        for i, f in enumerate(self.c.filters):
-            y, self.states[i] = f.step(K.B_r[i] * e, self.states[i], self.dtype)
-            x[i] = y + self.offset[i]
+        K, c = self.c.model, self.c
+        q = np.array(
+            [f.step(0.0, self.states[i], self.dtype)[0] for i, f in enumerate(c.filters)], dtype=float
+        )
+        x = c.loop_inverse @ (c.feedthrough * K.B_r * e + q + self.offset)
+        v = K.A_r @ x + K.B_r * e
+        for i, f in enumerate(c.filters):
+            _, self.states[i] = f.step(float(v[i]), self.states[i], self.dtype)
         fired = self._fires(e)
         if fired:
             target = K.reset(ResetContext(t, r, e, x.copy(), np.asarray(xp, dtype=float)))
@@ -195,11 +220,15 @@ def discretize_reset(
 
     if not isinstance(memory, str) or memory not in DISCRETE_MEMORY:
         raise ModelError(f"memory must be one of {DISCRETE_MEMORY}, got {memory!r}")
-    A = np.asarray(C.A_r)
-    if np.any(A - np.diag(np.diag(A))):
-        raise ModelError("sampled reset controllers need a diagonal A_r (independent states)")
     filters = []
     for i in range(C.nstates):
-        F = FractionalTransferFunction(((1.0, 0.0),), ((1.0, float(C.alpha[i])), (-float(A[i, i]), 0.0)))
+        F = FractionalTransferFunction(((1.0, 0.0),), ((1.0, float(C.alpha[i])),))
         filters.append(discretize(F, Ts, method, band=band))
-    return DiscreteResetController(C, Ts, method, tuple(filters), memory)
+    out = DiscreteResetController(C, Ts, method, tuple(filters), memory)
+    M = np.eye(C.nstates) - out.feedthrough[:, None] * np.asarray(C.A_r)
+    if np.linalg.cond(M) > 1e12:
+        raise ModelError(
+            f"Ts = {Ts:g} s: the sample's equation (I - diag(d) A_r) x = ... is singular (d, the "
+            f"integrators' feedthrough, = {out.feedthrough.tolist()}); use a smaller Ts"
+        )
+    return out

@@ -11,7 +11,15 @@ from frachybrid.plotting.lines import envelope
 from frachybrid.plotting.text import literal
 from frachybrid.report.examples.common import ExampleResult
 
-__all__ = ["CAPTIONS", "example_figures", "phase_difference_figure", "responses_figure", "sweep_figure"]
+__all__ = [
+    "CAPTIONS",
+    "closed_loop_figure",
+    "example_figures",
+    "hosidf_figure",
+    "phase_difference_figure",
+    "responses_figure",
+    "sweep_figure",
+]
 
 #: Figure captions by file stem.
 CAPTIONS = {
@@ -35,6 +43,13 @@ CAPTIONS = {
     "(1 = a limit cycle is detected in the second half of the run).",
     "microactuator_general_reset_alpha_gain": "General reset on the PZT micro-actuator: overshoot (%) over the "
     "integrator order α × the reset value gain K.",
+    "servo_closed_loop": "Servomotor PCI and FPCI (PI^α + CI^α, α = 0.75): pseudo-sensitivity |S∞(ω)|, the peak "
+    "error for r = sin ωt from the closed-loop HOSISFs, against the base linear loop's |S|; crosses where the "
+    "loop resets more than twice per period (the values there are not the loop's).",
+    "servo_hosidf": "Servomotor reset controllers: magnitudes of the first, third and fifth HOSIDFs (memory keep).",
+    "microactuator_closed_loop": "PZT micro-actuator PCI: pseudo-sensitivity |S∞(ω)| against the base loop's |S|; "
+    "crosses where more than two resets per period happen.",
+    "microactuator_hosidf": "PZT micro-actuator PCI: magnitudes of its first, third and fifth HOSIDFs.",
     "vehicle_robustness_pm": "Vehicle under ±20 % uncertainty in both subsystems' gains and poles: CDF of the "
     "worst phase margin for the paper's FPI and PID; the dashed line is 75°.",
 }
@@ -139,3 +154,46 @@ def example_figures(res: ExampleResult) -> dict[str, Any]:
     from frachybrid.report.examples import EXAMPLES
 
     return EXAMPLES[res.name].figures(res)
+
+
+def closed_loop_figure(curves: dict[str, Any], title: str) -> Any:
+    """Pseudo-sensitivity against the base loop's |S| (dB), per controller; flagged points crossed."""
+    fig, ax = _figure(1, figsize=(6.5, 3.6))
+    for i, (name, ps) in enumerate(curves.items()):
+        color = f"C{i}"
+        db = 20 * np.log10(ps.magnitude)
+        ax.semilogx(ps.omega, db, color=color, label=f"{name}: |S∞| (reset)")
+        ax.semilogx(
+            ps.omega, 20 * np.log10(np.abs(ps.linear)), "--", color=color, label=f"{name}: linear |S|"
+        )
+        bad = ~ps.two_resets
+        if bad.any():
+            ax.semilogx(ps.omega[bad], db[bad], "x", color=color, markersize=4)
+    ax.set_xlabel("ω (rad/s)")
+    ax.set_ylabel("magnitude (dB)")
+    ax.set_title(title + " (×: more than two resets per period)")
+    ax.grid(True, alpha=0.3)
+    ax.legend(fontsize=7)
+    fig.tight_layout()
+    return fig
+
+
+def hosidf_figure(data: dict[str, Any], title: str) -> Any:
+    """|H_1|, |H_3|, |H_5| of each reset controller (dB)."""
+    fig, ax = _figure(1, figsize=(6.5, 3.6))
+    for i, (name, (w, H)) in enumerate(data.items()):
+        for j, (n, style) in enumerate(zip((1, 3, 5), ("-", "--", ":"), strict=True)):
+            ax.semilogx(
+                w,
+                20 * np.log10(np.maximum(np.abs(H[:, j]), 1e-300)),
+                style,
+                color=f"C{i}",
+                label=f"{name}: H_{n}",
+            )
+    ax.set_xlabel("ω (rad/s)")
+    ax.set_ylabel("magnitude (dB)")
+    ax.set_title(title)
+    ax.grid(True, alpha=0.3)
+    ax.legend(fontsize=7, ncol=2)
+    fig.tight_layout()
+    return fig

@@ -111,6 +111,12 @@ class PseudoSensitivity:
     error_estimate: NDArray[np.float64]
     settings: dict[str, Any] = field(default_factory=dict)
 
+    def valid_peak_index(self) -> int:
+        """Index of the largest ``magnitude`` where two resets per period hold (-1 if nowhere)."""
+        if not self.two_resets.any():
+            return -1
+        return int(np.argmax(np.where(self.two_resets, self.magnitude, -np.inf)))
+
     def to_pandas(self) -> Any:
         """A DataFrame over ``omega``: the magnitude, ``|S|`` of the base loop, the flags, ``|S_n|``."""
         import pandas as pd
@@ -135,14 +141,14 @@ class PseudoSensitivity:
     def _repr_html_(self) -> str:
         from frachybrid._repr import summary_html
 
-        k = int(np.argmax(self.magnitude))
+        k = self.valid_peak_index()
         return summary_html(
             "Pseudo-sensitivity",
             [
                 ("frequencies", int(self.omega.size)),
                 ("harmonics", f"1..{self.harmonics[-1]} (odd)"),
-                ("peak |S∞|", float(self.magnitude[k])),
-                ("at ω (rad/s)", float(self.omega[k])),
+                ("peak |S∞| where two resets hold", float(self.magnitude[k]) if k >= 0 else "nowhere"),
+                ("at ω (rad/s)", float(self.omega[k]) if k >= 0 else "—"),
                 ("peak linear |S|", float(np.max(np.abs(self.linear)))),
                 ("two resets per period", bool(self.two_resets.all())),
             ],

@@ -393,13 +393,14 @@ def _closed_loop_rows(st: Study) -> list[dict[str, Any]]:
         except Exception as exc:  # the analysis does not describe this loop: say why
             rows.append({"subsystem": i, "skipped": " ".join(str(exc).split())})
             continue
-        k, kl = int(np.argmax(ps.magnitude)), int(np.argmax(np.abs(ps.linear)))
+        k, kl = ps.valid_peak_index(), int(np.argmax(np.abs(ps.linear)))
         bad = ps.omega[~ps.two_resets]
         rows.append(
             {
                 "subsystem": i,
-                "peak_pseudo_sensitivity_db": 20 * math.log10(float(ps.magnitude[k])),
-                "at_omega": float(ps.omega[k]),
+                # over the frequencies where two resets per period hold (elsewhere not the loop's)
+                "peak_pseudo_sensitivity_db": 20 * math.log10(float(ps.magnitude[k])) if k >= 0 else None,
+                "at_omega": float(ps.omega[k]) if k >= 0 else None,
                 "peak_linear_sensitivity_db": 20 * math.log10(float(abs(ps.linear[kl]))),
                 "linear_at_omega": float(ps.omega[kl]),
                 "two_resets_everywhere": bool(ps.two_resets.all()),

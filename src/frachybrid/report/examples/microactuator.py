@@ -11,6 +11,7 @@ import numpy as np
 
 import frachybrid as fh
 from frachybrid.report.compare import claim, compare
+from frachybrid.report.examples.closed_loop import closed_loop_study
 from frachybrid.report.examples.common import (
     DT_HALVING,
     PRINTED,
@@ -398,13 +399,15 @@ def run(fast: bool = False, progress: Progress = _noop) -> ExampleResult:  # noq
         "Zheng": "E1=-2.8e-4, E2=-6.8e-7, G=0.0014, period 1 ms; plant states y, y'",
         "periodic general reset": "period 1 ms",
     }
+    pci = build_controller(scenario(STRATEGIES["PCI"]).controller)
+    closed_loop_study(out, "microactuator", PZT, {"PCI": pci}, fast, progress)
     out.elapsed = time.perf_counter() - t0
     return out
 
 
 def figures(res: ExampleResult) -> dict[str, Any]:
     """Figs. 5-7 and the PCI limit cycle."""
-    from frachybrid.report.figures import PZT_UNITS, responses_figure
+    from frachybrid.report.figures import PZT_UNITS, closed_loop_figure, hosidf_figure, responses_figure
 
     f = res.figures
     return {
@@ -420,6 +423,12 @@ def figures(res: ExampleResult) -> dict[str, Any]:
         "microactuator_general_reset_alpha_gain": f["general_reset_alpha_gain"].plot("overshoot_pct"),
         "microactuator_pci_limit_cycle": responses_figure(
             {"PCI": f["pci_limit_cycle"]}, "PCI over 100 ms: limit cycle", 1e3, "ms", **PZT_UNITS
+        ),
+        "microactuator_closed_loop": closed_loop_figure(
+            f["microactuator_closed_loop"], "Micro-actuator PCI — pseudo-sensitivity"
+        ),
+        "microactuator_hosidf": hosidf_figure(
+            f["microactuator_hosidf"], "Micro-actuator — HOSIDFs of the PCI"
         ),
     }
 

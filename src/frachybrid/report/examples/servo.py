@@ -12,6 +12,7 @@ import numpy as np
 
 import frachybrid as fh
 from frachybrid.report.compare import claim, compare, computed
+from frachybrid.report.examples.closed_loop import closed_loop_study
 from frachybrid.report.examples.common import (
     DENSER_GRID,
     PRINTED,
@@ -464,13 +465,20 @@ def run(fast: bool = False, progress: Progress = _noop) -> ExampleResult:  # noq
         f"below α = {boundary:.3f}",
         "memory": "restart (the semantics table repeats the FPCI sweep under keep and oustaloup)",
     }
+    closed_loop_study(out, "servo", SERVO, resets, fast, progress)
     out.elapsed = time.perf_counter() - t0
     return out
 
 
 def figures(res: ExampleResult) -> dict[str, Any]:
     """Base and reset step responses; the FPCI α sweep."""
-    from frachybrid.report.figures import SERVO_UNITS, responses_figure, sweep_figure
+    from frachybrid.report.figures import (
+        SERVO_UNITS,
+        closed_loop_figure,
+        hosidf_figure,
+        responses_figure,
+        sweep_figure,
+    )
 
     f = res.figures
     return {
@@ -479,6 +487,10 @@ def figures(res: ExampleResult) -> dict[str, Any]:
         "servo_fpci_sweep": sweep_figure(f["fpci_sweep"]),
         "servo_fpci_alpha_preset_overshoot": f["fpci_alpha_preset"].plot("overshoot_pct"),
         "servo_fpci_alpha_preset_limit_cycle": f["fpci_alpha_preset"].plot("limit_cycle"),
+        "servo_closed_loop": closed_loop_figure(f["servo_closed_loop"], "Servomotor — pseudo-sensitivity"),
+        "servo_hosidf": hosidf_figure(
+            f["servo_hosidf"], "Servomotor — HOSIDFs of the reset controllers (keep)"
+        ),
     }
 
 
