@@ -221,6 +221,10 @@ RESETS = {
     "GSORE restart": (lambda: fh.sore(800.0, 0.5, gamma=0.3), "restart"),
     "PI+CgLp (coupled) restart": (lambda: fh.pi_cglp(1.0, 100.0, 300.0, 3e4, 0.2), "restart"),
     "fractional CgLp (coupled) keep": (lambda: fh.cglp(300.0, 3e4, 0.2, alpha=0.6), "keep"),
+    "FORE with a shaping filter": (
+        lambda: fh.fore(500.0, 0.2).with_shaping("(s/300+1)/(s/3e4+1)"),
+        "restart",
+    ),
 }
 
 

@@ -16,24 +16,30 @@ ELEMENTS = {
     "GSORE": fh.sore(2.0, 0.5, gamma=0.3),
     "CgLp": fh.cglp(0.5, 20.0, 0.2),
     "PI+CgLp": fh.pi_cglp(1.0, 0.2, 0.5, 20.0, 0.2),
+    "FORE, shaped trigger": fh.fore(1.0, 0.3).with_shaping("(s/0.5+1)/(s/50+1)"),
+    "CgLp, lagged trigger": fh.cglp(0.5, 20.0, 0.2).with_shaping("1/(s/2+1)"),
 }
 
 
 @pytest.mark.parametrize("memory", ["restart", "keep"])
 @pytest.mark.parametrize("name", list(ELEMENTS))
 def test_sampled_element_follows_the_continuous_one(name: str, memory: str) -> None:
-    C, Ts, w = ELEMENTS[name], 1e-3, 1.3
-    res = fh.simulate(fh.Loop("0", C, reference=lambda t: np.sin(w * t)), 15.0, Ts, memory=memory)
-    u, fired = fh.discretize(C, Ts, "tustin-cfe", memory=memory).simulate(np.sin(w * res.t))
-    # a sampled reset comes up to one sample late; that error dies with the fastest state (the
-    # CgLp's lead pole): skip five of its time constants after each reset
-    fast = float(np.max(np.abs(np.linalg.eigvals(C.A_r))))
-    near = np.zeros(res.t.size, bool)
+    C, Ts, w, t_final = ELEMENTS[name], 1e-3, 1.3, 15.0
+    res = fh.simulate(fh.Loop("0", C, reference=lambda t: np.sin(w * t)), t_final, Ts, memory=memory)
+    tk = np.arange(round(t_final / Ts) + 1) * Ts  # the samples (the run's grid restarts at events)
+    u, fired = fh.discretize(C, Ts, "tustin-cfe", memory=memory).simulate(np.sin(w * tk))
+    assert fired.size == res.reset_times.size  # the same resets (of e, or of the shaped C_s e)
+    lag = fired * Ts - res.reset_times  # a sampled reset fires at the first sample after
+    assert np.all((lag >= -1e-3 * Ts) & (lag <= 1.001 * Ts))
+    # a reset up to one sample late gives an error that dies with the fastest state (the CgLp's
+    # lead pole): skip five of its time constants after each reset
+    fast = float(np.max(np.abs(np.linalg.eigvals(C.augmented()[0]))))
+    near = np.zeros(tk.size, bool)
     for k in fired:
         near[max(k - 2, 0) : k + 3 + int(5 / (fast * Ts))] = True
-    scale = float(np.max(np.abs(res.u)))
-    assert fired.size == int(15.0 * w / math.pi)  # the zero crossings of sin(ωt) after t = 0
-    assert np.max(np.abs(u - res.u)[~near]) <= 5e-3 * scale
+    t, first = np.unique(res.t, return_index=True)
+    uc = np.interp(tk, t, res.u[first])
+    assert np.max(np.abs(u - uc)[~near]) <= 2e-3 * float(np.max(np.abs(res.u)))
 
 
 def test_the_partial_reset_decays_with_the_state_dynamics() -> None:

@@ -212,7 +212,7 @@ def _zero_crossing_code(cond: Any, name: str, Ts: float) -> tuple[str, list[str]
         "falling": "sg < 0 && s->last_sign > 0",
     }[cond.direction]
     return "", [
-        "        int sg = (e > 0) - (e < 0);",
+        "        int sg = (es > 0) - (es < 0);",
         f"        if (sg != 0 && s->last_sign != 0 && {want}) fired = 1;",
         "        if (sg != 0) s->last_sign = sg;",
     ]
@@ -275,6 +275,9 @@ def _reset_step(reset: Any, filters: list[Any], name: str, dtype: str, real: str
         row = " + ".join(f"{_num(A[i, j], dtype)} * s->x[{j}]" for j in range(n) if A[i, j] != 0)
         body.append(f"    v[{i}] = {row + ' + ' if row else ''}{_num(K.B_r[i], dtype)} * e;")
         body.append(f"    (void){_call(f'{name}_f{i}', f, 's', f'v[{i}]')};")
+    if isinstance(K.condition, ZeroCrossing):  # the trigger: e, or the shaping filter's output
+        es = "e" if reset.trigger is None else _call(f"{name}_fs", reset.trigger, "s", "e")
+        body.append(f"    {real} es = {es};")
     data, fire = _condition_code(K.condition, name, reset.Ts)
     body += ["    {\n        int fired = 0;", *fire]
     v = _reset_value(K.reset_map, dtype)
@@ -329,6 +332,9 @@ def generate(ctrl: Any, name: str, dtype: str = "double", directory: Any = None)
     members, data, steps = "", "", ""
     for i, f in enumerate(filters):
         m, d, st = _filter_code(f"{name}_f{i}", f, dtype, real, peek=reset is not None)
+        members, data, steps = members + m, data + d, steps + st
+    if reset is not None and reset.trigger is not None:
+        m, d, st = _filter_code(f"{name}_fs", reset.trigger, dtype, real)
         members, data, steps = members + m, data + d, steps + st
     body = ["    int j;", "    (void)j;", "    (void)r;", "    (void)xp;"]
     if reset is None:

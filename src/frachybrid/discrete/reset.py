@@ -13,8 +13,9 @@ At every sample ``k``:
    new input plus ``q_i``, what its state alone gives; so ``x = d ⊙ (A_r x + B_r e) + q + o`` is
    solved, ``x = (I - diag(d) A_r)^{-1} (d ⊙ B_r e + q + o)``, and every filter advances with
    ``v = A_r x + B_r e`` (a diagonal ``A_r = 0``, the Clegg and CI^α states, has ``x = d B_r e + q + o``);
-2. the condition is evaluated at the sample: a zero crossing fires when the sign of ``e_k`` differs
-   from the last non-zero sign in the continuous condition's direction; fixed instants fire at the
+2. the condition is evaluated at the sample: a zero crossing fires when the sign of ``e_k`` (or,
+   with a shaping filter, of its sampled output ``e_s,k = C_s(e)_k``) differs from the last
+   non-zero sign in the continuous condition's direction; fixed instants fire at the
    sample nearest each instant (``round(t/Ts)``);
 3. on a reset the target ``x⁺ = A_R x + B_R v`` is formed with the continuous reset map (``v`` = 0,
    ``K r/c_r``, the variable value, or state feedback on the plant states passed in), and each
@@ -78,6 +79,9 @@ class DiscreteResetController(SampledController):
     filters : tuple of DiscreteController
         ``F_i ≈ s^{-α_i}``, one per state (the integrators; ``A_r`` is closed around them).
     memory : {"restart", "keep"}
+    trigger : DiscreteController or None
+        The sampled shaping filter ``C_s`` of the reset trigger: a zero crossing is tested on its
+        output ``e_s,k`` (on ``e_k`` without one).
 
     Examples
     --------
@@ -92,6 +96,7 @@ class DiscreteResetController(SampledController):
     method: DiscretizationMethod
     filters: tuple[DiscreteController, ...]
     memory: str = "restart"
+    trigger: DiscreteController | None = None
 
     @property
     def reset_mask(self) -> NDArray[np.bool_]:
@@ -157,6 +162,7 @@ class _ResetRunner(SampleRunner):
         self.offset = np.zeros(len(ctrl.filters))
         self.last_sign = 0.0
         self.k = 0
+        self.trigger_state = None if ctrl.trigger is None else ctrl.trigger.initial_state(self.dtype)
 
     def _fires(self, e: float) -> bool:
         cond = self.c.model.condition
@@ -192,7 +198,10 @@ class _ResetRunner(SampleRunner):
         v = K.A_r @ x + K.B_r * e
         for i, f in enumerate(c.filters):
             _, self.states[i] = f.step(float(v[i]), self.states[i], self.dtype)
-        fired = self._fires(e)
+        es = e
+        if c.trigger is not None:
+            es, self.trigger_state = c.trigger.step(e, self.trigger_state, self.dtype)
+        fired = self._fires(float(es))
         if fired:
             target = K.reset(ResetContext(t, r, e, x.copy(), np.asarray(xp, dtype=float)))
             for i in np.nonzero(K.reset_mask)[0].tolist():
@@ -224,7 +233,8 @@ def discretize_reset(
     for i in range(C.nstates):
         F = FractionalTransferFunction(((1.0, 0.0),), ((1.0, float(C.alpha[i])),))
         filters.append(discretize(F, Ts, method, band=band))
-    out = DiscreteResetController(C, Ts, method, tuple(filters), memory)
+    trigger = None if C.shaping is None else discretize(C.shaping, Ts, method, band=band)
+    out = DiscreteResetController(C, Ts, method, tuple(filters), memory, trigger)
     M = np.eye(C.nstates) - out.feedthrough[:, None] * np.asarray(C.A_r)
     if np.linalg.cond(M) > 1e12:
         raise ModelError(

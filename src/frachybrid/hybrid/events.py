@@ -54,7 +54,7 @@ __all__ = [
 ]
 
 #: Loop signals that are linear in the closed-loop state (their crossings are detected in compiled code).
-LINEAR_SIGNALS = ("e", "y", "u")
+LINEAR_SIGNALS = ("e", "y", "u", "e_s")
 Direction = Literal["either", "rising", "falling"]
 _DIRECTION_CODE = {"either": 0.0, "rising": 1.0, "falling": -1.0}
 
@@ -65,8 +65,9 @@ class Crossing:
 
     Parameters
     ----------
-    signal : {"e", "y", "u"}, optional
-        A linear loop signal (error, output, control): detected in compiled code and located at
+    signal : {"e", "y", "u", "e_s"}, optional
+        A linear loop signal (error, output, control, reset trigger ``e_s``: ``C_s e`` with a
+        controller's shaping filter, else ``e``): detected in compiled code and located at
         the flow's order (bisection on the exact flow for integer-order loops, quadratic interpolation
         for the fractional solver).
     fn : callable, optional

@@ -52,6 +52,8 @@ class LoopMatrices:
         ``D^α X = A X + B w``.
     Y, Yw, U, Uw, E, Ew : ndarray
         Rows of ``y``, ``u``, ``e`` on the state and on ``w = [r, d, n]``.
+    ES, ESw : ndarray, optional
+        Rows of the reset-trigger signal ``e_s`` (``C_s e`` with a shaping filter; default ``e``).
 
     Examples
     --------
@@ -69,23 +71,35 @@ class LoopMatrices:
     Uw: NDArray[np.float64]
     E: NDArray[np.float64]
     Ew: NDArray[np.float64]
+    ES: NDArray[np.float64] = None  # type: ignore[assignment]  # (set to E in __post_init__)
+    ESw: NDArray[np.float64] = None  # type: ignore[assignment]
+
+    def __post_init__(self) -> None:
+        if self.ES is None:
+            object.__setattr__(self, "ES", self.E)
+            object.__setattr__(self, "ESw", self.Ew)
 
     def __getitem__(self, name: str) -> NDArray[np.float64]:
         return getattr(self, name)
 
     def signal(self, name: str) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-        """``(row on X, row on w)`` of the linear signal ``"y"``, ``"u"`` or ``"e"``."""
-        return {"y": (self.Y, self.Yw), "u": (self.U, self.Uw), "e": (self.E, self.Ew)}[name]
+        """``(row on X, row on w)`` of the linear signal ``"y"``, ``"u"``, ``"e"`` or ``"e_s"``."""
+        rows = {"y": (self.Y, self.Yw), "u": (self.U, self.Uw), "e": (self.E, self.Ew)}
+        rows["e_s"] = (self.ES, self.ESw)
+        return rows[name]
 
     def signals(self, X: NDArray[np.float64], W: NDArray[np.float64]) -> dict[str, NDArray[np.float64]]:
-        """The loop signals ``r, y, u, e, d, n`` on samples (rows of ``X`` and ``W``)."""
+        """The loop signals ``r, y, u, e, d, n`` and the reset trigger ``e_s`` on samples (rows of
+        ``X`` and ``W``)."""
+        e = X @ self.E + W @ self.Ew
         return {
             "r": W[:, 0],
             "y": X @ self.Y + W @ self.Yw,
             "u": X @ self.U + W @ self.Uw,
-            "e": X @ self.E + W @ self.Ew,
+            "e": e,
             "d": W[:, 1],
             "n": W[:, 2],
+            "e_s": e if self.ES is self.E else X @ self.ES + W @ self.ESw,
         }
 
     def scales(self, X: NDArray[np.float64], W: NDArray[np.float64]) -> dict[str, NDArray[np.float64]]:
@@ -97,6 +111,7 @@ class LoopMatrices:
                 ("y", (self.Y, self.Yw)),
                 ("u", (self.U, self.Uw)),
                 ("e", (self.E, self.Ew)),
+                ("e_s", (self.ES, self.ESw)),
             )
         }
 
@@ -127,15 +142,9 @@ def _controller(K: Any, derivative_filter: float | None) -> ControllerRealizatio
         # sampled-data loop: one state, the zero-order-held output, updated by the sampler's events
         return ControllerRealization(np.zeros((1, 1)), np.zeros(1), np.ones(1), 0.0, np.ones(1), None, 0.0, K)
     if isinstance(K, ResetController):
+        A, B, C, D, alpha = K.augmented()  # with a shaping filter's states after the controller's
         return ControllerRealization(
-            np.asarray(K.A_r),
-            np.asarray(K.B_r),
-            np.asarray(K.C_r),
-            K.D_r,
-            np.asarray(K.alpha),
-            K,
-            K.feedforward,
-            K,
+            np.asarray(A), np.asarray(B), np.asarray(C), D, np.asarray(alpha), K, K.feedforward, K
         )
     if isinstance(K, FractionalStateSpace):
         sys = K
@@ -259,7 +268,11 @@ class Loop:
         A[:npl] += np.outer(Bp, Ux)
         A[npl:] += np.outer(c.B, Ex)
         B = np.vstack([np.outer(Bp, Uw), np.outer(c.B, Ew)])
-        return LoopMatrices(A, B, Yx, Yw, Ux, Uw, Ex, Ew)
+        if c.reset is None or c.reset.shaping is None:
+            return LoopMatrices(A, B, Yx, Yw, Ux, Uw, Ex, Ew)
+        row, ds = c.reset.trigger()  # e_s = C_s x_s + D_s e
+        ES = ds * Ex + np.concatenate([np.zeros(npl), row])
+        return LoopMatrices(A, B, Yx, Yw, Ux, Uw, Ex, Ew, ES, ds * Ew)
 
     def exogenous(self, t: NDArray[np.float64], left_end: bool = False) -> NDArray[np.float64]:
         """``w = [r, d, n]`` at times ``t``, shape ``(len(t), 3)``; optionally the last as a left limit."""

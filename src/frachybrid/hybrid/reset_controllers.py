@@ -90,7 +90,7 @@ class ResetCondition(EventSource):
 
 @dataclass(frozen=True)
 class ZeroCrossing(ResetCondition):
-    """Reset when the error crosses zero.
+    """Reset when the error crosses zero (or the shaped error ``C_s e``, see ``ResetController(shaping=)``).
 
     Parameters
     ----------
@@ -113,8 +113,9 @@ class ZeroCrossing(ResetCondition):
             raise ModelError(f"direction must be 'either', 'rising' or 'falling', got {self.direction!r}")
 
     def indicator(self, mode: int) -> Crossing:
-        """The error ``e`` crossing zero in :attr:`direction` (detected in compiled code)."""
-        return Crossing("e", direction=self.direction)
+        """The reset trigger ``e_s`` crossing zero in :attr:`direction` (detected in compiled code):
+        the error ``e``, or ``C_s e`` when the controller has a shaping filter."""
+        return Crossing("e_s", direction=self.direction)
 
 
 #: Most reset instants a :class:`FixedInstants` condition may schedule in one run (a stated budget).
@@ -472,6 +473,12 @@ class ResetController:
     feedforward : float
         Static gain ``K`` added as ``u += K r`` at all times (reset PI with feedforward).
     name : str
+    shaping : model, optional
+        A proper shaping filter ``C_s(s)`` in the reset-trigger path: a :class:`ZeroCrossing`
+        condition then fires at the zero crossings of ``e_s = C_s e`` instead of ``e``.  Its
+        states (never reset) follow the controller's in the simulated state, ``[x_r, x_s]``
+        (:meth:`augmented`); a string, transfer function or python-control model (kept as a
+        :class:`~frachybrid.FractionalTransferFunction`).
 
     Examples
     --------
@@ -492,6 +499,8 @@ class ResetController:
     B_R: NDArray[np.float64]
     feedforward: float = 0.0
     name: str = field(default="reset controller")
+    shaping: Any = None
+    _shaping_ss: Any = field(default=None, repr=False)
 
     def __init__(
         self,
@@ -506,6 +515,7 @@ class ResetController:
         B_R: ArrayLike | None = None,
         feedforward: float = 0.0,
         name: str = "reset controller",
+        shaping: Any = None,
     ) -> None:
         A = np.atleast_2d(_checks.real_array(A_r, "A_r"))
         n = A.shape[0]
@@ -541,6 +551,16 @@ class ResetController:
         if not isinstance(name, str):
             raise ModelError(f"name must be a string, got {type(name).__name__}")
         object.__setattr__(self, "name", name)
+        object.__setattr__(self, "shaping", None if shaping is None else shaping_filter(shaping))
+        if self.shaping is not None:
+            from frachybrid.models.statespace import realize
+
+            object.__setattr__(self, "_shaping_ss", realize(self.shaping))
+        if self.shaping is not None and not isinstance(cond, ZeroCrossing):
+            raise ModelError(
+                f"shaping: a shaping filter shapes the zero-crossing trigger; the condition is "
+                f"{type(cond).__name__}"
+            )
 
     @property
     def nstates(self) -> int:
@@ -553,8 +573,60 @@ class ResetController:
         return np.asarray(np.any(np.eye(self.nstates) != self.A_R, axis=1) | (self.B_R != 0))
 
     def reset(self, ctx: ResetContext) -> NDArray[np.float64]:
-        """``x_r⁺ = A_R x_r + B_R v``."""
-        return np.asarray(self.A_R @ ctx.x_r + self.B_R * self.reset_map.value(ctx), dtype=float)
+        """``x_r⁺ = A_R x_r + B_R v`` (shaping-filter states, after the ``n`` controller states in
+        ``ctx.x_r``, are never reset)."""
+        n = self.nstates
+        head = np.asarray(self.A_R @ ctx.x_r[:n] + self.B_R * self.reset_map.value(ctx), dtype=float)
+        return head if ctx.x_r.size == n else np.concatenate([head, ctx.x_r[n:]])
+
+    def with_shaping(self, shaping: Any) -> ResetController:
+        """The same controller with the shaping filter ``C_s`` in its reset-trigger path (None: without).
+
+        Examples
+        --------
+        >>> import frachybrid as fh
+        >>> C = fh.fore(1.0).with_shaping("(s/2+1)/(s/20+1)")  # reset at zero crossings of a lead of e
+        >>> C.augmented()[0].shape
+        (2, 2)
+        """
+        return ResetController(
+            self.A_r,
+            self.B_r,
+            self.C_r,
+            self.D_r,
+            self.alpha,
+            self.condition,
+            self.reset_map,
+            self.A_R,
+            self.B_R,
+            self.feedforward,
+            self.name,
+            shaping,
+        )
+
+    def augmented(
+        self,
+    ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64], float, NDArray[np.float64]]:
+        """``(A, B, C, D, alpha)`` of the state ``[x_r, x_s]`` (controller, then shaping filter): the
+        controller as simulated.  Without a shaping filter, the controller's own matrices."""
+        if self.shaping is None:
+            return self.A_r, self.B_r, self.C_r, self.D_r, self.alpha
+        S, n = self._shaping_ss, self.nstates
+        m = S.nstates
+        A = np.zeros((n + m, n + m))
+        A[:n, :n], A[n:, n:] = self.A_r, S.A
+        B = np.concatenate([self.B_r, np.asarray(S.B)[:, 0]])
+        C = np.concatenate([self.C_r, np.zeros(m)])
+        return A, B, C, self.D_r, np.concatenate([self.alpha, S.alpha])
+
+    def trigger(self) -> tuple[NDArray[np.float64], float]:
+        """``(row on [x_r, x_s], gain on e)`` of the reset-trigger signal ``e_s = C_s x_s + D_s e``
+        (``(0, 1)``, i.e. ``e`` itself, without a shaping filter)."""
+        n = self.nstates
+        if self.shaping is None:
+            return np.zeros(n), 1.0
+        S = self._shaping_ss
+        return np.concatenate([np.zeros(n), np.asarray(S.C)[0]]), float(S.D)
 
     def base(self) -> Any:
         """The base linear controller (no resets) as a transfer function ``C_r (s^α - A_r)^{-1} B_r + D_r``.
@@ -601,6 +673,23 @@ class ResetController:
             )
             K = K + term
         return K
+
+
+def shaping_filter(model: Any) -> Any:
+    """A proper shaping filter as a transfer function (no delay, not a static gain)."""
+    from frachybrid.models.transfer import as_ftf
+
+    G = as_ftf(model, "shaping")
+    if G.delay:
+        raise ModelError(f"shaping: a delay (θ = {G.delay:g} s) is not supported in the reset trigger")
+    if G.relative_degree < 0:
+        raise ModelError(
+            f"shaping: the filter {G} is improper (relative degree {G.relative_degree:g} < 0): it "
+            "cannot be realised; add poles"
+        )
+    if all(q == 0 for _, q in G.num) and all(q == 0 for _, q in G.den):
+        raise ModelError(f"shaping: {G} is a static gain; a gain does not move zero crossings (omit it)")
+    return G
 
 
 # ----------------------------------------------------------------------------- conveniences

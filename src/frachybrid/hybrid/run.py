@@ -89,7 +89,10 @@ class _Problem:
             mats = loop.matrices(m)
             A, B = coords.lift(mats.A, mats.B)
             L = coords.L
-            systems.append(LoopMatrices(A, B, mats.Y @ L, mats.Yw, mats.U @ L, mats.Uw, mats.E @ L, mats.Ew))
+            E = mats.E @ L
+            ES = E if mats.ES is mats.E else mats.ES @ L  # the trigger: e itself, or C_s e
+            Y, U = mats.Y @ L, mats.U @ L
+            systems.append(LoopMatrices(A, B, Y, mats.Yw, U, mats.Uw, E, mats.Ew, ES, mats.ESw))
         return cls(loop, coords, systems, reset_rows)
 
     @property

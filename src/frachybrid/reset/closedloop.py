@@ -386,13 +386,17 @@ def _solve(parts: Any, ff: float, w: NDArray[np.float64], N: int, keep: int) -> 
     J = (np.asarray(C.A_R) - np.eye(C.nstates))[np.ix_(R, R)]
     K = np.eye(int(R.sum())) - J @ M
     pq = np.linalg.solve(K, (J @ np.stack([X1.real, X1.imag], axis=-1)))  # (nw, r, 2)
-    G = 2 * np.real(g.sum(axis=1))  # e(0) per unit jump
-    a1 = e1.real + np.einsum("wi,wi->w", G, pq[..., 0])
-    a2 = e1.imag + np.einsum("wi,wi->w", G, pq[..., 1])
+    # the reset trigger e_s = C_s e (e itself without a shaping filter) is zero at τ = 0
+    Cs = np.ones_like(sabs, dtype=complex) if C.shaping is None else _shaping_response(C.shaping, sabs)
+    G = 2 * np.real((Cs[..., None] * g).sum(axis=1))  # e_s(0) per unit jump
+    es1 = Cs[:, 0] * e1
+    a1 = es1.real + np.einsum("wi,wi->w", G, pq[..., 0])
+    a2 = es1.imag + np.einsum("wi,wi->w", G, pq[..., 1])
     theta = np.mod(np.arctan2(-a2, a1), math.pi)
     delta = np.sin(theta)[:, None] * pq[..., 0] + np.cos(theta)[:, None] * pq[..., 1]
     a = np.einsum("wki,wi->wk", g, delta)  # harmonics of e_Δ, τ-frame coefficients
-    mag, crossings = _peak_and_crossings(e1, theta, a, ns)
+    mag = _peak(_waveform(e1, theta, a, ns), e1, theta, a, ns)
+    crossings = _crossings(_waveform(es1, theta, Cs * a, ns))
     k = (keep + 1) // 2
     Sn = 2j * a[:, :k] * np.exp(-1j * ns[None, :k] * theta[:, None])
     Sn[:, 0] += e1
@@ -420,13 +424,33 @@ def _jump_response(ARR: NDArray[np.float64], w: NDArray[np.float64]) -> NDArray[
     return out
 
 
-def _peak_and_crossings(
+def _shaping_response(S: Any, sabs: NDArray[np.float64]) -> NDArray[np.complex128]:
+    """``C_s(jnω)`` of a shaping filter on the ``(nw, K)`` grid (its exact frequency response)."""
+    return np.asarray(S.freqresp(sabs.ravel())).reshape(sabs.shape)
+
+
+def _phases() -> NDArray[np.float64]:
+    return np.linspace(0.0, math.pi, GRID + 1)
+
+
+def _waveform(
     e1: NDArray[np.complex128], theta: NDArray[np.float64], a: NDArray[np.complex128], ns: NDArray[np.int64]
-) -> tuple[NDArray[np.float64], NDArray[np.int64]]:
-    """``max |e|`` over the half period ``ωτ ∈ [0, π]`` and the zero crossings strictly inside it."""
-    phi = np.linspace(0.0, math.pi, GRID + 1)
+) -> NDArray[np.float64]:
+    """The signal with linear part ``Im[e1 e^{j(φ + θ)}]`` and jump harmonics ``a`` on ``φ ∈ [0, π]``."""
+    phi = _phases()
     e = np.imag(e1[:, None] * np.exp(1j * (phi[None, :] + theta[:, None])))
-    e += 2 * np.real(a @ np.exp(1j * np.outer(ns, phi)))
+    return np.asarray(e + 2 * np.real(a @ np.exp(1j * np.outer(ns, phi))))
+
+
+def _peak(
+    e: NDArray[np.float64],
+    e1: NDArray[np.complex128],
+    theta: NDArray[np.float64],
+    a: NDArray[np.complex128],
+    ns: NDArray[np.int64],
+) -> NDArray[np.float64]:
+    """``max |e|`` over the half period: the grid's largest, refined at a parabola's vertex."""
+    phi = _phases()
     absv = np.abs(e)
     k = np.clip(np.argmax(absv, axis=1), 1, GRID - 1)
     rows = np.arange(e.shape[0])
@@ -435,18 +459,21 @@ def _peak_and_crossings(
     with np.errstate(divide="ignore", invalid="ignore"):
         off = np.where(den < 0, 0.5 * (y0 - y2) / den, 0.0)
     off = np.clip(off, -1.0, 1.0)
-    dphi = math.pi / GRID
     # evaluate the series at the parabola's vertex (exact value there, not the parabola's)
-    phv = phi[k] + off * dphi
+    phv = phi[k] + off * (math.pi / GRID)
     ev = np.imag(e1 * np.exp(1j * (phv + theta))) + 2 * np.real(
         np.sum(a * np.exp(1j * np.outer(phv, ns)), axis=1)
     )
-    mag = np.maximum(np.max(absv, axis=1), np.abs(ev))
+    return np.asarray(np.maximum(np.max(absv, axis=1), np.abs(ev)))
+
+
+def _crossings(e: NDArray[np.float64]) -> NDArray[np.int64]:
+    """Sign changes strictly inside the half period (values within 1e-9 of the peak count as 0)."""
     inner = e[:, 1:-1]
-    scale = np.max(absv, axis=1, keepdims=True)
+    scale = np.max(np.abs(e), axis=1, keepdims=True)
     sig = np.where(np.abs(inner) > 1e-9 * scale, np.sign(inner), 0.0)
     crossings = np.zeros(e.shape[0], dtype=np.int64)
     for r in range(e.shape[0]):
         s = sig[r][sig[r] != 0]
         crossings[r] = int(np.count_nonzero(s[1:] != s[:-1]))
-    return mag, crossings
+    return crossings

@@ -328,10 +328,12 @@ def linear_reset_hosidf(
     eye = np.eye(A.shape[0])
     ks = list(range(1, harmonics + 1, 2))
     out = np.zeros((w.size, len(ks)), dtype=complex)
+    theta = reset_phase(element, w)
     for m, wk in enumerate(w.tolist()):
         E = expm(A * (math.pi / wk))
         G = _solve(1j * wk * eye - A, B.astype(complex), f"jωI - A_r at ω = {wk:g}")
-        xp0 = G.imag  # Im[G e^{j0}]
+        rot = np.exp(1j * theta[m])
+        xp0 = (G * rot).imag  # Im[G e^{jθ}]: the sinusoidal response at the reset (τ = 0)
         # forced part of the half period: x(π/ω⁻) for x(0⁺) = 0 is x_p(π/ω) - e^{Aπ/ω} x_p(0) = -x_p0 - E x_p0
         gamma = -xp0 - E @ xp0
         x0 = np.real(_solve(eye + R @ E, (-R @ gamma).astype(complex), f"I + A_R e^(A_r π/ω) at ω = {wk:g}"))
@@ -342,11 +344,29 @@ def linear_reset_hosidf(
                 (2 * wk / math.pi)
                 * 1j
                 * (C @ _solve(1j * k * wk * eye - A, tail.astype(complex), "jnωI - A_r"))
+                * np.exp(-1j * k * theta[m])  # from the reset's time frame back to e's
             )
             if k == 1:
                 h += C @ G + element.D_r
             out[m, col] = h
     return out
+
+
+def reset_phase(element: ResetController, omega: ArrayLike) -> NDArray[np.float64]:
+    """``θ = ωt_r`` in [0, π) of the resets for ``e = sin ωt``: 0 without a shaping filter, else
+    where ``C_s e = |C_s(jω)| sin(ωt + arg C_s(jω))`` crosses zero, ``θ = -arg C_s(jω) mod π``.
+
+    Examples
+    --------
+    >>> import frachybrid as fh
+    >>> C = fh.fore(1.0).with_shaping("1/(s+1)")  # a lag of 45° at 1 rad/s: resets 45° later
+    >>> round(float(np.degrees(reset_phase(C, [1.0])[0])), 9)
+    45.0
+    """
+    w = frequencies(omega)
+    if element.shaping is None:
+        return np.zeros(w.size)
+    return np.asarray(np.mod(-np.angle(element.shaping.freqresp(w)), math.pi))
 
 
 def _solve(M: NDArray[np.complex128], b: NDArray[np.complex128], what: str) -> NDArray[np.complex128]:
@@ -435,7 +455,7 @@ def describing_function(
     tol = real(tol, "tol", low=0.0, low_open=True)
     w = frequencies(omega)
     ks = list(range(1, harmonics + 1, 2))
-    if not _splits_into_states(element):
+    if element.shaping is not None or not _splits_into_states(element):
         if method == "closed_form":
             if not np.all(np.asarray(element.alpha) == 1.0):
                 raise ModelError(
@@ -508,7 +528,7 @@ def _has_closed_form(element: ResetController, memory: Any) -> bool:
     never reset whose fractional reset states are pure CI^α under restart or keep."""
     if np.all(np.asarray(element.alpha) == 1.0):
         return True
-    if not _splits_into_states(element) or _memory_name(memory) is None:
+    if element.shaping is not None or not _splits_into_states(element) or _memory_name(memory) is None:
         return False
     frac_reset = (np.asarray(element.alpha) != 1.0) & element.reset_mask
     return bool(np.all(np.diag(np.asarray(element.A_r))[frac_reset] == 0.0))
@@ -601,7 +621,7 @@ MAX_HALF_STEPS = 2**17
 
 
 def _half_period(
-    element: ResetController, w: float, m: int
+    element: ResetController, w: float, m: int, theta: float = 0.0
 ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     """Times and output over the first half period of the restart steady state, ``m`` steps.
 
@@ -617,7 +637,7 @@ def _half_period(
     dt = h / m
     alpha = np.asarray(element.alpha)
     cols = [solve_fde(A, alpha, np.eye(n)[j], h, dt).x for j in range(n)]
-    F = solve_fde(A, alpha, np.zeros(n), h, dt, forcing=lambda t: np.outer(np.sin(w * t), B)).x
+    F = solve_fde(A, alpha, np.zeros(n), h, dt, forcing=lambda t: np.outer(np.sin(w * t + theta), B)).x
     Phi = np.stack(cols, axis=2)  # (m+1, n, n)
     R = np.asarray(element.A_R)
     x0 = np.real(
@@ -625,7 +645,7 @@ def _half_period(
     )
     x = Phi @ x0 + F
     t = np.linspace(0.0, h, m + 1)
-    return t, x @ np.asarray(element.C_r) + element.D_r * np.sin(w * t)
+    return t, x @ np.asarray(element.C_r) + element.D_r * np.sin(w * t + theta)
 
 
 def _half_harmonics(
@@ -688,12 +708,14 @@ def periodic_restart_hosidf(
     w = frequencies(omega)
     tol = real(tol, "tol", low=0.0, low_open=True)
     out = np.empty((w.size, len(ks)), dtype=complex)
+    thetas = reset_phase(element, w)
     for i, wk in enumerate(w.tolist()):
-        m = 256
-        prev = _half_harmonics(*_half_period(element, wk, m), wk, ks)
+        m, th = 256, float(thetas[i])
+        rot = np.exp(-1j * np.asarray(ks) * th)  # the reset's time frame back to e's
+        prev = _half_harmonics(*_half_period(element, wk, m, th), wk, ks) * rot
         while True:
             m *= 2
-            cur = _half_harmonics(*_half_period(element, wk, m), wk, ks)
+            cur = _half_harmonics(*_half_period(element, wk, m, th), wk, ks) * rot
             change = float(np.max(np.abs(cur - prev))) / max(float(np.max(np.abs(cur))), 1e-300)
             if change <= tol:
                 break

@@ -166,6 +166,11 @@ def _reset_row(ctrl: ResetController) -> int:
     if rows.size != 1:
         raise ModelError(f"H_beta is implemented for exactly one reset state, got {rows.size}")
     i = int(rows[0])
+    if ctrl.shaping is not None:
+        raise ModelError(
+            "H_beta: the certificate's jump part uses y = 0 at e = 0; with a shaping filter the loop "
+            "resets at C_s e = 0 instead, which this condition does not cover"
+        )
     if not isinstance(ctrl.condition, ZeroCrossing):
         raise ModelError(
             f"H_beta needs resets on e = 0 (ZeroCrossing), got {type(ctrl.condition).__name__}: "

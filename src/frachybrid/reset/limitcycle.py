@@ -174,7 +174,8 @@ class _ResetToReset:
         r = float(loop.reference.value)
         m = loop.matrices(0)
         w = np.array([r, 0.0, 0.0])
-        return cls(m["A"], m["B"] @ w, m["E"], float(m["Ew"] @ w), m["Y"], r, loop.n_plant, ctrl)
+        # the reset trigger e_s: the error, or C_s e with a shaping filter (its states are in the loop's)
+        return cls(m["A"], m["B"] @ w, m["ES"], float(m["ESw"] @ w), m["Y"], r, loop.n_plant, ctrl)
 
     @property
     def n(self) -> int:

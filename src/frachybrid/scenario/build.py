@@ -90,7 +90,14 @@ def family_parameters(c: Any) -> dict[str, float]:
 
 
 def build_controller(c: Any) -> Any:
-    """The controller: a fractional transfer function or a :class:`~frachybrid.ResetController`."""
+    """The controller: a fractional transfer function or a :class:`~frachybrid.ResetController`
+    (with its shaping filter when the file gives one)."""
+    K = _build_controller(c)
+    shaping = getattr(c, "shaping", None)
+    return K if shaping is None else K.with_shaping(shaping)
+
+
+def _build_controller(c: Any) -> Any:
     from frachybrid.hybrid import reset_controllers as rc
     from frachybrid.models import controllers as ctl
     from frachybrid.models.transfer import tf
@@ -119,7 +126,7 @@ def build_controller(c: Any) -> Any:
     if isinstance(c, (sc.ForeSpec, sc.SoreSpec, sc.CgLpSpec, sc.PICgLpSpec)):
         from frachybrid.reset import elements
 
-        return getattr(elements, c.kind)(**c.model_dump(exclude={"kind"}))
+        return getattr(elements, c.kind)(**c.model_dump(exclude={"kind", "shaping"}))
     A = np.array(c.A_r, dtype=float)
     n = A.shape[0] if A.ndim == 2 else 0
     A_R = None if c.A_R is None else np.array(c.A_R, dtype=float)

@@ -339,7 +339,29 @@ class ModelControllerSpec(_Base):
     model: ModelString
 
 
-class CleggSpec(_Base):
+class _Shaped(_Base):
+    """``shaping``: a proper filter ``C_s`` in the reset trigger (reset at zero crossings of
+    ``C_s e``, :meth:`frachybrid.ResetController.with_shaping`)."""
+
+    shaping: ModelString | None = None
+
+    @model_validator(mode="after")
+    def _shaped_zero_crossing(self) -> _Shaped:
+        cond = getattr(self, "condition", None)
+        if self.shaping is not None and cond is not None and cond.kind != "zero_crossing":
+            raise _bad(f"shaping needs a zero_crossing condition (it shapes that trigger), got {cond.kind!r}")
+        if self.shaping is not None:
+            from frachybrid.errors import ModelError
+            from frachybrid.hybrid.reset_controllers import shaping_filter
+
+            try:
+                shaping_filter(self.shaping)
+            except ModelError as exc:
+                raise _bad(f"{_show(self.shaping)}: {exc}") from None
+        return self
+
+
+class CleggSpec(_Shaped):
     """Clegg integrator CI (alpha = 1) or CI^α, ``u = ki x``, reset to zero."""
 
     kind: Literal["clegg"]
@@ -348,7 +370,7 @@ class CleggSpec(_Base):
     condition: Condition = _ZERO_CROSSING
 
 
-class PICISpec(_Base):
+class PICISpec(_Shaped):
     """PI^α + CI^α with ``P_reset`` (the paper's eq. (controlFPICI)); ``p_reset = 1`` is the PCI^α."""
 
     kind: Literal["pi_ci"]
@@ -359,7 +381,7 @@ class PICISpec(_Base):
     condition: Condition = _ZERO_CROSSING
 
 
-class ResetPISpec(_Base):
+class ResetPISpec(_Shaped):
     """Reset PI ``u = k_p e + k_i x`` (``k_i = k_p/τ_i``), ``D^α x = e``, with any condition and map.
 
     Give ``ti`` (s) or ``ki``.  ``feedforward`` adds ``K r`` to ``u`` at all times.
@@ -388,7 +410,7 @@ class ResetPISpec(_Base):
         return self
 
 
-class ResetSpec(_Base):
+class ResetSpec(_Shaped):
     """A general reset controller in state space: ``D^α x = A_r x + B_r e``, ``u = C_r x + D_r e``."""
 
     kind: Literal["reset"]
@@ -419,7 +441,7 @@ class ResetSpec(_Base):
         return self
 
 
-class ForeSpec(_Base):
+class ForeSpec(_Shaped):
     """First-order reset element (:func:`frachybrid.fore`): base ``k/((s/ω_r)^α + 1)``, ``x⁺ = γ x``."""
 
     kind: Literal["fore"]
@@ -429,7 +451,7 @@ class ForeSpec(_Base):
     alpha: Order = 1.0
 
 
-class SoreSpec(_Base):
+class SoreSpec(_Shaped):
     """Second-order reset element (:func:`frachybrid.sore`): base ``k/(s²/ω_r² + 2ζ s/ω_r + 1)``."""
 
     kind: Literal["sore"]
@@ -439,7 +461,7 @@ class SoreSpec(_Base):
     k: Real = 1.0
 
 
-class CgLpSpec(_Base):
+class CgLpSpec(_Shaped):
     """CgLp (:func:`frachybrid.cglp`): a GFORE at ``ω_r`` and the lead ``(s/ω_r + 1)/(s/ω_f + 1)``."""
 
     kind: Literal["cglp"]
@@ -456,7 +478,7 @@ class CgLpSpec(_Base):
         return self
 
 
-class PICgLpSpec(_Base):
+class PICgLpSpec(_Shaped):
     """PI+CgLp (:func:`frachybrid.pi_cglp`): the CgLp followed by ``k_p (1 + ω_i/s)``."""
 
     kind: Literal["pi_cglp"]
