@@ -351,6 +351,10 @@ CLAIMS: dict[str, list[tuple[str, tuple[str, ...] | str]]] = {
     ],
     "src/frachybrid/reset/closedloop.py": [
         (
+            "(its exact frequency response)",
+            ("tests/hybrid/test_shaping.py::test_pseudo_sensitivity_with_shaping_against_the_simulator",),
+        ),
+        (
             "is found exactly in the frequency domain",
             (
                 CL + "test_agrees_with_the_simulator_where_two_resets_hold",
@@ -474,6 +478,10 @@ CLAIMS: dict[str, list[tuple[str, tuple[str, ...] | str]]] = {
         ("exactly (``exponents``; ``rows``", (T_FACTORED,)),
     ],
     "README.md": [
+        (
+            "plants and linear parts may be fractional; their responses are exact",
+            (CL + "test_agrees_with_the_simulator_where_two_resets_hold",),
+        ),
         ("exact λ = 0.71 solution is K_p 0.138", (T_FORCED,)),
         ("match (exact Poincaré map)", (T_MAXDEV, T_POINCARE_PZT)),
         ("exact two-spec FPI retuning per α", (T_BOUNDARY,)),

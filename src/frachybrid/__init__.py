@@ -107,7 +107,7 @@ if TYPE_CHECKING:
     from frachybrid.models.parser import parse
     from frachybrid.models.statespace import FractionalStateSpace, realize
     from frachybrid.models.transfer import FractionalTransferFunction, tf
-    from frachybrid.reset.closedloop import PseudoSensitivity, pseudo_sensitivity
+    from frachybrid.reset.closedloop import LureLoop, PseudoSensitivity, pseudo_sensitivity
     from frachybrid.reset.describing import cialpha_df, clegg_df, describing_function, hosidf
     from frachybrid.reset.elements import CgLpDesign, cglp, cglp_design, fore, pi_cglp, sore
     from frachybrid.reset.hbeta import HBetaResult, hbeta_condition
@@ -212,6 +212,7 @@ _LAZY: dict[str, str] = {
     "describing_function": "frachybrid.reset.describing",
     "hosidf": "frachybrid.reset.describing",
     "PseudoSensitivity": "frachybrid.reset.closedloop",
+    "LureLoop": "frachybrid.reset.closedloop",
     "pseudo_sensitivity": "frachybrid.reset.closedloop",
     "CgLpDesign": "frachybrid.reset.elements",
     "cglp": "frachybrid.reset.elements",
@@ -265,6 +266,7 @@ __all__ = [
     "LimitCycle",
     "Loop",
     "LoopMatrices",
+    "LureLoop",
     "Margins",
     "MemoryPolicy",
     "ModelError",

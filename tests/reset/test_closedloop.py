@@ -177,3 +177,44 @@ def test_switched_plant_refused() -> None:
     sp = fh.SwitchedPlant(["1/(s+1)", "2/(s+1)"], fh.Schedule((1.0,), (1,)))
     with pytest.raises(ModelError, match="one plant mode"):
         fh.pseudo_sensitivity(fh.Loop(sp, fh.clegg()), [1.0])
+
+
+def test_a_unity_lure_loop_is_the_loop() -> None:
+    C = fh.fore(1.0, 0.2, k=1.0)
+    w = [0.5, 3.0]
+    a = fh.pseudo_sensitivity(fh.Loop("1/(s*(s+1))", C), w)
+    b = fh.pseudo_sensitivity(fh.LureLoop("1", "-1/(s*(s+1))", "0", "1/(s*(s+1))", C), w)
+    assert np.allclose(a.magnitude, b.magnitude, rtol=1e-12)
+    assert np.allclose(a.S, b.S, rtol=0, atol=1e-12)
+    assert np.allclose(a.T, b.T, rtol=0, atol=1e-12)
+    assert np.allclose(a.T[:, 1:], -a.S[:, 1:], atol=1e-14)  # y = r - e
+    assert np.allclose(a.T[:, 0], 1 - a.S[:, 0], atol=1e-14)
+
+
+def test_lure_loop_disturbance_to_output_against_the_simulator() -> None:
+    """Output disturbance w = d: z = e = -d - P u, y = d + P u; simulated with fh.Loop(disturbance=)."""
+    C, w = fh.fore(1.0, 0.0, k=1.0), 2.0
+    ps = fh.pseudo_sensitivity(fh.LureLoop("-1", "-1/(s*(s+1))", "1", "1/(s*(s+1))", C), [w])
+    T = 2 * math.pi / w
+    loop = fh.Loop("1/(s*(s+1))", C, reference=0.0, disturbance=lambda t: np.sin(w * t))
+    res = fh.simulate(loop, 40 * T, T / 2000, memory="keep")
+    sel = res.t >= 39 * T
+    t, y = res.t[sel], res.y[sel]
+    h = [
+        2 / T * complex(np.trapezoid(y * np.sin(n * w * t), t), np.trapezoid(y * np.cos(n * w * t), t))
+        for n in (1, 3, 5)
+    ]
+    assert ps.magnitude[0] == pytest.approx(float(np.max(np.abs(res.e[sel]))), rel=1e-5)
+    assert np.allclose(ps.T[0, :3], h, atol=2e-5 * abs(h[0]), rtol=0)
+
+
+@pytest.mark.parametrize(
+    ("blocks", "match"),
+    [
+        (("1", "-(s+1)/(s+2)", "0", "1"), "G_uz"),
+        (("s", "-1/(s+1)", "0", "1"), "proper"),
+    ],
+)
+def test_lure_loop_refusals(blocks, match) -> None:
+    with pytest.raises(ModelError, match=match):
+        fh.LureLoop(*blocks, fh.clegg())

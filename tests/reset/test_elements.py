@@ -108,8 +108,8 @@ def test_periodic_restart_matches_the_cialpha_closed_form(alpha: float) -> None:
 
 
 def test_periodic_refusals() -> None:
-    with pytest.raises(ModelError, match="restart steady state"):
-        fh.hosidf(fh.fore(1.0, alpha=0.5), [1.0], method="periodic", memory="keep")
+    with pytest.raises(ModelError, match="restart or keep steady state"):
+        fh.hosidf(fh.fore(1.0, alpha=0.5), [1.0], method="periodic", memory="oustaloup")
     with pytest.raises(ModelError, match="orders in"):
         fh.hosidf(fh.fore(1.0, alpha=1.5), [1.0], method="periodic")
 
@@ -149,3 +149,32 @@ def test_cglp_design_out_of_range() -> None:
 def test_bad_parameters(make, match) -> None:
     with pytest.raises(ModelError, match=match):
         make()
+
+
+@pytest.mark.parametrize("alpha", [0.3, 0.5, 0.8])
+def test_keep_steady_state_in_the_frequency_domain_is_the_closed_form(alpha: float) -> None:
+    from frachybrid.reset.describing import keep_hosidf
+
+    H = keep_hosidf(fh.clegg(1.0, alpha), W, [1, 3, 5])
+    for col, k in enumerate((1, 3, 5)):
+        assert np.allclose(H[:, col], fh.cialpha_df(W, alpha, k, "keep"), rtol=1e-12, atol=1e-15)
+
+
+def test_coupled_fractional_element_under_keep_against_the_simulator() -> None:
+    """A pure CI^0.5 reset state (partial reset 0.3) driving an integer lead: no closed form; 'auto'
+    solves the keep steady state exactly in the frequency domain."""
+    C = fh.ResetController(
+        [[0.0, 0.0], [30.0, -30.0]],
+        [1.0, 0.0],
+        [1.0, 2.0],
+        0.0,
+        [0.5, 1.0],
+        A_R=np.diag([0.3, 1.0]),
+        B_R=[0, 0],
+    )
+    w = [0.5, 3.0]
+    H = fh.hosidf(C, w, n=[1, 3], memory="keep")
+    sim = fh.describing_function(C, w, "numerical", 3, "keep", points_per_period=8000, tol=1e-5)
+    assert np.allclose(H, sim, atol=1e-5 * np.max(np.abs(H)), rtol=0)
+    with pytest.raises(ModelError, match="own dynamics"):
+        fh.hosidf(fh.fore(1.0, alpha=0.5), w, method="periodic", memory="keep")

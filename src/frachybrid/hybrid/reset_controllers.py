@@ -18,7 +18,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any, ClassVar, Literal
 
 import numpy as np
@@ -96,6 +96,9 @@ class ZeroCrossing(ResetCondition):
     ----------
     direction : {"either", "rising", "falling"}
         Which sign changes count (``"rising"``: from negative to positive).
+    signal : {"e", "e_s"}
+        The signal watched: ``e``, or the shaped error ``e_s = C_s e`` (set by a
+        :class:`ResetController` with a shaping filter; without one ``e_s`` is ``e``).
 
     A crossing needs a strict sign change between non-zero values, so an error
     that stays exactly at zero after a reset never re-fires.
@@ -107,15 +110,17 @@ class ZeroCrossing(ResetCondition):
     """
 
     direction: Literal["either", "rising", "falling"] = "either"
+    signal: Literal["e", "e_s"] = "e"
 
     def __post_init__(self) -> None:
         if not isinstance(self.direction, str) or self.direction not in ("either", "rising", "falling"):
             raise ModelError(f"direction must be 'either', 'rising' or 'falling', got {self.direction!r}")
+        if not isinstance(self.signal, str) or self.signal not in ("e", "e_s"):
+            raise ModelError(f"signal must be 'e' or 'e_s' (the shaped error), got {self.signal!r}")
 
     def indicator(self, mode: int) -> Crossing:
-        """The reset trigger ``e_s`` crossing zero in :attr:`direction` (detected in compiled code):
-        the error ``e``, or ``C_s e`` when the controller has a shaping filter."""
-        return Crossing("e_s", direction=self.direction)
+        """:attr:`signal` crossing zero in :attr:`direction` (detected in compiled code)."""
+        return Crossing(self.signal, direction=self.direction)
 
 
 #: Most reset instants a :class:`FixedInstants` condition may schedule in one run (a stated budget).
@@ -555,12 +560,16 @@ class ResetController:
         if self.shaping is not None:
             from frachybrid.models.statespace import realize
 
+            if not isinstance(cond, ZeroCrossing):
+                raise ModelError(
+                    f"shaping: a shaping filter shapes the zero-crossing trigger; the condition is "
+                    f"{type(cond).__name__}"
+                )
             object.__setattr__(self, "_shaping_ss", realize(self.shaping))
-        if self.shaping is not None and not isinstance(cond, ZeroCrossing):
-            raise ModelError(
-                f"shaping: a shaping filter shapes the zero-crossing trigger; the condition is "
-                f"{type(cond).__name__}"
-            )
+        if isinstance(cond, ZeroCrossing):  # the trigger watched: C_s e with a shaping filter, else e
+            want: Literal["e", "e_s"] = "e" if self.shaping is None else "e_s"
+            if cond.signal != want:
+                object.__setattr__(self, "condition", replace(cond, signal=want))
 
     @property
     def nstates(self) -> int:

@@ -52,7 +52,7 @@ from numpy.typing import ArrayLike, NDArray
 from frachybrid._checks import frequencies, integer
 from frachybrid.errors import ModelError
 
-__all__ = ["PseudoSensitivity", "pseudo_sensitivity"]
+__all__ = ["LureLoop", "PseudoSensitivity", "pseudo_sensitivity"]
 
 #: Grid points per half period on which ``max |e|`` is searched (then refined by a parabola).
 GRID = 256
@@ -71,9 +71,10 @@ class PseudoSensitivity:
     harmonics : tuple of int
         The odd harmonics ``1, 3, ..., N`` of the columns of ``S`` and ``T``.
     S, T : ndarray of complex
-        HOSISFs ``r → e`` and ``r → y``, shape ``(len(omega), len(harmonics))``.
+        HOSISFs ``r → e`` and ``r → y`` of a unity loop (``w → z`` and ``w → y`` of a
+        :class:`LureLoop`), shape ``(len(omega), len(harmonics))``.
     linear : ndarray of complex
-        The base linear loop's sensitivity ``S(jω)`` (no resets).
+        The base linear loop's sensitivity ``S(jω)`` (no resets; ``w → z`` of a :class:`LureLoop`).
     reset_phase : ndarray
         ``θ = ω t_r`` in [0, π): the resets are at ``t = (θ + kπ)/ω``.
     resets_per_period : ndarray of int
@@ -180,17 +181,90 @@ def _policy_name(memory: Any) -> str:
     return str(as_memory(memory).name)
 
 
-def _checked(loop: Any, memory: Any) -> tuple[Any, Any, NDArray[np.bool_]]:
-    """The plant mode and reset controller of ``loop``, refused with the reason where the analysis
-    does not describe it; and the reset-state mask."""
-    from frachybrid.hybrid.loop import Loop
+@dataclass(frozen=True)
+class LureLoop:
+    """A reset control loop in Lur'e form: the reset controller ``u = R[z]`` in feedback with linear
+    blocks, ``z = G_wz w + G_uz u`` (the controller's input) and ``y = G_wy w + G_uy u`` (an output
+    of interest), for one exogenous input ``w``.
+
+    A unity loop with plant ``P`` is ``G_wz = 1``, ``G_uz = -P``, ``G_wy = 0``, ``G_uy = P``
+    (:func:`pseudo_sensitivity` of a :class:`~frachybrid.Loop` builds exactly this).
+
+    Parameters
+    ----------
+    G_wz, G_uz, G_wy, G_uy : model
+        Proper transfer functions (strings, fractional transfer functions, python-control models);
+        ``G_uz`` strictly proper, so that ``z`` is continuous at a reset.
+    controller : ResetController
+
+    Examples
+    --------
+    >>> import frachybrid as fh
+    >>> lure = fh.LureLoop("1", "-1/(s*(s+1))", "0", "1/(s*(s+1))", fh.fore(1.0, k=1.0))
+    >>> ps = fh.pseudo_sensitivity(lure, [3.0])  # the unity loop again
+    >>> round(float(ps.magnitude[0]), 4)
+    1.0414
+    """
+
+    G_wz: Any
+    G_uz: Any
+    G_wy: Any
+    G_uy: Any
+    controller: Any
+
+    def __init__(self, G_wz: Any, G_uz: Any, G_wy: Any, G_uy: Any, controller: Any) -> None:
+        from frachybrid.hybrid.reset_controllers import ResetController
+        from frachybrid.models.transfer import as_ftf
+
+        for name, G in (("G_wz", G_wz), ("G_uz", G_uz), ("G_wy", G_wy), ("G_uy", G_uy)):
+            F = as_ftf(G, name)
+            if F.delay or not F.is_proper:
+                raise ModelError(f"{name} must be a proper transfer function without delay, got {F}")
+            object.__setattr__(self, name, F)
+        if not self.G_uz.is_strictly_proper:
+            raise ModelError(
+                f"G_uz = {self.G_uz} has feedthrough: z then jumps at a reset and its zero crossing is "
+                "not defined by the two-resets model (G_uz must be strictly proper)"
+            )
+        if not isinstance(controller, ResetController):
+            raise ModelError(f"controller must be a ResetController, got {type(controller).__name__}")
+        object.__setattr__(self, "controller", controller)
+
+
+@dataclass(frozen=True)
+class _Problem:
+    """The reset controller, its reset-state mask and the four blocks' frequency responses."""
+
+    C: Any
+    R: NDArray[np.bool_]
+    blocks: Any  # callable: |s| grid -> (G_wz, G_uz, G_wy, G_uy) responses
+    unity: bool
+
+
+def _state_space_response(p: Any, sabs: NDArray[np.float64]) -> NDArray[np.complex128]:
+    Ap, Bp, Cp = np.asarray(p.A), np.asarray(p.B[:, 0]), np.asarray(p.C[0])
+    return np.asarray(np.einsum("i,...ij,j->...", Cp, _resolvent(Ap, np.asarray(p.alpha), sabs), Bp) + p.D)
+
+
+def _unity_blocks(p: Any, ff: float) -> Any:
+    def blocks(sabs: NDArray[np.float64]) -> tuple[Any, Any, Any, Any]:
+        P = _state_space_response(p, sabs)
+        return 1.0 - P * ff, -P, P * ff, P
+
+    return blocks
+
+
+def _lure_blocks(lure: LureLoop) -> Any:
+    def blocks(sabs: NDArray[np.float64]) -> tuple[Any, Any, Any, Any]:
+        wz, uz, wy, uy = (_shaping_response(G, sabs) for G in (lure.G_wz, lure.G_uz, lure.G_wy, lure.G_uy))
+        return wz, uz, wy, uy
+
+    return blocks
+
+
+def _checked_controller(C: Any) -> NDArray[np.bool_]:
     from frachybrid.hybrid.reset_controllers import ToZero, ZeroCrossing
 
-    if not isinstance(loop, Loop):
-        raise ModelError(f"loop must be a frachybrid.Loop, got {type(loop).__name__}")
-    C = loop.controller.reset
-    if C is None:
-        raise ModelError("pseudo_sensitivity: the loop's controller has no reset (use fh.sensitivity)")
     if not isinstance(C.condition, ZeroCrossing) or C.condition.direction != "either":
         raise ModelError(
             "pseudo_sensitivity: resets at every zero crossing of e only (fixed instants or other "
@@ -200,16 +274,6 @@ def _checked(loop: Any, memory: Any) -> tuple[Any, Any, NDArray[np.bool_]]:
         raise ModelError(
             "pseudo_sensitivity: reset maps other than ToZero (with any partial A_R) make the jump "
             f"depend on r or the plant, got {type(C.reset_map).__name__}"
-        )
-    if len(loop.plant.subsystems) != 1:
-        raise ModelError(
-            "pseudo_sensitivity: one plant mode only (a switched plant has no single steady state)"
-        )
-    p = loop.plant.subsystems[0]
-    if p.D != 0:
-        raise ModelError(
-            f"pseudo_sensitivity: the plant has feedthrough D = {p.D!r}; e then jumps at a reset and "
-            "its zero crossing is not defined by the two-resets model (use a strictly proper plant)"
         )
     R = np.asarray(C.reset_mask)
     A, AR = np.asarray(C.A_r), np.asarray(C.A_R) - np.eye(C.nstates)
@@ -225,13 +289,50 @@ def _checked(loop: Any, memory: Any) -> tuple[Any, Any, NDArray[np.bool_]]:
             "has a jump response whose harmonics decay like n^(-1-α); only pure CI^α reset states "
             "are fractional here"
         )
-    if (np.any(frac) or not np.all(p.alpha == 1.0)) and _policy_name(memory) != "keep":
+    return R
+
+
+def _integer(G: Any) -> bool:
+    return all(float(q).is_integer() for _, q in (*G.num, *G.den))
+
+
+def _checked(loop: Any, memory: Any) -> _Problem:
+    """The problem of a unity :class:`~frachybrid.Loop` or a :class:`LureLoop`, refused with the
+    reason where the analysis does not describe it."""
+    from frachybrid.hybrid.loop import Loop
+
+    if isinstance(loop, LureLoop):
+        C, fractional = (
+            loop.controller,
+            not all(_integer(G) for G in (loop.G_wz, loop.G_uz, loop.G_wy, loop.G_uy)),
+        )
+        blocks, unity = _lure_blocks(loop), False
+    elif isinstance(loop, Loop):
+        C = loop.controller.reset
+        if C is None:
+            raise ModelError("pseudo_sensitivity: the loop's controller has no reset (use fh.sensitivity)")
+        if len(loop.plant.subsystems) != 1:
+            raise ModelError(
+                "pseudo_sensitivity: one plant mode only (a switched plant has no single steady state)"
+            )
+        p = loop.plant.subsystems[0]
+        if p.D != 0:
+            raise ModelError(
+                f"pseudo_sensitivity: the plant has feedthrough D = {p.D!r}; e then jumps at a reset and "
+                "its zero crossing is not defined by the two-resets model (use a strictly proper plant)"
+            )
+        fractional = not np.all(p.alpha == 1.0)
+        blocks, unity = _unity_blocks(p, loop.feedforward), True
+    else:
+        raise ModelError(f"loop must be a frachybrid.Loop or a LureLoop, got {type(loop).__name__}")
+    R = _checked_controller(C)
+    if (fractional or np.any(np.asarray(C.alpha) != 1.0)) and _policy_name(memory) != "keep":
         raise ModelError(
             f"pseudo_sensitivity: memory = {memory!r} with fractional states; the frequency-domain "
             "model (linear flow plus jumps) is the loop under memory='keep'; under restart a reset "
             "also cuts fractional memory, which no linear model describes: simulate instead"
         )
-    return p, C, R
+    return _Problem(C, R, blocks, unity)
 
 
 def pseudo_sensitivity(
@@ -241,10 +342,11 @@ def pseudo_sensitivity(
 
     Parameters
     ----------
-    loop : Loop
+    loop : Loop or LureLoop
         A unity loop with one plant mode (strictly proper; fractional allowed) and a
         :class:`~frachybrid.ResetController` reset to zero (any partial ``A_R``) at every zero
-        crossing of ``e``.  Its reference, disturbance and noise are not used.
+        crossing of ``e`` (its reference, disturbance and noise are not used; its feedforward is);
+        or the same controller in a general :class:`LureLoop`.
     omega : array_like
         Frequencies in rad/s (``> 0``).
     harmonics : int
@@ -288,8 +390,8 @@ def pseudo_sensitivity(
         raise ModelError(f"harmonics must be odd (even harmonics vanish), got {N!r}")
     if tol is not None:
         tol = real(tol, "tol", low=0.0, low_open=True)
-    parts = _checked(loop, memory)
-    sol = _solve_chunked(parts, loop.feedforward, w, N, N)
+    pb = _checked(loop, memory)
+    sol = _solve_chunked(pb, w, N, N)
     used = np.full(w.size, N, dtype=np.int64)
     pending = np.arange(w.size) if tol is not None else np.arange(0)
     n_cur, last = N, np.full(w.size, np.nan)
@@ -302,7 +404,7 @@ def pseudo_sensitivity(
                 "come from tol=None with many harmonics"
             )
         n_cur *= 3
-        finer = _solve_chunked(parts, loop.feedforward, w[pending], n_cur, N)
+        finer = _solve_chunked(pb, w[pending], n_cur, N)
         last[pending] = _changes(sol, finer, pending)
         # where more resets happen the two-reset values are not the loop's: refine only until the
         # flag itself is settled (the same crossing count at two truncations)
@@ -317,7 +419,7 @@ def pseudo_sensitivity(
         magnitude=sol["magnitude"],
         harmonics=tuple(range(1, N + 1, 2)),
         S=sol["S"],
-        T=_complementary(sol["S"]),
+        T=sol["T"],
         linear=sol["linear"],
         reset_phase=sol["theta"],
         resets_per_period=2 + 2 * crossings,
@@ -335,12 +437,6 @@ MAX_HARMONICS = 60_001
 CHUNK = 400_000
 
 
-def _complementary(Sn: NDArray[np.complex128]) -> NDArray[np.complex128]:
-    Tn = -Sn
-    Tn[:, 0] += 1.0
-    return Tn
-
-
 def _changes(coarse: dict[str, Any], fine: dict[str, Any], idx: NDArray[np.int64]) -> NDArray[np.float64]:
     """Relative change of the peak and HOSISFs from ``coarse`` (rows ``idx``) to ``fine``."""
     scale = np.maximum(fine["magnitude"], 1e-300)
@@ -351,24 +447,24 @@ def _changes(coarse: dict[str, Any], fine: dict[str, Any], idx: NDArray[np.int64
     return np.asarray(d / scale)
 
 
-def _solve_chunked(parts: Any, ff: float, w: NDArray[np.float64], N: int, keep: int) -> dict[str, Any]:
+def _solve_chunked(pb: _Problem, w: NDArray[np.float64], N: int, keep: int) -> dict[str, Any]:
     """:func:`_solve` over chunks of frequencies of at most :data:`CHUNK` harmonic pairs."""
     per = max(1, CHUNK // ((N + 1) // 2))
-    out = [_solve(parts, ff, w[i : i + per], N, keep) for i in range(0, w.size, per)]
+    out = [_solve(pb, w[i : i + per], N, keep) for i in range(0, w.size, per)]
     return {k: np.concatenate([o[k] for o in out]) for k in out[0]}
 
 
-def _solve(parts: Any, ff: float, w: NDArray[np.float64], N: int, keep: int) -> dict[str, Any]:
+def _solve(pb: _Problem, w: NDArray[np.float64], N: int, keep: int) -> dict[str, Any]:
     """The two-reset periodic solution with odd harmonics up to ``N`` (HOSISFs up to ``keep``)."""
-    p, C, R = parts
+    C, R = pb.C, pb.R
     ns = np.arange(1, N + 1, 2)
     sabs = w[:, None] * ns[None, :]  # |s| = nω, shape (nw, K)
-    Ap, Bp, Cp = np.asarray(p.A), np.asarray(p.B[:, 0]), np.asarray(p.C[0])
-    P = np.einsum("i,...ij,j->...", Cp, _resolvent(Ap, np.asarray(p.alpha), sabs), Bp)
+    Gwz, Guz, Gwy, Guy = (np.broadcast_to(np.asarray(G, dtype=complex), sabs.shape) for G in pb.blocks(sabs))
     A, B, Cr, alpha = np.asarray(C.A_r), np.asarray(C.B_r), np.asarray(C.C_r), np.asarray(C.alpha)
     Phi = _resolvent(A, alpha, sabs)
     PhiB = Phi @ B
-    ret = 1.0 + P * (PhiB @ Cr + C.D_r)
+    L = PhiB @ Cr + C.D_r
+    ret = 1.0 - Guz * L
     if np.any(np.abs(ret) < 1e-12):
         wk, nk = np.argwhere(np.abs(ret) < 1e-12)[0]
         raise ModelError(
@@ -376,31 +472,45 @@ def _solve(parts: Any, ff: float, w: NDArray[np.float64], N: int, keep: int) -> 
             "base loop has a pole on the imaginary axis there): no periodic steady state"
         )
     S = 1.0 / ret
-    # e per unit jump of each reset state: -S P C Φ diag(s^{α-1}) c_n, c_n = ω/π
-    Q = np.einsum("i,...ij->...j", Cr, Phi) * _s_alpha(sabs, alpha, -1.0)
-    g = (-(S * P)[..., None] * Q * (w[:, None, None] / math.pi))[..., R]  # (nw, K, r)
-    e1 = S[:, 0] * (1.0 - P[:, 0] * ff)
+    # z per unit jump of each reset state: S G_uz C Φ diag(s^{α-1}) c_n, c_n = ω/π (unity: -S P ...)
+    Q = np.einsum("i,...ij->...j", Cr, Phi) * _s_alpha(sabs, alpha, -1.0) * (w[:, None, None] / math.pi)
+    g = ((S * Guz)[..., None] * Q)[..., R]  # (nw, K, r)
+    e1 = S[:, 0] * Gwz[:, 0]
     X1 = (PhiB[:, 0] * e1[:, None])[:, R]
-    fb = 2 * np.real(np.einsum("wki,wkj->wij", PhiB[..., R], g))  # x_R(0⁻) through the plant
+    fb = 2 * np.real(np.einsum("wki,wkj->wij", PhiB[..., R], g))  # x_R(0⁻) through the loop
     M = fb + _jump_response(A[np.ix_(R, R)], w)
     J = (np.asarray(C.A_R) - np.eye(C.nstates))[np.ix_(R, R)]
     K = np.eye(int(R.sum())) - J @ M
     pq = np.linalg.solve(K, (J @ np.stack([X1.real, X1.imag], axis=-1)))  # (nw, r, 2)
-    # the reset trigger e_s = C_s e (e itself without a shaping filter) is zero at τ = 0
+    # the reset trigger z_s = C_s z (z itself without a shaping filter) is zero at τ = 0
     Cs = np.ones_like(sabs, dtype=complex) if C.shaping is None else _shaping_response(C.shaping, sabs)
-    G = 2 * np.real((Cs[..., None] * g).sum(axis=1))  # e_s(0) per unit jump
+    G = 2 * np.real((Cs[..., None] * g).sum(axis=1))  # z_s(0) per unit jump
     es1 = Cs[:, 0] * e1
     a1 = es1.real + np.einsum("wi,wi->w", G, pq[..., 0])
     a2 = es1.imag + np.einsum("wi,wi->w", G, pq[..., 1])
     theta = np.mod(np.arctan2(-a2, a1), math.pi)
     delta = np.sin(theta)[:, None] * pq[..., 0] + np.cos(theta)[:, None] * pq[..., 1]
-    a = np.einsum("wki,wi->wk", g, delta)  # harmonics of e_Δ, τ-frame coefficients
+    a = np.einsum("wki,wi->wk", g, delta)  # harmonics of z_Δ, τ-frame coefficients
     mag = _peak(_waveform(e1, theta, a, ns), e1, theta, a, ns)
     crossings = _crossings(_waveform(es1, theta, Cs * a, ns))
     k = (keep + 1) // 2
-    Sn = 2j * a[:, :k] * np.exp(-1j * ns[None, :k] * theta[:, None])
+    rot = np.exp(-1j * ns[None, :k] * theta[:, None])
+    Sn = 2j * a[:, :k] * rot
     Sn[:, 0] += e1
-    return {"magnitude": mag, "crossings": crossings, "theta": theta, "S": Sn, "linear": S[:, 0]}
+    # u = L z + (jumps through C Φ): its harmonics, then y = G_wy w + G_uy u
+    ua = L[:, :k] * a[:, :k] + np.einsum("wki,wi->wk", Q[:, :k][..., R], delta)
+    Un = 2j * ua * rot
+    Un[:, 0] += L[:, 0] * e1
+    Tn = Guy[:, :k] * Un
+    Tn[:, 0] += Gwy[:, 0]
+    return {
+        "magnitude": mag,
+        "crossings": crossings,
+        "theta": theta,
+        "S": Sn,
+        "T": Tn,
+        "linear": S[:, 0] * Gwz[:, 0],
+    }
 
 
 def _jump_response(ARR: NDArray[np.float64], w: NDArray[np.float64]) -> NDArray[np.float64]:

@@ -68,6 +68,7 @@ __all__ = [
     "clegg_df",
     "describing_function",
     "hosidf",
+    "keep_hosidf",
     "linear_reset_hosidf",
     "paper_cialpha_df",
     "periodic_restart_hosidf",
@@ -435,9 +436,9 @@ def describing_function(
         raise ModelError("describing functions are defined here for resets at every zero crossing of e")
     if not isinstance(method, str) or method not in ("closed_form", "periodic", "numerical"):
         raise ModelError(f"method must be 'closed_form', 'periodic' or 'numerical', got {show(method)}")
-    if method == "periodic" and _memory_name(memory) != "restart":
+    if method == "periodic" and _memory_name(memory) is None:
         raise ModelError(
-            f"method='periodic' solves the restart steady state; got memory = {show(memory)} "
+            f"method='periodic' solves the restart or keep steady state; got memory = {show(memory)} "
             "(use method='numerical' for other policies)"
         )
     harmonics = integer(harmonics, "harmonics", low=1)
@@ -464,7 +465,7 @@ def describing_function(
                 )
             out = linear_reset_hosidf(element, w, harmonics)
         elif method == "periodic":
-            out = periodic_restart_hosidf(element, w, ks, tol=tol)
+            out = _periodic(element, w, ks, memory, tol)
         else:
             out = np.array(
                 [
@@ -502,7 +503,7 @@ def _state_harmonics(
         return out
     one = ResetController(aii, 1.0, 1.0, 0.0, a, ZeroCrossing())
     if method == "periodic":
-        return periodic_restart_hosidf(one, w, ks, tol=tol)
+        return _periodic(one, w, ks, memory, tol)
     if method == "numerical":
         return np.array(
             [_steady_harmonics(one, float(wk), ks, memory, periods, points_per_period, tol) for wk in w]
@@ -534,11 +535,75 @@ def _has_closed_form(element: ResetController, memory: Any) -> bool:
     return bool(np.all(np.diag(np.asarray(element.A_r))[frac_reset] == 0.0))
 
 
+def _keep_periodic_applies(element: ResetController) -> bool:
+    """Whether the frequency-domain keep steady state applies: every reset state integer-order or a
+    pure CI^α, reset states not driven by the others (see :func:`keep_hosidf`)."""
+    from frachybrid.reset.closedloop import _checked_controller
+
+    try:
+        _checked_controller(element)
+    except ModelError:
+        return False
+    return True
+
+
+def _periodic(
+    element: ResetController, w: NDArray[np.float64], ks: list[int], memory: Any, tol: float
+) -> Any:
+    if _memory_name(memory) == "keep":
+        return keep_hosidf(element, w, ks)
+    return periodic_restart_hosidf(element, w, ks, tol=tol)
+
+
+def keep_hosidf(element: ResetController, omega: ArrayLike, ks: list[int]) -> NDArray[np.complex128]:
+    """HOSIDFs of a reset element under ``memory="keep"``, exactly, in the frequency domain.
+
+    Under keep a reset adds the jump ``Δ_k = (A_R - I) x(t_k⁻)`` to a state that keeps its whole
+    history (``x = Σ_k Δ_k H(t - t_k) + I^α[A_r x + B_r e]``), so the element is linear plus the
+    antiperiodic jump train, and its steady state is that of :func:`~frachybrid.pseudo_sensitivity`
+    with no plant (the :class:`~frachybrid.LureLoop` ``z = e``, ``y = u``).  With no feedback the
+    harmonic ``n`` of ``u`` is exact by itself (no truncated sum enters it); the jump solves a linear
+    equation with the exact jump response ``-E (I + E)^{-1}``, ``E = e^{A_RR π/ω}``.  It applies
+    where every reset state is integer-order or a pure CI^α (a fractional reset state with its own
+    dynamics is refused) and reset states are not driven by the others.
+
+    Parameters
+    ----------
+    element : ResetController
+    omega : array_like
+        Frequencies in rad/s.
+    ks : list of int
+        Odd harmonics.
+
+    Returns
+    -------
+    ndarray of complex
+        Shape ``(len(omega), len(ks))``.
+
+    Examples
+    --------
+    >>> import frachybrid as fh
+    >>> H = keep_hosidf(fh.clegg(1.0, 0.5), [1.0], [1, 3])
+    >>> closed = [fh.cialpha_df([1.0], 0.5, k, "keep")[0] for k in (1, 3)]  # CI^α: its closed form
+    >>> bool(np.allclose(H[0], closed))
+    True
+    """
+    from frachybrid.reset.closedloop import LureLoop, pseudo_sensitivity
+
+    w = frequencies(omega)
+    top = max(ks)
+    ps = pseudo_sensitivity(LureLoop("1", "0", "0", "1", element), w, harmonics=top, memory="keep", tol=None)
+    return np.asarray(ps.T[:, [(k - 1) // 2 for k in ks]])
+
+
 def _auto_method(element: ResetController, memory: Any) -> str:
-    """The closed form where one exists, else the one-half-period restart solution, else simulation."""
+    """The closed form where one exists, else the one-period solution (restart: over a half period in
+    time; keep: in the frequency domain), else simulation."""
     if _has_closed_form(element, memory):
         return "closed_form"
     if _memory_name(memory) == "restart" and np.all(np.asarray(element.alpha) <= 1.0):
+        return "periodic"
+    if _memory_name(memory) == "keep" and _keep_periodic_applies(element):
         return "periodic"
     return "numerical"
 
@@ -571,8 +636,9 @@ def hosidf(
     method : {"auto", "closed_form", "periodic", "numerical"}
         ``"auto"``: the closed form where one exists (every integer-order element, with coupled
         ``A_r``, partial ``A_R`` and ``D_r``; independent CI^α states under ``"restart"`` or
-        ``"keep"``); else, under ``"restart"`` with orders in (0, 1], the steady state solved over
-        one half period (:func:`periodic_restart_hosidf`, no transient); else the simulated
+        ``"keep"``); else the periodic steady state solved directly (``"periodic"``: under
+        ``"restart"`` with orders in (0, 1] over one half period, :func:`periodic_restart_hosidf`;
+        under ``"keep"`` exactly in the frequency domain, :func:`keep_hosidf`); else the simulated
         periodic steady state converged to ``tol`` (see :func:`describing_function`).
     tol : float
         Relative tolerance of the ``"periodic"`` and ``"numerical"`` steady states.
