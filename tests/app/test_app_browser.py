@@ -147,6 +147,14 @@ def test_phase_margin_follows_the_kp_slider_and_errors_are_inline(server, tmp_pa
         err = _wait_text(page, ".fh-error", lambda t: "not a valid model" in t)
         assert "plant" in err
 
+        # a valid edit is applied (it once failed on the server in Bokeh, leaving stale results)
+        box.fill("4.39/(s+0.1746); 1.2/(s+0.05)")
+        box.press("Enter")
+        edited = _wait_text(page, ".fh-pm", lambda t: "Phase margin" in t and abs(_pm(t) - _pm(moved)) > 1e-3)
+        G2 = [fh.tf("4.39/(s+0.1746)"), fh.tf("1.2/(s+0.05)")]
+        assert _pm(edited) == pytest.approx(min(fh.margins(K1 * g).phase_margin for g in G2), abs=6e-3)
+        assert _text(page, ".fh-error").strip() == ""
+
         shots = Path(os.environ.get("FRACHYBRID_ARTIFACTS", tmp_path))
         shots.mkdir(parents=True, exist_ok=True)
         page.screenshot(path=str(shots / "app.png"), full_page=True)

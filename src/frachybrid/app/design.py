@@ -277,12 +277,31 @@ class DesignApp:
         except FrachybridError as exc:
             self._show_error(exc)
             return
+        t0 = time.perf_counter()
+        try:
+            self._frequency_views(s)
+        except FrachybridError as exc:
+            self._show_error(exc)
+            return
+        except Exception as exc:  # a defect: say so on the page instead of showing stale results
+            self._show_error(
+                RuntimeError(f"internal error while updating the views ({type(exc).__name__}: {exc})")
+            )
+            raise
         self.error.visible = False
         self.error.object = ""
-        t0 = time.perf_counter()
-        self._frequency_views(s)
         self.status.object = f"frequency views in {1e3 * (time.perf_counter() - t0):.0f} ms"
         self._start_simulation(s)
+
+    def _in_document(self, change: Any) -> None:
+        """Apply a change to raw Bokeh models under the document's lock: on the next tick of a served
+        session (a Panel callback may run unlocked, where Bokeh refuses model changes), at once
+        otherwise (a notebook, a test without a server)."""
+        doc = self.pn.state.curdoc
+        if doc is not None and doc.session_context is not None:
+            doc.add_next_tick_callback(change)
+        else:
+            change()
 
     def _frequency_views(self, s: Any) -> None:
         from frachybrid.frequency.response import bode
@@ -293,7 +312,8 @@ class DesignApp:
         plants, K, is_reset = study.plants, study.controller, study.is_reset
         with detached_figures():
             if not is_reset:
-                self.bode_views.update([(bode(K * g), m) for g, m in zip(plants, study.margins, strict=True)])
+                curves = [(bode(K * g), m) for g, m in zip(plants, study.margins, strict=True)]
+                self._in_document(lambda: self.bode_views.update(curves))
                 worst = study.worst_margins()
                 self.pm_text.object = (
                     f"**Phase margin (worst subsystem): {_fmt(worst.phase_margin, 5)}°** at "
@@ -301,20 +321,23 @@ class DesignApp:
                 )
                 if len(plants) > 1:
                     q = study.quadratic
-                    self.phase_view.update(q)
+                    self._in_document(lambda: self.phase_view.update(q))
                     verdict = (
                         "quadratically stable" if q.is_quadratically_stable else "NOT quadratically stable"
                     )
                     self.q_text.object = f"max phase difference {_fmt(q.max_phase_difference)}° ({verdict})"
                 else:
-                    self.phase_view.update(None)
+                    self._in_document(lambda: self.phase_view.update(None))
                     self.q_text.object = "one subsystem: no switching"
                 self.df.object = None
             else:
                 from frachybrid.reset.analysis import describing_function_margins
 
-                self.bode_views.update([])
-                self.phase_view.update(None)
+                def clear() -> None:
+                    self.bode_views.update([])
+                    self.phase_view.update(None)
+
+                self._in_document(clear)
                 try:
                     wc, pm = describing_function_margins(K, plants[0])
                     self.pm_text.object = f"**DF phase margin: {_fmt(pm, 5)}°** at {_fmt(wc)} rad/s"
