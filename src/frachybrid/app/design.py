@@ -45,6 +45,18 @@ def _fmt(v: float, digits: int = 4) -> str:
     return f"{v:.{digits}g}"
 
 
+def _spec_label(item: Any, v: Any) -> str:
+    """What a spec row measures, in words: where it is evaluated (a PM at the spec's ω differs from
+    the PM at the loop's own crossover in the headline), on which subsystem."""
+    where = f" at ω = {_fmt(item.omega)} rad/s" if getattr(item, "omega", None) is not None else ""
+    sub = f", subsystem {v.subsystem + 1}" if v.subsystem is not None else ""
+    what = {
+        "phase_margin": "phase margin (180° + arg L)",
+        "gain_crossover": "gain |L| (0 dB: crossover)",
+    }.get(v.name, v.name.replace("_", " "))
+    return f"{what}{where}{sub}"
+
+
 class DesignApp:
     """The page for one scenario; ``.layout`` is the Panel object to serve."""
 
@@ -56,6 +68,8 @@ class DesignApp:
         self.pn = pn
         self.scenario = scenario
         self._lock = threading.Lock()
+        self._pending: tuple[Any, bool] | None = None
+        self._running = False
         self._sim_token = 0
         self.choose = pn.widgets.Select(name="Scenario", options=["(current)", *shipped()], value="(current)")
         self.upload = pn.widgets.FileInput(name="Load scenario", accept=".toml,.json")
@@ -74,9 +88,10 @@ class DesignApp:
         self.bode = pn.pane.Bokeh(self.bode_views.layout, sizing_mode="stretch_width")
         self.phase = pn.pane.Bokeh(self.phase_view.figure, sizing_mode="stretch_width")
         self.df = pn.pane.Matplotlib(None, dpi=90, tight=True, format="svg", sizing_mode="stretch_width")
+        self.df_note = pn.pane.Markdown("", css_classes=["fh-df-note"])
         self.response = pn.pane.PNG(None, sizing_mode="stretch_width")
         self.specs = pn.pane.HTML("", css_classes=["fh-specs"])
-        self.busy = pn.indicators.LoadingSpinner(value=False, size=24, name="simulating")
+        self.busy = pn.indicators.LoadingSpinner(value=False, size=24, name="simulating", visible=False)
         self.tune_button = pn.widgets.Button(name="tune", button_type="primary")
         self.save = pn.widgets.FileDownload(
             callback=self._save_scenario, filename="scenario.toml", label="save scenario"
@@ -109,7 +124,7 @@ class DesignApp:
                 pn.Tabs(
                     ("Bode", self.bode),
                     ("Quadratic stability", self.phase),
-                    ("Describing function", self.df),
+                    ("Describing function", pn.Column(self.df_note, self.df, sizing_mode="stretch_width")),
                     dynamic=False,
                 ),
                 pn.Row("### Closed-loop response", self.busy),
@@ -230,14 +245,36 @@ class DesignApp:
         self.refresh()
 
     def _on_tune(self, event: Any) -> None:
+        """Tune in a thread (the page stays live and shows "tuning..."); apply the result after."""
+        try:
+            s = self._with_widgets()
+        except FrachybridError as exc:
+            self._show_error(exc)
+            return
+        self.status.object = "tuning..."
+        self.tune_button.disabled = True
+        threading.Thread(target=self._tune, args=(s,), daemon=True).start()
+
+    def _tune(self, s: Any) -> None:
         from frachybrid.scenario import run
 
         try:
-            s = self._with_widgets()
-            self.status.object = "tuning..."
             _, summary = run.tune(s)
         except FrachybridError as exc:
-            self._show_error(exc)
+            failure = exc
+
+            def failed() -> None:
+                self._show_error(failure)
+                self._tuned(None)
+
+            self._in_document(failed)
+            return
+        self._in_document(lambda: self._tuned(summary))
+
+    def _tuned(self, summary: dict[str, Any] | None) -> None:
+        self.tune_button.disabled = False
+        if summary is None:
+            self.status.object = "tuning failed"
             return
         for k, v in summary["parameters"].items():
             if k in self.sliders:
@@ -330,25 +367,49 @@ class DesignApp:
                     self._in_document(lambda: self.phase_view.update(None))
                     self.q_text.object = "one subsystem: no switching"
                 self.df.object = None
+                self.df_note.object = "Describing functions are for reset controllers; this one is linear."
             else:
-                from frachybrid.reset.analysis import describing_function_margins
-
-                def clear() -> None:
-                    self.bode_views.update([])
-                    self.phase_view.update(None)
-
-                self._in_document(clear)
-                try:
-                    wc, pm = describing_function_margins(K, plants[0])
-                    self.pm_text.object = f"**DF phase margin: {_fmt(pm, 5)}°** at {_fmt(wc)} rad/s"
-                    self.df.object = self._df_figure(K, plants[0])
-                except FrachybridError as exc:
-                    self.pm_text.object = f"DF margins: {exc}"
-                    self.df.object = None
-                self.q_text.object = ""
+                self._reset_views(K, plants)
             self.specs.object = self._spec_table(study)
 
-    def _df_figure(self, K: Any, G: Any) -> Any:
+    def _reset_views(self, K: Any, plants: list[Any]) -> None:
+        """A reset controller: the base linear loop's Bode plot and margins, and the describing
+        function where it is defined (else the reason, in words, in its tab)."""
+        from frachybrid.frequency.margins import margins
+        from frachybrid.frequency.response import bode
+        from frachybrid.reset.analysis import describing_function_margins
+
+        self._in_document(lambda: self.phase_view.update(None))
+        self.q_text.object = ""
+        try:
+            base = K.base()
+        except FrachybridError as exc:
+            base_text = f"no base transfer function ({exc})"
+            self._in_document(lambda: self.bode_views.update([]))
+        else:
+            curves = [(bode(base * g), margins(base * g)) for g in plants]
+            self._in_document(lambda: self.bode_views.update(curves))
+            worst = min((m for _, m in curves), key=lambda m: m.phase_margin)
+            base_text = (
+                f"base linear loop (no resets): phase margin {_fmt(worst.phase_margin, 5)}° at "
+                f"{_fmt(worst.gain_crossover)} rad/s"
+            )
+        try:
+            wc, pm = describing_function_margins(K, plants[0])
+        except FrachybridError as exc:
+            self.pm_text.object = f"**{base_text[0].upper() + base_text[1:]}**"
+            self.df_note.object = (
+                "The describing function is not defined for this controller: "
+                + " ".join(str(exc).split())
+                + ". The Bode tab shows the base linear loop."
+            )
+            self.df.object = None
+            return
+        self.pm_text.object = f"**DF phase margin: {_fmt(pm, 5)}°** at {_fmt(wc)} rad/s; {base_text}"
+        self.df_note.object = "Describing function N(ω) against −1/G(jω): crossings predict limit cycles."
+        self.df.object = self._df_figure(K, plants[0], wc)
+
+    def _df_figure(self, K: Any, G: Any, wc: float = math.nan) -> Any:
         from frachybrid.plotting.frequency import _figure
         from frachybrid.reset.describing import describing_function
         from frachybrid.reset.limitcycle import harmonic_balance
@@ -356,19 +417,28 @@ class DesignApp:
         w = np.geomspace(1e-2, 1e5, 800)
         N = describing_function(K, w)
         inv = -1.0 / G.freqresp(w)
-        fig, ax = _figure(1, figsize=(5, 4))
+        fig, ax = _figure(1, figsize=(10, 6))  # drawn at the page's width: a large canvas, small fonts
         ax.plot(N.real, N.imag, label="N(ω) (describing function)")
         ax.plot(inv.real, inv.imag, label="−1/G(jω)")
+        ax.tick_params(labelsize=8)
         hb = harmonic_balance(K, G)
         if hb.get("predicted"):
             ax.set_title(f"limit cycle predicted near ω = {hb['omega_pi']:.4g} rad/s", fontsize=8)
-        ax.set_xlabel("Re")
-        ax.set_ylabel("Im")
+        ax.set_xlabel("Re", fontsize=9)
+        ax.set_ylabel("Im", fontsize=9)
         ax.grid(True, alpha=0.3)
         ax.legend(fontsize=7)
-        lim = 3 * float(np.median(np.abs(N)))
-        ax.set_xlim(-lim, lim)
-        ax.set_ylim(-lim, lim)
+        # the window: both curves within a decade and a half of the DF crossover (each curve runs off
+        # to infinity at one end, so a window over all frequencies shows nothing of the crossing)
+        near = (w >= wc / 30) & (w <= wc * 30) if math.isfinite(wc) else np.ones(w.size, bool)
+        pts = np.concatenate([N[near], inv[near]])
+        pts = pts[np.isfinite(pts)]
+        re_lo, re_hi = np.percentile(pts.real, [10, 90])
+        im_lo, im_hi = np.percentile(pts.imag, [10, 90])
+        half = 0.6 * max(re_hi - re_lo, im_hi - im_lo, 1e-12)
+        cx, cy = 0.5 * (re_lo + re_hi), 0.5 * (im_lo + im_hi)
+        ax.set_xlim(cx - half, cx + half)
+        ax.set_ylim(cy - half, cy + half)
         return fig
 
     def _spec_table(self, study: Any) -> str:
@@ -381,12 +451,14 @@ class DesignApp:
         if study.is_reset:
             return "<p>specs apply to linear controllers (the base design)</p>"
         rows = []
-        for v in study.spec_values:
+        for item, v in zip(study.scenario.specs, study.spec_values, strict=True):
             result = spec_status(v)
             note = f"<br><small>{html.escape(v.note)}</small>" if v.note else ""
+            colour = "#1a7f37" if v.passed else "#cf222e"  # FAIL in red, pass in green
             rows.append(
-                f"<tr><td>{html.escape(v.name)}</td><td>{_fmt(v.target)}</td><td>{_fmt(v.achieved)}</td>"
-                f"<td>{html.escape(v.unit)}</td><td class='{'pass' if v.passed else 'fail'}'>"
+                f"<tr><td>{html.escape(_spec_label(item, v))}</td><td>{_fmt(v.target)}</td>"
+                f"<td>{_fmt(v.achieved)}</td><td>{html.escape(v.unit)}</td>"
+                f"<td class='{'pass' if v.passed else 'fail'}' style='color:{colour};font-weight:bold'>"
                 f"{result}{note}</td></tr>"
             )
         return (
@@ -395,35 +467,53 @@ class DesignApp:
         )
 
     def _start_simulation(self, s: Any) -> None:
+        """Simulate the latest settings: while a run is in flight, newer requests replace one
+        pending request (slider steps coalesce; superseded work is never queued), and only the
+        latest run's figure is shown."""
         if s.simulation is None:
             self.response.object = None
             return
+        sampled = bool(self.sampled.value) and s.discrete is not None
         with self._lock:
-            self._sim_token += 1
-            token = self._sim_token
-        self.busy.value = True
-        doc = self.pn.state.curdoc
+            self._pending = (s, sampled)
+            if self._running:
+                return
+            self._running = True
+        self._set_busy(True)
+        threading.Thread(target=self._run_simulations, daemon=True).start()
 
-        def work() -> None:
-            sampled = bool(self.sampled.value) and s.discrete is not None
-            png, message = _simulator().submit(_simulate, s, sampled).result()
+    def _run_simulations(self) -> None:
+        """Worker thread: run the pending request until none is left; show each latest result."""
+        while True:
             with self._lock:
-                if token != self._sim_token:
-                    return  # superseded by a newer slider position
+                job, self._pending = self._pending, None
+                if job is None:
+                    self._running = False
+                    break
+            try:
+                png, message = _simulator().submit(_simulate, *job).result()
+            except RuntimeError:  # the worker pool is shut down: the server is stopping
+                with self._lock:
+                    self._running = False
+                return
+            except Exception as exc:  # the worker died: say so rather than spin forever
+                png, message = None, f"the simulation failed ({type(exc).__name__}: {exc})"
+            with self._lock:
+                superseded = self._pending is not None
+            if not superseded:
+                self._in_document(lambda png=png, message=message: self._show_response(png, message))
+        self._in_document(lambda: self._set_busy(False))
 
-            def show() -> None:
-                self.response.object = png
-                self.busy.value = False
-                if message:
-                    self.error.object = message
-                    self.error.visible = True
+    def _show_response(self, png: bytes | None, message: str) -> None:
+        self.response.object = png
+        if message:
+            self.error.object = message
+            self.error.visible = True
 
-            if doc is not None and doc.session_context is not None:
-                doc.add_next_tick_callback(show)
-            else:
-                show()
-
-        threading.Thread(target=work, daemon=True).start()
+    def _set_busy(self, busy: bool) -> None:
+        """The spinner and its label, shown only while a simulation runs."""
+        self.busy.value = busy
+        self.busy.visible = busy
 
 
 COLORS = ("#1f77b4", "#ff7f0e", "#2ca02c", "#d62728", "#9467bd", "#8c564b")
@@ -454,6 +544,7 @@ class _BodeViews:
         for k, c in enumerate(COLORS):
             src = ColumnDataSource({"w": [], "db": [], "deg": []})
             self.mag.line("w", "db", source=src, color=c, legend_label=f"K·G{k + 1}", visible=False)
+            # (a legend item lists its renderer even while hidden: items are kept in step in update)
             self.ph.line("w", "deg", source=src, color=c, visible=False)
             self.lines.append(src)
         self.marks = ColumnDataSource({"w": [], "y0": [], "y1": [], "text": []})
@@ -462,6 +553,7 @@ class _BodeViews:
         self.mag.add_layout(Span(location=0, dimension="width", line_color="gray", line_dash="dotted"))
         self.ph.add_layout(Span(location=-180, dimension="width", line_color="gray", line_dash="dotted"))
         self.mag.legend.location = "top_right"
+        self._items: list[Any] = list(self.mag.legend.items)
         self.layout = column(self.mag, self.ph, sizing_mode="stretch_width")
 
     def update(self, curves: list[tuple[Any, Any]]) -> None:
@@ -486,6 +578,7 @@ class _BodeViews:
             else:
                 for r in renderers:
                     r.visible = False
+        self.mag.legend.items = self._items[: len(curves)]  # only the curves drawn
         self.marks.data = marks
 
 
@@ -493,7 +586,7 @@ class _PhaseView:
     """Bokeh plot of |arg c_i - arg c_j| per pair against the 90° bound."""
 
     def __init__(self) -> None:
-        from bokeh.models import ColumnDataSource
+        from bokeh.models import ColumnDataSource, Range1d
         from bokeh.models.annotations import Span
         from bokeh.plotting import figure
 
@@ -503,6 +596,7 @@ class _PhaseView:
             sizing_mode="stretch_width",
             x_axis_label="frequency (rad/s)",
             y_axis_label="|arg c_i - arg c_j| (deg)",
+            y_range=Range1d(start=0, end=100),  # the 90° bound stays in view (auto-fit showed 0–8° only)
         )
         self.sources = []
         for c in COLORS:
