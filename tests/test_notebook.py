@@ -21,6 +21,9 @@ def _results():
         "step": fh.step(K * G[0], 5.0, 0.01),
         "simulation": sim,
         "tuning": fh.tune_switching(G, "fpi", phase_margin=80, crossover=0.8, n_starts=2),
+        "loop": fh.Loop(G[0], fh.clegg(0.2, 0.8)),
+        "metrics": sim.metrics(),
+        "pseudo_sensitivity": fh.pseudo_sensitivity(fh.Loop(G[0], fh.clegg(0.2)), np.logspace(-2, 1, 30)),
     }
 
 
@@ -29,7 +32,20 @@ def results():
     return _results()
 
 
-@pytest.mark.parametrize("name", ["margins", "stability", "quadratic", "step", "simulation", "tuning"])
+@pytest.mark.parametrize(
+    "name",
+    [
+        "margins",
+        "stability",
+        "quadratic",
+        "step",
+        "simulation",
+        "tuning",
+        "loop",
+        "metrics",
+        "pseudo_sensitivity",
+    ],
+)
 def test_repr_html_is_a_summary_table(results, name):
     page = results[name]._repr_html_()
     assert page.startswith("<div><b>")
@@ -43,6 +59,14 @@ def test_repr_html_is_a_summary_table(results, name):
 @pytest.mark.parametrize("name", ["margins", "stability", "quadratic", "step", "simulation", "tuning"])
 def test_to_pandas_everywhere(results, name):
     assert isinstance(results[name].to_pandas(), pd.DataFrame)
+
+
+@pytest.mark.parametrize("name", ["loop", "simulation"])
+def test_plain_repr_is_one_short_line(results, name):
+    text = repr(results[name])
+    assert "\n" not in text
+    assert len(text) < 200
+    assert "array(" not in text
 
 
 def test_time_and_frequency_are_the_index():

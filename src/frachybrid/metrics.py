@@ -83,6 +83,19 @@ class _Record(Mapping[str, Any]):
     def __len__(self) -> int:
         return len(self._keys())
 
+    def _repr_html_(self) -> str:
+        """A two-column table of the fields (a nested record as its verdict)."""
+        from frachybrid._repr import summary_html
+
+        def shown(v: Any) -> Any:
+            if isinstance(v, _Record):
+                return getattr(v, "verdict", type(v).__name__)
+            if isinstance(v, tuple):
+                return " .. ".join(f"{x:g}" for x in v)
+            return v
+
+        return summary_html(type(self).__name__, [(k, shown(getattr(self, k))) for k in self._keys()])
+
 
 @dataclass(frozen=True)
 class LimitCycle(_Record):

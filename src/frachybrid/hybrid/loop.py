@@ -173,6 +173,14 @@ def _controller(K: Any, derivative_filter: float | None) -> ControllerRealizatio
     )
 
 
+def _signal_text(sig: Any) -> str:
+    """A signal in a few words: its value if constant, else its kind."""
+    value = getattr(sig, "value", None)
+    if isinstance(value, (int, float)):
+        return f"{value:g}"
+    return type(sig).__name__
+
+
 @dataclass(frozen=True, eq=False)
 class Loop:
     """A closed loop to simulate with :func:`frachybrid.simulate`.
@@ -230,6 +238,34 @@ class Loop:
         object.__setattr__(self, "noise", as_signal(noise, "noise"))
         ff = 0.0 if feedforward is None else _checks.real(feedforward, "feedforward")
         object.__setattr__(self, "feedforward", ff + ctrl.feedforward)
+
+    def _summary(self) -> list[tuple[str, Any]]:
+        ctrl = self.controller
+        name = getattr(ctrl.model, "name", None) or str(ctrl.model)
+        kind = "reset" if ctrl.reset is not None else "sampled" if self.sampled else "linear"
+        plants = [str(g) for g in self.plant.models] if hasattr(self.plant, "models") else []
+        return [
+            ("plant", "; ".join(plants) or f"{self.plant.n_modes} mode(s)"),
+            ("plant modes", self.plant.n_modes),
+            ("controller", f"{name} ({kind}, {ctrl.A.shape[0]} states)"),
+            ("orders", ", ".join(f"{a:g}" for a in self.alpha)),
+            ("reference", _signal_text(self.reference)),
+            ("disturbance / noise", f"{_signal_text(self.disturbance)} / {_signal_text(self.noise)}"),
+            ("feedforward", self.feedforward),
+        ]
+
+    def __repr__(self) -> str:
+        """A short summary (no matrices; see :meth:`matrices`)."""
+        items = dict(self._summary())
+        return (
+            f"Loop(plant={items['plant']!r}, controller={items['controller']!r}, "
+            f"reference={items['reference']!r})"
+        )
+
+    def _repr_html_(self) -> str:
+        from frachybrid._repr import summary_html
+
+        return summary_html("Loop", self._summary())
 
     @property
     def sampled(self) -> bool:

@@ -177,6 +177,15 @@ class SimulationResult:
 
         return simulation_plot(self, **kwargs)
 
+    def __repr__(self) -> str:
+        """A one-line summary (the arrays stay in the attributes)."""
+        st = self.settings
+        return (
+            f"SimulationResult(t = 0..{self.t[-1]:g} s, {self.t.size} samples, "
+            f"memory {st.get('memory', '?')!r}, {self.reset_times.size} resets, "
+            f"{self.switch_times.size} switches{', diverged' if self.diverged is not None else ''})"
+        )
+
     def _repr_html_(self) -> str:
         from frachybrid._repr import summary_html
 

@@ -31,8 +31,26 @@ def detached_figures() -> Iterator[None]:
         _DETACHED.reset(token)
 
 
+def _inline_notebook() -> bool:
+    """A Jupyter kernel with matplotlib's inline backend (read, never changed): there a figure known
+    to pyplot is shown at the end of the cell *and* as the cell's returned value, twice."""
+    import sys
+
+    ipython = sys.modules.get("IPython")
+    if ipython is None or "matplotlib" not in sys.modules:
+        return False
+    shell = ipython.get_ipython() if hasattr(ipython, "get_ipython") else None
+    if shell is None or type(shell).__name__ != "ZMQInteractiveShell":
+        return False
+    import matplotlib
+
+    return "inline" in str(matplotlib.get_backend()).lower()
+
+
 def _figure(nrows: int = 1, **kwargs: Any) -> Any:
-    if _DETACHED.get():
+    """A new figure and its axes: a plain Figure unknown to pyplot inside :func:`detached_figures`
+    and in an inline notebook (the cell shows the figure it returns, once), else from pyplot."""
+    if _DETACHED.get() or _inline_notebook():
         from matplotlib.figure import Figure
 
         fig = Figure(figsize=kwargs.pop("figsize", None))
@@ -64,8 +82,9 @@ def two_axes(
     axes[0].set_ylabel(labels[0])
     axes[1].set_ylabel(labels[1])
     axes[1].set_xlabel(labels[2])
-    for ax in axes:
-        ax.grid(True, which="both", alpha=0.3)
+    for ax in axes:  # decades clearly, the minor lines faint (a dense minor grid hid the curves)
+        ax.grid(True, which="major", alpha=0.35)
+        ax.grid(True, which="minor", alpha=0.08)
     if label:
         axes[0].legend()
     return fig

@@ -38,7 +38,7 @@ def simulation_plot(
     else:
         axes = fig.axes
     t = res.t * time_scale
-    (line,) = axes[0].plot(*envelope(t, res.y), label=label)
+    (line,) = axes[0].plot(*envelope(t, res.y), label=label or "output y")
     if label is None or not any(lbl.get_label() == "reference" for lbl in axes[0].lines):
         axes[0].plot(*envelope(t, res.r), "k--", linewidth=0.8, label="reference")
     axes[1].plot(*envelope(t, res.u), color=line.get_color(), label=label)
@@ -48,14 +48,21 @@ def simulation_plot(
 
         idx = np.searchsorted(res.t, rt)
         idx = np.clip(idx, 0, res.t.size - 1)
-        axes[1].plot(rt * time_scale, res.u[idx], ".", color=line.get_color(), markersize=3)
-    for ts in res.switch_times:
+        axes[1].plot(rt * time_scale, res.u[idx], ".", color=line.get_color(), markersize=3, label="resets")
+    for k, ts in enumerate(res.switch_times):
         for ax in axes:
-            ax.axvline(ts * time_scale, color="0.7", linewidth=0.6)
+            ax.axvline(
+                ts * time_scale,
+                color="0.7",
+                linewidth=0.6,
+                label="switches" if k == 0 and ax is axes[1] else None,
+            )
     axes[0].set_ylabel(y_label)
     axes[1].set_ylabel(u_label)
     axes[1].set_xlabel(f"time ({time_unit})")
     for ax in axes:
         ax.grid(True, alpha=0.3)
     axes[0].legend(fontsize=8)
+    if rt.size or res.switch_times.size:
+        axes[1].legend(fontsize=8)
     return fig
