@@ -45,24 +45,40 @@ def anchor(text: str) -> str:
     return "-".join(p for p in out.split("-") if p)
 
 
-def toc_html(entries: list[tuple[str, str]]) -> str:
-    """A table of contents: (anchor, title) pairs."""
-    items = "".join(f"<li><a href='#{a}'>{html.escape(t)}</a></li>" for a, t in entries)
-    return f"<nav><h2>Contents</h2><ul>{items}</ul></nav>"
+def toc_html(
+    entries: list[tuple[str, str]], subsections: dict[str, list[tuple[str, str]]] | None = None
+) -> str:
+    """A table of contents: (anchor, title) pairs, each with its subsections' (anchor, title) pairs."""
+    subs = subsections or {}
+
+    def item(a: str, t: str) -> str:
+        inner = "".join(f"<li><a href='#{b}'>{html.escape(u)}</a></li>" for b, u in subs.get(a, []))
+        return f"<li><a href='#{a}'>{html.escape(t)}</a>" + (f"<ul>{inner}</ul>" if inner else "") + "</li>"
+
+    return f"<nav id='contents'><h2>Contents</h2><ul>{''.join(item(a, t) for a, t in entries)}</ul></nav>"
+
+
+#: Resolution of the figures embedded in the HTML report (sharp at 2× zoom; the SVGs are files).
+FIGURE_DPI = 200
 
 
 def figure_html(stem: str, caption: str, b64: str) -> str:
-    """An embedded PNG with its caption and a link to the SVG file next to the report."""
+    """An embedded PNG with its caption (the page is complete alone: no link to a sibling file)."""
     return (
         f"<figure id='fig-{stem}'><img alt='{html.escape(caption)}' src='data:image/png;base64,{b64}'>"
-        f"<figcaption>{html.escape(caption)} (<a href='{stem}.svg'>SVG</a>)</figcaption></figure>"
+        f"<figcaption>{html.escape(caption)}</figcaption></figure>"
     )
 
 
 STYLE = (
-    "body{font-family:sans-serif;max-width:1100px;margin:2em auto;line-height:1.4}"
+    "body{font-family:sans-serif;max-width:1100px;margin:2em auto;padding:0 0.8em;line-height:1.4}"
+    ".scroll{overflow-x:auto;max-width:100%}"
     "table{border-collapse:collapse;margin:1em 0;font-size:0.85em}td,th{border:1px solid #ccc;"
-    "padding:3px 6px}th{background:#eee}img{max-width:100%}"
+    "padding:3px 6px}th{background:#eee}img{max-width:100%;height:auto}"
+    "td.num{text-align:right;font-variant-numeric:tabular-nums;white-space:nowrap}"
+    "tr:target,h2:target,h3:target,figure:target{outline:3px solid #c60;background:#fff4e0}"
+    "a.top{font-size:0.8em;float:right}pre{white-space:pre-wrap;word-break:break-word}"
+    "p,li,figcaption,summary{overflow-wrap:anywhere}@media (max-width:600px){nav ul{columns:1}}"
     "td.status-match{background:#d8f0d8}td.status-close{background:#fff1c9}"
     "td.status-differs{background:#f7d4d4}td.status-computed{background:#e4ecf7}"
     "td.status-pass{background:#d8f0d8}td.status-FAIL{background:#f7d4d4}"
@@ -74,7 +90,8 @@ STYLE = (
 def page_html(title: str, body: str) -> str:
     """A whole self-contained page (no external URL)."""
     return (
-        f"<!DOCTYPE html><html lang='en'><head><meta charset='utf-8'><title>{html.escape(title)}</title>"
+        f"<!DOCTYPE html><html lang='en'><head><meta charset='utf-8'>"
+        f"<meta name='viewport' content='width=device-width, initial-scale=1'><title>{html.escape(title)}</title>"
         f"<style>{STYLE}</style></head><body>{body}</body></html>"
     )
 
@@ -93,6 +110,8 @@ def _table_md(tab: dict[str, Any]) -> str:
 def _cell(c: str, v: Any) -> str:
     if c == "status":
         return f"<td class='status-{html.escape(str(v))}'>{html.escape(_fmt(v))}</td>"
+    if isinstance(v, (int, float)) and not isinstance(v, bool):  # right-aligned, tabular digits
+        return f"<td class='num'>{html.escape(_fmt(v))}</td>"
     return f"<td>{html.escape(_fmt(v))}</td>"
 
 
@@ -104,7 +123,7 @@ def _table_html(tab: dict[str, Any], row_ids: list[str | None] | None = None) ->
         (f"<tr id='{rid}'>" if rid else "<tr>") + "".join(_cell(c, r[c]) for c in cols) + "</tr>"
         for r, rid in zip(tab["rows"], ids, strict=True)
     )
-    return f"<table><thead><tr>{head}</tr></thead><tbody>{body}</tbody></table>"
+    return f"<div class='scroll'><table><thead><tr>{head}</tr></thead><tbody>{body}</tbody></table></div>"
 
 
 def _tolerance_text(f: Any) -> str:
@@ -194,7 +213,7 @@ def reproduce(
             figures = example_figures(res)
         for stem, fig in figures.items():
             buf = io.BytesIO()  # rendered first: a figure that cannot render writes no file
-            fig.savefig(buf, format="png", dpi=110)
+            fig.savefig(buf, format="png", dpi=FIGURE_DPI)
             save_figure(fig, outdir / f"{stem}.png", dpi=110)
             save_figure(fig, outdir / f"{stem}.svg")
             files.append((stem, CAPTIONS.get(stem, stem), base64.b64encode(buf.getvalue()).decode("ascii")))
@@ -323,8 +342,16 @@ def _html(
     n = _counts(results)
     differs = [(f.key, f.quantity) for r in results for f in r.findings if f.status == "differs"]
     links = "".join(f"<li><a href='#{_finding_id(k)}'>{html.escape(q)}</a></li>" for k, q in differs)
+    subsections = {
+        anchor(r.title): [
+            (anchor(f"{r.title} {k}"), k)
+            for k in ("findings", *r.tables, "notes", "figures", "settings")
+            if k not in ("notes",) or r.notes
+        ]
+        for r in results
+    }
     parts = [
-        f"<h1>The paper reproduced (frachybrid {html.escape(doc['frachybrid_version'])})</h1>",
+        f"<h1 id='top'>The paper reproduced (frachybrid {html.escape(doc['frachybrid_version'])})</h1>",
         f"<p>{_INTRO_HTML}</p>",
         f"<p><b>Rule:</b> {html.escape(RULE)}</p>",
         f"<p id='summary'><b>Summary:</b> {n['match']} match, {n['close']} close, "
@@ -332,24 +359,36 @@ def _html(
         f"Total time {doc['elapsed_s']:.1f} s{' (fast settings)' if doc['fast'] else ''}.</p>",
         f"<details id='differs-list'><summary>the {n['differs']} rows that differ</summary><ul>{links}</ul></details>",
         f"<p><b>Provenance:</b> {html.escape(_provenance_text(doc))}</p>",
-        toc_html([(anchor(r.title), r.title) for r in results]),
+        "<p>Figures are embedded at " + str(FIGURE_DPI) + " dpi; each is also written as an SVG file next to "
+        "this page.</p>",
+        toc_html([(anchor(r.title), r.title) for r in results], subsections),
     ]
+    top = "<a class='top' href='#top'>back to top</a>"
+
+    def h3(r: ExampleResult, key: str, title: str) -> str:
+        return f"<h3 id='{anchor(f'{r.title} {key}')}'>{html.escape(title)}</h3>"
+
     for r in results:
         rows = _findings_rows(r)
         ids: list[str | None] = [_finding_id(f.key) for f in r.findings]
         parts.append(
-            f"<h2 id='{anchor(r.title)}'>{html.escape(r.title)}</h2><h3>Findings</h3>{_table_html(rows, ids)}"
+            f"<h2 id='{anchor(r.title)}'>{html.escape(r.title)}</h2>{h3(r, 'findings', 'Findings')}"
+            f"{_table_html(rows, ids)}"
         )
         for k, t in r.tables.items():
-            parts.append(f"<h3>{html.escape(k)}</h3>{_table_html(t)}")
+            parts.append(f"{h3(r, k, k)}{_table_html(t)}")
         if r.notes:
             parts.append(
-                "<h3>Notes</h3><ul>" + "".join(f"<li>{html.escape(x)}</li>" for x in r.notes) + "</ul>"
+                h3(r, "notes", "Notes")
+                + "<ul>"
+                + "".join(f"<li>{html.escape(x)}</li>" for x in r.notes)
+                + "</ul>"
             )
-        parts.append("<h3>Figures</h3>")
+        parts.append(h3(r, "figures", "Figures"))
         for stem, caption, b64 in figs[r.name]:
             parts.append(figure_html(stem, caption, b64))
         parts.append(
-            f"<h3>Settings</h3><pre>{html.escape(json.dumps(r.settings, indent=2, ensure_ascii=False))}</pre>"
+            f"{h3(r, 'settings', 'Settings')}<pre>{html.escape(json.dumps(r.settings, indent=2, ensure_ascii=False))}"
+            f"</pre>{top}"
         )
     return page_html("frachybrid report", "".join(parts))
