@@ -10,7 +10,38 @@ from frachybrid.errors import ModelError
 from frachybrid.plotting.frequency import _figure
 from frachybrid.plotting.text import literal
 
-__all__ = ["probability_plot", "sweep_plot"]
+__all__ = ["LABELS", "label", "probability_plot", "sweep_plot"]
+
+#: Axis labels of the usual sweep fields and metrics (symbols and units); others are shown as named.
+LABELS = {
+    "controller.alpha": "integrator order α",
+    "controller.p_reset": "P_reset",
+    "controller.reset.gain": "reset value gain K",
+    "controller.kp": "K_p",
+    "controller.ki": "K_i",
+    "controller.kd": "K_d",
+    "controller.lam": "λ",
+    "controller.mu": "μ",
+    "controller.ti": "τ_i (s)",
+    "overshoot_pct": "overshoot (%)",
+    "max_deviation_pct": "max deviation (%)",
+    "rise_time": "rise time (s)",
+    "settling_time": "settling time (s)",
+    "first_reach_time": "first reach time (s)",
+    "steady_state_error": "steady-state error",
+    "max_u": "max |u|",
+    "ise": "ISE (s)",
+    "iae": "IAE (s)",
+    "itae": "ITAE (s²)",
+    "limit_cycle": "limit cycle",
+    "phase_margin": "phase margin (°)",
+    "gain_crossover": "gain crossover (rad/s)",
+}
+
+
+def label(name: str) -> str:
+    """The axis label of a sweep field or metric (:data:`LABELS`), else the name as typed."""
+    return literal(LABELS.get(name, name))
 
 
 def sweep_plot(
@@ -32,7 +63,7 @@ def sweep_plot(
         else:
             ax.hist(v, bins=min(40, max(5, int(np.sqrt(v.size)))))
             ax.set_ylabel("cases")
-        ax.set_xlabel(literal(variable))
+        ax.set_xlabel(label(variable))
         ax.set_title(f"{v.size} Monte Carlo cases (seed {result.seed})", fontsize=9)
         ax.grid(True, alpha=0.3)
         fig.tight_layout()
@@ -45,8 +76,8 @@ def sweep_plot(
     if len(dims) == 1:
         fig, ax = _figure(1, figsize=(5.5, 3.4))
         ax.plot(ds[dims[0]].values, da.values, "o-")
-        ax.set_xlabel(literal(dims[0]))
-        ax.set_ylabel(literal(variable))
+        ax.set_xlabel(label(dims[0]))
+        ax.set_ylabel(label(variable))
         ax.grid(True, alpha=0.3)
         fig.tight_layout()
         return fig
@@ -58,13 +89,27 @@ def sweep_plot(
     da = da.transpose(yd, xd)
     fig, ax = _figure(1, figsize=(6, 4.2))
     xs, ys = ds[xd].values, ds[yd].values
-    mesh = ax.pcolormesh(_edges(xs), _edges(ys), da.values, shading="flat")
-    fig.colorbar(mesh, ax=ax, label=literal(variable))
-    ax.set_xlabel(literal(xd))
-    ax.set_ylabel(literal(yd))
+    values = da.values
+    finite = values[np.isfinite(values)]
+    if ds[variable].dtype == bool or (finite.size and np.all(np.isin(finite, (0.0, 1.0)))):
+        # a yes/no map: two colours and a two-entry bar, not a continuous scale
+        from matplotlib.colors import ListedColormap
+
+        mesh = ax.pcolormesh(
+            _edges(xs), _edges(ys), values, shading="flat", cmap=ListedColormap(["#d8e8f5", "#c0392b"]),
+            vmin=-0.5, vmax=1.5,
+        )  # fmt: skip
+        bar = fig.colorbar(mesh, ax=ax, ticks=[0, 1])
+        bar.ax.set_yticklabels(["no", "yes"])
+        bar.set_label(label(variable))
+    else:
+        mesh = ax.pcolormesh(_edges(xs), _edges(ys), values, shading="flat")
+        fig.colorbar(mesh, ax=ax, label=label(variable))
+    ax.set_xlabel(label(xd))
+    ax.set_ylabel(label(yd))
     ax.set_title(
-        literal(variable)
-        + (f" ({', '.join(f'{literal(d)} = {ds[d].values[0]:g}' for d in other)})" if other else ""),
+        label(variable)
+        + (f" ({', '.join(f'{label(d)} = {ds[d].values[0]:g}' for d in other)})" if other else ""),
         fontsize=9,
     )
     fig.tight_layout()
@@ -75,7 +120,7 @@ def probability_plot(result: Any, columns: list[str]) -> Any:
     """The fraction of cases in which each boolean column holds (e.g. each spec)."""
     probs = [result.probability(c) for c in columns]
     fig, ax = _figure(1, figsize=(6, 0.5 + 0.45 * len(columns)))
-    ax.barh([literal(c) for c in columns], probs)
+    ax.barh([label(c) for c in columns], probs)
     ax.set_xlim(0, 1)
     ax.set_xlabel("probability")
     for i, p in enumerate(probs):

@@ -87,7 +87,7 @@ def responses_figure(
 ) -> Any:
     """Output, control (and the active subsystem) of several runs; every text is drawn as typed."""
     title, unit, y_label, u_label = literal(title), literal(unit), literal(y_label), literal(u_label)
-    fig, axes = _figure(3 if show_mode else 2, figsize=(7, 6.5 if show_mode else 5))
+    fig, axes = _figure(3 if show_mode else 2, figsize=(8.5, 6.5 if show_mode else 5))
     first = True
     n_sims = len(sims)
     for k_sim, (key, r) in enumerate(sims.items()):
@@ -123,7 +123,8 @@ def responses_figure(
     axes[-1].set_xlabel(f"time ({unit})")
     for ax in axes:
         ax.grid(True, alpha=0.3)
-    axes[0].legend(fontsize=8)
+    # the legend beside the axes: inside, it covered a curve (the PCI of Fig. 5)
+    axes[0].legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.01, 1.0), borderaxespad=0.0)
     fig.suptitle(title)
     fig.tight_layout()
     return fig

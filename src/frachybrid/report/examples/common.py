@@ -244,3 +244,34 @@ def overshoot_shift_finding(
         f"overshoot change {', '.join(f'{d:.3g}' for _, d in scan)} points at Ts = "
         f"{', '.join(f'{t * scale:g}' for t, _ in scan)} {unit}; rate as Ts → 0: {rate:.2f}",
     )
+
+
+#: Symbols of the controller parameters in the report's text.
+PARAMETER_SYMBOLS = {"kp": "K_p", "ki": "K_i", "kd": "K_d", "lam": "λ", "mu": "μ", "n": "N", "ti": "τ_i"}
+
+#: Spec names in words (the tuning and spec tables).
+SPEC_WORDS = {
+    "phase_margin": "phase margin",
+    "gain_crossover": "gain at the crossover frequency",
+    "quadratic_stability": "max phase difference of the characteristic polynomials",
+    "closed_loop_stable": "closed loop stable",
+    "sensitivity": "sensitivity peak",
+    "noise": "noise rejection",
+    "flat_phase": "phase slope at the crossover",
+    "steady_state_error": "steady-state error",
+}
+
+
+def parameters_text(parameters: dict[str, float]) -> str:
+    """``K_p = 0.037, K_i = 0.1428, λ = 0.3065``."""
+    return ", ".join(f"{PARAMETER_SYMBOLS.get(k, k)} = {v:.4g}" for k, v in parameters.items())
+
+
+def spec_text(r: Any) -> str:
+    """One spec result in words: ``phase margin 80° (≥ 80°, met)``; stability as yes/no."""
+    if r.name == "closed_loop_stable":
+        return "closed loop stable" if r.passed else "closed loop NOT stable"
+    unit = {"deg": "°"}.get(r.unit, f" {r.unit}" if r.unit else "")
+    relation = "≤" if r.name == "quadratic_stability" else "=" if r.kind == "eq" else "≥"
+    verdict = "met" if r.passed else "NOT met"
+    return f"{SPEC_WORDS.get(r.name, r.name.replace('_', ' '))} {r.achieved:.4g}{unit} ({relation} {r.target:.4g}{unit}, {verdict})"

@@ -235,7 +235,7 @@ def run(fast: bool = False, progress: Progress = _noop) -> ExampleResult:  # noq
             df_rows.append(
                 {"P_reset": p_reset, "alpha": a, "DF crossover rad/s": wc, "DF phase margin deg": pm}
             )
-    out.tables["DF margins of PI^a+CI^a (servo, PI base)"] = {"columns": list(df_rows[0]), "rows": df_rows}
+    out.tables["DF margins of PI^α + CI^α (servo, PI base)"] = {"columns": list(df_rows[0]), "rows": df_rows}
 
     def get(p: float, a: float) -> dict[str, Any]:
         return next(r for r in df_rows if r["P_reset"] == p and r["alpha"] == a)
@@ -304,7 +304,7 @@ def run(fast: bool = False, progress: Progress = _noop) -> ExampleResult:  # noq
         df_row["its reciprocal (= exact keep)"] = f"{abs(pap):.4f} ∠ {math.degrees(cmath.phase(pap)):.2f}°"
         df_row["|reciprocal - restart| / |restart|"] = abs(pap - ex_r) / abs(ex_r)
         dfrows.append(df_row)
-    out.tables["CI^a describing function at ω = 1 rad/s, per memory policy"] = {
+    out.tables["CI^α describing function at ω = 1 rad/s, per memory policy"] = {
         "columns": list(dfrows[0]),
         "rows": dfrows,
     }
@@ -335,7 +335,7 @@ def run(fast: bool = False, progress: Progress = _noop) -> ExampleResult:  # noq
             df_keep.append(
                 {"P_reset": p_reset, "alpha": a, "DF crossover rad/s": wc, "DF phase margin deg": pm}
             )
-    out.tables["DF margins of PI^a+CI^a, memory keep"] = {"columns": list(df_keep[0]), "rows": df_keep}
+    out.tables["DF margins of PI^α + CI^α, memory keep"] = {"columns": list(df_keep[0]), "rows": df_keep}
     kget = {(r["P_reset"], r["alpha"]): r for r in df_keep}
     keep_lower = all(
         kget[(p1, a)][pm_col] > kget[(p2, a)][pm_col] and kget[(p1, a)][wc_col] > kget[(p2, a)][wc_col]

@@ -15,6 +15,7 @@ from frachybrid.report.examples.common import (
     CLOSED_FORM,
     DENSER_GRID,
     PRINTED,
+    SPEC_WORDS,
     Example,
     ExampleResult,
     Progress,
@@ -23,8 +24,10 @@ from frachybrid.report.examples.common import (
     discrete_comparison,
     margins_uncertainty,
     overshoot_shift_finding,
+    parameters_text,
     phase_difference_uncertainty,
     scenario,
+    spec_text,
 )
 from frachybrid.report.examples.common import forced_pi as _forced_pi
 from frachybrid.report.examples.common import grid_maximum as _grid_maximum
@@ -194,9 +197,7 @@ def run(fast: bool = False, progress: Progress = _noop) -> ExampleResult:  # noq
                 f"tuned {fam.upper()} meets every spec (frachybrid's own tuning: no printed counterpart)",
                 tres.feasible,
                 "",
-                ", ".join(f"{k}={v:.4g}" for k, v in tres.parameters.items())
-                + "; "
-                + ", ".join(f"{r.name} {r.achieved:.4g} {r.unit}" for r in tres.table),
+                parameters_text(tres.parameters) + "; " + "; ".join(spec_text(r) for r in tres.table),
             )
         )
         out.findings.append(
@@ -212,8 +213,8 @@ def run(fast: bool = False, progress: Progress = _noop) -> ExampleResult:  # noq
         "rows": [
             {
                 "controller": name,
-                "parameters": ", ".join(f"{k}={v:.5g}" for k, v in tres.parameters.items()),
-                "spec": s.name,
+                "parameters": parameters_text(tres.parameters),
+                "spec": SPEC_WORDS.get(s.name, s.name.replace("_", " ")),
                 "target": s.target,
                 "achieved": s.achieved,
                 "pass": s.passed,
