@@ -350,6 +350,7 @@ CLAIMS: dict[str, list[tuple[str, tuple[str, ...] | str]]] = {
         ("Which exact closed-form CI^α describing function", (T_DF_MARGINS,)),
     ],
     "src/frachybrid/reset/closedloop.py": [
+        ("builds exactly this", (CL + "test_a_unity_lure_loop_is_the_loop",)),
         (
             "(its exact frequency response)",
             ("tests/hybrid/test_shaping.py::test_pseudo_sensitivity_with_shaping_against_the_simulator",),
@@ -373,6 +374,25 @@ CLAIMS: dict[str, list[tuple[str, tuple[str, ...] | str]]] = {
         ),
     ],
     "src/frachybrid/reset/describing.py": [
+        (
+            'under ``memory="keep"``, exactly, in the frequency domain',
+            (
+                EL + "test_keep_steady_state_in_the_frequency_domain_is_the_closed_form",
+                EL + "test_coupled_fractional_element_under_keep_against_the_simulator",
+            ),
+        ),
+        (
+            "is exact by itself (no truncated sum enters it)",
+            (EL + "test_keep_steady_state_in_the_frequency_domain_is_the_closed_form",),
+        ),
+        (
+            "equation with the exact jump response",
+            (EL + "test_coupled_fractional_element_under_keep_against_the_simulator",),
+        ),
+        (
+            'under ``"keep"`` exactly in the frequency domain',
+            (EL + "test_coupled_fractional_element_under_keep_against_the_simulator",),
+        ),
         ("so even harmonics are exactly 0", (EL + "test_hosidf_shapes_even_harmonics_and_errors",)),
         (
             "each one exact solve of",
