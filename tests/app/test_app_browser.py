@@ -88,14 +88,19 @@ def _wait_text(page, selector: str, predicate, timeout: float = 30.0) -> str:
     raise AssertionError(f"{selector}: still {text!r} after {timeout} s")
 
 
+def _kp(page) -> str:
+    """The full-precision k_p of its numeric box."""
+    return str(page.locator(".fh-value-kp input").first.input_value())
+
+
 def _settled(page, quiet: float = 1.5, timeout: float = 30.0) -> tuple[str, str]:
-    """The phase-margin text and the k_p label once neither has changed for ``quiet`` seconds."""
+    """The phase-margin text and the k_p value once neither has changed for ``quiet`` seconds."""
     deadline = time.time() + timeout
-    last = (_text(page, ".fh-pm"), _text(page, ".fh-slider-kp"))
+    last = (_text(page, ".fh-pm"), _kp(page))
     since = time.time()
     while time.time() < deadline:
         time.sleep(0.1)
-        now = (_text(page, ".fh-pm"), _text(page, ".fh-slider-kp"))
+        now = (_text(page, ".fh-pm"), _kp(page))
         if now != last:
             last, since = now, time.time()
         elif time.time() - since >= quiet:

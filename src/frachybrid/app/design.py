@@ -57,6 +57,96 @@ def _spec_label(item: Any, v: Any) -> str:
     return f"{what}{where}{sub}"
 
 
+#: Labels with symbols and units, per parameter.
+LABELS = {
+    "kp": "K_p",
+    "ki": "K_i",
+    "kd": "K_d",
+    "lam": "λ (order of the integral)",
+    "mu": "μ (order of the derivative)",
+    "n": "N, derivative filter (rad/s)",
+    "alpha": "α (order)",
+    "p_reset": "P_reset (fraction reset)",
+    "ti": "τ_i, integral time (s)",
+    "gain": "K, reset value gain",
+    "Ts": "T_s, sampling period (s)",
+}
+
+#: Parameters on a logarithmic slider (two decades either side of the value, 30 steps a decade):
+#: a gain or a time spans decades, and a linear slider moved k_p from 0.17 to 1.28 in 40 px.
+LOG_PARAMETERS = ("kp", "ki", "kd", "n", "ti", "gain", "Ts")
+LOG_DECADES, LOG_STEPS = 2, 30
+
+
+class _Parameter:
+    """One controller parameter: a slider (logarithmic for gains and times, linear for orders and
+    fractions) and a numeric box with the full-precision value; the box is the value."""
+
+    def __init__(self, pn: Any, name: str, value: float, on_change: Any) -> None:
+        self.pn, self.name, self._sync = pn, name, False
+        self.log = name in LOG_PARAMETERS and value > 0
+        label = LABELS.get(name, name)
+        self.box = pn.widgets.FloatInput(
+            name=label,
+            value=float(value),
+            format="0.[000000000]",
+            css_classes=[f"fh-value-{name}"],
+            width=160,
+        )
+        self.slider = self._slider(value)
+        self.slider.param.watch(self._from_slider, "value")
+        self.box.param.watch(self._from_box, "value")
+        self.box.param.watch(on_change, "value")
+        self.layout = pn.Column(self.box, self.slider, margin=(0, 0, 6, 0))
+
+    def _slider(self, value: float) -> Any:
+        pn = self.pn
+        if self.log:
+            k = np.arange(-LOG_DECADES * LOG_STEPS, LOG_DECADES * LOG_STEPS + 1)
+            options = [float(value * 10.0 ** (j / LOG_STEPS)) for j in k]
+            options[LOG_DECADES * LOG_STEPS] = float(value)
+            return pn.widgets.DiscreteSlider(
+                name="", options=options, value=float(value), formatter="%.4g",
+                css_classes=[f"fh-slider-{self.name}"],
+            )  # fmt: skip
+        start, end, step = RANGES.get(self.name, (0.0, max(10.0, 2 * abs(value)), 0.001))
+        return pn.widgets.FloatSlider(
+            name="", start=start, end=max(end, 2 * abs(value)), step=step, value=float(value),
+            format="0.000", css_classes=[f"fh-slider-{self.name}"],
+        )  # fmt: skip
+
+    @property
+    def value(self) -> float:
+        return float(self.box.value)
+
+    def set(self, value: float) -> None:
+        """A new value (from tuning): the box, and a slider re-centred on it."""
+        self.box.value = float(value)
+
+    def _from_slider(self, event: Any) -> None:
+        if not self._sync:
+            self._sync = True
+            try:
+                self.box.value = float(event.new)
+            finally:
+                self._sync = False
+
+    def _from_box(self, event: Any) -> None:
+        if self._sync or event.new is None:
+            return
+        self._sync = True
+        try:
+            v = float(event.new)
+            if self.log and v > 0:
+                new = self._slider(v)
+                self.slider.options, self.slider.value = new.options, new.value
+            elif not self.log:
+                self.slider.end = max(self.slider.end, 2 * abs(v))
+                self.slider.value = min(max(v, self.slider.start), self.slider.end)
+        finally:
+            self._sync = False
+
+
 class DesignApp:
     """The page for one scenario; ``.layout`` is the Panel object to serve."""
 
@@ -148,31 +238,13 @@ class DesignApp:
         self.ctrl_text.value = getattr(c, "model", "") or ""
         self.ctrl_text.disabled = c.kind != "model"
         params = self._controller_params()
-        self.sliders = {}
-        for name, value in params.items():
-            start, end, step = RANGES.get(name, (0.0, max(10.0, 2 * abs(value)), 0.001))
-            end = max(end, 2 * abs(value))
-            digits = max(0, -math.floor(math.log10(step) + 1e-9))
-            s = self.pn.widgets.FloatSlider(
-                name=name,
-                start=start,
-                end=end,
-                step=step,
-                value=float(value),
-                format="0." + "0" * digits if digits else "0",
-                css_classes=[f"fh-slider-{name}"],
-            )
-            s.param.watch(self._on_change, "value")
-            self.sliders[name] = s
         if scenario.discrete is not None:
-            d = scenario.discrete
-            s = self.pn.widgets.FloatSlider(
-                name="Ts", start=d.Ts / 10, end=d.Ts * 10, step=d.Ts / 10, value=d.Ts, format="0.000000",
-                css_classes=["fh-slider-Ts"],
-            )  # fmt: skip
-            s.param.watch(self._on_change, "value")
-            self.sliders["Ts"] = s
-        self.slider_box.objects = list(self.sliders.values())
+            params["Ts"] = float(scenario.discrete.Ts)
+        self.sliders = {
+            name: _Parameter(self.pn, name, value, self._on_change) for name, value in params.items()
+        }
+        self.sampled.visible = scenario.discrete is not None  # no discrete section: nothing to sample
+        self.slider_box.objects = [p.layout for p in self.sliders.values()]
         self.refresh()
 
     def _controller_params(self) -> dict[str, float]:
@@ -278,9 +350,7 @@ class DesignApp:
             return
         for k, v in summary["parameters"].items():
             if k in self.sliders:
-                sl = self.sliders[k]
-                sl.end = max(sl.end, 2 * abs(v))
-                sl.value = float(v)
+                self.sliders[k].set(float(v))
         self.status.object = (
             f"tuned: {'all specs met' if summary['feasible'] else 'unmet: ' + ', '.join(summary['unmet'])}"
         )
