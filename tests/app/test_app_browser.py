@@ -70,6 +70,15 @@ SHADOW_TEXT = (
 )
 
 
+#: Server-rendered SVG figures on the page (through every shadow root).
+SVG_FIGURES = (
+    "(() => { const walk = r => Array.from(r.querySelectorAll('*')).reduce((n, e) => n + "
+    "((e.tagName === 'IMG' && (e.getAttribute('src') || '').startsWith('data:image/svg')) || "
+    "(e.tagName.toLowerCase() === 'svg' && e.querySelector('path')) ? 1 : 0) + "
+    "(e.shadowRoot ? walk(e.shadowRoot) : 0), 0); return walk(document); })()"
+)
+
+
 def _text(page, selector: str) -> str:
     return str(page.locator(selector).first.evaluate(SHADOW_TEXT))
 
@@ -158,6 +167,12 @@ def test_phase_margin_follows_the_kp_slider_and_errors_are_inline(server, tmp_pa
         edited = _wait_text(page, ".fh-pm", lambda t: "Phase margin" in t and abs(_pm(t) - _pm(moved)) > 1e-3)
         G2 = [fh.tf("4.39/(s+0.1746)"), fh.tf("1.2/(s+0.05)")]
         assert _pm(edited) == pytest.approx(min(fh.margins(K1 * g).phase_margin for g in G2), abs=6e-3)
+        assert _text(page, ".fh-error").strip() == ""
+
+        # the lazily drawn tabs: each draws its figure when shown, without an error
+        for n, tab in enumerate(("Nyquist", "Closed loop"), start=1):
+            page.get_by_text(tab).first.click()
+            page.wait_for_function(SVG_FIGURES + f" >= {n}", timeout=30_000)
         assert _text(page, ".fh-error").strip() == ""
 
         shots = Path(os.environ.get("FRACHYBRID_ARTIFACTS", tmp_path))

@@ -57,6 +57,9 @@ def _spec_label(item: Any, v: Any) -> str:
     return f"{what}{where}{sub}"
 
 
+#: Tabs drawn only while shown (each a server-rendered figure; the sliders stay fast): index -> pane.
+LAZY_TABS = {3: "nyquist", 4: "closed_loop"}
+
 #: Labels with symbols and units, per parameter.
 LABELS = {
     "kp": "K_p",
@@ -189,6 +192,19 @@ class DesignApp:
         self.export = pn.widgets.FileDownload(
             callback=self._export_c, filename="controller_c.zip", label="export C"
         )
+        self.nyquist = pn.pane.Matplotlib(None, dpi=90, tight=True, format="svg", sizing_mode="stretch_width")
+        self.closed_loop = pn.pane.Matplotlib(
+            None, dpi=90, tight=True, format="svg", sizing_mode="stretch_width"
+        )
+        self.tabs = pn.Tabs(
+            ("Bode", self.bode),
+            ("Quadratic stability", self.phase),
+            ("Describing function", pn.Column(self.df_note, self.df, sizing_mode="stretch_width")),
+            ("Nyquist", self.nyquist),
+            ("Closed loop |S|, |T|", self.closed_loop),
+            dynamic=False,
+        )
+        self.tabs.param.watch(lambda event: self._lazy_views(), "active")
         self.choose.param.watch(self._on_choose, "value")
         self.upload.param.watch(self._on_upload, "value")
         self.plant_text.param.watch(self._on_change, "value")
@@ -211,12 +227,7 @@ class DesignApp:
             ),
             pn.Column(
                 pn.Row(self.pm_text, self.q_text),
-                pn.Tabs(
-                    ("Bode", self.bode),
-                    ("Quadratic stability", self.phase),
-                    ("Describing function", pn.Column(self.df_note, self.df, sizing_mode="stretch_width")),
-                    dynamic=False,
-                ),
+                self.tabs,
                 pn.Row("### Closed-loop response", self.busy),
                 self.response,
                 "### Specifications",
@@ -441,6 +452,69 @@ class DesignApp:
             else:
                 self._reset_views(K, plants)
             self.specs.object = self._spec_table(study)
+        self._study = study
+        self._lazy_views()
+
+    def _lazy_views(self) -> None:
+        """Draw the shown tab's figure when it is one of :data:`LAZY_TABS` (the others stay stale
+        until shown: nothing is computed for a hidden figure)."""
+        from frachybrid.plotting.frequency import detached_figures
+
+        which = LAZY_TABS.get(int(self.tabs.active))
+        study = getattr(self, "_study", None)
+        if which is None or study is None:
+            return
+        try:
+            with detached_figures():
+                fig = self._nyquist_figure(study) if which == "nyquist" else self._closed_loop_figure(study)
+        except FrachybridError as exc:
+            self._show_error(exc)
+            return
+        getattr(self, which).object = fig
+
+    def _nyquist_figure(self, study: Any) -> Any:
+        """The worst subsystem's Nyquist diagram (the base loop of a reset controller)."""
+        from frachybrid.frequency.margins import margins
+        from frachybrid.frequency.response import nyquist
+
+        K = study.controller.base() if study.is_reset else study.controller
+        loops = [K * g for g in study.plants]
+        worst = min(loops, key=lambda L: margins(L).phase_margin)
+        return nyquist(worst).plot(label="worst subsystem" + (" (base loop)" if study.is_reset else ""))
+
+    def _closed_loop_figure(self, study: Any) -> Any:
+        """|S| and |T| per subsystem; for a reset controller the pseudo-sensitivity against |S|."""
+        from frachybrid.frequency.margins import margins
+        from frachybrid.plotting.frequency import _figure
+
+        w = np.geomspace(1e-3, 1e3, 400)
+        if study.is_reset:
+            from frachybrid.hybrid.loop import Loop
+            from frachybrid.reset.closedloop import pseudo_sensitivity
+
+            wc = margins(study.controller.base() * study.plants[0]).gain_crossover
+            if math.isfinite(wc) and wc > 0:
+                w = np.geomspace(wc / 100, wc * 100, 300)
+            fig, _ = _figure(1, figsize=(10, 5))  # drawn at the page's width: a large canvas, small fonts
+            return pseudo_sensitivity(Loop(study.plants[0], study.controller), w).plot(fig=fig)
+        fig, ax = _figure(1, figsize=(10, 5))
+        for k, g in enumerate(study.plants):
+            L = (study.controller * g).freqresp(w)
+            ax.semilogx(
+                w, 20 * np.log10(np.abs(1 / (1 + L))), color=COLORS[k % len(COLORS)], label=f"|S| G{k + 1}"
+            )
+            ax.semilogx(
+                w,
+                20 * np.log10(np.abs(L / (1 + L))),
+                "--",
+                color=COLORS[k % len(COLORS)],
+                label=f"|T| G{k + 1}",
+            )
+        ax.set_xlabel("ω (rad/s)")
+        ax.set_ylabel("magnitude (dB)")
+        ax.grid(True, which="major", alpha=0.35)
+        ax.legend(fontsize=8)
+        return fig
 
     def _reset_views(self, K: Any, plants: list[Any]) -> None:
         """A reset controller: the base linear loop's Bode plot and margins, and the describing
