@@ -42,6 +42,7 @@ def serve(scenario: Any = "vehicle-fpi", port: int = 5006, show: bool = True, th
 
     s = scenario if isinstance(scenario, Scenario) else load(scenario)
     start_worker()
+    warm_up(s)
     options: dict[str, Any] = {
         "port": port,
         "address": "127.0.0.1",
@@ -62,6 +63,31 @@ def serve(scenario: Any = "vehicle-fpi", port: int = 5006, show: bool = True, th
         shutdown()
         server.stop()
     return server
+
+
+def warm_up(s: Any) -> None:
+    """Warm the first page while the server starts and the browser loads its scripts: in a thread,
+    the imports and the frequency views of the scenario; in the worker, a short simulation (and a
+    sampled one) so that its kernels are compiled before the first request."""
+    import threading
+
+    from frachybrid.app.design import _simulator, _warm_worker
+
+    def views() -> None:
+        from frachybrid.errors import FrachybridError
+        from frachybrid.scenario.study import Study
+
+        try:
+            st = Study(s)
+            if not st.is_reset:
+                st.margins_rows()
+                if len(st.plants) > 1:
+                    _ = st.quadratic
+        except FrachybridError:  # the page shows the same error with its reason
+            return
+
+    threading.Thread(target=views, daemon=True).start()
+    _simulator().submit(_warm_worker, s)
 
 
 def _on_stop_signals(server: Any) -> dict[int, Any]:

@@ -826,6 +826,23 @@ def _simulate(s: Any, sampled: bool) -> tuple[bytes | None, str]:
     return buf.getvalue(), ""
 
 
+def _warm_worker(s: Any) -> None:
+    """In the worker: a few steps of the scenario's simulation (and of its sampled loop) so that the
+    compiled kernels are ready before the first request (errors are the first request's to show)."""
+    from frachybrid.scenario import run
+
+    if s.simulation is None:
+        return
+    short = s.model_copy(
+        update={"simulation": s.simulation.model_copy(update={"t_final": 50 * s.simulation.dt})}
+    )
+    for sampled in (False, True) if s.discrete is not None else (False,):
+        try:
+            run.simulate(short, sampled=sampled)
+        except FrachybridError:
+            return
+
+
 def build_app(scenario: Any) -> Any:
     """The Panel layout for a scenario (a new :class:`DesignApp` per browser session)."""
     return DesignApp(scenario).layout
