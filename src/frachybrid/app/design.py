@@ -691,9 +691,16 @@ class _BodeViews:
             # (a legend item lists its renderer even while hidden: items are kept in step in update)
             self.ph.line("w", "deg", source=src, color=c, visible=False)
             self.lines.append(src)
-        self.marks = ColumnDataSource({"w": [], "y0": [], "y1": [], "text": []})
+        self.marks = ColumnDataSource({"w": [], "y0": [], "y1": [], "text": [], "dy": []})
         self.ph.segment("w", "y0", "w", "y1", source=self.marks, color="red", line_width=2)
-        self.ph.text("w", "y1", text="text", source=self.marks, text_font_size="8pt", x_offset=4)
+        # labels of crossovers close in frequency are stacked (dy, px) instead of drawn over each other
+        self.ph.text(
+            "w", "y1", text="text", source=self.marks, text_font_size="8pt", x_offset=4, y_offset="dy"
+        )
+        # gain margins: from |L| at the phase crossover up to 0 dB, on the magnitude plot
+        self.gm = ColumnDataSource({"w": [], "y0": [], "y1": [], "text": [], "dy": []})
+        self.mag.segment("w", "y0", "w", "y1", source=self.gm, color="purple", line_width=2)
+        self.mag.text("w", "y0", text="text", source=self.gm, text_font_size="8pt", x_offset=4, y_offset="dy")
         self.mag.add_layout(Span(location=0, dimension="width", line_color="gray", line_dash="dotted"))
         self.ph.add_layout(Span(location=-180, dimension="width", line_color="gray", line_dash="dotted"))
         self.mag.legend.location = "top_right"
@@ -701,7 +708,8 @@ class _BodeViews:
         self.layout = column(self.mag, self.ph, sizing_mode="stretch_width")
 
     def update(self, curves: list[tuple[Any, Any]]) -> None:
-        marks: dict[str, list[Any]] = {"w": [], "y0": [], "y1": [], "text": []}
+        marks: dict[str, list[Any]] = {"w": [], "y0": [], "y1": [], "text": [], "dy": []}
+        gms: dict[str, list[Any]] = {"w": [], "y0": [], "y1": [], "text": [], "dy": []}
         for k, src in enumerate(self.lines):
             renderers = [
                 r
@@ -718,12 +726,26 @@ class _BodeViews:
                     marks["w"].append(m.gain_crossover)
                     marks["y0"].append(-180.0)
                     marks["y1"].append(m.phase_margin - 180.0)
-                    marks["text"].append(f"PM {m.phase_margin:.1f}°")
+                    marks["text"].append(f"PM {m.phase_margin:.1f}° (G{k + 1})")
+                    marks["dy"].append(_stacked(marks["w"][:-1], m.gain_crossover))
+                if math.isfinite(m.phase_crossover) and math.isfinite(m.gain_margin):
+                    gms["w"].append(m.phase_crossover)
+                    gms["y0"].append(-m.gain_margin)
+                    gms["y1"].append(0.0)
+                    gms["text"].append(f"GM {m.gain_margin:.1f} dB (G{k + 1})")
+                    gms["dy"].append(_stacked(gms["w"][:-1], m.phase_crossover))
             else:
                 for r in renderers:
                     r.visible = False
         self.mag.legend.items = self._items[: len(curves)]  # only the curves drawn
         self.marks.data = marks
+        self.gm.data = gms
+
+
+def _stacked(others: list[float], w: float) -> float:
+    """Vertical offset (px) of a label at ``w``: 12 px down for each earlier label within a factor
+    1.5 of it in frequency (so two close crossovers' labels do not overlap)."""
+    return -12.0 * sum(1 for o in others if max(o, w) / min(o, w) < 1.5)
 
 
 class _PhaseView:
@@ -796,7 +818,9 @@ def shutdown() -> None:
     if pool is not None:
         for proc in list(getattr(pool, "_processes", {}).values()):
             proc.terminate()
-        pool.shutdown(wait=False, cancel_futures=True)
+        # wait: the pool's manager thread sees the terminated worker and ends, so that the
+        # interpreter's exit hook does not write to its closed wake-up pipe (EBADF at exit)
+        pool.shutdown(wait=True, cancel_futures=True)
 
 
 def _worker_init(parent: int) -> None:
