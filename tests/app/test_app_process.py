@@ -130,3 +130,24 @@ def test_an_upload_that_cannot_be_loaded_says_why(payload, message):
     app._on_upload(_Event(payload))
     assert len(shown) == 1
     assert message in shown[0]
+
+
+def test_undo_restores_the_parameters_before_each_change():
+    from frachybrid.app.design import DesignApp
+    from frachybrid.scenario import load
+
+    app = DesignApp(load("vehicle-fpi"))
+    kp, ki = app.sliders["kp"], app.sliders["ki"]
+    assert app.undo_button.disabled
+    kp.box.value = 0.2
+    ki.box.value = 0.09
+    assert (kp.value, ki.value) == (0.2, 0.09)
+    app._on_undo(None)
+    assert (kp.value, ki.value) == (0.2, 0.07)
+    app._on_undo(None)
+    assert (kp.value, ki.value) == (0.15, 0.07)
+    assert app.undo_button.disabled
+    assert "Phase margin" in app.pm_text.object  # the views follow
+    assert float(app.pm_text.object.split(":")[1].split("°")[0].strip(" *")) == pytest.approx(
+        80.688, abs=1e-3
+    )

@@ -57,6 +57,9 @@ def _spec_label(item: Any, v: Any) -> str:
     return f"{what}{where}{sub}"
 
 
+#: Parameter sets kept for undo.
+UNDO_DEPTH = 50
+
 #: Tabs drawn only while shown (each a server-rendered figure; the sliders stay fast): index -> pane.
 LAZY_TABS = {3: "nyquist", 4: "closed_loop"}
 
@@ -192,6 +195,13 @@ class DesignApp:
         self.export = pn.widgets.FileDownload(
             callback=self._export_c, filename="controller_c.zip", label="export C"
         )
+        self.export_figure = pn.widgets.FileDownload(
+            callback=self._export_figure, filename="response.png", label="save figure"
+        )
+        self.undo_button = pn.widgets.Button(name="undo", disabled=True)
+        self.undo_button.on_click(self._on_undo)
+        self._history: list[dict[str, float]] = []
+        self._undoing = False
         self.nyquist = pn.pane.Matplotlib(None, dpi=90, tight=True, format="svg", sizing_mode="stretch_width")
         self.closed_loop = pn.pane.Matplotlib(
             None, dpi=90, tight=True, format="svg", sizing_mode="stretch_width"
@@ -221,7 +231,8 @@ class DesignApp:
                 self.error,
                 self.slider_box,
                 self.sampled,
-                pn.Row(self.tune_button, self.save, self.export),
+                pn.Row(self.tune_button, self.undo_button),
+                pn.Row(self.save, self.export, self.export_figure),
                 self.status,
                 width=360,
             ),
@@ -325,7 +336,41 @@ class DesignApp:
             self._show_error(ScenarioError(name, [f"could not be read ({type(exc).__name__}: {exc})"]))
 
     def _on_change(self, event: Any) -> None:
+        self._remember(event)
         self.refresh()
+
+    def _remember(self, event: Any) -> None:
+        """Keep the parameters before a change (one entry per value the user left), for undo."""
+        if self._undoing or not hasattr(event, "old") or event.old is None:
+            return
+        name = next((k for k, p in self.sliders.items() if p.box is getattr(event, "obj", None)), None)
+        if name is None:
+            return
+        before = {k: p.value for k, p in self.sliders.items()}
+        before[name] = float(event.old)
+        if not self._history or self._history[-1] != before:
+            self._history.append(before)
+            del self._history[:-UNDO_DEPTH]
+        self.undo_button.disabled = False
+
+    def _on_undo(self, event: Any) -> None:
+        """Back to the parameters before the last change."""
+        if not self._history:
+            return
+        values = self._history.pop()
+        self._undoing = True
+        try:
+            for k, v in values.items():
+                if k in self.sliders:
+                    self.sliders[k].set(v)
+        finally:
+            self._undoing = False
+        self.undo_button.disabled = not self._history
+        self.refresh()
+
+    def _export_figure(self) -> io.BytesIO:
+        """The closed-loop response figure as shown (PNG)."""
+        return io.BytesIO(self.response.object or b"")
 
     def _on_tune(self, event: Any) -> None:
         """Tune in a thread (the page stays live and shows "tuning..."); apply the result after."""
