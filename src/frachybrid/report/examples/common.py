@@ -138,13 +138,18 @@ def forced_pi(plant: Any, w_c: float, pm: float, lam: float) -> tuple[float, flo
 
 
 def grid_table(result: Any, variables: list[str]) -> dict[str, Any]:
-    """A sweep's grid as a table: one row per case, its parameters and ``variables``."""
+    """A sweep's grid as a table: one row per case, its parameters and ``variables``, the columns
+    named with symbols and units (:data:`frachybrid.plotting.sweep.LABELS`)."""
+    from frachybrid.plotting.sweep import LABELS
+
     df = result.to_pandas()
     cols = [*result.parameters, *variables]
+    names = {c: LABELS.get(c, c) for c in cols}
     rows = [
-        {c: (bool(r[c]) if df[c].dtype.kind == "b" else float(r[c])) for c in cols} for _, r in df.iterrows()
+        {names[c]: (bool(r[c]) if df[c].dtype.kind == "b" else float(r[c])) for c in cols}
+        for _, r in df.iterrows()
     ]
-    return {"columns": cols, "rows": rows}
+    return {"columns": [names[c] for c in cols], "rows": rows}
 
 
 def discrete_comparison(
