@@ -349,6 +349,12 @@ CLAIMS: dict[str, list[tuple[str, tuple[str, ...] | str]]] = {
     "src/frachybrid/reset/analysis.py": [
         ("Which exact closed-form CI^α describing function", (T_DF_MARGINS,)),
     ],
+    "src/frachybrid/hybrid/diffusive.py": [
+        (
+            "becomes integer-order in the modes and flows exactly",
+            ("tests/hybrid/test_diffusive.py::test_no_reset_loop_against_mittag_leffler_on_0_100",),
+        ),
+    ],
     "src/frachybrid/reset/closedloop.py": [
         ("builds exactly this", (CL + "test_a_unity_lure_loop_is_the_loop",)),
         (

@@ -73,6 +73,7 @@ if TYPE_CHECKING:
         closed_loop_stability,
         stability,
     )
+    from frachybrid.hybrid.diffusive import Diffusive
     from frachybrid.hybrid.events import BecomesTrue, Crossing, EventContext, EventSource, Outcome
     from frachybrid.hybrid.loop import Loop, LoopMatrices
     from frachybrid.hybrid.memory import Keep, MemoryPolicy, OustaloupMemory, ResetRestart, Restart
@@ -212,6 +213,7 @@ _LAZY: dict[str, str] = {
     "describing_function": "frachybrid.reset.describing",
     "hosidf": "frachybrid.reset.describing",
     "PseudoSensitivity": "frachybrid.reset.closedloop",
+    "Diffusive": "frachybrid.hybrid.diffusive",
     "LureLoop": "frachybrid.reset.closedloop",
     "pseudo_sensitivity": "frachybrid.reset.closedloop",
     "CgLpDesign": "frachybrid.reset.elements",
@@ -246,6 +248,7 @@ __all__ = [
     "ClosedLoopStability",
     "ClosedLoopStable",
     "Crossing",
+    "Diffusive",
     "DiscreteController",
     "DiscreteResetController",
     "DiscretizationWarning",

@@ -35,6 +35,7 @@ fractional states keep their history through events or restart).
 
 from __future__ import annotations
 
+import importlib
 import math
 from dataclasses import dataclass
 from functools import cached_property
@@ -345,3 +346,8 @@ def as_memory(memory: Any, oustaloup: Any = None) -> MemoryPolicy:
             raise SolverError(f"oustaloup n must be an integer, got {band[2]!r}")
         policy = type(policy)((float(band[0]), float(band[1])), int(band[2]))
     return policy
+
+
+# ``memory="diffusive"``: its module registers the policy in MEMORY (imported here, as a module, so
+# that either import order works)
+importlib.import_module("frachybrid.hybrid.diffusive")
