@@ -181,7 +181,7 @@ def build_parser() -> argparse.ArgumentParser:
     sp.set_defaults(func=_cmd_info)
     sp = sub.add_parser("reproduce", help="run the paper's examples and write the report")
     sp.add_argument("--out", default="frachybrid-report", help="output folder (default %(default)s)")
-    sp.add_argument("--only", help="comma-separated subset of: vehicle,microactuator,servo")
+    sp.add_argument("--only", help="comma-separated subset of: vehicle,microactuator,servo,memory")
     sp.add_argument("--format", default="html,md,json", help="comma-separated formats (default %(default)s)")
     sp.add_argument("--fast", action="store_true", help="coarser time steps (the report states them)")
     sp.add_argument("--quiet", action="store_true", help="no progress bars")

@@ -166,7 +166,7 @@ def reproduce(
     ----------
     out : path
         Output folder (created).
-    only : iterable of {"vehicle", "microactuator", "servo"}, optional
+    only : iterable of {"vehicle", "microactuator", "servo", "memory"}, optional
     formats : iterable of {"html", "md", "json"}
     fast : bool
         Coarser time steps (for tests); the settings in the report say which were used.

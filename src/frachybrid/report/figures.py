@@ -50,6 +50,9 @@ CAPTIONS = {
     "microactuator_closed_loop": "PZT micro-actuator PCI: pseudo-sensitivity |S∞(ω)| against the base loop's |S|; "
     "crosses where more than two resets per period happen.",
     "microactuator_hosidf": "PZT micro-actuator PCI: magnitudes of its first, third and fifth HOSIDFs.",
+    "memory_z_reset": "The diffusive state z(ξ) of a CI^0.5 driven by sin t, just before a reset to half its "
+    "value and after it under each rule: erase empties every mode (the value goes to ξ = 0), dc-jump keeps "
+    "them, scale halves them, project changes only the fastest.",
     "vehicle_robustness_pm": "Vehicle under ±20 % uncertainty in both subsystems' gains and poles: CDF of the "
     "worst phase margin for the paper's FPI and PID; the dashed line is 75°.",
 }

@@ -6,10 +6,10 @@ from the shipped scenario files (``frachybrid scenarios``), its printed values f
 Nothing here is tuned toward a printed number.
 """
 
-from frachybrid.report.examples import microactuator, servo, vehicle
+from frachybrid.report.examples import memory, microactuator, servo, vehicle
 from frachybrid.report.examples.common import PRINTED, Example, ExampleResult
 
 __all__ = ["EXAMPLES", "PRINTED", "Example", "ExampleResult"]
 
-#: The examples by name, in the paper's order.
-EXAMPLES: dict[str, Example] = {m.EXAMPLE.name: m.EXAMPLE for m in (vehicle, microactuator, servo)}
+#: The examples by name, in the paper's order; then the chapter on the paper's open question.
+EXAMPLES: dict[str, Example] = {m.EXAMPLE.name: m.EXAMPLE for m in (vehicle, microactuator, servo, memory)}
