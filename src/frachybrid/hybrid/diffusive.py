@@ -302,3 +302,5 @@ class Diffusive(MemoryPolicy):
 
 
 MEMORY["diffusive"] = Diffusive()  # the default rule (erase)
+for _rule in RULES:  # each rule by name too ("diffusive-dc-jump"), for scenario files and sweeps
+    MEMORY[f"diffusive-{_rule}"] = Diffusive(_rule)
