@@ -135,3 +135,14 @@ def test_oustaloup_memory_is_the_erase_rule_not_scale_or_project() -> None:
     d = {rule: _max_difference(fh.simulate(loop, 20.0, 1e-3, memory=fh.Diffusive(rule)), o) for rule in RULES}
     assert d["erase"] < 1e-3  # the Oustaloup filter's own error
     assert min(d["scale"], d["project"], d["dc-jump"]) > 30 * d["erase"]
+
+
+@pytest.mark.parametrize("rule", RULES)
+def test_every_rule_on_an_order_above_one(rule: str) -> None:
+    """1 < α < 2: the modes of I^{α-1} drive an integrator; every rule resets it and the run stays finite."""
+    C = fh.ResetController(0.0, 1.0, 1.0, 0.0, 1.5, A_R=0.5, B_R=0.0)
+    r = fh.simulate(fh.Loop("1/(s+1)", C, reference=np.sin), 10.0, 1e-3, memory=fh.Diffusive(rule))
+    assert r.reset_times.size >= 3
+    assert np.all(np.isfinite(r.y))
+    after = [ev.state_after[-1] / ev.state_before[-1] for ev in r.events if ev.kind == "reset"]
+    assert np.allclose(after, 0.5)  # x⁺ = x/2 at every reset, whatever the rule does to the memory

@@ -33,7 +33,9 @@ A reset of ``x`` to ``x⁺`` is a map on ``z``, and it is not unique (:data:`RUL
     slow mode, the long memory, costs the most): ``Δz(ξ) ∝ ξ``.  The jump goes into the fastest
     modes, which forget it within ``1/ξ``: since ``∫ μ_α ξ dξ`` diverges, the projected jump
     concentrates at the quadrature's highest ``ξ`` and the reset is undone almost at once.  This
-    rule depends on the quadrature (it is reported, not hidden: a finding, not a controller).
+    rule depends on the quadrature (it is reported, not hidden: a finding, not a controller).  For
+    ``1 < α < 2`` the state is the integrator's and the modes hold its derivative's memory: the
+    jump goes into the integrator.
 
 The ``"oustaloup"`` policy sets a reset filter to the new value along its DC direction: it is the
 erase rule on a coarse quadrature (equal within the filter's approximation error), not scale or
@@ -54,7 +56,7 @@ from numpy.typing import NDArray
 
 from frachybrid import _checks
 from frachybrid.errors import ModelError, SolverError
-from frachybrid.hybrid.memory import MEMORY, Coordinates, MemoryPolicy
+from frachybrid.hybrid.memory import MEMORY, Coordinates, MemoryPolicy, assemble
 
 __all__ = ["MAX_MODES", "RULES", "Diffusive", "DiffusiveCoordinates", "diffusive_modes"]
 
@@ -174,7 +176,10 @@ class DiffusiveCoordinates(Coordinates):
                 w, xi = self.weights[k], self.rates[k]
                 direction = np.where(xi > 0, xi, 0.0)  # Δz ∝ ξ: the fast modes take the jump
                 gain = float(w @ direction)
-                out[sl] = Z[sl] + jump * direction / gain
+                if gain > 0:
+                    out[sl] = Z[sl] + jump * direction / gain
+                else:  # 1 < α < 2: x is the integrator's state, the modes its derivative's memory
+                    out[sl] = Z[sl] + jump * zd
             else:  # erase (and scale of a zero state)
                 out[sl] = X_new[i] * zd
         return out
@@ -204,56 +209,19 @@ def diffusive_coordinates(
     alpha: NDArray[np.float64], t_final: float, dt: float, tol: float, rule: str
 ) -> Coordinates:
     """Every fractional state of the loop in diffusive modes (integer-order states as they are)."""
-    nX = alpha.size
-    cols, af, bf, blocks, zdc, weights, rates = [], [], [], [], [], [], []
-    z_alpha: list[float] = []
-    pos = 0
-    for i, a in enumerate(alpha.tolist()):
+    weights: list[NDArray[np.float64]] = []
+    rates: list[NDArray[np.float64]] = []
+
+    def realise(i: int, a: float) -> Any:
         if a == 1.0:
-            af.append(np.zeros((1, 1)))
-            e = np.zeros((1, nX))
-            e[0, i] = 1.0
-            bf.append(e)
-            c = np.zeros((nX, 1))
-            c[i, 0] = 1.0
-            cols.append(c)
-            z_alpha.append(1.0)
-            pos += 1
-            continue
+            return None
         Af, Bf, Cf, zd, xi = _block(a, t_final, dt, tol)
-        m = Af.shape[0]
-        af.append(Af)
-        Bi = np.zeros((m, nX))
-        Bi[:, i] = Bf
-        bf.append(Bi)
-        c = np.zeros((nX, m))
-        c[i, :] = Cf
-        cols.append(c)
-        z_alpha += [1.0] * m
-        blocks.append((i, slice(pos, pos + m)))
-        zdc.append(zd)
-        weights.append(np.asarray(Cf, dtype=float) if a < 1.0 else Cf)
+        weights.append(np.asarray(Cf, dtype=float))
         rates.append(xi)
-        pos += m
-    L = np.hstack(cols)
-    nZ = L.shape[1]
-    A = np.zeros((nZ, nZ))
-    p = 0
-    for blk in af:
-        k = blk.shape[0]
-        A[p : p + k, p : p + k] = blk
-        p += k
-    return DiffusiveCoordinates(
-        L,
-        np.asarray(z_alpha),
-        A,
-        np.vstack(bf),
-        tuple(blocks),
-        tuple(zdc),
-        rule,
-        tuple(weights),
-        tuple(rates),
-    )
+        return Af, Bf, Cf, zd
+
+    parts = assemble(alpha, realise)
+    return DiffusiveCoordinates(*parts, rule, tuple(weights), tuple(rates))
 
 
 @dataclass(frozen=True)

@@ -126,52 +126,74 @@ class Coordinates:
         from frachybrid.approximation.oustaloup import oustaloup
 
         wb, wh = band
-        cols: list[NDArray[np.float64]] = []
-        af_blocks: list[NDArray[np.float64]] = []
-        bf_rows: list[NDArray[np.float64]] = []
-        blocks: list[tuple[int, slice]] = []
-        zdc: list[NDArray[np.float64]] = []
-        nX = alpha.size
-        pos = 0
-        z_alpha: list[float] = []
-        for i, a in enumerate(alpha):
+
+        def realise(i: int, a: float) -> Realisation | None:
             if a == 1.0 or i not in expand:
-                z_alpha.append(float(a))
-                af_blocks.append(np.zeros((1, 1)))
-                e = np.zeros((1, nX))
-                e[0, i] = 1.0
-                bf_rows.append(e)
-                c = np.zeros((nX, 1))
-                c[i, 0] = 1.0
-                cols.append(c)
-                pos += 1
-                continue
+                return None
             sys = oustaloup(-float(a), wb, wh, n).to_control()
-            Af, Bf, Cf = np.asarray(sys.A), np.asarray(sys.B), np.asarray(sys.C)
-            m = Af.shape[0]
-            af_blocks.append(Af)
-            Bi = np.zeros((m, nX))
-            Bi[:, i] = Bf[:, 0]
-            bf_rows.append(Bi)
-            c = np.zeros((nX, m))
-            c[i, :] = Cf[0]
-            cols.append(c)
-            z_alpha += [1.0] * m
+            Af, Bf, Cf = np.asarray(sys.A), np.asarray(sys.B)[:, 0], np.asarray(sys.C)[0]
             ns = null_space(Af)
             if ns.shape[1] != 1:
                 raise ModelError(f"Oustaloup filter of s^-{a:g} has no unique integrator direction")
+            return Af, Bf, Cf, ns[:, 0] / float(Cf @ ns[:, 0])
+
+        return cls(*assemble(alpha, realise))
+
+
+#: A fractional state's realisation as filter states: ``(Af, Bf, Cf, z_dc)``, its output ``Cf z`` with
+#: ``z' = Af z + Bf v`` and ``z_dc`` the state holding a unit output with no input.
+Realisation = tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]
+
+
+def assemble(
+    alpha: NDArray[np.float64], realise: Any
+) -> tuple[
+    NDArray[np.float64],
+    NDArray[np.float64],
+    NDArray[np.float64],
+    NDArray[np.float64],
+    tuple[tuple[int, slice], ...],
+    tuple[NDArray[np.float64], ...],
+]:
+    """``(L, alpha, Af, Bf, blocks, z_dc)`` of :class:`Coordinates` with each state ``i`` realised by
+    ``realise(i, alpha_i)`` (None: kept as it is)."""
+    nX = alpha.size
+    cols: list[NDArray[np.float64]] = []
+    af_blocks: list[NDArray[np.float64]] = []
+    bf_rows: list[NDArray[np.float64]] = []
+    blocks: list[tuple[int, slice]] = []
+    zdc: list[NDArray[np.float64]] = []
+    z_alpha: list[float] = []
+    pos = 0
+    for i, a in enumerate(alpha.tolist()):
+        r = realise(i, a)
+        if r is None:
+            Af, Bf, Cf, zd = np.zeros((1, 1)), np.ones(1), np.ones(1), None
+            z_alpha.append(float(a))
+        else:
+            Af, Bf, Cf, zd = r
+            z_alpha += [1.0] * Af.shape[0]
+        m = Af.shape[0]
+        af_blocks.append(Af)
+        Bi = np.zeros((m, nX))
+        Bi[:, i] = Bf
+        bf_rows.append(Bi)
+        c = np.zeros((nX, m))
+        c[i, :] = Cf
+        cols.append(c)
+        if zd is not None:
             blocks.append((i, slice(pos, pos + m)))
-            zdc.append(ns[:, 0] / float(Cf[0] @ ns[:, 0]))
-            pos += m
-        L = np.hstack(cols)
-        nZ = L.shape[1]
-        Af_all = np.zeros((nZ, nZ))
-        p = 0
-        for blk in af_blocks:
-            k = blk.shape[0]
-            Af_all[p : p + k, p : p + k] = blk
-            p += k
-        return cls(L, np.asarray(z_alpha), Af_all, np.vstack(bf_rows), tuple(blocks), tuple(zdc))
+            zdc.append(zd)
+        pos += m
+    L = np.hstack(cols)
+    nZ = L.shape[1]
+    Af_all = np.zeros((nZ, nZ))
+    p = 0
+    for blk in af_blocks:
+        k = blk.shape[0]
+        Af_all[p : p + k, p : p + k] = blk
+        p += k
+    return L, np.asarray(z_alpha), Af_all, np.vstack(bf_rows), tuple(blocks), tuple(zdc)
 
 
 class MemoryPolicy:
