@@ -553,3 +553,27 @@ def test_every_status_row_is_recomputed_here(doc):
     }
     missing = sorted(set(_keys_with_status(doc)) - expanded)
     assert not missing, missing
+
+
+def _y_on_grid(r: fh.SimulationResult, t: np.ndarray) -> np.ndarray:
+    tu, first = np.unique(r.t, return_index=True)
+    return np.interp(t, tu, r.y[first])
+
+
+def test_memory_equivalence_rows(doc):
+    """The chapter's two equivalences recomputed at a finer step than the report's (5e-4 s), with the
+    restart and keep solvers on one side and the diffusive modes on the other."""
+    t = np.linspace(0.0, 20.0, 4001)
+    cases = [fh.clegg(1.0, 0.5), fh.clegg(1.0, 0.75), fh.pi_ci(1.0, 1.0, 0.6, 0.6)]
+    erase, dc = [], []
+    for C in cases:
+        loop = fh.Loop("1/(s+1)", C, reference=np.sin)
+
+        def y(memory, loop=loop):
+            return _y_on_grid(fh.simulate(loop, 20.0, 5e-4, memory=memory), t)
+
+        erase.append(float(np.max(np.abs(y(fh.Diffusive("erase")) - y("restart")))))
+        dc.append(float(np.max(np.abs(y(fh.Diffusive("dc-jump")) - y("keep")))))
+    assert finding(doc, "memory.erase_is_restart")["computed"] is (erase[0] < 1e-5)
+    assert erase[2] > 1e-2  # the PI^α state: restart cuts its memory, erase does not
+    assert finding(doc, "memory.dc_jump_is_keep")["computed"] is (max(dc) < 1e-4)
