@@ -413,6 +413,10 @@ CLAIMS: dict[str, list[tuple[str, tuple[str, ...] | str]]] = {
         ("the exact CI^α DF under memory keep", (T_KEEP_DF, T_KEEP_DF_SIM)),
     ],
     "src/frachybrid/reset/limitcycle.py": [
+        (
+            "A fractional loop is analysed exactly in its diffusive modes",
+            ("tests/hybrid/test_diffusive.py::test_poincare_limit_cycle_of_a_fractional_loop_in_its_modes",),
+        ),
         ("the exact reset-to-reset (Poincaré) map", (T_POINCARE, T_POINCARE_PZT)),
         ("The loop flows exactly", (T_POINCARE,)),
         ("The exact flow and reset of an integer-order reset loop", (T_POINCARE, T_POINCARE_CLEGG_EXACT)),

@@ -146,3 +146,35 @@ def test_every_rule_on_an_order_above_one(rule: str) -> None:
     assert np.all(np.isfinite(r.y))
     after = [ev.state_after[-1] / ev.state_before[-1] for ev in r.events if ev.kind == "reset"]
     assert np.allclose(after, 0.5)  # x⁺ = x/2 at every reset, whatever the rule does to the memory
+
+
+SERVO_FPCI = fh.reset_pi(0.067, 0.067 / 13.4, 0.75)  # the paper's FPCI (a pure CI^0.75 reset state)
+
+
+def test_poincare_limit_cycle_of_a_fractional_loop_in_its_modes() -> None:
+    """Erase (= restart for a pure CI^α): the exact fixed point of the reset map on the diffusive
+    modes is the restart simulation's cycle; dc-jump (= keep) has none, as the keep simulation."""
+    loop = fh.Loop("0.93/(0.61*s+1)", SERVO_FPCI)
+    erase = fh.poincare_limit_cycle(loop, t_final=8.0, dt=1e-3, memory=fh.Diffusive("erase"))
+    sim = fh.simulate(loop, 12.0, 2e-4, memory="restart")
+    assert erase.found
+    assert erase.resets_per_period == 1
+    assert erase.period == pytest.approx(float(np.diff(sim.reset_times[-3:]).mean()), rel=1e-6)
+    assert np.max(np.abs(erase.multipliers)) < 1  # attracting
+    assert erase.post_reset_state.shape == (2,)  # the loop's own coordinates, not the modes
+    keep = fh.poincare_limit_cycle(loop, t_final=8.0, dt=1e-3, memory=fh.Diffusive("dc-jump"))
+    assert not keep.found
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "match"),
+    [
+        ({}, "Diffusive"),
+        ({"memory": "keep"}, "takes a Diffusive"),
+        ({"memory": fh.Diffusive()}, "t_final and dt"),
+    ],
+)
+def test_poincare_refusals_for_fractional_loops(kwargs, match) -> None:
+    loop = fh.Loop("0.93/(0.61*s+1)", SERVO_FPCI)
+    with pytest.raises(ModelError, match=match):
+        fh.poincare_limit_cycle(loop, t_guess=0.7, x_guess=np.zeros(2), **kwargs)

@@ -28,7 +28,7 @@ suggested when that gain is close to 0 dB).
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Any
 
 import numpy as np
@@ -85,8 +85,13 @@ def poincare_limit_cycle(
     *,
     t_final: float | None = None,
     dt: float | None = None,
+    memory: Any = None,
 ) -> PoincareCycle:
     """Fixed point of the reset-to-reset map of an integer-order reset loop with constant reference.
+
+    A fractional loop is analysed exactly in its diffusive modes with ``memory=fh.Diffusive(rule)``
+    (:mod:`frachybrid.hybrid.diffusive`): the loop is then integer-order in them, and the reset rule
+    is the chosen one; the post-reset state is returned in the loop's own coordinates.
 
     Parameters
     ----------
@@ -96,7 +101,10 @@ def poincare_limit_cycle(
         a reset map is called with ``t = nan`` (one that reads the time is refused).
     t_guess, x_guess : optional
         Initial guess of the period and post-reset state; by default from a
-        simulation over ``t_final`` seconds with step ``dt``.
+        simulation over ``t_final`` seconds with step ``dt`` (with a diffusive memory, the
+        simulation's reset instants are replayed on the modes: give ``t_final`` and ``dt``).
+    memory : Diffusive, optional
+        For fractional loops: the diffusive representation and its reset rule.
 
     Examples
     --------
@@ -106,15 +114,39 @@ def poincare_limit_cycle(
     >>> c.found, round(c.period / (2 * math.pi / math.sqrt(3)), 10)
     (True, 1.0)
     """
-    rmap = _ResetToReset.of(loop)
-    guesses = _guesses(loop, rmap.n, t_guess, x_guess, t_final, dt)
+    rmap = _ResetToReset.of(loop, memory, t_final, dt)
+    if rmap.coords is not None:
+        assert t_final is not None  # checked by _ResetToReset.of
+        assert dt is not None
+        guesses = _diffusive_guesses(loop, rmap, memory, t_final, dt)
+    else:
+        guesses = _guesses(loop, rmap.n, t_guess, x_guess, t_final, dt)
+    nX = loop.alpha.size
     if guesses is None:
-        return PoincareCycle(False, math.nan, 0, np.zeros(rmap.n), 0.0, np.zeros(0, complex), math.inf)
+        return PoincareCycle(False, math.nan, 0, np.zeros(nX), 0.0, np.zeros(0, complex), math.inf)
     for k in (1, 2):
         cycle = rmap.fixed_point(*guesses[k])
         if cycle is not None:
-            return cycle
-    return PoincareCycle(False, math.nan, 0, guesses[2][0], 0.0, np.zeros(0, complex), math.inf)
+            return rmap.in_loop_coordinates(cycle)
+    return PoincareCycle(False, math.nan, 0, rmap.to_x(guesses[2][0]), 0.0, np.zeros(0, complex), math.inf)
+
+
+def _diffusive_guesses(
+    loop: Loop, rmap: _ResetToReset, memory: Any, t_final: float, dt: float
+) -> dict[int, tuple[NDArray[np.float64], NDArray[np.float64]]] | None:
+    """The guesses of :func:`_guesses` in the diffusive modes: the simulation's reset instants
+    replayed on them (flow, reset, flow ...) from the zero state."""
+    from frachybrid.hybrid.simulate import simulate
+
+    times = np.array([e.time for e in simulate(loop, t_final, dt, memory=memory).events if e.kind == "reset"])
+    if times.size < 4:
+        return None
+    z, t, post = np.zeros(rmap.n), 0.0, []
+    for tk in times.tolist():
+        z = rmap.reset(rmap.flow(z, tk - t))
+        t = tk
+        post.append(z)
+    return {k: (post[-1 - k], np.diff(times[-1 - k :])) for k in (1, 2)}
 
 
 def _guesses(
@@ -155,14 +187,27 @@ class _ResetToReset:
     r: float
     n_plant: int
     ctrl: Any
+    coords: Any = None  # DiffusiveCoordinates of a fractional loop (the map runs on its modes)
+    changed: Any = None  # the loop states a reset changes (mask on X)
 
     @classmethod
-    def of(cls, loop: Loop) -> _ResetToReset:
+    def of(
+        cls, loop: Loop, memory: Any = None, t_final: float | None = None, dt: float | None = None
+    ) -> _ResetToReset:
+        from frachybrid.hybrid.diffusive import Diffusive
+
         ctrl = loop.controller.reset
         if ctrl is None or not isinstance(ctrl.condition, ZeroCrossing):
             raise ModelError("poincare_limit_cycle needs a reset controller with zero-crossing resets")
-        if np.any(loop.alpha != 1.0):
-            raise ModelError("the exact Poincaré map needs integer-order dynamics (all orders 1)")
+        if memory is not None and not isinstance(memory, Diffusive):
+            raise ModelError(
+                f"memory: the exact Poincaré map takes a Diffusive policy (or none), got {memory!r}"
+            )
+        if np.any(loop.alpha != 1.0) and memory is None:
+            raise ModelError(
+                "the exact Poincaré map needs integer-order dynamics (all orders 1); for a fractional "
+                "loop give memory=fh.Diffusive(rule)"
+            )
         if loop.plant.n_modes != 1:
             raise ModelError("switched plants are not supported by the Poincaré map")
         if not isinstance(loop.reference, Constant):
@@ -175,7 +220,27 @@ class _ResetToReset:
         m = loop.matrices(0)
         w = np.array([r, 0.0, 0.0])
         # the reset trigger e_s: the error, or C_s e with a shaping filter (its states are in the loop's)
-        return cls(m["A"], m["B"] @ w, m["ES"], float(m["ESw"] @ w), m["Y"], r, loop.n_plant, ctrl)
+        if memory is None or not np.any(loop.alpha != 1.0):
+            return cls(m["A"], m["B"] @ w, m["ES"], float(m["ESw"] @ w), m["Y"], r, loop.n_plant, ctrl)
+        n_p = loop.n_plant
+        changed = np.zeros(loop.alpha.size, bool)
+        changed[n_p:][np.asarray(ctrl.reset_mask)] = True
+        if t_final is None or dt is None:
+            raise ModelError("with a diffusive memory give t_final and dt (the guess replays a simulation)")
+        coords = memory.coordinates(loop.alpha, set(np.nonzero(changed)[0].tolist()), t_final, dt)
+        A, B = coords.lift(m["A"], m["B"])
+        L = coords.L
+        return cls(A, B @ w, m["ES"] @ L, float(m["ESw"] @ w), m["Y"] @ L, r, n_p, ctrl, coords, changed)
+
+    def to_x(self, z: NDArray[np.float64]) -> NDArray[np.float64]:
+        """The loop's own state of a working state (the identity without diffusive modes)."""
+        return z if self.coords is None else np.asarray(self.coords.L @ z)
+
+    def in_loop_coordinates(self, cycle: PoincareCycle) -> PoincareCycle:
+        """The cycle with its post-reset state in the loop's coordinates."""
+        if self.coords is None:
+            return cycle
+        return replace(cycle, post_reset_state=self.to_x(cycle.post_reset_state))
 
     @property
     def n(self) -> int:
@@ -189,7 +254,14 @@ class _ResetToReset:
         return foh_state(self.A, self.b[:, None], x, one, one, tau, tau)
 
     def reset(self, x: NDArray[np.float64]) -> NDArray[np.float64]:
-        """The controller's reset at a zero crossing of the error (``e = 0``; ``t`` is not defined)."""
+        """The controller's reset at a zero crossing of the error (``e = 0``; ``t`` is not defined);
+        on diffusive modes, the loop state's reset mapped by the policy's rule."""
+        if self.coords is not None:
+            X = np.asarray(self.coords.L @ x)
+            return np.asarray(self.coords.state(x, self._reset_x(X), self.changed))
+        return self._reset_x(x)
+
+    def _reset_x(self, x: NDArray[np.float64]) -> NDArray[np.float64]:
         n_p = self.n_plant
         out = x.copy()
         with np.errstate(invalid="ignore"):

@@ -119,6 +119,12 @@ def run(fast: bool = False, progress: Progress = _noop) -> ExampleResult:
             C = build_controller(scenario("servo-fpci").controller.model_copy(update={"alpha": a}))
             res = fh.simulate(fh.Loop(SERVO, C), 8.0, dt, memory=fh.Diffusive(rule))
             lc[a] = res.metrics()["limit_cycle"].verdict
+        pc = fh.poincare_limit_cycle(
+            fh.Loop(SERVO, build_controller(scenario("servo-fpci").controller)),
+            t_final=8.0,
+            dt=dt,
+            memory=fh.Diffusive(rule),
+        )
         claims.append(
             {
                 "rule": rule,
@@ -126,6 +132,7 @@ def run(fast: bool = False, progress: Progress = _noop) -> ExampleResult:
                     np.max(np.abs(df / paper - 1))
                 ),
                 "FPCI α = 0.75: limit cycle": lc[0.75],
+                "FPCI α = 0.75: exact Poincaré cycle, period s": pc.period if pc.found else "none",
                 "FPCI α = 0.5: limit cycle": lc[0.5],
             }
         )
