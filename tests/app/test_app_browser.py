@@ -170,7 +170,7 @@ def test_phase_margin_follows_the_kp_slider_and_errors_are_inline(server, tmp_pa
         assert _text(page, ".fh-error").strip() == ""
 
         # the lazily drawn tabs: each draws its figure when shown, without an error
-        for n, tab in enumerate(("Nyquist", "Closed loop"), start=1):
+        for n, tab in enumerate(("Nyquist", "Nichols", "Closed loop"), start=1):
             page.get_by_text(tab).first.click()
             page.wait_for_function(SVG_FIGURES + f" >= {n}", timeout=30_000)
         assert _text(page, ".fh-error").strip() == ""

@@ -61,7 +61,7 @@ def _spec_label(item: Any, v: Any) -> str:
 UNDO_DEPTH = 50
 
 #: Tabs drawn only while shown (each a server-rendered figure; the sliders stay fast): index -> pane.
-LAZY_TABS = {3: "nyquist", 4: "closed_loop"}
+LAZY_TABS = {3: "nyquist", 4: "nichols", 5: "closed_loop"}
 
 #: Labels with symbols and units, per parameter.
 LABELS = {
@@ -203,6 +203,7 @@ class DesignApp:
         self._history: list[dict[str, float]] = []
         self._undoing = False
         self.nyquist = pn.pane.Matplotlib(None, dpi=90, tight=True, format="svg", sizing_mode="stretch_width")
+        self.nichols = pn.pane.Matplotlib(None, dpi=90, tight=True, format="svg", sizing_mode="stretch_width")
         self.closed_loop = pn.pane.Matplotlib(
             None, dpi=90, tight=True, format="svg", sizing_mode="stretch_width"
         )
@@ -211,6 +212,7 @@ class DesignApp:
             ("Quadratic stability", self.phase),
             ("Describing function", pn.Column(self.df_note, self.df, sizing_mode="stretch_width")),
             ("Nyquist", self.nyquist),
+            ("Nichols", self.nichols),
             ("Closed loop |S|, |T|", self.closed_loop),
             dynamic=False,
         )
@@ -511,7 +513,12 @@ class DesignApp:
             return
         try:
             with detached_figures():
-                fig = self._nyquist_figure(study) if which == "nyquist" else self._closed_loop_figure(study)
+                draw = {
+                    "nyquist": self._nyquist_figure,
+                    "nichols": self._nichols_figure,
+                    "closed_loop": self._closed_loop_figure,
+                }[which]
+                fig = draw(study)
         except FrachybridError as exc:
             self._show_error(exc)
             return
@@ -526,6 +533,31 @@ class DesignApp:
         loops = [K * g for g in study.plants]
         worst = min(loops, key=lambda L: margins(L).phase_margin)
         return nyquist(worst).plot(label="worst subsystem" + (" (base loop)" if study.is_reset else ""))
+
+    def _nichols_figure(self, study: Any) -> Any:
+        """Nichols chart per subsystem: open-loop gain (dB) against phase (°), the critical point
+        (-180°, 0 dB) and each phase margin marked (the base loop of a reset controller)."""
+        from frachybrid.frequency.margins import margins
+        from frachybrid.frequency.response import bode
+        from frachybrid.plotting.frequency import _figure
+
+        K = study.controller.base() if study.is_reset else study.controller
+        fig, ax = _figure(1, figsize=(10, 5))
+        for k, g in enumerate(study.plants):
+            b, m = bode(K * g), margins(K * g)
+            color = COLORS[k % len(COLORS)]
+            ax.plot(b.phase_deg, b.magnitude_db, color=color, label=f"K·G{k + 1}")
+            if math.isfinite(m.phase_margin):
+                ax.plot([m.phase_margin - 180.0], [0.0], "o", color=color)
+                ax.annotate(f"PM {m.phase_margin:.1f}°", (m.phase_margin - 180.0, 0.0), fontsize=8,
+                            xytext=(4, 4 + 10 * k), textcoords="offset points")  # fmt: skip
+        ax.plot([-180.0], [0.0], "r+", markersize=12, label="critical point")
+        ax.axhline(0.0, color="0.6", linewidth=0.6)
+        ax.set_xlabel("phase (°)")
+        ax.set_ylabel("magnitude (dB)")
+        ax.grid(True, alpha=0.3)
+        ax.legend(fontsize=8)
+        return fig
 
     def _closed_loop_figure(self, study: Any) -> Any:
         """|S| and |T| per subsystem; for a reset controller the pseudo-sensitivity against |S|."""
