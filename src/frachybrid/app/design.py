@@ -84,6 +84,15 @@ LOG_PARAMETERS = ("kp", "ki", "kd", "n", "ti", "gain", "Ts")
 LOG_DECADES, LOG_STEPS = 2, 30
 
 
+def _log_options(value: float) -> list[float]:
+    """The logarithmic slider's values: :data:`LOG_DECADES` either side of ``value`` (exactly
+    ``value`` in the middle), :data:`LOG_STEPS` a decade."""
+    k = np.arange(-LOG_DECADES * LOG_STEPS, LOG_DECADES * LOG_STEPS + 1)
+    options = [float(value * 10.0 ** (j / LOG_STEPS)) for j in k]
+    options[LOG_DECADES * LOG_STEPS] = float(value)
+    return options
+
+
 class _Parameter:
     """One controller parameter: a slider (logarithmic for gains and times, linear for orders and
     fractions) and a numeric box with the full-precision value; the box is the value."""
@@ -108,11 +117,8 @@ class _Parameter:
     def _slider(self, value: float) -> Any:
         pn = self.pn
         if self.log:
-            k = np.arange(-LOG_DECADES * LOG_STEPS, LOG_DECADES * LOG_STEPS + 1)
-            options = [float(value * 10.0 ** (j / LOG_STEPS)) for j in k]
-            options[LOG_DECADES * LOG_STEPS] = float(value)
             return pn.widgets.DiscreteSlider(
-                name="", options=options, value=float(value), formatter="%.4g",
+                name="", options=_log_options(value), value=float(value), formatter="%.4g",
                 css_classes=[f"fh-slider-{self.name}"],
             )  # fmt: skip
         start, end, step = RANGES.get(self.name, (0.0, max(10.0, 2 * abs(value)), 0.001))
@@ -143,9 +149,8 @@ class _Parameter:
         self._sync = True
         try:
             v = float(event.new)
-            if self.log and v > 0:
-                new = self._slider(v)
-                self.slider.options, self.slider.value = new.options, new.value
+            if self.log and v > 0:  # re-centred on the typed value
+                self.slider.options, self.slider.value = _log_options(v), v
             elif not self.log:
                 self.slider.end = max(self.slider.end, 2 * abs(v))
                 self.slider.value = min(max(v, self.slider.start), self.slider.end)
@@ -561,17 +566,14 @@ class DesignApp:
 
     def _closed_loop_figure(self, study: Any) -> Any:
         """|S| and |T| per subsystem; for a reset controller the pseudo-sensitivity against |S|."""
-        from frachybrid.frequency.margins import margins
         from frachybrid.plotting.frequency import _figure
 
         w = np.geomspace(1e-3, 1e3, 400)
         if study.is_reset:
             from frachybrid.hybrid.loop import Loop
-            from frachybrid.reset.closedloop import pseudo_sensitivity
+            from frachybrid.reset.closedloop import crossover_grid, pseudo_sensitivity
 
-            wc = margins(study.controller.base() * study.plants[0]).gain_crossover
-            if math.isfinite(wc) and wc > 0:
-                w = np.geomspace(wc / 100, wc * 100, 300)
+            w = crossover_grid(study.controller, study.plants[0], 2.0, 300)
             fig, _ = _figure(1, figsize=(10, 5))  # drawn at the page's width: a large canvas, small fonts
             return pseudo_sensitivity(Loop(study.plants[0], study.controller), w).plot(fig=fig)
         fig, ax = _figure(1, figsize=(10, 5))

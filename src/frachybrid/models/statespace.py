@@ -15,7 +15,7 @@ from numpy.typing import ArrayLike, NDArray
 from frachybrid._checks import order, real, real_array
 from frachybrid.errors import ModelError
 
-__all__ = ["FractionalStateSpace", "realize"]
+__all__ = ["FractionalStateSpace", "jw_power", "realize", "resolvent"]
 
 MAX_ORDER = 2.0
 
@@ -92,15 +92,47 @@ class FractionalStateSpace:
         return bool(np.all(self.alpha == 1.0))
 
     def freqresp(self, omega: ArrayLike) -> NDArray[np.complex128]:
-        """Frequency response ``C (diag((jω)^α) - A)^{-1} B + D`` at ``omega`` (rad/s)."""
+        """Frequency response ``C (diag((jω)^α) - A)^{-1} B + D`` at ``omega`` (rad/s), vectorised
+        over the frequencies (:func:`resolvent`)."""
         w = np.atleast_1d(np.asarray(omega, dtype=float))
-        out = np.empty(w.shape, dtype=complex)
-        for k, wk in enumerate(w):
-            s_alpha = np.diag(
-                np.exp(self.alpha * (np.log(wk) + 0.5j * np.pi)) if wk > 0 else 0.0 * self.alpha
-            )
-            out[k] = (self.C @ np.linalg.solve(s_alpha - self.A, self.B))[0, 0] + self.D
-        return out
+        Phi = resolvent(self.A, self.alpha, w)
+        return np.asarray(np.einsum("i,...ij,j->...", self.C[0], Phi, self.B[:, 0]) + self.D)
+
+
+def jw_power(omega: ArrayLike, alpha: ArrayLike, shift: float = 0.0) -> NDArray[np.complex128]:
+    """``(jω)^(α + shift)`` for every frequency (rad/s, ``>= 0``) and order, on a trailing order axis
+    (``0^a = 0`` for ``a > 0``).
+
+    Examples
+    --------
+    >>> np.round(jw_power([4.0], [0.5]), 12)  # (4j)^0.5 = 2 e^{jπ/4}
+    array([[1.41421356+1.41421356j]])
+    """
+    w = np.asarray(omega, dtype=float)
+    a = np.asarray(alpha, dtype=float) + shift
+    with np.errstate(divide="ignore"):
+        logw = np.log(w)[..., None]
+    with np.errstate(invalid="ignore"):
+        out = np.exp(a * (logw + 0.5j * np.pi))
+    return np.asarray(np.where(np.isfinite(logw), out, 0.0))
+
+
+def resolvent(A: ArrayLike, alpha: ArrayLike, omega: ArrayLike) -> NDArray[np.complex128]:
+    """``(diag((jω)^α) - A)^{-1}`` at every frequency of ``omega`` (any shape, rad/s): shape
+    ``omega.shape + (n, n)``, one batched inversion.
+
+    Examples
+    --------
+    >>> resolvent([[-1.0]], [1.0], [1.0])  # 1/(j + 1)
+    array([[[0.5-0.5j]]])
+    """
+    Am = np.asarray(A, dtype=float)
+    w = np.asarray(omega, dtype=float)
+    n = Am.shape[0]
+    M = -np.broadcast_to(Am, (*w.shape, n, n)).astype(complex)
+    idx = np.arange(n)
+    M[..., idx, idx] += jw_power(w, alpha)
+    return np.asarray(np.linalg.inv(M))
 
 
 def realize(G: Any) -> FractionalStateSpace:

@@ -51,8 +51,9 @@ from numpy.typing import ArrayLike, NDArray
 
 from frachybrid._checks import frequencies, integer
 from frachybrid.errors import ModelError
+from frachybrid.models.statespace import jw_power, resolvent
 
-__all__ = ["LureLoop", "PseudoSensitivity", "pseudo_sensitivity"]
+__all__ = ["LureLoop", "PseudoSensitivity", "crossover_grid", "pseudo_sensitivity"]
 
 #: Grid points per half period on which ``max |e|`` is searched (then refined by a parabola).
 GRID = 256
@@ -156,23 +157,30 @@ class PseudoSensitivity:
         )
 
 
-def _s_alpha(
-    s_abs: NDArray[np.float64], alpha: NDArray[np.float64], shift: float = 0.0
-) -> NDArray[np.complex128]:
-    """``(j s_abs)^(alpha + shift)`` on a trailing state axis."""
-    a = alpha + shift
-    return np.asarray(np.exp(a * (np.log(s_abs)[..., None] + 0.5j * math.pi)))
+def crossover_grid(
+    controller: Any, plant: Any, decades: float = 2.0, points: int = 200
+) -> NDArray[np.float64]:
+    """Frequencies (rad/s) for a reset loop's closed-loop analysis: ``points`` log-spaced over
+    ``decades`` either side of the base linear loop's gain crossover (1 rad/s where the base loop
+    has none or the controller no base transfer function).
 
+    Examples
+    --------
+    >>> import frachybrid as fh
+    >>> w = crossover_grid(fh.fore(1.0), "1/(s*(s+1))", points=5)
+    >>> w.size, bool(w[0] < w[-1])
+    (5, True)
+    """
+    from frachybrid.errors import FrachybridError
+    from frachybrid.frequency.margins import margins
+    from frachybrid.models.transfer import as_ftf
 
-def _resolvent(
-    A: NDArray[np.float64], alpha: NDArray[np.float64], s_abs: NDArray[np.float64]
-) -> NDArray[np.complex128]:
-    """``(diag((j s)^α) - A)^{-1}`` for every entry of ``s_abs``: shape ``s_abs.shape + (n, n)``."""
-    n = A.shape[0]
-    M = -np.broadcast_to(A, (*s_abs.shape, n, n)).astype(complex)
-    idx = np.arange(n)
-    M[..., idx, idx] += _s_alpha(s_abs, alpha)
-    return np.asarray(np.linalg.inv(M))
+    try:
+        wc = float(margins(controller.base() * as_ftf(plant, "plant")).gain_crossover)
+    except FrachybridError:  # no base transfer function: a neutral centre
+        wc = math.nan
+    centre = math.log10(wc) if math.isfinite(wc) and wc > 0 else 0.0
+    return np.logspace(centre - decades, centre + decades, integer(points, "points", low=2))
 
 
 def _policy_name(memory: Any) -> str:
@@ -242,8 +250,7 @@ class _Problem:
 
 
 def _state_space_response(p: Any, sabs: NDArray[np.float64]) -> NDArray[np.complex128]:
-    Ap, Bp, Cp = np.asarray(p.A), np.asarray(p.B[:, 0]), np.asarray(p.C[0])
-    return np.asarray(np.einsum("i,...ij,j->...", Cp, _resolvent(Ap, np.asarray(p.alpha), sabs), Bp) + p.D)
+    return np.asarray(p.freqresp(sabs.ravel())).reshape(sabs.shape)
 
 
 def _unity_blocks(p: Any, ff: float) -> Any:
@@ -256,7 +263,7 @@ def _unity_blocks(p: Any, ff: float) -> Any:
 
 def _lure_blocks(lure: LureLoop) -> Any:
     def blocks(sabs: NDArray[np.float64]) -> tuple[Any, Any, Any, Any]:
-        wz, uz, wy, uy = (_shaping_response(G, sabs) for G in (lure.G_wz, lure.G_uz, lure.G_wy, lure.G_uy))
+        wz, uz, wy, uy = (_response(G, sabs) for G in (lure.G_wz, lure.G_uz, lure.G_wy, lure.G_uy))
         return wz, uz, wy, uy
 
     return blocks
@@ -461,7 +468,7 @@ def _solve(pb: _Problem, w: NDArray[np.float64], N: int, keep: int) -> dict[str,
     sabs = w[:, None] * ns[None, :]  # |s| = nω, shape (nw, K)
     Gwz, Guz, Gwy, Guy = (np.broadcast_to(np.asarray(G, dtype=complex), sabs.shape) for G in pb.blocks(sabs))
     A, B, Cr, alpha = np.asarray(C.A_r), np.asarray(C.B_r), np.asarray(C.C_r), np.asarray(C.alpha)
-    Phi = _resolvent(A, alpha, sabs)
+    Phi = resolvent(A, alpha, sabs)
     PhiB = Phi @ B
     L = PhiB @ Cr + C.D_r
     ret = 1.0 - Guz * L
@@ -473,7 +480,7 @@ def _solve(pb: _Problem, w: NDArray[np.float64], N: int, keep: int) -> dict[str,
         )
     S = 1.0 / ret
     # z per unit jump of each reset state: S G_uz C Φ diag(s^{α-1}) c_n, c_n = ω/π (unity: -S P ...)
-    Q = np.einsum("i,...ij->...j", Cr, Phi) * _s_alpha(sabs, alpha, -1.0) * (w[:, None, None] / math.pi)
+    Q = np.einsum("i,...ij->...j", Cr, Phi) * jw_power(sabs, alpha, -1.0) * (w[:, None, None] / math.pi)
     g = ((S * Guz)[..., None] * Q)[..., R]  # (nw, K, r)
     e1 = S[:, 0] * Gwz[:, 0]
     X1 = (PhiB[:, 0] * e1[:, None])[:, R]
@@ -483,7 +490,7 @@ def _solve(pb: _Problem, w: NDArray[np.float64], N: int, keep: int) -> dict[str,
     K = np.eye(int(R.sum())) - J @ M
     pq = np.linalg.solve(K, (J @ np.stack([X1.real, X1.imag], axis=-1)))  # (nw, r, 2)
     # the reset trigger z_s = C_s z (z itself without a shaping filter) is zero at τ = 0
-    Cs = np.ones_like(sabs, dtype=complex) if C.shaping is None else _shaping_response(C.shaping, sabs)
+    Cs = np.ones_like(sabs, dtype=complex) if C.shaping is None else _response(C.shaping, sabs)
     G = 2 * np.real((Cs[..., None] * g).sum(axis=1))  # z_s(0) per unit jump
     es1 = Cs[:, 0] * e1
     a1 = es1.real + np.einsum("wi,wi->w", G, pq[..., 0])
@@ -534,8 +541,9 @@ def _jump_response(ARR: NDArray[np.float64], w: NDArray[np.float64]) -> NDArray[
     return out
 
 
-def _shaping_response(S: Any, sabs: NDArray[np.float64]) -> NDArray[np.complex128]:
-    """``C_s(jnω)`` of a shaping filter on the ``(nw, K)`` grid (its exact frequency response)."""
+def _response(S: Any, sabs: NDArray[np.float64]) -> NDArray[np.complex128]:
+    """``G(jnω)`` of a transfer function (a shaping filter, a Lur'e block) on the ``(nw, K)`` grid (its
+    exact frequency response)."""
     return np.asarray(S.freqresp(sabs.ravel())).reshape(sabs.shape)
 
 

@@ -365,29 +365,17 @@ def _limit_cycle_rows(st: Study) -> list[dict[str, Any]]:
 CLOSED_LOOP_DECADES, CLOSED_LOOP_POINTS = 2.0, 50
 
 
-def _base_crossover(controller: Any, plant: Any) -> float:
-    """The base linear loop's (first) gain crossover in rad/s, 1 rad/s where it has none."""
-    from frachybrid.frequency.margins import margins
-
-    try:
-        wc = margins(controller.base() * plant).gain_crossover
-    except Exception:  # no base transfer function or no crossover: a neutral centre
-        return 1.0
-    return float(wc) if math.isfinite(wc) and wc > 0 else 1.0
-
-
 def _closed_loop_rows(st: Study) -> list[dict[str, Any]]:
     """Pseudo-sensitivity of each subsystem's reset loop (:func:`frachybrid.pseudo_sensitivity`)."""
     import numpy as np
 
     from frachybrid.hybrid.loop import Loop
-    from frachybrid.reset.closedloop import pseudo_sensitivity
+    from frachybrid.reset.closedloop import crossover_grid, pseudo_sensitivity
 
     rows = []
     for i, g in enumerate(st.plants):
-        wc = _base_crossover(st.controller, g)
         n = int(2 * CLOSED_LOOP_DECADES * CLOSED_LOOP_POINTS) + 1
-        w = np.logspace(math.log10(wc) - CLOSED_LOOP_DECADES, math.log10(wc) + CLOSED_LOOP_DECADES, n)
+        w = crossover_grid(st.controller, g, CLOSED_LOOP_DECADES, n)
         try:
             ps = pseudo_sensitivity(Loop(g, st.controller), w)
         except Exception as exc:  # the analysis does not describe this loop: say why

@@ -11,19 +11,12 @@ import numpy as np
 import frachybrid as fh
 from frachybrid.report.compare import computed
 from frachybrid.report.examples.common import ExampleResult, Progress
+from frachybrid.reset.closedloop import crossover_grid
 
 #: Decades either side of the base loop's crossover, and frequencies (full, fast).
 DECADES, POINTS, POINTS_FAST = 2.0, 200, 60
 #: Simulated check: periods run, points per period (full, fast).
 PERIODS, PER_PERIOD, PER_PERIOD_FAST = 40, 2000, 500
-
-
-def _crossover(C: Any, plant: Any) -> float:
-    try:
-        wc = float(fh.margins(C.base() * fh.tf(plant)).gain_crossover)
-    except fh.FrachybridError:
-        return 1.0
-    return wc if math.isfinite(wc) and wc > 0 else 1.0
 
 
 def _check_frequency(ps: Any) -> float:
@@ -53,8 +46,7 @@ def closed_loop_study(
     progress("closed-loop frequency response (pseudo-sensitivity)")
     rows, curves, hosidfs = [], {}, {}
     for name, C in controllers.items():
-        wc = _crossover(C, plant)
-        w = np.logspace(math.log10(wc) - DECADES, math.log10(wc) + DECADES, POINTS_FAST if fast else POINTS)
+        w = crossover_grid(C, plant, DECADES, POINTS_FAST if fast else POINTS)
         ps = fh.pseudo_sensitivity(fh.Loop(plant, C), w, memory="keep")
         curves[name] = ps
         hosidfs[name] = (w, fh.hosidf(C, w, n=[1, 3, 5], memory="keep"))
