@@ -164,6 +164,7 @@ def test_speed_scale_and_result_object() -> None:
         (lambda: fh.Loop("1/(s+1)", fh.clegg()), {"omega": [0.0]}, "> 0"),
         (lambda: fh.Loop("1/(s*(s+1))", fh.fore(1.0, 1.0, k=2.0)), {"omega": [1.0]}, "vanishes"),
         (lambda: fh.Loop("1/(s+1)", fh.clegg()), {"tol": 0.0}, "tol"),
+        (lambda: fh.Loop("1/(s+1)", fh.clegg()), {"omega": np.logspace(-1, 1, 100_001)}, "MAX_FREQUENCIES"),
         (lambda: "1/(s+1)", {}, "Loop"),
     ],
 )

@@ -180,7 +180,8 @@ def crossover_grid(
     except FrachybridError:  # no base transfer function: a neutral centre
         wc = math.nan
     centre = math.log10(wc) if math.isfinite(wc) and wc > 0 else 0.0
-    return np.logspace(centre - decades, centre + decades, integer(points, "points", low=2))
+    n = integer(points, "points", low=2, high=MAX_FREQUENCIES)
+    return np.logspace(centre - decades, centre + decades, n)
 
 
 def _policy_name(memory: Any) -> str:
@@ -392,6 +393,8 @@ def pseudo_sensitivity(
     from frachybrid.errors import AnalysisError
 
     w = frequencies(omega)
+    if w.size > MAX_FREQUENCIES:
+        raise ModelError(f"omega: {w.size} frequencies, more than MAX_FREQUENCIES = {MAX_FREQUENCIES}")
     N = integer(harmonics, "harmonics", low=1, high=MAX_HARMONICS)
     if N % 2 == 0:
         raise ModelError(f"harmonics must be odd (even harmonics vanish), got {N!r}")
@@ -436,6 +439,9 @@ def pseudo_sensitivity(
         settings={"harmonics": N, "tol": tol, "memory": _policy_name(memory)},
     )
 
+
+#: Most frequencies of one call (a stated budget, checked before any work).
+MAX_FREQUENCIES = 100_000
 
 #: Largest truncation of the harmonic sums.
 MAX_HARMONICS = 60_001
