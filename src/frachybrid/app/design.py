@@ -85,8 +85,8 @@ LOG_DECADES, LOG_STEPS = 2, 30
 
 
 def _log_options(value: float) -> list[float]:
-    """The logarithmic slider's values: :data:`LOG_DECADES` either side of ``value`` (exactly
-    ``value`` in the middle), :data:`LOG_STEPS` a decade."""
+    """The logarithmic slider's values: :data:`LOG_DECADES` either side of ``value`` (``value``
+    itself in the middle), :data:`LOG_STEPS` a decade."""
     k = np.arange(-LOG_DECADES * LOG_STEPS, LOG_DECADES * LOG_STEPS + 1)
     options = [float(value * 10.0 ** (j / LOG_STEPS)) for j in k]
     options[LOG_DECADES * LOG_STEPS] = float(value)

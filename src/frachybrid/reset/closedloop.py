@@ -548,8 +548,8 @@ def _jump_response(ARR: NDArray[np.float64], w: NDArray[np.float64]) -> NDArray[
 
 
 def _response(S: Any, sabs: NDArray[np.float64]) -> NDArray[np.complex128]:
-    """``G(jnω)`` of a transfer function (a shaping filter, a Lur'e block) on the ``(nw, K)`` grid (its
-    exact frequency response)."""
+    """``G(jnω)`` of a transfer function (a shaping filter, a Lur'e block) on the ``(nw, K)`` grid
+    (its exact frequency response)."""
     return np.asarray(S.freqresp(sabs.ravel())).reshape(sabs.shape)
 
 
