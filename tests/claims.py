@@ -355,6 +355,15 @@ CLAIMS: dict[str, list[tuple[str, tuple[str, ...] | str]]] = {
             ("tests/hybrid/test_diffusive.py::test_no_reset_loop_against_mittag_leffler_on_0_100",),
         ),
     ],
+    "src/frachybrid/discrete/diffusive.py": [
+        (
+            "Each mode is sampled **exactly for an input linear between",
+            (
+                "tests/discrete/test_diffusive.py::test_each_mode_is_the_exact_first_order_hold_step",
+                "tests/discrete/test_diffusive.py::test_a_ramp_is_integrated_to_the_quadrature_error",
+            ),
+        ),
+    ],
     "src/frachybrid/reset/closedloop.py": [
         ("builds exactly this", (CL + "test_a_unity_lure_loop_is_the_loop",)),
         (

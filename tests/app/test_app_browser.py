@@ -181,3 +181,19 @@ def test_phase_margin_follows_the_kp_slider_and_errors_are_inline(server, tmp_pa
         assert (shots / "app.png").stat().st_size > 10_000
         browser.close()
     assert external == []  # every asset from the local server
+
+
+def test_the_memory_choice_changes_the_response(server):
+    """Load the servomotor FPCI, pick the diffusive dc-jump rule: the response is simulated again
+    and its note names the memory (the paper's "no limit cycle at α = 0.75" holds under it)."""
+    with playwright.sync_playwright() as p:
+        browser = p.chromium.launch(executable_path=CHROMIUM, headless=True, args=["--no-sandbox"])
+        page = browser.new_page(viewport={"width": 1300, "height": 1000})
+        page.goto(server)
+        _wait_text(page, ".fh-pm", lambda t: "Phase margin" in t)
+        page.locator("select").first.select_option("servo-fpci")
+        _wait_text(page, ".fh-response-note", lambda t: "memory restart" in t, timeout=60)
+        page.locator(".fh-memory select").first.select_option("diffusive-dc-jump")
+        note = _wait_text(page, ".fh-response-note", lambda t: "diffusive-dc-jump" in t, timeout=60)
+        assert "limit cycle no" in note
+        browser.close()

@@ -151,3 +151,27 @@ def test_undo_restores_the_parameters_before_each_change():
     assert float(app.pm_text.object.split(":")[1].split("°")[0].strip(" *")) == pytest.approx(
         80.688, abs=1e-3
     )
+
+
+def test_the_memory_choice_reaches_the_simulation_and_the_discrete_controller():
+    """A reset scenario offers every memory policy its file could name (Oustaloup only with a band;
+    "diffusive" once, as "diffusive-erase"); the choice goes into the simulation and, where a sampled
+    controller runs it, the discrete implementation; the run's note names it."""
+    from frachybrid.app.design import DesignApp, _simulate
+    from frachybrid.hybrid.memory import MEMORY
+    from frachybrid.scenario import load
+
+    app = DesignApp(load("servo-fpci"))
+    assert app.memory.visible
+    assert app.memory.value == "restart"
+    assert set(app.memory.options) == set(MEMORY) - {"diffusive", "oustaloup", "reset-restart"}
+    app.memory.value = "diffusive-dc-jump"
+    s = app._with_widgets()
+    assert (s.simulation.memory, s.discrete.memory) == ("diffusive-dc-jump", "diffusive-dc-jump")
+    png, message, note = _simulate(s, False)
+    assert png
+    assert message == ""
+    assert "memory **diffusive-dc-jump**" in note
+    app.memory.value = "keep"
+    assert app._with_widgets().simulation.memory == "keep"
+    assert not DesignApp(load("vehicle-fpi")).memory.visible  # a linear controller: no resets

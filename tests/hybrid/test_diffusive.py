@@ -39,7 +39,7 @@ def test_no_reset_loop_against_mittag_leffler_on_0_100(alpha: float) -> None:
     r = fh.simulate(fh.Loop(f"1/(s^{alpha})", fh.tf("1"), reference=1.0), 100.0, 1e-2, memory=fh.Diffusive())
     exact = 1 - np.real(mittag_leffler(-(r.t**alpha).astype(complex), alpha, 1.0))
     assert np.max(np.abs(r.y - exact)) <= 1e-6
-    assert r.settings["memory"] == "diffusive"
+    assert r.settings["memory"] == f"diffusive-{r.settings['rule']}"
 
 
 def _max_difference(a: fh.SimulationResult, b: fh.SimulationResult) -> float:
@@ -96,7 +96,7 @@ def test_scale_and_project_are_other_controllers(rule: str) -> None:
 
 def test_names_and_settings() -> None:
     r = fh.simulate(_loop(fh.clegg(1.0, 0.5)), 2.0, 1e-3, memory="diffusive")
-    assert r.settings["memory"] == "diffusive"
+    assert r.settings["memory"] == f"diffusive-{r.settings['rule']}"
     assert fh.Diffusive("scale", tol=1e-6).settings(1.0, 1e-3) == {
         "memory": "diffusive",
         "rule": "scale",

@@ -181,6 +181,11 @@ class DesignApp:
         self.slider_box = pn.Column()
         self.sampled = pn.widgets.Checkbox(name="simulate the discrete implementation (Ts, zero-order hold)")
         self.sampled.param.watch(self._on_change, "value")
+        self.memory = pn.widgets.Select(
+            name="Reset memory (what a reset does to a fractional state)", css_classes=["fh-memory"]
+        )
+        self._loading_memory = False
+        self.memory.param.watch(self._on_memory, "value")
         self.pm_text = pn.pane.Markdown("", css_classes=["fh-pm"])
         self.q_text = pn.pane.Markdown("", css_classes=["fh-quadratic"])
         self.status = pn.pane.Markdown("", css_classes=["fh-status"])
@@ -191,6 +196,7 @@ class DesignApp:
         self.df = pn.pane.Matplotlib(None, dpi=90, tight=True, format="svg", sizing_mode="stretch_width")
         self.df_note = pn.pane.Markdown("", css_classes=["fh-df-note"])
         self.response = pn.pane.PNG(None, sizing_mode="stretch_width")
+        self.response_note = pn.pane.Markdown("", css_classes=["fh-response-note"])
         self.specs = pn.pane.HTML("", css_classes=["fh-specs"])
         self.busy = pn.indicators.LoadingSpinner(value=False, size=24, name="simulating", visible=False)
         self.tune_button = pn.widgets.Button(name="tune", button_type="primary")
@@ -237,6 +243,7 @@ class DesignApp:
                 self.ctrl_text,
                 self.error,
                 self.slider_box,
+                self.memory,
                 self.sampled,
                 pn.Row(self.tune_button, self.undo_button),
                 pn.Row(self.save, self.export, self.export_figure),
@@ -247,6 +254,7 @@ class DesignApp:
                 pn.Row(self.pm_text, self.q_text),
                 self.tabs,
                 pn.Row("### Closed-loop response", self.busy),
+                self.response_note,
                 self.response,
                 "### Specifications",
                 self.specs,
@@ -273,8 +281,28 @@ class DesignApp:
             name: _Parameter(self.pn, name, value, self._on_change) for name, value in params.items()
         }
         self.sampled.visible = scenario.discrete is not None  # no discrete section: nothing to sample
+        self._memory_options(scenario)
         self.slider_box.objects = [p.layout for p in self.sliders.values()]
         self.refresh()
+
+    def _memory_options(self, scenario: Any) -> None:
+        """The memory policies a reset controller's simulation may use (the scenario's first); an
+        Oustaloup memory only with the scenario's band.  Hidden for a linear controller."""
+        from frachybrid.hybrid.memory import MEMORY
+        from frachybrid.scenario.schema import RESET_KINDS
+
+        sim = scenario.simulation
+        current = (sim.memory if sim is not None else None) or "restart"
+        names = [m for m in MEMORY if m != "diffusive"]  # "diffusive" is "diffusive-erase"
+        if sim is None or sim.oustaloup is None:
+            names = [m for m in names if m not in ("oustaloup", "reset-restart")]
+        self._loading_memory = True
+        try:
+            self.memory.options = [current, *[m for m in names if m != current]]
+            self.memory.value = current
+        finally:
+            self._loading_memory = False
+        self.memory.visible = scenario.controller.kind in RESET_KINDS and sim is not None
 
     def _controller_params(self) -> dict[str, float]:
         c = self.scenario.controller.model_dump()
@@ -315,7 +343,19 @@ class DesignApp:
                 "subsystems": models,
             }
         data["plant"] = plant
+        if self.memory.visible and "simulation" in data:
+            self._with_memory(data, str(self.memory.value))
         return parse(data, "page")
+
+    @staticmethod
+    def _with_memory(data: dict[str, Any], memory: str) -> None:
+        """The memory choice into the simulation, and into the discrete implementation where a
+        sampled controller runs it (restart, keep and the diffusive rules)."""
+        from frachybrid.discrete.reset import DISCRETE_MEMORY
+
+        data["simulation"] = {**data["simulation"], "memory": memory}
+        if "discrete" in data and memory in DISCRETE_MEMORY:
+            data["discrete"] = {**data["discrete"], "memory": memory}
 
     # ------------------------------------------------------------ callbacks
     def _on_choose(self, event: Any) -> None:
@@ -345,6 +385,10 @@ class DesignApp:
     def _on_change(self, event: Any) -> None:
         self._remember(event)
         self.refresh()
+
+    def _on_memory(self, event: Any) -> None:
+        if not self._loading_memory:
+            self.refresh()
 
     def _remember(self, event: Any) -> None:
         """Keep the parameters before a change (one entry per value the user left), for undo."""
@@ -714,21 +758,24 @@ class DesignApp:
                     self._running = False
                     break
             try:
-                png, message = _simulator().submit(_simulate, *job).result()
+                png, message, note = _simulator().submit(_simulate, *job).result()
             except RuntimeError:  # the worker pool is shut down: the server is stopping
                 with self._lock:
                     self._running = False
                 return
             except Exception as exc:  # the worker died: say so rather than spin forever
-                png, message = None, f"the simulation failed ({type(exc).__name__}: {exc})"
+                png, message, note = None, f"the simulation failed ({type(exc).__name__}: {exc})", ""
             with self._lock:
                 superseded = self._pending is not None
             if not superseded:
-                self._in_document(lambda png=png, message=message: self._show_response(png, message))
+                self._in_document(
+                    lambda png=png, message=message, note=note: self._show_response(png, message, note)
+                )
         self._in_document(lambda: self._set_busy(False))
 
-    def _show_response(self, png: bytes | None, message: str) -> None:
+    def _show_response(self, png: bytes | None, message: str, note: str = "") -> None:
         self.response.object = png
+        self.response_note.object = note
         if message:
             self.error.object = message
             self.error.visible = True
@@ -911,22 +958,29 @@ def _worker_init(parent: int) -> None:
     exit_with_parent(parent, immediate=False)  # forked from a request thread: poll, no PDEATHSIG
 
 
-def _simulate(s: Any, sampled: bool) -> tuple[bytes | None, str]:
-    """In the worker process: simulate and render the figure (PNG bytes), or the error's message."""
+def _simulate(s: Any, sampled: bool) -> tuple[bytes | None, str, str]:
+    """In the worker process: simulate and render the figure (PNG bytes), or the error's message;
+    and a one-line note of the run (memory, resets, limit cycle)."""
     from frachybrid.plotting.frequency import detached_figures
     from frachybrid.scenario import run
 
     try:
         r = run.simulate(s, sampled=sampled)[0]
     except FrachybridError as exc:
-        return None, " ".join(str(exc).split())
+        return None, " ".join(str(exc).split()), ""
     buf = io.BytesIO()
     with detached_figures():
         fig = r.plot(
             label=s.name, y_label=s.units.output or "output y", u_label=s.units.control or "control u"
         )
         fig.savefig(buf, format="png", dpi=80)
-    return buf.getvalue(), ""
+    note = f"{'sampled' if sampled else 'continuous'} run"
+    if r.settings.get("memory"):
+        note += f", memory **{r.settings['memory']}**"
+    note += f": {r.reset_times.size} resets"
+    if r.reset_times.size:
+        note += f", limit cycle {r.metrics()['limit_cycle'].verdict}"
+    return buf.getvalue(), "", note
 
 
 def _warm_worker(s: Any) -> None:

@@ -26,6 +26,7 @@ from typing import Any
 
 import numpy as np
 
+from frachybrid.discrete.diffusive import DiffusiveFilter
 from frachybrid.errors import ModelError
 from frachybrid.hybrid.reset_controllers import (
     FixedInstants,
@@ -78,6 +79,8 @@ def comment_text(text: str, limit: int = 200) -> str:
 def _num(v: float, ctype: str) -> str:
     if not math.isfinite(float(v)):
         raise ModelError(f"C export: a coefficient is not finite ({float(v)!r})")
+    if ctype == "float":  # the value the float holds (a constant below its range is 0, as in numpy)
+        v = float(np.float32(v))
     text = repr(float(v))
     if "e" not in text and "." not in text and "inf" not in text and "nan" not in text:
         text += ".0"
@@ -88,9 +91,84 @@ def _array(values: Any, ctype: str) -> str:
     return "{" + ", ".join(_num(v, ctype) for v in np.ravel(values)) + "}"
 
 
+def _diffusive_code(prefix: str, f: Any, ctype: str, real: str) -> tuple[str, str, str]:
+    """(members, data, step and peek) of a diffusive filter: ``m`` first-order sections
+    ``z ← a z + b0 v_{n-1} + b1 v_n`` and, for ``α ≥ 1``, the integrator they (or ``v``) drive."""
+    m = max(f.n_modes, 1)  # a zero-length array is not C: α = 1 keeps one unused slot
+    names = {"A": f.a, "B0": f.b0, "B1": f.b1}
+    names.update({"C": f.c, "E0": f.e0, "E1": f.e1} if f.integrator else {"W": f.w})
+    data = ""
+    for key, values in names.items():
+        vals = values if values.size else np.zeros(1)
+        data += f"static const {real} {prefix}_{key}[{m}] = {_array(vals, ctype)};\n"
+    members = f"    {real} {prefix}_z[{m}];\n    {real} {prefix}_y;\n    {real} {prefix}_vp;\n"
+    loop = f"for (i = 0; i < {f.n_modes}; ++i)"
+    g0, g1 = _num(f.g0, ctype), _num(f.g1, ctype)
+    if f.integrator:
+        acc = f"{prefix}_C[i] * z[i] + {prefix}_E0[i] * *vp + {prefix}_E1[i] * v"
+        step = (
+            f"static {real} {prefix}_step({real} *z, {real} *y, {real} *vp, {real} v)\n{{\n"
+            f"    int i;\n    {real} dy = 0;\n"
+            f"    {loop} {{\n        dy += {acc};\n"
+            f"        z[i] = {prefix}_A[i] * z[i] + {prefix}_B0[i] * *vp + {prefix}_B1[i] * v;\n    }}\n"
+            f"    *y = *y + dy + {g0} * *vp + {g1} * v;\n    *vp = v;\n    return *y;\n}}\n"
+            f"static {real} {prefix}_peek(const {real} *z, const {real} *y, const {real} *vp)\n{{\n"
+            f"    int i;\n    {real} dy = 0;\n"
+            f"    {loop} dy += {prefix}_C[i] * z[i] + {prefix}_E0[i] * *vp;\n"
+            f"    return *y + dy + {g0} * *vp;\n}}\n"
+        )
+    else:
+        step = (
+            f"static {real} {prefix}_step({real} *z, {real} *y, {real} *vp, {real} v)\n{{\n"
+            f"    int i;\n    {real} acc = 0;\n    (void)y;\n"
+            f"    {loop} {{\n"
+            f"        z[i] = {prefix}_A[i] * z[i] + {prefix}_B0[i] * *vp + {prefix}_B1[i] * v;\n"
+            f"        acc += {prefix}_W[i] * z[i];\n    }}\n    *vp = v;\n    return acc;\n}}\n"
+            f"static {real} {prefix}_peek(const {real} *z, const {real} *y, const {real} *vp)\n{{\n"
+            f"    int i;\n    {real} acc = 0;\n    (void)y;\n"
+            f"    {loop} acc += {prefix}_W[i] * ({prefix}_A[i] * z[i] + {prefix}_B0[i] * *vp);\n"
+            f"    return acc;\n}}\n"
+        )
+    return members, data, step
+
+
+def _diffusive_reset(prefix: str, f: Any, i: int, rule: str, ctype: str) -> list[str]:
+    """The C of the rule's map on the modes of reset state ``i`` (``s->x[i]`` the value at the
+    sample, ``target[i]`` the new one): the lines of :meth:`DiffusiveFilter.reset`."""
+    z, y, x, t = f"s->{prefix}_z", f"s->{prefix}_y", f"s->x[{i}]", f"target[{i}]"
+    m = f.n_modes
+    erase = (
+        [f"for (j = 0; j < {m}; ++j) {z}[j] = 0;", f"{y} = {t};"]
+        if f.integrator
+        else [f"for (j = 0; j < {m}; ++j) {z}[j] = 0;", f"{z}[0] = {t} / {_num(f.w[0], ctype)};"]
+    )
+    if f.integrator and m == 0:
+        return [f"{y} = {t};"]
+    if rule == "scale":
+        scale = [f"for (j = 0; j < {m}; ++j) {z}[j] *= {t} / {x};"]
+        if f.integrator:
+            scale.append(f"{y} *= {t} / {x};")
+        return [f"if ({x} != 0) {{ {' '.join(scale)} }} else {{ {' '.join(erase)} }}"]
+    if f.integrator and rule in ("dc-jump", "project"):
+        return [f"{y} += {t} - {x};"]
+    if rule == "dc-jump":
+        return [f"{z}[0] += ({t} - {x}) / {_num(f.w[0], ctype)};"]
+    if rule == "project":
+        direction = _array(f.direction, ctype)
+        return [
+            "{",
+            f"    static const {ctype} dir[{m}] = {direction};",
+            f"    for (j = 0; j < {m}; ++j) {z}[j] += ({t} - {x}) * dir[j];",
+            "}",
+        ]
+    return erase
+
+
 def _filter_code(prefix: str, f: Any, ctype: str, real: str, peek: bool = False) -> tuple[str, str, str]:
     """(struct members, static data, step function) of one filter (and its ``peek``, the output
     for a zero input without advancing, when asked: reset controllers solve each sample with it)."""
+    if isinstance(f, DiffusiveFilter):
+        return _diffusive_code(prefix, f, ctype, real)
     if f.sos is not None:
         ns = f.sos.shape[0]
         rows = ",\n    ".join(_array(s, ctype) for s in f.sos)
@@ -139,7 +217,13 @@ def _filter_code(prefix: str, f: Any, ctype: str, real: str, peek: bool = False)
     return members, data, step
 
 
+def _diffusive_args(prefix: str, state: str) -> str:
+    return f"{state}->{prefix}_z, &{state}->{prefix}_y, &{state}->{prefix}_vp"
+
+
 def _call(prefix: str, f: Any, state: str, x: str) -> str:
+    if isinstance(f, DiffusiveFilter):
+        return f"{prefix}_step({_diffusive_args(prefix, state)}, {x})"
     if f.sos is not None:
         return f"{prefix}_step({state}->{prefix}_z, {x})"
     return f"{prefix}_step({state}->{prefix}_eh, {state}->{prefix}_uh, {x})"
@@ -147,6 +231,8 @@ def _call(prefix: str, f: Any, state: str, x: str) -> str:
 
 def _peek(prefix: str, f: Any, state: str) -> str:
     """The filter's output for a zero input (its state's contribution), without advancing it."""
+    if isinstance(f, DiffusiveFilter):
+        return f"{prefix}_peek({_diffusive_args(prefix, state)})"
     if f.sos is not None:
         return f"{prefix}_peek({state}->{prefix}_z)"
     return f"{prefix}_peek({state}->{prefix}_eh, {state}->{prefix}_uh)"
@@ -286,7 +372,12 @@ def _reset_step(reset: Any, filters: list[Any], name: str, dtype: str, real: str
         row = " + ".join(f"{_num(K.A_R[i, j], dtype)} * s->x[{j}]" for j in range(n) if K.A_R[i, j] != 0)
         body.append(f"            target[{i}] = {row or '0'} + {_num(K.B_R[i], dtype)} * v;")
     for i in np.nonzero(np.asarray(K.reset_mask))[0].tolist():
-        if reset.memory == "restart":
+        if reset.rule is not None:
+            body += [
+                f"            {line}"
+                for line in _diffusive_reset(f"{name}_f{i}", filters[i], i, reset.rule, dtype)
+            ]
+        elif reset.memory == "restart":
             body.append(f"            {_clear(f'{name}_f{i}', filters[i], 's')}")
             body.append(f"            s->offset[{i}] = target[{i}];")
         else:
@@ -324,7 +415,7 @@ def generate(ctrl: Any, name: str, dtype: str = "double", directory: Any = None)
     if isinstance(ctrl, DiscreteController):
         filters, reset = [ctrl], None
     elif isinstance(ctrl, DiscreteResetController):
-        filters, reset = list(ctrl.filters), ctrl
+        filters, reset = list[Any](ctrl.filters), ctrl
     else:
         raise ModelError(
             f"C export needs a DiscreteController or DiscreteResetController, got {type(ctrl).__name__}"

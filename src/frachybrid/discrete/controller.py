@@ -280,24 +280,7 @@ class DiscreteController(SampledController):
         edge is clipped to ``fraction·ω_N`` (``ω_N = π/Ts``) and the clipping is visible in
         ``report.band``.
         """
-        wn = math.pi / self.Ts
-        fraction = _checks.real(fraction, "fraction", low=0.0, high=1.0, low_open=True)
-        if band is None:
-            band = self.band if self.band is not None else (wn * 1e-4, wn / 4)
-        lo, hi = band
-        lo = _checks.positive(lo, "band[0] (rad/s)")
-        hi = min(_checks.positive(hi, "band[1] (rad/s)"), fraction * wn)
-        if lo >= hi:
-            raise ModelError(
-                f"band ({lo:g}, {hi:g}) rad/s is empty below {fraction:g} of Nyquist ({wn:g} rad/s)"
-            )
-        w = np.geomspace(lo, hi, _checks.integer(n, "n", low=2))
-        ratio = self.freqresp(w) / self.model.freqresp(w)
-        g = np.abs(20 * np.log10(np.abs(ratio)))
-        ph = np.abs(np.degrees(np.angle(ratio)))
-        return ErrorReport(
-            (lo, hi), float(g.max()), float(ph.max()), float(w[g.argmax()]), float(w[ph.argmax()])
-        )
+        return band_error(self, self.band if band is None else band, fraction, n)
 
     # ------------------------------------------------------------ time domain
     def initial_state(self, dtype: Any = np.float64) -> NDArray[Any]:
@@ -421,6 +404,27 @@ class DiscreteController(SampledController):
         n_taps = 0 if self.b is None else self.b.size
         size = f"{self.sos.shape[0]} sections" if self.sos is not None else f"{n_taps} taps"
         return f"DiscreteController({self.model}, Ts={self.Ts:g}, {self.method.name}, {size})"
+
+
+def band_error(
+    ctrl: Any, band: tuple[float, float] | None, fraction: float = 0.5, n: int = 400
+) -> ErrorReport:
+    """The :class:`ErrorReport` of any sampled filter with ``Ts``, ``freqresp`` and a continuous
+    ``model`` (``band`` None: ``(ω_N·1e-4, ω_N/4)``); see :meth:`DiscreteController.error_report`."""
+    wn = math.pi / ctrl.Ts
+    fraction = _checks.real(fraction, "fraction", low=0.0, high=1.0, low_open=True)
+    if band is None:
+        band = (wn * 1e-4, wn / 4)
+    lo, hi = band
+    lo = _checks.positive(lo, "band[0] (rad/s)")
+    hi = min(_checks.positive(hi, "band[1] (rad/s)"), fraction * wn)
+    if lo >= hi:
+        raise ModelError(f"band ({lo:g}, {hi:g}) rad/s is empty below {fraction:g} of Nyquist ({wn:g} rad/s)")
+    w = np.geomspace(lo, hi, _checks.integer(n, "n", low=2))
+    ratio = ctrl.freqresp(w) / ctrl.model.freqresp(w)
+    g = np.abs(20 * np.log10(np.abs(ratio)))
+    ph = np.abs(np.degrees(np.angle(ratio)))
+    return ErrorReport((lo, hi), float(g.max()), float(ph.max()), float(w[g.argmax()]), float(w[ph.argmax()]))
 
 
 class ControllerStream:
@@ -597,7 +601,10 @@ def discretize(
         :class:`~frachybrid.DiscretizationWarning` names the worst frequency.  The controller keeps
         the band (:attr:`DiscreteController.band`) for its :meth:`~DiscreteController.error_report`.
     **kwargs
-        For reset controllers: ``memory`` ("restart" or "keep"); see :func:`discretize_reset`.
+        For reset controllers: ``memory`` ("restart", "keep", a diffusive rule
+        "diffusive-erase" | "-project" | "-scale" | "-dc-jump", or a :class:`~frachybrid.Diffusive`),
+        and for a diffusive memory ``horizon`` (s) and ``tol``; see
+        :func:`~frachybrid.discrete.reset.discretize_reset` and :mod:`frachybrid.discrete.diffusive`.
 
     Examples
     --------

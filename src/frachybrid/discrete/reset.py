@@ -28,7 +28,13 @@ At every sample ``k``:
        the filter state (its memory of past inputs) is kept and ``o_i`` absorbs the jump,
        ``o_i += x⁺_i - x_i``: the counterpart of ``memory="keep"``.
 
-   For an integer-order state (``α = 1``) both give the same sequence under ``"gl"`` only (its
+   ``"diffusive-erase"``, ``"-project"``, ``"-scale"``, ``"-dc-jump"`` (``"diffusive"`` is erase)
+       every state's integrator is its diffusive representation in first-order sections
+       (:mod:`frachybrid.discrete.diffusive`; ``method`` then samples only a shaping filter), and
+       the reset is the continuous rule of :mod:`frachybrid.hybrid.diffusive` applied to the modes;
+       the offset stays zero.
+
+   For an integer-order state (``α = 1``) restart and keep give the same sequence under ``"gl"`` only (its
    integrator is a running sum of ``T v_k``).  The Tustin-based methods (``"tustin-cfe"``,
    ``"oustaloup-tustin"``) integrate by ``g (v_k + v_{k-1})`` (``g = T/2``, or ``tan(pT/2)/p``
    prewarped at ``p``): the filter state cleared by ``"restart"`` holds the pending ``g v_k``, so
@@ -52,15 +58,25 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from frachybrid import _checks
 from frachybrid.discrete.controller import DiscreteController, discretize
+from frachybrid.discrete.diffusive import DIFFUSIVE_MEMORY, DiffusiveFilter, diffusive_filter, rule_of
 from frachybrid.discrete.methods import DiscretizationMethod
 from frachybrid.errors import ModelError
 from frachybrid.hybrid.reset_controllers import FixedInstants, ResetContext, ZeroCrossing
 from frachybrid.hybrid.sampled import SampledController, SampleRunner
 
-__all__ = ["DISCRETE_MEMORY", "SAMPLED_CONDITIONS", "DiscreteResetController", "discretize_reset"]
+__all__ = [
+    "DISCRETE_MEMORY",
+    "HORIZON_SAMPLES",
+    "SAMPLED_CONDITIONS",
+    "DiscreteResetController",
+    "discretize_reset",
+]
 
-DISCRETE_MEMORY = ("restart", "keep")
+DISCRETE_MEMORY = ("restart", "keep", *DIFFUSIVE_MEMORY)
+#: Default memory horizon of a diffusive discrete memory, in sampling periods.
+HORIZON_SAMPLES = 1e6
 #: Reset conditions a sampled reset controller fires at its samples (every one of
 #: :data:`frachybrid.hybrid.reset_controllers.RESET_CONDITIONS`; a test keeps them equal).
 SAMPLED_CONDITIONS = (ZeroCrossing, FixedInstants)
@@ -76,12 +92,16 @@ class DiscreteResetController(SampledController):
         The continuous controller.
     Ts : float
         Sampling period (s).
-    filters : tuple of DiscreteController
+    filters : tuple of DiscreteController or DiffusiveFilter
         ``F_i ≈ s^{-α_i}``, one per state (the integrators; ``A_r`` is closed around them).
-    memory : {"restart", "keep"}
+    memory : str
+        One of :data:`DISCRETE_MEMORY`.
     trigger : DiscreteController or None
         The sampled shaping filter ``C_s`` of the reset trigger: a zero crossing is tested on its
         output ``e_s,k`` (on ``e_k`` without one).
+    horizon : float or None
+        Under a diffusive memory, the time (s) over which the filters' kernels are within their
+        quadrature tolerance.
 
     Examples
     --------
@@ -94,9 +114,15 @@ class DiscreteResetController(SampledController):
     model: Any
     Ts: float
     method: DiscretizationMethod
-    filters: tuple[DiscreteController, ...]
+    filters: tuple[DiscreteController | DiffusiveFilter, ...]
     memory: str = "restart"
     trigger: DiscreteController | None = None
+    horizon: float | None = None
+
+    @property
+    def rule(self) -> str | None:
+        """The diffusive reset rule, or None under ``"restart"``/``"keep"``."""
+        return rule_of(self.memory)
 
     @property
     def reset_mask(self) -> NDArray[np.bool_]:
@@ -146,8 +172,12 @@ class DiscreteResetController(SampledController):
         return generate(self, name, dtype, directory)
 
     def __repr__(self) -> str:
+        how = self.method.name
+        if self.rule is not None:
+            n = sum(f.n_modes for f in self.filters if isinstance(f, DiffusiveFilter))
+            how = f"{n} diffusive sections over {self.horizon:g} s"
         return (
-            f"DiscreteResetController({self.model.name}, Ts={self.Ts:g}, {self.method.name}, "
+            f"DiscreteResetController({self.model.name}, Ts={self.Ts:g}, {how}, "
             f"memory={self.memory!r}, {len(self.filters)} states)"
         )
 
@@ -204,8 +234,13 @@ class _ResetRunner(SampleRunner):
         fired = self._fires(float(es))
         if fired:
             target = K.reset(ResetContext(t, r, e, x.copy(), np.asarray(xp, dtype=float)))
+            rule = c.rule
             for i in np.nonzero(K.reset_mask)[0].tolist():
-                if self.c.memory == "restart":
+                f = c.filters[i]
+                if rule is not None:
+                    assert isinstance(f, DiffusiveFilter)
+                    self.states[i] = f.reset(self.states[i], float(x[i]), float(target[i]), rule)
+                elif self.c.memory == "restart":
                     self.states[i] = self.c.filters[i].initial_state(self.dtype)
                     self.offset[i] = target[i]
                 else:
@@ -216,25 +251,56 @@ class _ResetRunner(SampleRunner):
         return u, fired
 
 
+def _memory(memory: Any, tol: float | None) -> tuple[str, float]:
+    """A discrete memory name (and the diffusive tolerance) from a name or a ``Diffusive`` policy."""
+    from frachybrid.hybrid.diffusive import Diffusive
+
+    if isinstance(memory, Diffusive):
+        if tol is not None:
+            raise ModelError("give the tolerance once: in Diffusive(tol=...) or as tol=, not both")
+        return f"diffusive-{memory.rule}", memory.tol
+    if not isinstance(memory, str) or memory not in DISCRETE_MEMORY:
+        raise ModelError(f"memory must be one of {DISCRETE_MEMORY} or a Diffusive policy, got {memory!r}")
+    if tol is not None and rule_of(memory) is None:
+        raise ModelError(f"tol applies to a diffusive memory, not memory = {memory!r}")
+    return memory, 1e-7 if tol is None else float(tol)
+
+
 def discretize_reset(
     C: Any,
     Ts: float,
     method: DiscretizationMethod,
-    memory: str = "restart",
+    memory: Any = "restart",
     band: tuple[float, float] | None = None,
+    horizon: float | None = None,
+    tol: float | None = None,
 ) -> DiscreteResetController:
     """Sample a reset controller (see the module docstring); used by :func:`frachybrid.discretize`
-    (``band``: each state's filter is checked over it, see :func:`frachybrid.discretize`)."""
+    (``band``: each state's filter is checked over it, see :func:`frachybrid.discretize`).
+
+    ``memory`` is a name of :data:`DISCRETE_MEMORY` or a :class:`~frachybrid.Diffusive` policy; a
+    diffusive memory samples every state's integrator as its diffusive modes over ``horizon``
+    seconds (default :data:`HORIZON_SAMPLES` periods) within ``tol`` (default 1e-7)."""
     from frachybrid.models.transfer import FractionalTransferFunction
 
-    if not isinstance(memory, str) or memory not in DISCRETE_MEMORY:
-        raise ModelError(f"memory must be one of {DISCRETE_MEMORY}, got {memory!r}")
-    filters = []
+    memory, tol_ = _memory(memory, tol)
+    diffusive = rule_of(memory) is not None
+    if horizon is not None and not diffusive:
+        raise ModelError(f"horizon applies to a diffusive memory, not memory = {memory!r}")
+    H = None
+    if diffusive:
+        H = Ts * HORIZON_SAMPLES if horizon is None else horizon
+        H = _checks.real(H, "horizon (s)", ModelError, low=Ts, low_open=True)
+    filters: list[DiscreteController | DiffusiveFilter] = []
     for i in range(C.nstates):
-        F = FractionalTransferFunction(((1.0, 0.0),), ((1.0, float(C.alpha[i])),))
+        a = float(C.alpha[i])
+        if H is not None:
+            filters.append(diffusive_filter(a, Ts, H, tol_))
+            continue
+        F = FractionalTransferFunction(((1.0, 0.0),), ((1.0, a),))
         filters.append(discretize(F, Ts, method, band=band))
     trigger = None if C.shaping is None else discretize(C.shaping, Ts, method, band=band)
-    out = DiscreteResetController(C, Ts, method, tuple(filters), memory, trigger)
+    out = DiscreteResetController(C, Ts, method, tuple(filters), memory, trigger, H)
     M = np.eye(C.nstates) - out.feedthrough[:, None] * np.asarray(C.A_r)
     if np.linalg.cond(M) > 1e12:
         raise ModelError(

@@ -14,9 +14,9 @@ Quadrature (:func:`diffusive_modes`)
     trapezoidal rule in ``u`` converges exponentially in the step.  Nodes span ``ξ`` from
     ``ξ_lo = tol^{1/(2-α)}/t_final`` (slower modes are constant over the run: their trapezoid
     weights, a geometric series, are lumped into one mode at ``ξ = 0``) to ``ξ_hi = 1000/dt`` (faster
-    modes follow ``v`` within a fraction of a step: their static gain, again a geometric series, is
-    lumped into one mode one node further).  The step is chosen from ``tol``; the loop in the modes
-    is integer-order and the simulator flows it with matrix exponentials.
+    modes follow ``v`` within a fraction of a step: they are lumped into one mode that keeps their
+    static gain and their lag, again geometric series).  The step is chosen from ``tol``; the loop
+    in the modes is integer-order and the simulator flows it with matrix exponentials.
 
 A reset of ``x`` to ``x⁺`` is a map on ``z``, and it is not unique (:data:`RULES`):
 
@@ -128,11 +128,14 @@ def diffusive_modes(
     # exponentially accurate in h, rather than a midpoint rule cut at u_0 (error (βh)²/24)
     beta = 1.0 - a
     w0 = h * c * math.exp(beta * u[0]) * math.exp(-beta * h) / (1.0 - math.exp(-beta * h))
-    # the fast modes above ξ_hi follow v within a fraction of a step: only their static gain
-    # Σ w_k/ξ_k matters, lumped into one mode one node further (the geometric series again)
-    xi_f = math.exp(u[-1] + h)
-    gain = h * c * math.exp(-a * u[-1]) * math.exp(-a * h) / (1.0 - math.exp(-a * h))
-    return np.concatenate([[0.0], np.exp(u), [xi_f]]), np.concatenate([[w0], w, [gain * xi_f]])
+    # the fast modes above ξ_hi follow v within a fraction of a step: they are lumped into one mode
+    # with their static gain G0 = Σ w_k/ξ_k and their lag G1 = Σ w_k/ξ_k² (both geometric series),
+    # ξ_f = G0/G1, w_f = G0 ξ_f: keeping G1 too makes the lump's error third order in 1/(ξ_hi dt)
+    # (with G0 alone, 1/(ξ_hi dt) times the fast modes' share: 2e-5 of a first step at α = 0.4)
+    g0 = h * c * math.exp(-a * u[-1]) * math.exp(-a * h) / (1.0 - math.exp(-a * h))
+    g1 = h * c * math.exp(-(1.0 + a) * u[-1]) * math.exp(-(1.0 + a) * h) / (1.0 - math.exp(-(1.0 + a) * h))
+    xi_f = g0 / g1
+    return np.concatenate([[0.0], np.exp(u), [xi_f]]), np.concatenate([[w0], w, [g0 * xi_f]])
 
 
 @dataclass(frozen=True)
@@ -266,7 +269,7 @@ class Diffusive(MemoryPolicy):
 
     def settings(self, t_final: float, dt: float) -> dict[str, Any]:
         """Name, rule and tolerance."""
-        return {"memory": self.name, "rule": self.rule, "tol": self.tol}
+        return {"memory": f"{self.name}-{self.rule}", "rule": self.rule, "tol": self.tol}
 
 
 MEMORY["diffusive"] = Diffusive()  # the default rule (erase)

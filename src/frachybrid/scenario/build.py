@@ -202,7 +202,8 @@ def build_discrete(s: sc.Scenario) -> Any:
     band = None if d.band is None else (float(d.band[0]), float(d.band[1]))
     try:
         if s.controller.kind in sc.RESET_KINDS:
-            return discretize(K, d.Ts, d.method, d.order, band=band, memory=d.memory)
+            extra = {k: getattr(d, k) for k in ("horizon", "tol") if getattr(d, k) is not None}
+            return discretize(K, d.Ts, d.method, d.order, band=band, memory=d.memory, **extra)
         return discretize(K, d.Ts, d.method, d.order, band=band)
     except ModelError as exc:
         raise ScenarioError(s.name, [f"discrete: {exc}"]) from None

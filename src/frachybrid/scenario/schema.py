@@ -681,6 +681,19 @@ class DiscreteSpec(_Base):
     memory: DiscreteMemoryName = "restart"
     #: ``(omega_low, omega_high)`` rad/s the discrete controller must follow ``K(jω)`` over.
     band: tuple[Positive, Positive] | None = None
+    #: A diffusive memory's horizon (s) and quadrature tolerance (see frachybrid.discrete.diffusive).
+    horizon: Positive | None = None
+    tol: Annotated[float, Field(gt=0.0, le=0.1)] | None = None
+
+    @model_validator(mode="after")
+    def _diffusive(self) -> DiscreteSpec:
+        if not self.memory.startswith("diffusive"):
+            for key in ("horizon", "tol"):
+                if getattr(self, key) is not None:
+                    raise _bad(f"{key} applies to a diffusive memory, not memory = {self.memory!r}")
+        if self.horizon is not None and self.horizon <= self.Ts:
+            raise _bad(f"horizon = {self.horizon:g} s must exceed Ts = {self.Ts:g} s")
+        return self
 
 
 class UnitsSpec(_Base):
