@@ -364,6 +364,36 @@ CLAIMS: dict[str, list[tuple[str, tuple[str, ...] | str]]] = {
             ),
         ),
     ],
+    "src/frachybrid/reset/diffusive_hosidf.py": [
+        (
+            "exactly in its modes",
+            ("tests/reset/test_diffusive_hosidf.py::test_every_rule_is_the_simulated_steady_state",),
+        ),
+        (
+            "from the periodic steady state solved exactly in the diffusive modes",
+            ("tests/reset/test_diffusive_hosidf.py::test_every_rule_is_the_simulated_steady_state",),
+        ),
+        (
+            ":func:`~frachybrid.reset.describing.periodic_restart_hosidf`; under ``dc-jump`` it equals",
+            (
+                "tests/reset/test_diffusive_hosidf.py::test_erase_and_dc_jump_are_the_restart_and_keep_closed_forms",
+                "tests/reset/test_diffusive_hosidf.py::test_erase_with_a_shaping_filter_is_the_restart_half_period_solve",
+            ),
+        ),
+        (
+            "equals",
+            (
+                "tests/reset/test_diffusive_hosidf.py::test_erase_and_dc_jump_are_the_restart_and_keep_closed_forms",
+            ),
+        ),
+    ],
+    "src/frachybrid/report/examples/memory.py": [
+        ("under each rule, exactly in the modes", ("tests/report/test_rows.py::test_memory_hosidf_row",)),
+        (
+            "(the exact Poincaré cycle at",
+            ("tests/hybrid/test_diffusive.py::test_poincare_limit_cycle_of_a_fractional_loop_in_its_modes",),
+        ),
+    ],
     "src/frachybrid/reset/closedloop.py": [
         ("builds exactly this", (CL + "test_a_unity_lure_loop_is_the_loop",)),
         (
@@ -389,6 +419,12 @@ CLAIMS: dict[str, list[tuple[str, tuple[str, ...] | str]]] = {
         ),
     ],
     "src/frachybrid/reset/describing.py": [
+        (
+            "rule exactly in the diffusive modes",
+            (
+                "tests/reset/test_diffusive_hosidf.py::test_hosidf_and_the_df_route_a_diffusive_memory_to_the_periodic_solve",
+            ),
+        ),
         (
             'under ``memory="keep"``, exactly, in the frequency domain',
             (

@@ -98,7 +98,7 @@ def test_names_and_settings() -> None:
     r = fh.simulate(_loop(fh.clegg(1.0, 0.5)), 2.0, 1e-3, memory="diffusive")
     assert r.settings["memory"] == f"diffusive-{r.settings['rule']}"
     assert fh.Diffusive("scale", tol=1e-6).settings(1.0, 1e-3) == {
-        "memory": "diffusive",
+        "memory": "diffusive-scale",
         "rule": "scale",
         "tol": 1e-6,
     }

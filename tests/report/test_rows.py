@@ -577,3 +577,17 @@ def test_memory_equivalence_rows(doc):
     assert finding(doc, "memory.erase_is_restart")["computed"] is (erase[0] < 1e-5)
     assert erase[2] > 1e-2  # the PI^α state: restart cuts its memory, erase does not
     assert finding(doc, "memory.dc_jump_is_keep")["computed"] is (max(dc) < 1e-4)
+
+
+def test_memory_hosidf_row(doc):
+    """erase ≡ restart and dc-jump ≡ keep for the HOSIDF, recomputed against the CI^α closed forms
+    (the chapter compares with the half-period and frequency-domain solves instead)."""
+    from frachybrid.reset.describing import cialpha_df
+
+    C = fh.clegg(1.0, 0.5)
+    gaps = []
+    for rule, memory in (("erase", "restart"), ("dc-jump", "keep")):
+        H = fh.hosidf(C, [1.0], [1, 3], memory=fh.Diffusive(rule))[0]
+        ref = np.array([cialpha_df([1.0], 0.5, k, memory)[0] for k in (1, 3)])
+        gaps.append(float(np.max(np.abs(H - ref)) / abs(ref[0])))
+    assert finding(doc, "memory.hosidf_erase_is_restart")["computed"] is (max(gaps) < 1e-6)

@@ -108,7 +108,7 @@ def test_periodic_restart_matches_the_cialpha_closed_form(alpha: float) -> None:
 
 
 def test_periodic_refusals() -> None:
-    with pytest.raises(ModelError, match="restart or keep steady state"):
+    with pytest.raises(ModelError, match="restart, keep or diffusive steady state"):
         fh.hosidf(fh.fore(1.0, alpha=0.5), [1.0], method="periodic", memory="oustaloup")
     with pytest.raises(ModelError, match="orders in"):
         fh.hosidf(fh.fore(1.0, alpha=1.5), [1.0], method="periodic")

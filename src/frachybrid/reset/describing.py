@@ -436,10 +436,10 @@ def describing_function(
         raise ModelError("describing functions are defined here for resets at every zero crossing of e")
     if not isinstance(method, str) or method not in ("closed_form", "periodic", "numerical"):
         raise ModelError(f"method must be 'closed_form', 'periodic' or 'numerical', got {show(method)}")
-    if method == "periodic" and _memory_name(memory) is None:
+    if method == "periodic" and _memory_name(memory) is None and _diffusive_rule(memory) is None:
         raise ModelError(
-            f"method='periodic' solves the restart or keep steady state; got memory = {show(memory)} "
-            "(use method='numerical' for other policies)"
+            "method='periodic' solves the restart, keep or diffusive steady state; got memory = "
+            f"{show(memory)} (use method='numerical' for other policies)"
         )
     harmonics = integer(harmonics, "harmonics", low=1)
     if harmonics % 2 == 0:
@@ -518,6 +518,14 @@ def _state_harmonics(
     return np.stack([cialpha_df(w, a, k, memory) for k in ks], axis=1)
 
 
+def _diffusive_rule(memory: Any) -> str | None:
+    """The reset rule of a diffusive memory (policy or name), else None."""
+    from frachybrid.hybrid.memory import MEMORY
+
+    policy = MEMORY.get(memory) if isinstance(memory, str) else memory
+    return getattr(policy, "rule", None) if getattr(type(policy), "name", None) == "diffusive" else None
+
+
 def _memory_name(memory: Any) -> str | None:
     """``"restart"``/``"keep"`` for those policies (by name or instance), else None."""
     name = memory if isinstance(memory, str) else getattr(type(memory), "name", None)
@@ -550,6 +558,12 @@ def _keep_periodic_applies(element: ResetController) -> bool:
 def _periodic(
     element: ResetController, w: NDArray[np.float64], ks: list[int], memory: Any, tol: float
 ) -> Any:
+    rule = _diffusive_rule(memory)
+    if rule is not None:  # exactly in the diffusive modes, to the quadrature's tolerance
+        from frachybrid.reset.diffusive_hosidf import diffusive_hosidf
+
+        quad = memory.tol if not isinstance(memory, str) else 1e-7
+        return diffusive_hosidf(element, w, ks, rule, tol=min(quad, tol))
     if _memory_name(memory) == "keep":
         return keep_hosidf(element, w, ks)
     return periodic_restart_hosidf(element, w, ks, tol=tol)
@@ -601,6 +615,8 @@ def _auto_method(element: ResetController, memory: Any) -> str:
     time; keep: in the frequency domain), else simulation."""
     if _has_closed_form(element, memory):
         return "closed_form"
+    if _diffusive_rule(memory) is not None:
+        return "periodic"
     if _memory_name(memory) == "restart" and np.all(np.asarray(element.alpha) <= 1.0):
         return "periodic"
     if _memory_name(memory) == "keep" and _keep_periodic_applies(element):
@@ -638,7 +654,9 @@ def hosidf(
         ``A_r``, partial ``A_R`` and ``D_r``; independent CI^α states under ``"restart"`` or
         ``"keep"``); else the periodic steady state solved directly (``"periodic"``: under
         ``"restart"`` with orders in (0, 1] over one half period, :func:`periodic_restart_hosidf`;
-        under ``"keep"`` exactly in the frequency domain, :func:`keep_hosidf`); else the simulated
+        under ``"keep"`` exactly in the frequency domain, :func:`keep_hosidf`; under a
+        :class:`~frachybrid.Diffusive` rule exactly in the diffusive modes,
+        :func:`~frachybrid.reset.diffusive_hosidf.diffusive_hosidf`); else the simulated
         periodic steady state converged to ``tol`` (see :func:`describing_function`).
     tol : float
         Relative tolerance of the ``"periodic"`` and ``"numerical"`` steady states.

@@ -9,6 +9,7 @@ paper's fractional claims, which rules reproduce each.
 
 from __future__ import annotations
 
+import itertools
 import math
 import time
 from typing import Any
@@ -55,12 +56,8 @@ def _z_before_after(alpha: float, t_reset: float) -> dict[str, Any]:
     return out
 
 
-def run(fast: bool = False, progress: Progress = _noop) -> ExampleResult:
-    """The family, the equivalences, the paper's fractional claims under each rule."""
-    t0 = time.perf_counter()
-    out = ExampleResult("memory", TITLE)
-    dt = 2e-3 if fast else 1e-3
-    progress("equivalences")
+def _equivalences(out: ExampleResult, dt: float) -> None:
+    """erase ≡ restart (pure CI^α) and dc-jump ≡ keep, measured on three loops."""
     rows: list[dict[str, Any]] = []
     for name, C in (
         ("CI^0.5", fh.clegg(1.0, 0.5)),
@@ -108,23 +105,84 @@ def run(fast: bool = False, progress: Progress = _noop) -> ExampleResult:
             + f" at dt = {dt:g} s (the keep solver's step error: 6e-7 at dt = 1e-3 s)",
         )
     )
-    progress("the paper's fractional claims under each rule")
-    claims: list[dict[str, Any]] = []
-    w = [2.0]  # one frequency: the evidence is the rule that matches, not the curve
-    for rule in RULES:
-        df = fh.describing_function(fh.clegg(1.0, 0.5), w, "numerical", 1, fh.Diffusive(rule), tol=1e-4)
-        paper = fh.paper.paper_cialpha_df(w, 0.5)
-        lc = {}
-        for a in (0.75, 0.5):
-            C = build_controller(scenario("servo-fpci").controller.model_copy(update={"alpha": a}))
-            res = fh.simulate(fh.Loop(SERVO, C), 8.0, dt, memory=fh.Diffusive(rule))
-            lc[a] = res.metrics()["limit_cycle"].verdict
-        pc = fh.poincare_limit_cycle(
-            fh.Loop(SERVO, build_controller(scenario("servo-fpci").controller)),
-            t_final=8.0,
-            dt=dt,
-            memory=fh.Diffusive(rule),
+
+
+#: The HOSIDF table's elements: a pure CI^α, and a partial reset, where scale differs from erase.
+HOSIDF_ELEMENTS = (("CI^0.5", fh.clegg(1.0, 0.5)), ("FORE γ = 0.5, α = 0.6", fh.fore(1.0, 0.5, alpha=0.6)))
+
+
+def _hosidf(out: ExampleResult) -> None:
+    """H_1 and H_3 under each rule, exactly in the modes; erase and dc-jump against the restart and
+    keep steady states solved by their own methods."""
+    from frachybrid.reset.describing import keep_hosidf, periodic_restart_hosidf
+
+    rows: list[dict[str, Any]] = []
+    gaps = {"erase": 0.0, "dc-jump": 0.0}
+    for name, C in HOSIDF_ELEMENTS:
+        H = {rule: fh.hosidf(C, [1.0], [1, 3], memory=fh.Diffusive(rule))[0] for rule in RULES}
+        # the references by their own methods: the restart half-period solve (a whole single state
+        # restarted: erase), the frequency-domain keep solve (pure CI^α reset states only)
+        ref = {"erase": periodic_restart_hosidf(C, [1.0], [1, 3], tol=1e-9)[0]}
+        if not np.any(np.diag(np.asarray(C.A_r))):
+            ref["dc-jump"] = keep_hosidf(C, [1.0], [1, 3])[0]
+        for rule, value in ref.items():
+            gaps[rule] = max(gaps[rule], float(np.max(np.abs(H[rule] - value)) / abs(value[0])))
+        for rule in RULES:
+            h1, h3 = H[rule]
+            rows.append(
+                {
+                    "element": name,
+                    "rule": rule,
+                    "|H1|": abs(h1),
+                    "arg H1 deg": math.degrees(np.angle(h1)),
+                    "|H3|": abs(h3),
+                    "arg H3 deg": math.degrees(np.angle(h3)),
+                }
+            )
+    out.tables["HOSIDF at ω = 1 rad/s under each rule (periodic steady state in the modes)"] = {
+        "columns": list(rows[0]),
+        "rows": rows,
+    }
+    out.findings.append(
+        claim(
+            "memory.hosidf_erase_is_restart",
+            "HOSIDF: erase ≡ restart and dc-jump ≡ keep",
+            max(gaps.values()) < 1e-6,
+            True,
+            f"relative to |H1|: erase vs the restart half-period solve {gaps['erase']:.1g} (CI^0.5 and the "
+            f"FORE: a whole state restarted), dc-jump vs the frequency-domain keep solve {gaps['dc-jump']:.1g} "
+            "(CI^0.5; that solve takes pure CI^α states only); H1 and H3 at ω = 1 rad/s",
         )
+    )
+    proj = next(r for r in rows if r["rule"] == "project")
+    out.notes.append(
+        "Under project the reset's jump lives in modes faster than the quadrature's ξ_max and is undone "
+        f"within 1/ξ_max: the CI^0.5 HOSIDF is the base linear response (|H1| = {proj['|H1|']:.4f}, "
+        f"arg {proj['arg H1 deg']:.2f}°, |H3| = {proj['|H3|']:.1g}), the reset does nothing."
+    )
+
+
+def _servo_claims(out: ExampleResult, dt: float, fast: bool) -> list[dict[str, Any]]:
+    """Per rule: the printed DF_FPICI, the FPCI's limit cycles over α (the exact Poincaré cycle at
+    α = 0.75), and "lower α: fewer limit cycles"."""
+    alphas = (0.5, 0.75, 1.0) if fast else (0.5, 0.6, 0.7, 0.75, 0.8, 0.9, 1.0)
+    base = scenario("servo-fpci").controller
+    claims: list[dict[str, Any]] = []
+    for rule in RULES:
+        df = fh.describing_function(fh.clegg(1.0, 0.5), [2.0], "periodic", 1, fh.Diffusive(rule))
+        paper = fh.paper.paper_cialpha_df([2.0], 0.5)
+        lc = {}
+        for a in alphas:
+            C = build_controller(base.model_copy(update={"alpha": a}))
+            lc[a] = (
+                fh.simulate(fh.Loop(SERVO, C), 8.0, dt, memory=fh.Diffusive(rule))
+                .metrics()["limit_cycle"]
+                .verdict
+            )
+        pc = fh.poincare_limit_cycle(
+            fh.Loop(SERVO, build_controller(base)), t_final=8.0, dt=dt, memory=fh.Diffusive(rule)
+        )
+        cycles = [lc[a] == "yes" for a in alphas]
         claims.append(
             {
                 "rule": rule,
@@ -133,32 +191,62 @@ def run(fast: bool = False, progress: Progress = _noop) -> ExampleResult:
                 ),
                 "FPCI α = 0.75: limit cycle": lc[0.75],
                 "FPCI α = 0.75: exact Poincaré cycle, period s": pc.period if pc.found else "none",
-                "FPCI α = 0.5: limit cycle": lc[0.5],
+                "FPCI limit cycle per α": ", ".join(f"{a:g}:{lc[a]}" for a in alphas),
+                "lower α: fewer limit cycles": all(
+                    (not b) or a_ for a_, b in zip(cycles[1:], cycles[:-1], strict=True)
+                ),
             }
         )
+    return claims
+
+
+def _microactuator_claims(claims: list[dict[str, Any]], dt: float) -> None:
+    """Per rule: the general reset's α trend (Fig. 6: higher α, lower overshoot, slower) and the
+    Table II strategies (integer-order: every rule is one controller, checked on the PCI)."""
+    from frachybrid.report.examples.microactuator import K_FF, KP, PZT, TI, microactuator_controllers
+
+    alphas = (0.8, 0.9, 1.0, 1.1, 1.2)
+    pci = microactuator_controllers()["PCI"]
+    pci_mp = {
+        rule: fh.simulate(fh.Loop(PZT, pci), 0.01, dt, memory=fh.Diffusive(rule)).metrics()["overshoot_pct"]
+        for rule in RULES
+    }
+    for row in claims:
+        rule = row["rule"]
+        ms = [
+            fh.simulate(
+                fh.Loop(PZT, fh.paper.general_reset(KP, TI, K_FF, alpha=a)),
+                0.01,
+                dt,
+                memory=fh.Diffusive(rule),
+            ).metrics()
+            for a in alphas
+        ]
+        mp, ts = [m["overshoot_pct"] for m in ms], [1e3 * m["first_reach_time"] for m in ms]
+        row["micro-actuator general reset Mp % (α = 0.8 … 1.2)"] = ", ".join(f"{v:.2f}" for v in mp)
+        row["higher α: lower overshoot, slower"] = all(b < a for a, b in itertools.pairwise(mp)) and all(
+            b > a for a, b in itertools.pairwise(ts)
+        )
+        row["Table II PCI Mp % (integer order)"] = pci_mp[rule]
+
+
+def run(fast: bool = False, progress: Progress = _noop) -> ExampleResult:
+    """The family, the equivalences, the HOSIDF and the paper's fractional claims under each rule."""
+    t0 = time.perf_counter()
+    out = ExampleResult("memory", TITLE)
+    dt = 2e-3 if fast else 1e-3
+    progress("equivalences")
+    _equivalences(out, dt)
+    progress("HOSIDF under each rule")
+    _hosidf(out)
+    progress("the paper's fractional claims under each rule")
+    claims = _servo_claims(out, dt, fast)
+    _microactuator_claims(claims, 1e-6 if fast else 5e-7)
     out.tables["the paper's fractional claims under each reset rule"] = {
         "columns": list(claims[0]),
         "rows": claims,
     }
-    dc = next(r for r in claims if r["rule"] == "dc-jump")
-    out.findings.append(
-        computed(
-            "memory.printed_df_rule",
-            "rule whose CI^0.5 describing function is the printed DF_FPICI",
-            ", ".join(r["rule"] for r in claims if r[list(r)[1]] < 1e-2) or "none",
-            note=f"dc-jump (keep) differs by {dc[list(dc)[1]]:.2g}; erase (restart) is the Caputo-restart DF",
-        )
-    )
-    no_cycle = [r["rule"] for r in claims if r["FPCI α = 0.75: limit cycle"] == "no"]
-    out.findings.append(
-        computed(
-            "memory.fpci_075_rules",
-            "rules under which the servo FPCI at α = 0.75 has no limit cycle (the paper's claim)",
-            ", ".join(no_cycle) or "none",
-            note="the paper's 'no limit cycle at α = 0.75' holds when the reset keeps the history (dc-jump, "
-            "i.e. keep) or undoes itself (project); erase (restart) and scale give a limit cycle",
-        )
-    )
+    _claim_findings(out, claims)
     out.figures["z_reset"] = _z_before_after(0.5, 2.5)
     out.notes.append(
         "The four rules are four controllers: erase forgets the past (a pure CI^α then restarts), dc-jump "
@@ -168,6 +256,54 @@ def run(fast: bool = False, progress: Progress = _noop) -> ExampleResult:
     out.settings = {"dt s": dt, "quadrature tol": 1e-7, "plant": "1/(s+1)", "servo plant": SERVO}
     out.elapsed = time.perf_counter() - t0
     return out
+
+
+def _claim_findings(out: ExampleResult, claims: list[dict[str, Any]]) -> None:
+    """Which rules reproduce each of the paper's claims."""
+
+    def rules(pred: Any) -> str:
+        return ", ".join(r["rule"] for r in claims if pred(r)) or "none"
+
+    df_col = next(k for k in claims[0] if k.startswith("CI^0.5 DF"))
+    dc = next(r for r in claims if r["rule"] == "dc-jump")
+    out.findings += [
+        computed(
+            "memory.printed_df_rule",
+            "rule whose CI^0.5 describing function is the printed DF_FPICI",
+            rules(lambda r: r[df_col] < 1e-2),
+            note=f"dc-jump (keep) differs by {dc[df_col]:.2g}; erase (restart) is the Caputo-restart DF",
+        ),
+        computed(
+            "memory.fpci_075_rules",
+            "rules under which the servo FPCI at α = 0.75 has no limit cycle (the paper's claim)",
+            rules(lambda r: r["FPCI α = 0.75: limit cycle"] == "no"),
+            note="the paper's 'no limit cycle at α = 0.75' holds when the reset keeps the history (dc-jump, "
+            "i.e. keep) or undoes itself (project); erase (restart) and scale give a limit cycle",
+        ),
+        computed(
+            "memory.fewer_cycles_rules",
+            "rules under which 'lower α: fewer limit cycles' (servo FPCI) holds",
+            rules(lambda r: r["lower α: fewer limit cycles"]),
+        ),
+        computed(
+            "memory.alpha_trend_rules",
+            "rules under which the micro-actuator's 'higher α: lower overshoot, slower' holds",
+            rules(lambda r: r["higher α: lower overshoot, slower"]),
+        ),
+        computed(
+            "memory.answer",
+            "rules under which every fractional claim of the paper holds at once (the answer)",
+            rules(
+                lambda r: r[df_col] < 1e-2
+                and r["FPCI α = 0.75: limit cycle"] == "no"
+                and r["lower α: fewer limit cycles"]
+                and r["higher α: lower overshoot, slower"]
+            ),
+            note="the paper's fractional reset is the one that keeps the whole history and puts the jump "
+            "into the never-decaying ξ = 0 mode (dc-jump, i.e. memory keep); its printed DF is that reset's "
+            "exactly, and the other rules each fail at least one claim",
+        ),
+    ]
 
 
 def figures(res: ExampleResult) -> dict[str, Any]:
