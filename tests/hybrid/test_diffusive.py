@@ -178,3 +178,11 @@ def test_poincare_refusals_for_fractional_loops(kwargs, match) -> None:
     loop = fh.Loop("0.93/(0.61*s+1)", SERVO_FPCI)
     with pytest.raises(ModelError, match=match):
         fh.poincare_limit_cycle(loop, t_guess=0.7, x_guess=np.zeros(2), **kwargs)
+
+
+@pytest.mark.parametrize("alpha", [0.3, 0.5, 0.7])
+@pytest.mark.parametrize("tol", [1e-7, 1e-8, 1e-9])
+def test_the_stated_state_count(alpha: float, tol: float) -> None:
+    """The cost the docs state (docs/tutorials/fractional_reset.rst): 70-105 modes per fractional
+    state for tol 1e-7 ... 1e-9 on [0.01, 100] s; a step flows them once, an event maps them once."""
+    assert 70 <= diffusive_modes(alpha, 100.0, 1e-2, tol)[0].size <= 105

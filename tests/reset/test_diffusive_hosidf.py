@@ -80,7 +80,9 @@ def test_scale_refuses_a_reset_that_mixes_states():
     assert np.isfinite(diffusive_hosidf(C, [1.0], [1], "erase")).all()  # the linear rules apply
 
 
-@pytest.mark.parametrize(("kwargs", "match"), [({"rule": "forget"}, "rule must be one of"), ({"ks": [2]}, "odd")])
+@pytest.mark.parametrize(
+    ("kwargs", "match"), [({"rule": "forget"}, "rule must be one of"), ({"ks": [2]}, "odd")]
+)
 def test_bad_arguments_are_refused_by_name(kwargs, match):
     args = {"rule": "erase", "ks": [1], **kwargs}
     with pytest.raises(ModelError, match=match):

@@ -137,4 +137,9 @@ def diffusive_hosidf(
         raise ModelError(f"ks must be odd positive harmonics, got {ks}")
     w = frequencies(omega)
     thetas = reset_phase(element, w)
-    return np.array([_harmonics_at(element, float(wk), ks, rule, tol, float(th)) for wk, th in zip(w, thetas, strict=True)])
+    return np.array(
+        [
+            _harmonics_at(element, float(wk), ks, rule, tol, float(th))
+            for wk, th in zip(w, thetas, strict=True)
+        ]
+    )

@@ -294,10 +294,12 @@ def _claim_findings(out: ExampleResult, claims: list[dict[str, Any]]) -> None:
             "memory.answer",
             "rules under which every fractional claim of the paper holds at once (the answer)",
             rules(
-                lambda r: r[df_col] < 1e-2
-                and r["FPCI α = 0.75: limit cycle"] == "no"
-                and r["lower α: fewer limit cycles"]
-                and r["higher α: lower overshoot, slower"]
+                lambda r: (
+                    r[df_col] < 1e-2
+                    and r["FPCI α = 0.75: limit cycle"] == "no"
+                    and r["lower α: fewer limit cycles"]
+                    and r["higher α: lower overshoot, slower"]
+                )
             ),
             note="the paper's fractional reset is the one that keeps the whole history and puts the jump "
             "into the never-decaying ξ = 0 mode (dc-jump, i.e. memory keep); its printed DF is that reset's "
