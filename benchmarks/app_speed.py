@@ -6,7 +6,7 @@ Run: ``python benchmarks/app_speed.py``.  Prints, for ``frachybrid app vehicle-f
 2. the k_p slider: 20 steps with the keyboard, the time from each step to the phase margin on the
    page changing (median and 95th percentile; goal ≤ 200 ms);
 3. the sampled vehicle response: the time from ticking "simulate the discrete implementation" to the
-   new response figure (goal ≤ 2 s).
+   page saying the sampled run is drawn (its note above the Bokeh response; goal ≤ 2 s).
 
 Ratios against the goals are printed; nothing here is asserted (no timing in the tests).
 """
@@ -27,11 +27,6 @@ SHADOW_TEXT = (
     "e => e.shadowRoot ? Array.from(e.shadowRoot.children)"
     ".filter(c => c.tagName !== 'STYLE' && c.tagName !== 'LINK').map(c => c.innerText).join(' ')"
     " : e.innerText"
-)
-PNG_SRC = (
-    "(() => { const walk = r => { for (const e of r.querySelectorAll('*')) { if (e.tagName === 'IMG' && "
-    "(e.getAttribute('src') || '').startsWith('data:image/png')) return e.getAttribute('src').length; "
-    "if (e.shadowRoot) { const v = walk(e.shadowRoot); if (v) return v; } } return 0; }; return walk(document); })()"
 )
 
 
@@ -91,10 +86,9 @@ def main() -> None:
                     time.sleep(0.005)
                 steps.append(time.perf_counter() - ts)
             time.sleep(3)  # the last continuous simulation
-            before = page.evaluate(PNG_SRC)
             ts = time.perf_counter()
             page.locator("input[type=checkbox]").first.check()
-            while page.evaluate(PNG_SRC) == before and time.perf_counter() - ts < 60:
+            while "sampled run" not in _text(page, ".fh-response-note") and time.perf_counter() - ts < 60:
                 time.sleep(0.02)
             t_sampled = time.perf_counter() - ts
         finally:

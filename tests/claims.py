@@ -554,6 +554,10 @@ CLAIMS: dict[str, list[tuple[str, tuple[str, ...] | str]]] = {
     ],
     "README.md": [
         (
+            "solved exactly in the modes)",
+            ("tests/reset/test_diffusive_hosidf.py::test_every_rule_is_the_simulated_steady_state",),
+        ),
+        (
             "plants and linear parts may be fractional; their responses are exact",
             (CL + "test_agrees_with_the_simulator_where_two_resets_hold",),
         ),

@@ -34,13 +34,16 @@ def _free_port() -> int:
 
 
 @pytest.fixture(scope="module")
-def server():
-    """``frachybrid app`` in its own process group, stopped (with its worker) at the end."""
+def server(tmp_path_factory):
+    """``frachybrid app`` in its own process group, stopped (with its worker) at the end; the
+    server's log must hold no traceback (a callback that failed on the server leaves the page
+    stale without saying so)."""
     port = _free_port()
+    log = tmp_path_factory.mktemp("app") / "server.log"
     proc = subprocess.Popen(
         [sys.executable, "-m", "frachybrid.cli", "app", "vehicle-fpi", "--no-browser", "--port", str(port)],
         stdout=subprocess.DEVNULL,
-        stderr=subprocess.DEVNULL,
+        stderr=log.open("w"),
         start_new_session=True,
     )
     deadline = time.time() + 60
@@ -60,6 +63,8 @@ def server():
             os.killpg(proc.pid, signal.SIGKILL)
             proc.wait(timeout=15)
         assert proc.returncode is not None  # the server is down
+        text = log.read_text(errors="replace")
+        assert "Traceback" not in text, text[-3000:]
 
 
 #: Text of a Panel component: its content lives in the element's shadow root.
@@ -183,6 +188,14 @@ def test_phase_margin_follows_the_kp_slider_and_errors_are_inline(server, tmp_pa
     assert external == []  # every asset from the local server
 
 
+#: Lengths of the response's control data in the page's Bokeh documents (the data the browser draws).
+RESPONSE_DATA = (
+    "(() => { const out = []; for (const d of Bokeh.documents) { const ms = d._all_models || d.all_models;"
+    " for (const m of (ms.values ? ms.values() : ms)) { if (m.data && m.data.u !== undefined) "
+    "out.push(m.data.u.length); } } return out; })()"
+)
+
+
 def test_the_memory_choice_changes_the_response(server):
     """Load the servomotor FPCI, pick the diffusive dc-jump rule: the response is simulated again
     and its note names the memory (the paper's "no limit cycle at α = 0.75" holds under it)."""
@@ -196,4 +209,5 @@ def test_the_memory_choice_changes_the_response(server):
         page.locator(".fh-memory select").first.select_option("diffusive-dc-jump")
         note = _wait_text(page, ".fh-response-note", lambda t: "diffusive-dc-jump" in t, timeout=60)
         assert "limit cycle no" in note
+        assert max(page.evaluate(RESPONSE_DATA)) > 100  # the interactive (Bokeh) response has its data
         browser.close()

@@ -11,6 +11,7 @@ import subprocess
 import sys
 import time
 
+import numpy as np
 import pytest
 
 pytest.importorskip("panel")
@@ -168,10 +169,56 @@ def test_the_memory_choice_reaches_the_simulation_and_the_discrete_controller():
     app.memory.value = "diffusive-dc-jump"
     s = app._with_widgets()
     assert (s.simulation.memory, s.discrete.memory) == ("diffusive-dc-jump", "diffusive-dc-jump")
-    png, message, note = _simulate(s, False)
-    assert png
+    data, message, note = _simulate(s, False)
+    assert data is not None
+    assert data["run"]["t"]
     assert message == ""
     assert "memory **diffusive-dc-jump**" in note
     app.memory.value = "keep"
     assert app._with_widgets().simulation.memory == "keep"
     assert not DesignApp(load("vehicle-fpi")).memory.visible  # a linear controller: no resets
+
+
+def test_the_response_data_keeps_peaks_and_places_the_markers_by_their_definitions():
+    """The decimated curves keep each bucket's extremes; the markers sit where the metrics say."""
+    import frachybrid as fh
+    from frachybrid.app.response import decimate, response_data
+
+    r = fh.simulate(fh.Loop("1/(s^2+0.8*s+1)", fh.pid(1.0, 0.5)), 40.0, 1e-3)
+    m = r.metrics()
+    d = response_data(r, max_points=600)
+    assert len(d["t"]) <= 600
+    assert max(d["y"]) == float(r.y.max())  # the peak is a kept sample
+    mk = d["markers"]
+    marks = dict(zip(mk["text"], zip(mk["t"], mk["y"], strict=True), strict=True))
+    peak = next(v for k, v in marks.items() if k.startswith("Mp"))
+    assert peak == (float(r.t[np.argmax(r.y)]), float(r.y.max()))
+    rf = float(r.r[-1])
+    rise = next(v for k, v in marks.items() if k.startswith("90 %"))
+    assert rise[1] == pytest.approx(0.9 * rf)
+    t10 = next(v for k, v in marks.items() if k == "10 %")[0]
+    assert rise[0] - t10 == pytest.approx(m["rise_time"])
+    settle = next(v for k, v in marks.items() if k.startswith("settled"))
+    assert settle[0] == pytest.approx(m.window[0] + m["settling_time"])
+    idx = decimate(r.t, r.y, n=100)
+    assert (idx[0], idx[-1]) == (0, r.t.size - 1)
+    assert np.all(np.diff(idx) > 0)
+
+
+def test_a_sampled_run_draws_the_continuous_one_beside_it_and_the_last_run_becomes_previous():
+    from frachybrid.app.design import DesignApp, _simulate
+    from frachybrid.scenario import load
+
+    app = DesignApp(load("servo-fpci"))
+    s = app._with_widgets()
+    cont, _, _ = _simulate(s, False)
+    samp, _, note = _simulate(s, True)
+    assert note.startswith("sampled run")
+    assert samp["continuous"] == cont["run"]  # the continuous run, not simulated again
+    app._show_response(cont, "", "")
+    app._show_response(samp, "", "")
+    view = app.response_view
+    assert list(view.previous.data["y"]) == cont["run"]["y"]
+    assert list(view.continuous.data["y"]) == cont["run"]["y"]
+    assert list(view.current.data["y"]) == samp["run"]["y"]
+    assert len(view.resets.data["t"]) == len(samp["run"]["resets"]["t"]) > 0

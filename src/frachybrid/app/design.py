@@ -167,6 +167,7 @@ class DesignApp:
         from frachybrid.scenario import shipped
 
         self.pn = pn
+        self._doc = pn.state.curdoc  # the page's document (built per session), for worker threads
         self.scenario = scenario
         self._lock = threading.Lock()
         self._pending: tuple[Any, bool] | None = None
@@ -195,7 +196,11 @@ class DesignApp:
         self.phase = pn.pane.Bokeh(self.phase_view.figure, sizing_mode="stretch_width")
         self.df = pn.pane.Matplotlib(None, dpi=90, tight=True, format="svg", sizing_mode="stretch_width")
         self.df_note = pn.pane.Markdown("", css_classes=["fh-df-note"])
-        self.response = pn.pane.PNG(None, sizing_mode="stretch_width")
+        from frachybrid.app.response import ResponseView
+
+        self.response_view = ResponseView()
+        self.response = pn.pane.Bokeh(self.response_view.layout, sizing_mode="stretch_width")
+        self._last_job: tuple[Any, bool] | None = None
         self.response_note = pn.pane.Markdown("", css_classes=["fh-response-note"])
         self.specs = pn.pane.HTML("", css_classes=["fh-specs"])
         self.busy = pn.indicators.LoadingSpinner(value=False, size=24, name="simulating", visible=False)
@@ -420,8 +425,11 @@ class DesignApp:
         self.refresh()
 
     def _export_figure(self) -> io.BytesIO:
-        """The closed-loop response figure as shown (PNG)."""
-        return io.BytesIO(self.response.object or b"")
+        """The closed-loop response of the settings shown, as a PNG (rendered on request)."""
+        job = self._last_job
+        if job is None:
+            return io.BytesIO(b"")
+        return io.BytesIO(_simulator().submit(_response_png, *job).result() or b"")
 
     def _on_tune(self, event: Any) -> None:
         """Tune in a thread (the page stays live and shows "tuning..."); apply the result after."""
@@ -511,7 +519,7 @@ class DesignApp:
         """Apply a change to raw Bokeh models under the document's lock: on the next tick of a served
         session (a Panel callback may run unlocked, where Bokeh refuses model changes), at once
         otherwise (a notebook, a test without a server)."""
-        doc = self.pn.state.curdoc
+        doc = self.pn.state.curdoc or self._doc  # a worker thread has no current document: the page's
         if doc is not None and doc.session_context is not None:
             doc.add_next_tick_callback(change)
         else:
@@ -738,7 +746,7 @@ class DesignApp:
         pending request (slider steps coalesce; superseded work is never queued), and only the
         latest run's figure is shown."""
         if s.simulation is None:
-            self.response.object = None
+            self.response_view.update(_EMPTY)
             return
         sampled = bool(self.sampled.value) and s.discrete is not None
         with self._lock:
@@ -758,23 +766,25 @@ class DesignApp:
                     self._running = False
                     break
             try:
-                png, message, note = _simulator().submit(_simulate, *job).result()
+                data, message, note = _simulator().submit(_simulate, *job).result()
+                self._last_job = job
             except RuntimeError:  # the worker pool is shut down: the server is stopping
                 with self._lock:
                     self._running = False
                 return
             except Exception as exc:  # the worker died: say so rather than spin forever
-                png, message, note = None, f"the simulation failed ({type(exc).__name__}: {exc})", ""
+                data, message, note = None, f"the simulation failed ({type(exc).__name__}: {exc})", ""
             with self._lock:
                 superseded = self._pending is not None
             if not superseded:
                 self._in_document(
-                    lambda png=png, message=message, note=note: self._show_response(png, message, note)
+                    lambda data=data, message=message, note=note: self._show_response(data, message, note)
                 )
         self._in_document(lambda: self._set_busy(False))
 
-    def _show_response(self, png: bytes | None, message: str, note: str = "") -> None:
-        self.response.object = png
+    def _show_response(self, data: dict[str, Any] | None, message: str, note: str = "") -> None:
+        if data is not None:
+            self.response_view.update(data["run"], data.get("continuous"))
         self.response_note.object = note
         if message:
             self.error.object = message
@@ -958,29 +968,70 @@ def _worker_init(parent: int) -> None:
     exit_with_parent(parent, immediate=False)  # forked from a request thread: poll, no PDEATHSIG
 
 
-def _simulate(s: Any, sampled: bool) -> tuple[bytes | None, str, str]:
-    """In the worker process: simulate and render the figure (PNG bytes), or the error's message;
-    and a one-line note of the run (memory, resets, limit cycle)."""
+#: An empty response (a scenario without a [simulation] section).
+_EMPTY: dict[str, Any] = {
+    "t": [], "y": [], "u": [], "r": [], "resets": {"t": [], "y": []}, "switches": [],
+    "markers": {"t": [], "y": [], "text": []}, "limit_cycle": "",
+}  # fmt: skip
+#: The worker's continuous runs by scenario (JSON): a sampled run draws the continuous one beside it
+#: without simulating it again when only the checkbox changed.
+_CONTINUOUS: dict[str, dict[str, Any]] = {}
+
+
+def _continuous(s: Any) -> dict[str, Any]:
+    from frachybrid.app.response import response_data
+    from frachybrid.scenario import run
+
+    key = s.model_dump_json()
+    if key not in _CONTINUOUS:
+        if len(_CONTINUOUS) > 16:
+            _CONTINUOUS.clear()
+        _CONTINUOUS[key] = response_data(run.simulate(s, sampled=False)[0])
+    return _CONTINUOUS[key]
+
+
+def _simulate(s: Any, sampled: bool) -> tuple[dict[str, Any] | None, str, str]:
+    """In the worker process: the run's data for the response view (and, for a sampled run, the
+    continuous run's beside it), or the error's message; and a one-line note of the run (memory,
+    resets, limit cycle)."""
+    from frachybrid.app.response import response_data
+    from frachybrid.scenario import run
+
+    try:
+        if sampled:
+            r = run.simulate(s, sampled=True)[0]
+            data = {"run": response_data(r), "continuous": _continuous(s)}
+        else:
+            r = run.simulate(s, sampled=False)[0]
+            data = {"run": response_data(r)}
+            _CONTINUOUS[s.model_dump_json()] = data["run"]
+    except FrachybridError as exc:
+        return None, " ".join(str(exc).split()), ""
+    note = f"{'sampled' if sampled else 'continuous'} run"
+    if r.settings.get("memory"):
+        note += f", memory **{r.settings['memory']}**"
+    note += f": {r.reset_times.size} resets, {r.switch_times.size} switches"
+    if r.reset_times.size:
+        note += f", limit cycle {data['run']['limit_cycle']}"
+    return data, "", note
+
+
+def _response_png(s: Any, sampled: bool) -> bytes | None:
+    """In the worker: the response as a PNG figure (the "save figure" button)."""
     from frachybrid.plotting.frequency import detached_figures
     from frachybrid.scenario import run
 
     try:
         r = run.simulate(s, sampled=sampled)[0]
-    except FrachybridError as exc:
-        return None, " ".join(str(exc).split()), ""
+    except FrachybridError:
+        return None
     buf = io.BytesIO()
     with detached_figures():
         fig = r.plot(
             label=s.name, y_label=s.units.output or "output y", u_label=s.units.control or "control u"
         )
-        fig.savefig(buf, format="png", dpi=80)
-    note = f"{'sampled' if sampled else 'continuous'} run"
-    if r.settings.get("memory"):
-        note += f", memory **{r.settings['memory']}**"
-    note += f": {r.reset_times.size} resets"
-    if r.reset_times.size:
-        note += f", limit cycle {r.metrics()['limit_cycle'].verdict}"
-    return buf.getvalue(), "", note
+        fig.savefig(buf, format="png", dpi=120)
+    return buf.getvalue()
 
 
 def _warm_worker(s: Any) -> None:
