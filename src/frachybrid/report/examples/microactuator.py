@@ -5,6 +5,7 @@ from __future__ import annotations
 import itertools
 import math
 import time
+from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
@@ -50,6 +51,8 @@ def microactuator_controllers() -> dict[str, Any]:
 
 
 ZERO_CROSSING = ("PCI", "PI", "PCI+Feedforward", "General reset")
+#: The orders of the general reset's α sweep (Fig. 6).
+ALPHAS = (0.8, 0.9, 1.0, 1.1, 1.2)
 
 
 def _late_reset_overshoot(name: str, dt: float) -> float:
@@ -63,7 +66,32 @@ def _late_reset_overshoot(name: str, dt: float) -> float:
     return float(fh.simulate(fh.Loop(PZT, C), 0.02, dt).metrics()["overshoot_pct"])
 
 
-def run(fast: bool = False, progress: Progress = _noop) -> ExampleResult:  # noqa: PLR0915 (issue 28: to split)
+@dataclass
+class _Micro:
+    """What the steps of :func:`run` share: the result being built and the settings."""
+
+    out: ExampleResult
+    fast: bool
+    progress: Progress
+    t_final: float = 0.02
+
+    @property
+    def dt(self) -> float:
+        return 1e-6 if self.fast else 2e-7
+
+
+@dataclass
+class _TableII:
+    """The six strategies' runs: results, table rows, printed/computed ratios, where max |u| falls."""
+
+    sims: dict[str, Any] = field(default_factory=dict)
+    rows: list[dict[str, Any]] = field(default_factory=list)
+    ratios: dict[str, dict[str, float]] = field(default_factory=lambda: {"ISE": {}, "t_s": {}})
+    max_u_info: dict[str, tuple[float, float, float]] = field(default_factory=dict)
+    metrics: dict[str, tuple[Any, Any]] = field(default_factory=dict)
+
+
+def run(fast: bool = False, progress: Progress = _noop) -> ExampleResult:
     """Example 2: reset strategies for the PZT micro-actuator (Table II, Figs. 5-7).
 
     Every simulated metric is computed at ``dt`` and at ``2 dt``; the difference is the stated
@@ -71,14 +99,21 @@ def run(fast: bool = False, progress: Progress = _noop) -> ExampleResult:  # noq
     """
     t0 = time.perf_counter()
     out = ExampleResult("microactuator", "Example 2 — reset control of a PZT micro-actuator")
-    P = PRINTED["microactuator"]
-    t_final = 0.02
-    dt = 1e-6 if fast else 2e-7
-    sims: dict[str, Any] = {}
-    rows = []
-    ratios: dict[str, dict[str, float]] = {"ISE": {}, "t_s": {}}
-    max_u_info: dict[str, tuple[float, float, float]] = {}
-    metrics: dict[str, tuple[Any, Any]] = {}
+    c = _Micro(out, fast, progress)
+    _table_ii_findings(c, _table_ii_runs(c))
+    for step in (_alpha_trend, _alpha_memory, _zheng, _pci_limit_cycle, _alpha_gain_grid, _sampled):
+        step(c)
+    pci = build_controller(scenario(STRATEGIES["PCI"]).controller)
+    closed_loop_study(out, "microactuator", PZT, {"PCI": pci}, fast, progress)
+    out.elapsed = time.perf_counter() - t0
+    return out
+
+
+def _table_ii_runs(c: _Micro) -> _TableII:
+    """Each strategy at dt and 2 dt."""
+    progress, t_final, dt, P = c.progress, c.t_final, c.dt, PRINTED["microactuator"]
+    T = _TableII()
+    sims, rows, ratios, max_u_info, metrics = T.sims, T.rows, T.ratios, T.max_u_info, T.metrics
     for k, (name, C) in enumerate(microactuator_controllers().items()):
         progress(f"Table II strategy {k + 1}/6: {name}")
         r = fh.simulate(fh.Loop(PZT, C), t_final, dt)
@@ -107,132 +142,164 @@ def run(fast: bool = False, progress: Progress = _noop) -> ExampleResult:  # noq
         )
         ratios["ISE"][name] = P[f"{name}.ise"].value / m["ise"]
         ratios["t_s"][name] = P[f"{name}.ts"].value / ts_ms
+    return T
+
+
+def _table_ii_findings(c: _Micro, T: _TableII) -> None:
+    """Each strategy's rows (max |u|, overshoot, t_s, ISE), the table, Figs. 5 and 7."""
+    out, sims = c.out, T.sims
+    max_u_info = T.max_u_info
     before = [n for n in ZERO_CROSSING if max_u_info[n][1] < max_u_info[n][2]]
     # the strategies whose maximum comes before their first reset AND equals the PI's: the same value
     u_pi = max_u_info["PI"][0]
     shared = [n for n in before if abs(max_u_info[n][0] - u_pi) <= 1e-9 * abs(u_pi)]
     for name in microactuator_controllers():
-        m, coarse = metrics[name]
-        u_max, t_umax, t_reset = max_u_info[name]
-        if name in before and name not in shared:
-            why_u = (
-                f"max |u| = {u_max:.6f} is reached at t = {1e3 * t_umax:.4f} ms, before the first reset at "
-                f"{1e3 * t_reset:.4f} ms, where the controller is still its linear base; it differs from the "
-                f"PI's {u_pi:.6f} by the base's own terms (here the feedforward K r), and the printed "
-                f"{P[f'{name}.max_u'].text} is not reproduced"
-            )
-        elif name in shared:
-            why_u = (
-                f"max |u| = {u_max:.6f} is reached at t = {1e3 * t_umax:.4f} ms, before the first reset at "
-                f"{1e3 * t_reset:.4f} ms, so {', '.join(shared)} (same PI base) all have this value; the printed "
-                + " / ".join(P[f"{n}.max_u"].text for n in shared)
-                + " cannot all follow from the model"
-            )
-        else:
-            why_u = (
-                f"max |u| = {u_max:.6f} at t = {1e3 * t_umax:.4f} ms (the printed value is not reproduced)"
-            )
-        out.findings.append(
-            compare(
-                f"microactuator.{name}.max_u",
-                f"{name}: max |u|",
-                m["max_u"],
-                P[f"{name}.max_u"],
-                uncertainty=abs(m["max_u"] - coarse["max_u"]),
-                uncertainty_from=DT_HALVING,
-                reason=why_u,
-            )
-        )
-        unc_mp = abs(m["overshoot_pct"] - coarse["overshoot_pct"])
-        if name == "PCI":
-            why_mp = (
-                f"the overshoot is {m['overshoot_pct']:.2f} %; hypothesis: the printed 55.81 % is the largest "
-                f"deviation max |y − r|/r after the first reach, {m['max_deviation_pct']:.2f} % here (the limit "
-                "cycle's undershoot; see the next row)"
-            )
-        elif name in ZERO_CROSSING:
-            late = {d: _late_reset_overshoot(name, d) for d in (1e-5, 2e-5, 5e-5)} if name != "PI" else {}
-            why_mp = (
-                f"{m['overshoot_pct']:.2f} % with the crossing located exactly; the overshoot is sensitive to the "
-                "reset instant: detected at the first sample after the crossing it is "
-                + ", ".join(f"{v:.2f} % (sampling {1e6 * d:g} µs)" for d, v in late.items())
-                if late
-                else f"{m['overshoot_pct']:.2f} % computed"
-            )
-        else:
-            why_mp = (
-                f"{m['overshoot_pct']:.2f} % with resets exactly every 1 ms from t = 0; the printed value is not "
-                "reproduced"
-            )
-        out.findings.append(
-            compare(
-                f"microactuator.{name}.overshoot",
-                f"{name}: overshoot M_p",
-                m["overshoot_pct"],
-                P[f"{name}.overshoot"],
-                uncertainty=unc_mp,
-                uncertainty_from=DT_HALVING,
-                close_rel=0.02,
-                reason=why_mp,
-            )
-        )
-        if name == "PCI":
-            out.findings.append(
-                compare(
-                    "microactuator.PCI.max_deviation",
-                    "PCI: max |y − r|/r after the first reach (hypothesis for the printed M_p)",
-                    m["max_deviation_pct"],
-                    P["PCI.overshoot"],
-                    uncertainty=abs(m["max_deviation_pct"] - coarse["max_deviation_pct"]),
-                    uncertainty_from=DT_HALVING,
-                    close_rel=0.005,
-                    reason=f"{m['max_deviation_pct']:.2f} % against the printed 55.81 % "
-                    f"({abs(m['max_deviation_pct'] / 55.81 - 1):.2%} apart): a number that supports reading the "
-                    "paper's M_p for the PCI as the largest deviation, not a definition the paper states",
-                )
-            )
-        ratio = ratios["t_s"][name]
-        slip = name in ZERO_CROSSING and all(0.095 <= ratios["t_s"][n] <= 0.105 for n in ZERO_CROSSING)
-        ts_ms = 1e3 * m["first_reach_time"]
-        out.findings.append(
-            compare(
-                f"microactuator.{name}.ts",
-                f"{name}: t_s (first time y reaches r)",
-                ts_ms,
-                P[f"{name}.ts"],
-                uncertainty=abs(ts_ms - 1e3 * coarse["first_reach_time"]),
-                uncertainty_from=DT_HALVING,
-                reason=f"printed/computed = {ratio:.3f}"
-                + (
-                    "; interpretation: for all four zero-crossing strategies the ratio is 0.100 ± 0.005, as if the "
-                    "printed times were in units of 10 ms (a unit slip)"
-                    if slip
-                    else "; no common factor explains this row"
-                ),
-            )
-        )
-        out.findings.append(
-            compare(
-                f"microactuator.{name}.ise",
-                f"{name}: ISE = ∫e² dt over 20 ms",
-                m["ise"],
-                P[f"{name}.ise"],
-                uncertainty=abs(m["ise"] - coarse["ise"]),
-                uncertainty_from=DT_HALVING,
-                reason=f"printed/computed = {ratios['ISE'][name]:.4g}; over the six strategies the ratio ranges "
-                f"{min(ratios['ISE'].values()):.3g}–{max(ratios['ISE'].values()):.3g}: no single unit maps ∫e²dt "
-                "onto the printed column",
-            )
-        )
-    out.tables["Table II"] = {"columns": list(rows[0]), "rows": rows}
+        m, coarse = T.metrics[name]
+        _max_u_row(out, name, m, coarse, T, before, shared)
+        _overshoot_rows(out, name, m, coarse)
+        _ts_ise_rows(out, name, m, coarse, T)
+    out.tables["Table II"] = {"columns": list(T.rows[0]), "rows": T.rows}
     out.notes.append(
         "Uncertainty of every simulated metric: its change when the time step is doubled (shown as the tolerance "
         "minus the printed precision in results.json)."
     )
     out.figures["fig5_zero_crossing"] = {k: sims[k] for k in ZERO_CROSSING}
     out.figures["fig7_periodic"] = {k: sims[k] for k in ("PI", "Zheng et al.", "General reset (periodic)")}
+
+
+def _max_u_row(
+    out: ExampleResult, name: str, m: Any, coarse: Any, T: _TableII, before: list[str], shared: list[str]
+) -> None:
+    """max |u| against the printed value, and why it is (not) reproduced."""
+    P = PRINTED["microactuator"]
+    u_pi = T.max_u_info["PI"][0]
+    u_max, t_umax, t_reset = T.max_u_info[name]
+    if name in before and name not in shared:
+        why_u = (
+            f"max |u| = {u_max:.6f} is reached at t = {1e3 * t_umax:.4f} ms, before the first reset at "
+            f"{1e3 * t_reset:.4f} ms, where the controller is still its linear base; it differs from the "
+            f"PI's {u_pi:.6f} by the base's own terms (here the feedforward K r), and the printed "
+            f"{P[f'{name}.max_u'].text} is not reproduced"
+        )
+    elif name in shared:
+        why_u = (
+            f"max |u| = {u_max:.6f} is reached at t = {1e3 * t_umax:.4f} ms, before the first reset at "
+            f"{1e3 * t_reset:.4f} ms, so {', '.join(shared)} (same PI base) all have this value; the printed "
+            + " / ".join(P[f"{n}.max_u"].text for n in shared)
+            + " cannot all follow from the model"
+        )
+    else:
+        why_u = f"max |u| = {u_max:.6f} at t = {1e3 * t_umax:.4f} ms (the printed value is not reproduced)"
+    out.findings.append(
+        compare(
+            f"microactuator.{name}.max_u",
+            f"{name}: max |u|",
+            m["max_u"],
+            P[f"{name}.max_u"],
+            uncertainty=abs(m["max_u"] - coarse["max_u"]),
+            uncertainty_from=DT_HALVING,
+            reason=why_u,
+        )
+    )
+
+
+def _overshoot_rows(out: ExampleResult, name: str, m: Any, coarse: Any) -> None:
+    """The overshoot against the printed M_p (and, for the PCI, the largest deviation)."""
+    P = PRINTED["microactuator"]
+    unc_mp = abs(m["overshoot_pct"] - coarse["overshoot_pct"])
+    if name == "PCI":
+        why_mp = (
+            f"the overshoot is {m['overshoot_pct']:.2f} %; hypothesis: the printed 55.81 % is the largest "
+            f"deviation max |y − r|/r after the first reach, {m['max_deviation_pct']:.2f} % here (the limit "
+            "cycle's undershoot; see the next row)"
+        )
+    elif name in ZERO_CROSSING:
+        late = {d: _late_reset_overshoot(name, d) for d in (1e-5, 2e-5, 5e-5)} if name != "PI" else {}
+        why_mp = (
+            f"{m['overshoot_pct']:.2f} % with the crossing located exactly; the overshoot is sensitive to the "
+            "reset instant: detected at the first sample after the crossing it is "
+            + ", ".join(f"{v:.2f} % (sampling {1e6 * d:g} µs)" for d, v in late.items())
+            if late
+            else f"{m['overshoot_pct']:.2f} % computed"
+        )
+    else:
+        why_mp = (
+            f"{m['overshoot_pct']:.2f} % with resets exactly every 1 ms from t = 0; the printed value is not "
+            "reproduced"
+        )
+    out.findings.append(
+        compare(
+            f"microactuator.{name}.overshoot",
+            f"{name}: overshoot M_p",
+            m["overshoot_pct"],
+            P[f"{name}.overshoot"],
+            uncertainty=unc_mp,
+            uncertainty_from=DT_HALVING,
+            close_rel=0.02,
+            reason=why_mp,
+        )
+    )
+    if name == "PCI":
+        out.findings.append(
+            compare(
+                "microactuator.PCI.max_deviation",
+                "PCI: max |y − r|/r after the first reach (hypothesis for the printed M_p)",
+                m["max_deviation_pct"],
+                P["PCI.overshoot"],
+                uncertainty=abs(m["max_deviation_pct"] - coarse["max_deviation_pct"]),
+                uncertainty_from=DT_HALVING,
+                close_rel=0.005,
+                reason=f"{m['max_deviation_pct']:.2f} % against the printed 55.81 % "
+                f"({abs(m['max_deviation_pct'] / 55.81 - 1):.2%} apart): a number that supports reading the "
+                "paper's M_p for the PCI as the largest deviation, not a definition the paper states",
+            )
+        )
+
+
+def _ts_ise_rows(out: ExampleResult, name: str, m: Any, coarse: Any, T: _TableII) -> None:
+    """t_s and the ISE against the printed values, with the printed/computed ratios."""
+    P, ratios = PRINTED["microactuator"], T.ratios
+    ratio = ratios["t_s"][name]
+    slip = name in ZERO_CROSSING and all(0.095 <= ratios["t_s"][n] <= 0.105 for n in ZERO_CROSSING)
+    ts_ms = 1e3 * m["first_reach_time"]
+    out.findings.append(
+        compare(
+            f"microactuator.{name}.ts",
+            f"{name}: t_s (first time y reaches r)",
+            ts_ms,
+            P[f"{name}.ts"],
+            uncertainty=abs(ts_ms - 1e3 * coarse["first_reach_time"]),
+            uncertainty_from=DT_HALVING,
+            reason=f"printed/computed = {ratio:.3f}"
+            + (
+                "; interpretation: for all four zero-crossing strategies the ratio is 0.100 ± 0.005, as if the "
+                "printed times were in units of 10 ms (a unit slip)"
+                if slip
+                else "; no common factor explains this row"
+            ),
+        )
+    )
+    out.findings.append(
+        compare(
+            f"microactuator.{name}.ise",
+            f"{name}: ISE = ∫e² dt over 20 ms",
+            m["ise"],
+            P[f"{name}.ise"],
+            uncertainty=abs(m["ise"] - coarse["ise"]),
+            uncertainty_from=DT_HALVING,
+            reason=f"printed/computed = {ratios['ISE'][name]:.4g}; over the six strategies the ratio ranges "
+            f"{min(ratios['ISE'].values()):.3g}–{max(ratios['ISE'].values()):.3g}: no single unit maps ∫e²dt "
+            "onto the printed column",
+        )
+    )
+
+
+def _alpha_trend(c: _Micro) -> None:
+    """The general reset for several α (Fig. 6) and the paper's α trend."""
+    out, progress = c.out, c.progress
+    t_final, dt = c.t_final, c.dt
     progress("general reset for several α")
-    alphas = (0.8, 0.9, 1.0, 1.1, 1.2)
+    alphas = ALPHAS
     gsims = {}
     arow = []
     for a in alphas:
@@ -262,7 +329,14 @@ def run(fast: bool = False, progress: Progress = _noop) -> ExampleResult:  # noq
             + " ms",
         )
     )
+
+
+def _alpha_memory(c: _Micro) -> None:
+    """The α trend under each memory policy."""
+    out, progress = c.out, c.progress
+    t_final, dt = c.t_final, c.dt
     progress("α sweep under each memory policy")
+    alphas = ALPHAS
     sem = []
     for mem in ("restart", "keep", "oustaloup"):
         mp_m, ts_m = [], []
@@ -297,6 +371,12 @@ def run(fast: bool = False, progress: Progress = _noop) -> ExampleResult:  # noq
             f"Mp per α = 0.8 … 1.2: {keep_sem['Mp % per α']} %; t_s {keep_sem['t_s ms per α']} ms",
         )
     )
+
+
+def _zheng(c: _Micro) -> None:
+    """The Zheng controller's periodic steady state against the paper's u limit."""
+    out, progress = c.out, c.progress
+    dt, P = c.dt, PRINTED["microactuator"]
     progress("Zheng controller: periodic steady state")
 
     def zheng_steady(step: float) -> tuple[float, float, float, float]:
@@ -324,6 +404,11 @@ def run(fast: bool = False, progress: Progress = _noop) -> ExampleResult:  # noq
             f"{u_limit:.4f} assumes x_p → (r, 0)",
         )
     )
+
+
+def _pci_limit_cycle(c: _Micro) -> None:
+    """The PCI's limit cycle by the exact Poincaré map, and its overshoot over 100 ms."""
+    out, progress, P = c.out, c.progress, PRINTED["microactuator"]
     progress("PCI limit cycle (Poincaré map)")
     lc = fh.poincare_limit_cycle(fh.Loop(PZT, fh.pi_ci(KP, TI, 1.0)), t_final=0.1, dt=1e-6)
     out.findings.append(
@@ -354,6 +439,11 @@ def run(fast: bool = False, progress: Progress = _noop) -> ExampleResult:  # noq
             f"55.81 % above r either (its largest deviation is {lm['max_deviation_pct']:.2f} %, below r)",
         )
     )
+
+
+def _alpha_gain_grid(c: _Micro) -> None:
+    """The general reset over α × reset value (a sweep)."""
+    out, progress, fast, t_final = c.out, c.progress, c.fast, c.t_final
     progress("general reset over α × reset value (sweep)")
     base_m = scenario(STRATEGIES["General reset"]).model_dump(mode="json", exclude_none=True)
     base_m["simulation"] = {"t_final": t_final, "dt": 1e-6}
@@ -370,6 +460,12 @@ def run(fast: bool = False, progress: Progress = _noop) -> ExampleResult:  # noq
     out.tables["general reset over α × reset value K (dt = 1 µs)"] = grid_table(
         swm, ["overshoot_pct", "settling_time", "ise", "max_u"]
     )
+
+
+def _sampled(c: _Micro) -> None:
+    """Continuous against sampled implementations; the run's settings."""
+    out, progress = c.out, c.progress
+    t_final, dt = c.t_final, c.dt
     progress("continuous vs sampled implementations")
     ts_d = 1e-5
     out.tables["continuous vs sampled at Ts = 10 µs (tustin-cfe, zero-order hold)"] = discrete_comparison(
@@ -399,10 +495,6 @@ def run(fast: bool = False, progress: Progress = _noop) -> ExampleResult:  # noq
         "Zheng": "E1=-2.8e-4, E2=-6.8e-7, G=0.0014, period 1 ms; plant states y, y'",
         "periodic general reset": "period 1 ms",
     }
-    pci = build_controller(scenario(STRATEGIES["PCI"]).controller)
-    closed_loop_study(out, "microactuator", PZT, {"PCI": pci}, fast, progress)
-    out.elapsed = time.perf_counter() - t0
-    return out
 
 
 def figures(res: ExampleResult) -> dict[str, Any]:

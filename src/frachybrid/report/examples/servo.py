@@ -6,6 +6,7 @@ import cmath
 import itertools
 import math
 import time
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
@@ -45,14 +46,54 @@ def _retuning_boundary(alphas: tuple[float, float], w_c: float, pm: float) -> fl
     return float(brentq(lambda a: _forced_pi(SERVO, w_c, pm, a)[0], *alphas, xtol=1e-10))
 
 
-def run(fast: bool = False, progress: Progress = _noop) -> ExampleResult:  # noqa: PLR0915 (issue 28: to split)
+@dataclass
+class _Servo:
+    """What the steps of :func:`run` share: the result being built, the settings, the controllers."""
+
+    out: ExampleResult
+    fast: bool
+    progress: Progress
+    base: dict[str, Any]
+    resets: dict[str, Any]
+    t_final: float = 8.0
+    nf: float = 500.0  # the PID/PCID derivative roll-off (rad/s)
+    alphas: Any = None  # the FPCI α sweep's orders (set by its step)
+    boundary: float = math.nan  # α below which the exact two-spec FPI needs K_p < 0 (set likewise)
+
+    @property
+    def dt(self) -> float:
+        return 1e-3 if self.fast else 2e-4
+
+
+#: The PI base of the DF analysis (K_p, T_i), its table's columns and the P_reset pairs compared.
+_DF_BASE = (1.6, 1.6 / 18.5)
+_COLS = ("DF phase margin deg", "DF crossover rad/s")
+_PAIRS = ((0.25, 0.5), (0.5, 0.75))
+
+
+def run(fast: bool = False, progress: Progress = _noop) -> ExampleResult:
     """Example 3: base and reset controllers for the servomotor; FPCI α sweep; DF claims."""
     t0 = time.perf_counter()
     out = ExampleResult("servo", "Example 3 — reset control of a velocity servomotor")
+    base = {name: build_controller(scenario(file).controller) for name, file in BASE.items()}
+    resets = {name: build_controller(scenario(file).controller) for name, file in RESETS.items()}
+    c = _Servo(out, fast, progress, base, resets)
+    _base_controllers(c)
+    _response_findings(c, _step_responses(c))
+    for step in (_fpci_sweep, _df_margins, _cialpha_df, _df_keep, _memory_claims, _alpha_preset_grid):
+        step(c)
+    _sampled(c)
+    closed_loop_study(out, "servo", SERVO, resets, fast, progress)
+    out.elapsed = time.perf_counter() - t0
+    return out
+
+
+def _base_controllers(c: _Servo) -> None:
+    """The base controllers' margins against the specs."""
+    out, progress, base = c.out, c.progress, c.base
     Pr = PRINTED["servo"]
     w_spec, pm_spec = Pr["spec.omega_cg"].value, Pr["spec.pm"].value
     P = fh.tf(SERVO)
-    base = {name: build_controller(scenario(file).controller) for name, file in BASE.items()}
     progress("base controllers")
     rows = []
     pms = {name: fh.margins(K * P).phase_margin for name, K in base.items()}
@@ -98,10 +139,12 @@ def run(fast: bool = False, progress: Progress = _noop) -> ExampleResult:  # noq
             )
         )
     out.tables["base controllers"] = {"columns": list(rows[0]), "rows": rows}
-    t_final = 8.0
-    dt = 1e-3 if fast else 2e-4
-    nf = 500.0
-    resets = {name: build_controller(scenario(file).controller) for name, file in RESETS.items()}
+
+
+def _step_responses(c: _Servo) -> dict[str, Any]:
+    """Step responses of the base and reset controllers (and the PCID)."""
+    out, progress, base, resets = c.out, c.progress, c.base, c.resets
+    t_final, dt, nf = c.t_final, c.dt, c.nf
     progress("step responses")
     sims_base = {
         name: fh.simulate(fh.Loop(SERVO, K, derivative_filter=nf), t_final, dt) for name, K in base.items()
@@ -122,8 +165,13 @@ def run(fast: bool = False, progress: Progress = _noop) -> ExampleResult:  # noq
     sims_reset["PCID"] = fh.simulate(fh.Loop(SERVO, pcid), t_final, dt)
     out.figures["servo_base"] = sims_base
     out.figures["servo_reset"] = sims_reset
+    return {**sims_base, **sims_reset}
+
+
+def _response_findings(c: _Servo, sims: dict[str, Any]) -> None:
+    """The step-response table; reset reduces the overshoot; the limit cycles."""
+    out, t_final = c.out, c.t_final
     srows = []
-    sims = {**sims_base, **sims_reset}
     metrics_of = {name: r.metrics() for name, r in sims.items()}
     for name, r in sims.items():
         m = metrics_of[name]
@@ -168,6 +216,12 @@ def run(fast: bool = False, progress: Progress = _noop) -> ExampleResult:  # noq
                 ),
             )
         )
+
+
+def _fpci_sweep(c: _Servo) -> None:
+    """The FPCI over α with Table III's gains: rise time and limit cycles."""
+    out, progress = c.out, c.progress
+    t_final, dt = c.t_final, c.dt
     progress("FPCI α sweep")
     sweep = []
     alphas = np.round(np.arange(0.5, 1.0001, 0.05), 2)
@@ -188,6 +242,15 @@ def run(fast: bool = False, progress: Progress = _noop) -> ExampleResult:  # noq
         )
     out.tables["FPCI alpha sweep"] = {"columns": list(sweep[0]), "rows": sweep}
     out.figures["fpci_sweep"] = sweep
+    c.alphas = alphas
+    _fpci_findings(c, sweep)
+
+
+def _fpci_findings(c: _Servo, sweep: list[dict[str, Any]]) -> None:
+    """The FPCI sweep's claims (higher α faster, lower α fewer limit cycles) and the α below which
+    an exact two-spec retuning needs K_p < 0."""
+    out, Pr = c.out, PRINTED["servo"]
+    w_spec, pm_spec = Pr["spec.omega_cg"].value, Pr["spec.pm"].value
     boundary = _retuning_boundary((0.6, 0.75), w_spec, pm_spec)
     kp_lo = _forced_pi(SERVO, w_spec, pm_spec, 0.65)[0]
     kp_hi = _forced_pi(SERVO, w_spec, pm_spec, 0.70)[0]
@@ -226,8 +289,14 @@ def run(fast: bool = False, progress: Progress = _noop) -> ExampleResult:  # noq
             + ", ".join(f"{s['alpha']:.2f}:{'y' if s['limit cycle'] else 'n'}" for s in sweep),
         )
     )
+    c.boundary = boundary
+
+
+def _df_margins(c: _Servo) -> None:
+    """DF margins of PI^α + CI^α (restart) and the paper's two DF claims."""
+    out, progress = c.out, c.progress
     progress("describing-function analysis of PI^α + CI^α")
-    kp, ti = 1.6, 1.6 / 18.5
+    kp, ti = _DF_BASE
     df_rows = []
     for p_reset in (0.25, 0.5, 0.75, 1.0):
         for a in (0.5, 0.75, 1.0):
@@ -240,7 +309,7 @@ def run(fast: bool = False, progress: Progress = _noop) -> ExampleResult:  # noq
     def get(p: float, a: float) -> dict[str, Any]:
         return next(r for r in df_rows if r["P_reset"] == p and r["alpha"] == a)
 
-    pm_col, wc_col = "DF phase margin deg", "DF crossover rad/s"
+    pm_col, wc_col = _COLS
     claim1 = all(
         get(0.5, a)[pm_col] > get(0.5, 1.0)[pm_col] and get(0.5, a)[wc_col] > get(0.5, 1.0)[wc_col]
         for a in (0.5, 0.75)
@@ -259,7 +328,7 @@ def run(fast: bool = False, progress: Progress = _noop) -> ExampleResult:  # noq
             + " (DF analysis on the servomotor with the PI base; the paper does not name its plant)",
         )
     )
-    pairs = ((0.25, 0.5), (0.5, 0.75))
+    pairs = _PAIRS
     pm_up = all(get(p1, a)[pm_col] > get(p2, a)[pm_col] for a in (0.5, 0.75, 1.0) for p1, p2 in pairs)
     wc_up = all(get(p1, a)[wc_col] > get(p2, a)[wc_col] for a in (0.5, 0.75, 1.0) for p1, p2 in pairs)
     out.findings.append(
@@ -276,6 +345,11 @@ def run(fast: bool = False, progress: Progress = _noop) -> ExampleResult:  # noq
             + " rad/s",
         )
     )
+
+
+def _cialpha_df(c: _Servo) -> None:
+    """The CI^α describing function under each memory policy, and which one eq. (DF_FPICI) is."""
+    out, progress = c.out, c.progress
     progress("CI^α describing function under each memory policy")
     from frachybrid.reset.describing import cialpha_df, describing_function, paper_cialpha_df
 
@@ -328,6 +402,14 @@ def run(fast: bool = False, progress: Progress = _noop) -> ExampleResult:  # noq
         "memory restart the exact DF is N(ω) = ω^{-α}(2j/π)∫_0^π τ^{α+1}E_{2,α+2}(-τ²)e^{-jτ}dτ. The DF-margin "
         "tables are given for both."
     )
+
+
+def _df_keep(c: _Servo) -> None:
+    """DF margins with the keep-memory DF, and the paper's DF claims under it."""
+    out = c.out
+    kp, ti = _DF_BASE
+    pm_col, wc_col = _COLS
+    pairs = _PAIRS
     df_keep = []
     for p_reset in (0.25, 0.5, 0.75, 1.0):
         for a in (0.5, 0.75, 1.0):
@@ -372,6 +454,12 @@ def run(fast: bool = False, progress: Progress = _noop) -> ExampleResult:  # noq
             ),
         )
     )
+
+
+def _memory_claims(c: _Servo) -> None:
+    """The paper's fractional claims (FPCI sweep) under each memory policy."""
+    out, progress, alphas = c.out, c.progress, c.alphas
+    t_final, dt = c.t_final, c.dt
     progress("fractional claims under each memory policy")
     sem_rows = []
     for mem in ("restart", "keep", "oustaloup"):
@@ -411,6 +499,12 @@ def run(fast: bool = False, progress: Progress = _noop) -> ExampleResult:  # noq
             f"reset clears) only {next(r for r in sem_rows if r['memory'] == 'restart')['α without limit cycle']}",
         )
     )
+
+
+def _alpha_preset_grid(c: _Servo) -> None:
+    """The FPCI over α × P_reset (a sweep)."""
+    out, progress, fast = c.out, c.progress, c.fast
+    t_final, dt = c.t_final, c.dt
     progress("FPCI over α × P_reset (sweep)")
     base_s = scenario(RESETS["FPCI"]).model_dump(mode="json", exclude_none=True)
     base_s["controller"] = {
@@ -441,6 +535,13 @@ def run(fast: bool = False, progress: Progress = _noop) -> ExampleResult:  # noq
             + ", ".join(f"{a:g}" for a, row in zip(alphas2, lc, strict=True) if row.any()),
         )
     )
+
+
+def _sampled(c: _Servo) -> None:
+    """Continuous against sampled implementations; the run's settings."""
+    out, base, resets = c.out, c.base, c.resets
+    t_final, dt, nf, boundary = c.t_final, c.dt, c.nf, c.boundary
+    progress = c.progress
     progress("continuous vs sampled implementations")
     sampled = {"PI": base["PI"], "FPI": base["FPI"], **resets}
     out.tables["continuous vs sampled at Ts = 5 ms (oustaloup-tustin, zero-order hold)"] = (
@@ -465,9 +566,6 @@ def run(fast: bool = False, progress: Progress = _noop) -> ExampleResult:  # noq
         f"below α = {boundary:.3f}",
         "memory": "restart (the semantics table repeats the FPCI sweep under keep and oustaloup)",
     }
-    closed_loop_study(out, "servo", SERVO, resets, fast, progress)
-    out.elapsed = time.perf_counter() - t0
-    return out
 
 
 def figures(res: ExampleResult) -> dict[str, Any]:

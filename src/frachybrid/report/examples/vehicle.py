@@ -5,6 +5,7 @@ from __future__ import annotations
 import cmath
 import math
 import time
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
@@ -34,15 +35,52 @@ from frachybrid.report.examples.common import grid_maximum as _grid_maximum
 from frachybrid.scenario import build_controller, build_loop, build_plants, simulate_kwargs
 
 
-def run(fast: bool = False, progress: Progress = _noop) -> ExampleResult:  # noqa: PLR0915 (issue 28: to split)
+@dataclass
+class _Vehicle:
+    """What the steps of :func:`run` share: the result being built, the settings, the plants and the
+    printed controllers."""
+
+    out: ExampleResult
+    fast: bool
+    progress: Progress
+    scen: dict[str, Any]
+    G: list[Any]
+    printed: dict[str, Any]
+    dt: float = math.nan  # the manoeuvre's step and length (set by its step)
+    t_final: float = math.nan
+
+    @property
+    def nf(self) -> float:
+        """The PID's derivative roll-off (rad/s), from its scenario."""
+        sim = self.scen["FPI"].simulation
+        assert sim is not None
+        return float(sim.derivative_filter)
+
+
+def run(fast: bool = False, progress: Progress = _noop) -> ExampleResult:
     """Example 1: robust FPI / PID for the vehicle (throttle G1, brake G2)."""
     t0 = time.perf_counter()
     out = ExampleResult("vehicle", "Example 1 — velocity control of a vehicle with switching dynamics")
-    P = PRINTED["vehicle"]
     scen = {name: scenario(f"vehicle-{name.lower()}") for name in ("FPI", "PID")}
     G = build_plants(scen["FPI"].plant)
     printed = {name: build_controller(sc.controller) for name, sc in scen.items()}
-    w_cp, pm_spec = P["spec.omega_cp"].value, P["spec.pm"].value
+    c = _Vehicle(out, fast, progress, scen, G, printed)
+    for step in (_printed_margins, _quadratic, _tuning, _manoeuvre, _robustness, _sampled):
+        step(c)
+    out.elapsed = time.perf_counter() - t0
+    return out
+
+
+def _specs() -> tuple[Any, float, float]:
+    """The printed values, ω_cp (rad/s) and the PM spec (deg)."""
+    P = PRINTED["vehicle"]
+    return P, P["spec.omega_cp"].value, P["spec.pm"].value
+
+
+def _printed_margins(c: _Vehicle) -> None:
+    """The printed controllers' margins per subsystem; the parameters both specs force."""
+    out, progress, G, printed = c.out, c.progress, c.G, c.printed
+    P, w_cp, pm_spec = _specs()
     progress("margins of the printed controllers")
     rows = []
     kp_fpi, ki_fpi = _forced_pi(G[0], w_cp, pm_spec, 0.71)
@@ -61,45 +99,7 @@ def run(fast: bool = False, progress: Progress = _noop) -> ExampleResult:  # noq
                     "180+arg L(j0.8) (deg)": 180 + math.degrees(cmath.phase(v)),
                 }
             )
-        m1 = fh.margins(K * G[0])
-        unc_wc, unc_pm = margins_uncertainty(K * G[0])
-        v1 = complex((K * G[0]).freqresp(np.array([w_cp]))[0])
-        at_spec = (
-            f"at the specified {w_cp:g} rad/s, |L| = {20 * math.log10(abs(v1)):.2f} dB and "
-            f"180° + arg L = {180 + math.degrees(cmath.phase(v1)):.2f}°"
-        )
-        out.findings.append(
-            compare(
-                f"vehicle.{name}.crossover_G1",
-                f"{name} (paper): gain crossover on G1 against the {w_cp:g} rad/s spec",
-                m1.gain_crossover,
-                P["spec.omega_cp"],
-                uncertainty=unc_wc,
-                uncertainty_from=DENSER_GRID,
-                reason=f"the printed parameters cross at {m1.gain_crossover:.3f} rad/s; {at_spec}",
-            )
-        )
-        if name == "PID":
-            why = (
-                f"it crosses at {m1.gain_crossover:.3f} rad/s with {m1.phase_margin:.2f}°; both specs at once "
-                f"force K_p = Re K(jω_cp) = {k_target.real:.4f} (printed {P['PID.kp'].text})"
-            )
-        else:
-            why = (
-                f"it crosses at {m1.gain_crossover:.3f} rad/s with {m1.phase_margin:.2f}°; {at_spec}; the exact "
-                f"λ = 0.71 solution is K_p = {kp_fpi:.4f}, K_i = {ki_fpi:.4f}"
-            )
-        out.findings.append(
-            compare(
-                f"vehicle.{name}.pm_G1",
-                f"{name} (paper): phase margin on G1 against the {pm_spec:g}° spec",
-                m1.phase_margin,
-                P["spec.pm"],
-                uncertainty=unc_pm,
-                uncertainty_from=DENSER_GRID,
-                reason=why,
-            )
-        )
+        _g1_findings(c, name, K, (kp_fpi, ki_fpi), k_target)
     out.tables["printed controllers"] = {"columns": list(rows[0]), "rows": rows}
     out.findings.append(
         compare(
@@ -125,20 +125,73 @@ def run(fast: bool = False, progress: Progress = _noop) -> ExampleResult:  # noq
                 "the printed pair",
             )
         )
+
+
+def _g1_findings(c: _Vehicle, name: str, K: Any, fpi_exact: tuple[float, float], k_target: complex) -> None:
+    """A printed controller's crossover and phase margin on G1 against the specs, with why."""
+    out, G = c.out, c.G
+    P, w_cp, pm_spec = _specs()
+    kp_fpi, ki_fpi = fpi_exact
+    m1 = fh.margins(K * G[0])
+    unc_wc, unc_pm = margins_uncertainty(K * G[0])
+    v1 = complex((K * G[0]).freqresp(np.array([w_cp]))[0])
+    at_spec = (
+        f"at the specified {w_cp:g} rad/s, |L| = {20 * math.log10(abs(v1)):.2f} dB and "
+        f"180° + arg L = {180 + math.degrees(cmath.phase(v1)):.2f}°"
+    )
+    out.findings.append(
+        compare(
+            f"vehicle.{name}.crossover_G1",
+            f"{name} (paper): gain crossover on G1 against the {w_cp:g} rad/s spec",
+            m1.gain_crossover,
+            P["spec.omega_cp"],
+            uncertainty=unc_wc,
+            uncertainty_from=DENSER_GRID,
+            reason=f"the printed parameters cross at {m1.gain_crossover:.3f} rad/s; {at_spec}",
+        )
+    )
+    if name == "PID":
+        why = (
+            f"it crosses at {m1.gain_crossover:.3f} rad/s with {m1.phase_margin:.2f}°; both specs at once "
+            f"force K_p = Re K(jω_cp) = {k_target.real:.4f} (printed {P['PID.kp'].text})"
+        )
+    else:
+        why = (
+            f"it crosses at {m1.gain_crossover:.3f} rad/s with {m1.phase_margin:.2f}°; {at_spec}; the exact "
+            f"λ = 0.71 solution is K_p = {kp_fpi:.4f}, K_i = {ki_fpi:.4f}"
+        )
+    out.findings.append(
+        compare(
+            f"vehicle.{name}.pm_G1",
+            f"{name} (paper): phase margin on G1 against the {pm_spec:g}° spec",
+            m1.phase_margin,
+            P["spec.pm"],
+            uncertainty=unc_pm,
+            uncertainty_from=DENSER_GRID,
+            reason=why,
+        )
+    )
+
+
+def _alternatives(G: list[Any], name: str, K: Any) -> str:
+    """Other readings of the printed number, each computed (km/h vs m/s gain, other orders)."""
+    parts = []
+    for sc in (3.6, 1 / 3.6):
+        q_sc = fh.quadratic_stability([g * sc for g in G], K).max_phase_difference
+        parts.append(f"plant gains x{sc:.4g}: {q_sc:.2f}°")
+    if name == "FPI":
+        lams = (0.6, 0.8, 1.0)
+        vals = [fh.quadratic_stability(G, fh.fpi(0.15, 0.07, lam)).max_phase_difference for lam in lams]
+        parts.append("λ = " + ", ".join(f"{lam:g}: {v:.2f}°" for lam, v in zip(lams, vals, strict=True)))
+    return "; ".join(parts)
+
+
+def _quadratic(c: _Vehicle) -> None:
+    """Quadratic stability of the printed controllers (Fig. 2) against the printed maxima."""
+    out, progress, G, printed = c.out, c.progress, c.G, c.printed
+    P = PRINTED["vehicle"]
     progress("quadratic stability")
     qs = {}
-
-    def alternatives(name: str, K: Any) -> str:
-        """Other readings of the printed number, each computed (km/h vs m/s gain, other orders)."""
-        parts = []
-        for sc in (3.6, 1 / 3.6):
-            q_sc = fh.quadratic_stability([g * sc for g in G], K).max_phase_difference
-            parts.append(f"plant gains x{sc:.4g}: {q_sc:.2f}°")
-        if name == "FPI":
-            lams = (0.6, 0.8, 1.0)
-            vals = [fh.quadratic_stability(G, fh.fpi(0.15, 0.07, lam)).max_phase_difference for lam in lams]
-            parts.append("λ = " + ", ".join(f"{lam:g}: {v:.2f}°" for lam, v in zip(lams, vals, strict=True)))
-        return "; ".join(parts)
 
     for name, K in printed.items():
         q = fh.quadratic_stability(G, K)
@@ -169,7 +222,7 @@ def run(fast: bool = False, progress: Progress = _noop) -> ExampleResult:  # noq
                 + (
                     ""
                     if consistent
-                    else f"; 1 + K G_i gives {q_rd.max_phase_difference:.2f}°; {alternatives(name, K)}: no reading "
+                    else f"; 1 + K G_i gives {q_rd.max_phase_difference:.2f}°; {_alternatives(G, name, K)}: no reading "
                     "tried reproduces the printed value"
                 ),
                 reason_match="exact characteristic polynomials c_i = den K den G_i + num K num G_i",
@@ -186,6 +239,12 @@ def run(fast: bool = False, progress: Progress = _noop) -> ExampleResult:  # noq
             )
         )
     out.figures["fig2_phase_difference"] = qs
+
+
+def _tuning(c: _Vehicle) -> None:
+    """frachybrid's own tuning of the FPI and the PID for both subsystems."""
+    out, progress, fast, G = c.out, c.progress, c.fast, c.G
+    _, w_cp, pm_spec = _specs()
     progress("tuning FPI and PID")
     tuned = {}
     for fam in ("fpi", "pid"):
@@ -223,6 +282,11 @@ def run(fast: bool = False, progress: Progress = _noop) -> ExampleResult:  # noq
             for s in tres.table
         ],
     }
+
+
+def _manoeuvre(c: _Vehicle) -> None:
+    """The random-switching manoeuvre (Fig. 3), throttle only beside it, and the overshoot claim."""
+    out, progress, fast, scen, G, printed, nf = c.out, c.progress, c.fast, c.scen, c.G, c.printed, c.nf
     progress("random-switching manoeuvre")
     sim_spec = scen["FPI"].simulation
     assert sim_spec is not None
@@ -232,7 +296,6 @@ def run(fast: bool = False, progress: Progress = _noop) -> ExampleResult:  # noq
     v_ref = max(ref_spec.values) if hasattr(ref_spec, "values") else float(ref_spec)
     ref = ("steps", ref_spec.times, ref_spec.values) if hasattr(ref_spec, "times") else float(ref_spec)
     sims = {}
-    nf = sim_spec.derivative_filter
     for name, sc in scen.items():
         kw = simulate_kwargs(sc.simulation)
         kw["dt"] = dt
@@ -278,6 +341,15 @@ def run(fast: bool = False, progress: Progress = _noop) -> ExampleResult:  # noq
                 "s",
             )
         )
+    c.dt, c.t_final = dt, t_final
+    _overshoot_claim(c, sims, no_switch, up_window, v_ref)
+
+
+def _overshoot_claim(
+    c: _Vehicle, sims: dict[str, Any], no_switch: dict[str, Any], up_window: tuple[float, float], v_ref: float
+) -> None:
+    """The paper's "the PID has a considerably higher overshoot", with and without switching."""
+    out, G = c.out, c.G
     pid_os = sims["PID"].metrics(window=up_window)["overshoot_pct"]
     fpi_os = sims["FPI"].metrics(window=up_window)["overshoot_pct"]
     pid_ns = no_switch["PID"].metrics(window=up_window)["overshoot_pct"]
@@ -298,6 +370,11 @@ def run(fast: bool = False, progress: Progress = _noop) -> ExampleResult:  # noq
             "(at " + ", ".join(f"{t:.1f}" for t in switches_at_speed) + " s) starts a transient of its own",
         )
     )
+
+
+def _robustness(c: _Vehicle) -> None:
+    """Monte Carlo over ±20 % plant gains and poles: quadratic stability and margins."""
+    out, progress, fast, scen, G, printed = c.out, c.progress, c.fast, c.scen, c.G, c.printed
     progress("robustness: ±20 % gains and poles (Monte Carlo)")
     n_mc = 60 if fast else 400
     vary = {f"plant.subsystems[{i}]@{j}": "±20%" for i in (0, 1) for j in (0, 1)}
@@ -335,6 +412,11 @@ def run(fast: bool = False, progress: Progress = _noop) -> ExampleResult:  # noq
         "columns": list(rows_r[0]),
         "rows": rows_r,
     }
+    _robustness_claim(out, rows_r, n_mc)
+
+
+def _robustness_claim(out: ExampleResult, rows_r: list[dict[str, Any]], n_mc: int) -> None:
+    """FPI against PID under the draws, and whether the nominal plants already decide it."""
     p_fpi, p_pid = float(rows_r[0]["P(both)"]), float(rows_r[1]["P(both)"])
     q_fpi, q_pid = float(rows_r[0]["P(QS and PM ≥ 60°)"]), float(rows_r[1]["P(QS and PM ≥ 60°)"])
     nom_fpi, nom_pid = float(rows_r[0]["nominal PM min (deg)"]), float(rows_r[1]["nominal PM min (deg)"])
@@ -356,6 +438,12 @@ def run(fast: bool = False, progress: Progress = _noop) -> ExampleResult:  # noq
             ),
         )
     )
+
+
+def _sampled(c: _Vehicle) -> None:
+    """Continuous against sampled implementations on the throttle subsystem; the run's settings."""
+    out, progress, G, printed, nf = c.out, c.progress, c.G, c.printed, c.nf
+    t_final, dt = c.t_final, c.dt
     progress("continuous vs sampled implementations")
     filtered = {
         "FPI": printed["FPI"],
@@ -399,8 +487,6 @@ def run(fast: bool = False, progress: Progress = _noop) -> ExampleResult:  # noq
         "The paper's Fig. 3 uses random switching without giving the schedule or the reference; the manoeuvre "
         "here is our choice (stated above) and reproduces the qualitative comparison only."
     )
-    out.elapsed = time.perf_counter() - t0
-    return out
 
 
 def _robustness_figure(rob: dict[str, Any]) -> Any:
