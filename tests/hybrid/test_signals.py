@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from hypothesis import given
+from hypothesis import strategies as st
 
 import frachybrid as fh
 from frachybrid.hybrid.signals import Constant, FunctionSignal, PiecewiseConstant, Sampled, as_signal
@@ -47,3 +49,34 @@ def test_function_signals_are_checked():
         FunctionSignal(lambda t: np.full_like(t, np.inf))(np.array([1.0]))
     with pytest.raises(fh.ModelError, match="shape"):
         FunctionSignal(lambda t: np.ones(3))(np.array([1.0, 2.0]))
+
+
+@given(
+    st.lists(st.floats(0.01, 10.0), min_size=1, max_size=6, unique=True),
+    st.lists(st.floats(-5.0, 5.0), min_size=7, max_size=7),
+    st.floats(0.0, 12.0),
+)
+def test_one_point_values_equal_the_array_methods(times, values, t):
+    """``Signal.at`` (what the simulator asks at each event) gives the array methods' numbers, value
+    and left limit, at breakpoints too."""
+    ts = [0.0, *sorted(times)]
+    sigs = [
+        PiecewiseConstant(tuple(ts), tuple(values[: len(ts)])),
+        Constant(values[0]),
+        Sampled(np.array(ts), np.array(values[: len(ts)])),
+        FunctionSignal(np.sin),
+    ]
+    for point in (t, *ts):
+        for sig in sigs:
+            arr = np.array([point])
+            assert sig.at(point) == float(sig(arr)[0])
+            assert sig.at(point, left=True) == float(sig.left(arr)[0])
+
+
+def test_the_loops_one_point_exogenous_equals_its_array_form():
+    loop = fh.Loop("1/(s+1)", fh.pid(1.0, 1.0), reference=("steps", [0.0, 2.0], [1.0, 3.0]), disturbance=0.5)
+    for t in (0.0, 1.0, 2.0, 5.0):
+        np.testing.assert_array_equal(loop.exogenous_at(t), loop.exogenous(np.array([t]))[0])
+        np.testing.assert_array_equal(
+            loop.exogenous_at(t, left_end=True), loop.exogenous(np.array([t]), left_end=True)[0]
+        )

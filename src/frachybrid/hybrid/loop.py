@@ -319,6 +319,12 @@ class Loop:
                 w[-1, k] = sig.left(t[-1:])[0]
         return w
 
+    def exogenous_at(self, t: float, left_end: bool = False) -> NDArray[np.float64]:
+        """``w = [r, d, n]`` at one time ``t`` (s), or its left limit: :meth:`exogenous` for one
+        point, without arrays per signal (the simulator asks twice at every event)."""
+        sigs = (self.reference, self.disturbance, self.noise)
+        return np.array([s.at(t, left_end and bool(s.breakpoints)) for s in sigs])
+
     @cached_property
     def breakpoints(self) -> tuple[float, ...]:
         """Times where an exogenous signal jumps (formed once: the simulator asks per segment)."""

@@ -328,9 +328,9 @@ class Run:
     def apply(self, chunk: Chunk, instant: Instant) -> None:
         """Apply the events of ``instant``, record its left and right points, then test for Zeno."""
         loop, tau, Zm = self.loop, instant.tau, instant.Zm
-        w_plus = loop.exogenous(np.array([tau]))[0]
+        w_plus = loop.exogenous_at(tau)
         # the left limit differs only where an exogenous signal jumps
-        w_minus = loop.exogenous(np.array([tau]), left_end=True)[0] if loop.breakpoints else w_plus
+        w_minus = loop.exogenous_at(tau, left_end=True) if loop.breakpoints else w_plus
         Z_new, applied = self._events(tau, Zm, w_plus, instant.todo)
         self.rec.point(tau, Zm, w_minus, chunk.mode)
         self.rec.point(tau, Z_new, w_plus, self.mode)

@@ -7,6 +7,7 @@ jump is never smeared across a time step.
 
 from __future__ import annotations
 
+import bisect
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
@@ -36,6 +37,12 @@ class Signal:
         """Write the values at ``t`` into ``out`` (a column of the simulator's exogenous samples)."""
         out[:] = self(t)
 
+    def at(self, t: float, left: bool = False) -> float:
+        """The value at one time ``t`` (s), or its left limit: what the simulator asks at each event
+        (the same number as the array methods give)."""
+        tt = np.array([t])
+        return float((self.left(tt) if left else self(tt))[0])
+
 
 @dataclass(frozen=True)
 class Constant(Signal):
@@ -50,6 +57,10 @@ class Constant(Signal):
         """Fill ``out`` with the value (no array per call: the simulator asks at every event)."""
         out[:] = self.value
 
+    def at(self, t: float, left: bool = False) -> float:
+        """The value (at any time)."""
+        return float(self.value)
+
 
 @dataclass(frozen=True)
 class PiecewiseConstant(Signal):
@@ -63,6 +74,8 @@ class PiecewiseConstant(Signal):
     _t: NDArray[np.float64] = field(init=False, repr=False, compare=False)
     _v: NDArray[np.float64] = field(init=False, repr=False, compare=False)
     _breaks: tuple[float, ...] = field(init=False, repr=False, compare=False)
+    _tl: list[float] = field(init=False, repr=False, compare=False)  # the same, as Python floats
+    _vl: list[float] = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         if len(self.times) != len(self.values) or not self.times:
@@ -76,6 +89,8 @@ class PiecewiseConstant(Signal):
         object.__setattr__(self, "_t", t)
         object.__setattr__(self, "_v", v)
         object.__setattr__(self, "_breaks", tuple(self.times[1:]))
+        object.__setattr__(self, "_tl", [float(x) for x in t])
+        object.__setattr__(self, "_vl", [float(x) for x in v])
 
     @property
     def breakpoints(self) -> tuple[float, ...]:  # type: ignore[override]
@@ -95,6 +110,11 @@ class PiecewiseConstant(Signal):
         """Value just before ``t``."""
         idx = np.searchsorted(self._t, t, side="left") - 1
         return self._v[np.maximum(idx, 0)]
+
+    def at(self, t: float, left: bool = False) -> float:
+        """The value at ``t`` (or its left limit) by bisection on the times (no arrays)."""
+        i = (bisect.bisect_left if left else bisect.bisect_right)(self._tl, t) - 1
+        return self._vl[max(i, 0)]
 
 
 @dataclass(frozen=True)
