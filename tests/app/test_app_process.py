@@ -171,7 +171,7 @@ def test_the_memory_choice_reaches_the_simulation_and_the_discrete_controller():
     assert (s.simulation.memory, s.discrete.memory) == ("diffusive-dc-jump", "diffusive-dc-jump")
     data, message, note = _simulate(s, False)
     assert data is not None
-    assert data["run"]["t"]
+    assert data["run"]["t"].size
     assert message == ""
     assert "memory **diffusive-dc-jump**" in note
     app.memory.value = "keep"
@@ -214,11 +214,11 @@ def test_a_sampled_run_draws_the_continuous_one_beside_it_and_the_last_run_becom
     cont, _, _ = _simulate(s, False)
     samp, _, note = _simulate(s, True)
     assert note.startswith("sampled run")
-    assert samp["continuous"] == cont["run"]  # the continuous run, not simulated again
+    np.testing.assert_array_equal(samp["continuous"]["y"], cont["run"]["y"])  # not simulated again
     app._show_response(cont, "", "")
     app._show_response(samp, "", "")
     view = app.response_view
-    assert list(view.previous.data["y"]) == cont["run"]["y"]
-    assert list(view.continuous.data["y"]) == cont["run"]["y"]
-    assert list(view.current.data["y"]) == samp["run"]["y"]
+    np.testing.assert_array_equal(view.previous.data["y"], cont["run"]["y"])
+    np.testing.assert_array_equal(view.continuous.data["y"], cont["run"]["y"])
+    np.testing.assert_array_equal(view.current.data["y"], samp["run"]["y"])
     assert len(view.resets.data["t"]) == len(samp["run"]["resets"]["t"]) > 0

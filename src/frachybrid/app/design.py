@@ -158,6 +158,16 @@ class _Parameter:
             self._sync = False
 
 
+def pn_bokeh(pn: Any, layout: Any) -> Any:
+    """A Panel pane of a Bokeh layout, full width."""
+    return pn.pane.Bokeh(layout, sizing_mode="stretch_width")
+
+
+#: Seconds after the last edit of a control before a new response is drawn (see
+#: ``DesignApp._wait_for_quiet``).
+QUIET_S = 0.35
+
+
 class DesignApp:
     """The page for one scenario; ``.layout`` is the Panel object to serve."""
 
@@ -173,6 +183,7 @@ class DesignApp:
         self._pending: tuple[Any, bool] | None = None
         self._running = False
         self._sim_token = 0
+        self._last_edit = -math.inf  # monotonic time of the last edit of a control
         self.choose = pn.widgets.Select(name="Scenario", options=["(current)", *shipped()], value="(current)")
         self.upload = pn.widgets.FileInput(name="Load scenario", accept=".toml,.json")
         self.plant_text = pn.widgets.TextInput(name="Plant (model string; switched: separate with ';')")
@@ -199,7 +210,8 @@ class DesignApp:
         from frachybrid.app.response import ResponseView
 
         self.response_view = ResponseView()
-        self.response = pn.pane.Bokeh(self.response_view.layout, sizing_mode="stretch_width")
+        # the figure joins the page with the first run (the first phase margin is not held up by it)
+        self.response = pn.Column(sizing_mode="stretch_width")
         self._last_job: tuple[Any, bool] | None = None
         self.response_note = pn.pane.Markdown("", css_classes=["fh-response-note"])
         self.specs = pn.pane.HTML("", css_classes=["fh-specs"])
@@ -388,6 +400,7 @@ class DesignApp:
             self._show_error(ScenarioError(name, [f"could not be read ({type(exc).__name__}: {exc})"]))
 
     def _on_change(self, event: Any) -> None:
+        self._last_edit = time.monotonic()
         self._remember(event)
         self.refresh()
 
@@ -774,17 +787,31 @@ class DesignApp:
                 return
             except Exception as exc:  # the worker died: say so rather than spin forever
                 data, message, note = None, f"the simulation failed ({type(exc).__name__}: {exc})", ""
-            with self._lock:
-                superseded = self._pending is not None
-            if not superseded:
+            if self._wait_for_quiet():
                 self._in_document(
                     lambda data=data, message=message, note=note: self._show_response(data, message, note)
                 )
         self._in_document(lambda: self._set_busy(False))
 
+    def _wait_for_quiet(self) -> bool:
+        """Whether to show a finished run: not when a newer request is pending (it is superseded),
+        and not while the user is still moving a control: a new response redraws in the browser, so
+        it waits until :data:`QUIET_S` after the last edit (the phase margin of each step comes
+        first)."""
+        while True:
+            with self._lock:
+                if self._pending is not None:
+                    return False
+            quiet = time.monotonic() - self._last_edit
+            if quiet >= QUIET_S:
+                return True
+            time.sleep(QUIET_S - quiet)
+
     def _show_response(self, data: dict[str, Any] | None, message: str, note: str = "") -> None:
         if data is not None:
             self.response_view.update(data["run"], data.get("continuous"))
+            if not self.response.objects:
+                self.response.objects = [pn_bokeh(self.pn, self.response_view.layout)]
         self.response_note.object = note
         if message:
             self.error.object = message
@@ -970,7 +997,8 @@ def _worker_init(parent: int) -> None:
 
 #: An empty response (a scenario without a [simulation] section).
 _EMPTY: dict[str, Any] = {
-    "t": [], "y": [], "u": [], "r": [], "resets": {"t": [], "y": []}, "switches": [],
+    "t": np.zeros(0), "y": np.zeros(0), "u": np.zeros(0), "r": np.zeros(0),
+    "resets": {"t": [], "y": []}, "switches": [],
     "markers": {"t": [], "y": [], "text": []}, "limit_cycle": "",
 }  # fmt: skip
 #: The worker's continuous runs by scenario (JSON): a sampled run draws the continuous one beside it

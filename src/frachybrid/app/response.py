@@ -21,8 +21,8 @@ from numpy.typing import NDArray
 
 __all__ = ["MAX_POINTS", "ResponseView", "decimate", "response_data"]
 
-#: Samples per curve sent to the page.
-MAX_POINTS = 3000
+#: Samples per curve sent to the page (numpy arrays: Bokeh sends them binary, not as JSON lists).
+MAX_POINTS = 1000
 
 
 def decimate(t: NDArray[np.float64], *ys: NDArray[np.float64], n: int = MAX_POINTS) -> NDArray[np.int64]:
@@ -77,16 +77,17 @@ def _markers(r: Any, m: Any) -> dict[str, list[Any]]:
 
 
 def response_data(r: Any, max_points: int = MAX_POINTS) -> dict[str, Any]:
-    """What the page draws of a run (see the module docstring); plain lists, ready for JSON."""
+    """What the page draws of a run (see the module docstring): the curves as float arrays (sent
+    to the browser in binary), the markers as lists."""
     idx = decimate(r.t, r.y, r.u, n=max_points)
     m = r.metrics()
     resets = np.asarray(r.reset_times, dtype=float)
     y_at_resets = np.interp(resets, r.t, r.y) if resets.size else resets
     return {
-        "t": r.t[idx].tolist(),
-        "y": r.y[idx].tolist(),
-        "u": r.u[idx].tolist(),
-        "r": r.r[idx].tolist(),
+        "t": np.ascontiguousarray(r.t[idx]),
+        "y": np.ascontiguousarray(r.y[idx]),
+        "u": np.ascontiguousarray(r.u[idx]),
+        "r": np.ascontiguousarray(r.r[idx]),
         "resets": {"t": resets.tolist(), "y": y_at_resets.tolist()},
         "switches": np.asarray(r.switch_times, dtype=float).tolist(),
         "markers": _markers(r, m),
@@ -146,7 +147,8 @@ class ResponseView:
         )
         self.marks.data = data["markers"]
         self.resets.data = data["resets"]
-        ys = [v for v in data["y"] + data["r"] if math.isfinite(v)]
-        lo, hi = (min(ys), max(ys)) if ys else (0.0, 1.0)
+        ys = np.concatenate([np.asarray(data["y"], dtype=float), np.asarray(data["r"], dtype=float)])
+        ys = ys[np.isfinite(ys)]
+        lo, hi = (float(ys.min()), float(ys.max())) if ys.size else (0.0, 1.0)
         sw = data["switches"]
         self.switches.data = {"t": sw, "y0": [lo] * len(sw), "y1": [hi] * len(sw)}
