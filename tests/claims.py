@@ -87,6 +87,14 @@ T_POINCARE = "tests/reset/test_reset_analysis.py::test_poincare_clegg_cycle_matc
 T_POINCARE_PZT = "tests/reset/test_reset_analysis.py::test_poincare_pzt_pci_cycle_matches_simulation"
 T_POINCARE_CLEGG_EXACT = "tests/reset/test_exact_analysis.py::test_the_clegg_period_is_exact_to_round_off"
 T_ANALYZE_POINCARE = "tests/test_metrics.py::test_the_cli_reports_the_cycle_and_the_poincare_analysis"
+T_STUDY_RESET = "tests/scenario/test_study.py::test_reset_loop_limit_cycle_is_harmonic_balance_and_linear_results_are_refused"  # noqa: E501
+T_STUDY_ONE = "tests/scenario/test_study.py::test_one_plant_quadratic_verdict_is_its_closed_loop_stability"
+T_STUDY_Q = "tests/scenario/test_study.py::test_quadratic_of_a_switched_loop_is_quadratic_stability"
+T_HBETA_INTERVAL = "tests/reset/test_exact_analysis.py::test_hbeta_beta_lies_in_the_interval_computed_from_the_transfer_function"  # noqa: E501
+T_FEASIBLE = (
+    "tests/reset/test_exact_analysis.py::test_feasible_betas_is_exactly_the_set_meeting_every_constraint"
+)
+T_HBETA_SCAN = "tests/reset/test_exact_analysis.py::test_hbeta_verdict_on_higher_order_plants_agrees_with_a_scan_of_the_transfer_function"  # noqa: E501
 T_GENERAL_JUMP = "tests/hybrid/test_simulate.py::test_general_reset_jumps_u_to_feedforward_value"
 T_LTI_PC = "tests/timesim/test_solver.py::test_integer_order_matches_python_control"
 T_TRAP_EXP = "tests/timesim/test_solver.py::test_integer_order_trapezoid_matches_matrix_exponential"
@@ -287,6 +295,7 @@ CLAIMS: dict[str, list[tuple[str, tuple[str, ...] | str]]] = {
         ),
     ],
     "src/frachybrid/hybrid/sampling.py": [
+        ("the held output itself exactly", (T_SUPERPOSED,)),
         ("runs the discrete controller one sample and holds the new", (T_HELD,)),
         ("an exact integer-order plant: :func:`compiled_run`", (T_COMPILED, T_COMPILED_PC)),
         ("an exact integer-order plant with a controller that runs in Python", (T_STEPPED,)),
@@ -343,7 +352,11 @@ CLAIMS: dict[str, list[tuple[str, tuple[str, ...] | str]]] = {
         ("the printed values, exact helpers", TERM + "a name (" + T_FORCED + ")"),
         ("and phase margin ``pm`` exactly", (T_FORCED,)),
     ],
+    "src/frachybrid/report/examples/microactuator.py": [
+        ("The PCI's limit cycle by the exact Poincaré map", (T_POINCARE_PZT,)),
+    ],
     "src/frachybrid/report/examples/servo.py": [
+        ("an exact two-spec retuning needs K_p < 0", (T_BOUNDARY,)),
         ("the exact FPI meeting both servo specs", (T_BOUNDARY,)),
     ],
     "src/frachybrid/reset/analysis.py": [
@@ -468,8 +481,20 @@ CLAIMS: dict[str, list[tuple[str, tuple[str, ...] | str]]] = {
         ("exact: a first-order hold with equal ends is constant", (T_POINCARE_CLEGG_EXACT,)),
     ],
     "src/frachybrid/scenario/run.py": [
-        ("The exact reset-to-reset map's periodic orbit", (T_ANALYZE_POINCARE,)),
         ("found by the exact Poincaré map", (T_ANALYZE_POINCARE,)),
+    ],
+    "src/frachybrid/scenario/study.py": [
+        ("The exact reset-to-reset map's periodic orbit", (T_ANALYZE_POINCARE,)),
+        ("The exact Poincaré map's periodic orbit", (T_ANALYZE_POINCARE,)),
+        ("by the exact Poincaré map (reset controllers)", (T_ANALYZE_POINCARE, T_STUDY_RESET)),
+        ("found by the exact reset-to-reset (Poincaré) map", (T_ANALYZE_POINCARE,)),
+        ("the condition holds trivially", (T_STUDY_ONE,)),
+        ("The verdict as ``results.json`` holds it", TERM + "a verb (" + T_STUDY_Q + ")"),
+    ],
+    "src/frachybrid/reset/hbeta.py": [
+        ("computed exactly on the frequency grid", (T_HBETA_INTERVAL, T_FEASIBLE)),
+        ("meet them form an interval, computed exactly", (T_HBETA_INTERVAL, T_FEASIBLE)),
+        ("the same holds on the grid's interval", (T_HBETA_SCAN,)),
     ],
     "src/frachybrid/scenario/schema.py": [
         ("the reset part of ``u`` equals ``gain · r``", (T_GENERAL_JUMP,)),

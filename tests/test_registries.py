@@ -110,7 +110,8 @@ def test_every_registered_kind_builds_samples_and_exports_from_a_file(condition,
 
 
 def test_every_analysis_the_schema_names_has_a_function():
-    from frachybrid.scenario.run import _SKIPS, ANALYSES
+    from frachybrid.scenario.analyses import ANALYSES, SKIPS
 
-    assert set(typing.get_args(sc.Analysis)) == set(ANALYSES) | {"poincare"}
-    assert set(_SKIPS) == set(ANALYSES)
+    assert set(typing.get_args(sc.Analysis)) == set(ANALYSES)
+    # every analysis of one kind of controller says why it is skipped for the other
+    assert set(SKIPS) == {name for name, (linear_only, _) in ANALYSES.items() if linear_only is not None}

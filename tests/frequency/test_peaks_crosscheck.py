@@ -288,3 +288,110 @@ def test_the_delay_grid_scales_with_the_delay():
     d = _grid(1.0, 5.0, 2.0)  # steps of 0.1 rad/s: the delay of 2 s turns by 0.2 rad a step
     assert np.isin(np.linspace(1.0, 5.0, 41), d).all()
     assert np.diff(d).max() <= 0.1 * (1 + 1e-12)
+
+
+# --------------------------------------------- the search's ends, ties and refinement (issue 26)
+from frachybrid.frequency import peaks as peaks_module  # noqa: E402
+from frachybrid.frequency.peaks import band_peak  # noqa: E402
+
+
+def test_a_resonance_far_below_the_highest_corner_is_found():
+    """Corners at 1e-5 rad/s (a resonance, ζ = 0.1) and 1e5 rad/s (a zero): the grid of a band from
+    0 starts six decades below the *lowest* corner, so the +14.02 dB resonance is found."""
+    G = fh.tf("(s/1e5+1)/(s^2/1e-10 + 0.2*s/1e-5 + 1)")
+    p = fh.peak_gain(G)
+    ref, at = _brute(G.freqresp, 1e-7, 1e-3)
+    assert p.gain_db == pytest.approx(20 * math.log10(ref), abs=1e-7)
+    assert p.omega == pytest.approx(at, rel=1e-4)
+    assert p.gain_db > 14.0
+
+
+@pytest.mark.parametrize(
+    ("model", "band", "omega"),
+    [
+        ("s/(s+1)", (0.0, 1e-7), 1e-7),  # rising, band far below the corner: the top end
+        ("1/(s+1)", (1e8, math.inf), 1e8),  # falling, band far above the corner: the bottom end
+        ("s/(s+1)", (1.0, 10.0), 10.0),  # rising over a finite band: the top end
+        ("1/(s+1)", (1.0, 10.0), 1.0),  # falling: the bottom end
+    ],
+)
+def test_a_monotone_response_peaks_at_the_band_end_it_rises_to(model, band, omega):
+    G = fh.tf(model)
+    p = fh.peak_gain(G, band)
+    assert p.omega == pytest.approx(omega, rel=1e-9)
+    assert p.gain_db == pytest.approx(
+        20 * math.log10(abs(complex(G.freqresp(np.array([omega]))[0]))), abs=1e-9
+    )
+
+
+def test_a_rising_biproper_response_peaks_at_its_high_frequency_limit():
+    """``(4s + 1)/(2s + 1)`` rises from 1 to ``G(∞) = 4/2 = 2`` (the ratio of the leading terms)."""
+    assert _end_gains(fh.tf("(4*s+1)/(2*s+1)")) == (1.0, 2.0)
+    p = fh.peak_gain("(4*s+1)/(2*s+1)")
+    assert (p.gain_db, p.omega) == (pytest.approx(20 * math.log10(2.0), abs=1e-12), math.inf)
+
+
+def test_a_single_non_finite_point_is_the_infinite_peak_where_it_is():
+    """One grid point where the response is infinite (a pole on the axis hit exactly)."""
+    w0 = 1e-6  # the first grid point of the band (0, inf) with corners (1, 1)
+
+    def values(w):
+        return np.where(w == w0, np.inf, 1.0 + 0j)
+
+    assert band_peak(values, (0.0, math.inf), (1.0, 1.0), (1.0, 1.0)) == fh.Peak(math.inf, w0)
+
+
+def test_exact_zeros_on_the_grid_are_not_refined_and_raise_no_warning():
+    """Two neighbouring exact zeros give ``-inf - (-inf)``: undefined steps, neither refined nor
+    warned about (warnings are errors for frachybrid's RuntimeWarnings in this suite); the step
+    from a zero to a non-zero (an infinite dB jump) is not refined either."""
+    w = np.geomspace(0.1, 10.0, 201)
+
+    def values(x):
+        return np.where(x < 1.0, 0.0, 1.0) + 0j
+
+    got, v = _refined(values, w)
+    np.testing.assert_array_equal(got, w)
+    np.testing.assert_array_equal(v, values(w))
+
+
+def test_one_step_in_magnitude_is_bisected_down_to_its_location():
+    """A lone jump of 20 dB between two grid points: each round halves the one bad interval, and
+    after the 40 rounds a point lies within ``(b/a)^(2^-40)`` of the step."""
+    w = np.array([0.5, 2.0])
+
+    def values(x):
+        return np.where(x < 1.0, 1.0, 10.0) + 0j
+
+    got, _ = _refined(values, w)
+    assert got.size == 2 + 40
+    assert np.min(np.abs(np.log(got) - math.log(1.0))) < 2 * math.log(4.0) / 2**40
+
+
+def test_refinement_stops_at_the_point_budget(monkeypatch):
+    """Past ``MAX_PEAK_POINTS`` no further round runs: a response that would be refined forever
+    (a phase step everywhere) ends with at most the budget plus the last round's points."""
+    monkeypatch.setattr(peaks_module, "MAX_PEAK_POINTS", 100)
+    w = np.geomspace(1.0, 10.0, 60)
+
+    def values(x):
+        return np.exp(1j * 1e9 * x)  # turns by far more than 0.2 rad between any two points
+
+    got, _ = _refined(values, w)
+    assert 100 < got.size <= 2 * 100
+    assert np.all(np.diff(got) > 0)
+
+
+@pytest.mark.parametrize("which", ["S", "T"])
+def test_a_delayed_loop_over_a_finite_band_is_searched_on_the_linear_grid(which):
+    """``ωτ`` from 1000 to 2000 over the band: the logarithmic grid alone steps by 23 rad of delay
+    phase; the search matches a dense linear search."""
+    L = fh.tf("0.6/(s+1)") * fh.tf("exp(-10*s)")
+    p = fh.closed_loop_peak(L, which, (100.0, 200.0))
+    values = _closed(L, which)
+    w = np.linspace(100.0, 200.0, 2_000_001)
+    mag = np.abs(values(w))
+    k = int(np.argmax(mag))
+    zoom = np.linspace(w[max(k - 1, 0)], w[min(k + 1, w.size - 1)], 20_001)
+    ref = float(np.abs(values(zoom)).max())
+    assert p.gain_db == pytest.approx(20 * math.log10(ref), abs=1e-7)

@@ -70,8 +70,15 @@ def test_hbeta_verdict_on_higher_order_plants_agrees_with_a_scan_of_the_transfer
     got = _objective(_h_clegg(res.beta, num, den, w), w, sigma)
     assert res.min_real_part == pytest.approx(got, rel=1e-9, abs=1e-12)
     betas = np.concatenate([-np.geomspace(1e-4, 1e4, 400), np.geomspace(1e-4, 1e4, 400)])
-    scan = max(_objective(_h_clegg(b, num, den, w), w, sigma) for b in betas)
-    assert res.min_real_part >= scan - 1e-6
+    weight = 1.0 + (w / sigma) ** 2
+    if max(np.min(_h_clegg(b, num, den, w).real) for b in betas) > 0:
+        # some β is positive on the grid: the reported one is the best normalised value there
+        scan = max(_objective(_h_clegg(b, num, den, w), w, sigma) for b in betas)
+        assert res.min_real_part >= scan - 1e-6
+    else:  # none: the reported β maximises the weighted worst real part (concave in β)
+        scan = max(np.min(_h_clegg(b, num, den, w).real * weight) for b in betas)
+        at = float(np.min(_h_clegg(res.beta, num, den, w).real * weight))
+        assert at >= scan - 1e-9 * abs(scan)
     # the high-frequency limit of ω² Re H: H ~ (βn0 + d0 s^k ...) — computed from the series directly
     big = np.array([1e7 * sigma])
     assert res.high_frequency == pytest.approx(
@@ -609,3 +616,142 @@ def test_an_orbits_error_leaves_zero_beyond_the_states_round_off():
     assert _leaves_zero(np.array([0.0, 5e-11, 0.0]), big) is False  # 1e-12 of the state's 100
     assert _leaves_zero(np.array([0.0, 2e-10, 0.0]), big) is True
     assert _leaves_zero(np.array([5.0, 0.0, 0.0, -5.0]), one) is False  # the ends are the resets
+
+
+# ------------------------------------------------------------- H_β: the interval of β, exactly
+from hypothesis import given, settings  # noqa: E402
+from hypothesis import strategies as st  # noqa: E402
+
+from frachybrid.reset.hbeta import feasible_betas  # noqa: E402
+
+_floats = st.one_of(st.just(0.0), st.floats(1e-3, 1e3), st.floats(-1e3, -1e-3))
+
+
+@settings(max_examples=200, deadline=None)
+@given(st.lists(st.tuples(_floats, _floats), min_size=1, max_size=12))
+def test_feasible_betas_is_exactly_the_set_meeting_every_constraint(rows):
+    """Every β inside the interval meets ``β a + b > 0`` for every row; just outside an end, the
+    row that sets it fails."""
+    a, b = np.array([r[0] for r in rows]), np.array([r[1] for r in rows])
+    lo, hi = feasible_betas(a, b)
+    if lo < hi:
+        inside = [lo + (hi - lo) * f for f in (0.25, 0.5, 0.75)] if math.isfinite(hi - lo) else []
+        inside += [lo + 1.0] if math.isfinite(lo) and not math.isfinite(hi) else []
+        inside += [hi - 1.0] if math.isfinite(hi) and not math.isfinite(lo) else []
+        inside += [0.0] if not (math.isfinite(lo) or math.isfinite(hi)) else []
+        for x in inside:
+            assert np.all(x * a + b > 0)
+    for end, side in ((lo, -1.0), (hi, 1.0)):
+        if math.isfinite(end):
+            x = end + side * 1e-6 * max(1.0, abs(end))
+            assert np.any(x * a + b <= 0)
+    if np.any((a == 0) & (b <= 0)):
+        assert not lo < hi
+    # complete: any β that meets every constraint lies inside (candidates: between sorted roots)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        roots = np.sort((-b / a)[a != 0])
+    candidates = [0.0, 1e6, -1e6]
+    candidates += [float(x) for x in (roots[:-1] + roots[1:]) / 2] if roots.size > 1 else []
+    candidates += [float(r) + 1.0 for r in roots] + [float(r) - 1.0 for r in roots]
+    for x in candidates:
+        if np.all(x * a + b > 1e-9 * (np.abs(x * a) + np.abs(b))):  # inside, past rounding
+            assert lo < x < hi
+
+
+def _clegg_constraints(num, den, w, sigma):
+    """``Re H_β = β Re(N/(sD + N)) + Re(D/(sD + N))`` for a Clegg integrator on ``N/D``: the slopes and
+    offsets of the grid conditions, weighted by ``1 + ω²/σ²``."""
+    s = 1j * w
+    n, d, q = (
+        np.polyval(num, s),
+        np.polyval(den, s),
+        np.polyval(np.polyadd(np.polymul([1.0, 0.0], den), num), s),
+    )
+    weight = 1.0 + (w / sigma) ** 2
+    return (n / q).real * weight, (d / q).real * weight
+
+
+@pytest.mark.parametrize(
+    ("P", "num", "den"),
+    [
+        ("1/(s+1)", [1.0], [1.0, 1.0]),
+        ("(s+3)/(s^2+2*s+2)", [1.0, 3.0], [1.0, 2.0, 2.0]),
+        ("(2*s+1)/(s^2+0.5*s+4)", [2.0, 1.0], [1.0, 0.5, 4.0]),
+        ("(0.2*s+5)/(s^2+s+6)", [0.2, 5.0], [1.0, 1.0, 6.0]),
+    ],
+)
+def test_hbeta_beta_lies_in_the_interval_computed_from_the_transfer_function(P, num, den):
+    """The verdict is satisfied exactly when the β interval of the grid and high-frequency
+    conditions, computed here from ``(β N + D)/(s D + N)``, is not empty, and the reported β lies in
+    it and maximises the normalised worst real part there (a fine scan inside the interval)."""
+    res = hbeta_condition(fh.Loop(P, fh.clegg(1.0), reference=0.0))
+    sigma = float(np.max(np.abs(np.roots(np.polyadd(np.polymul([1.0, 0.0], den), num)))))
+    w = np.geomspace(sigma * 1e-5, sigma * 1e5, 3000)
+    a, b = _clegg_constraints(num, den, w, sigma)
+    # the high-frequency condition: ω² Re H at ω = 1e7 σ (its limit to about 1e-7)
+    big = np.array([1e7 * sigma])
+    ca, cb = (v * big**2 / (1.0 + (big / sigma) ** 2) for v in _clegg_constraints(num, den, big, sigma))
+    lo, hi = feasible_betas(np.append(a, ca), np.append(b, cb))
+    assert res.satisfied == (lo < hi)
+    if res.satisfied:
+        assert lo < res.beta < hi
+        inner = np.linspace(lo, hi, 2003)[1:-1] if math.isfinite(hi - lo) else None
+        if inner is not None:
+            scan = max(_objective(_h_clegg(x, num, den, w), w, sigma) for x in inner)
+            assert res.min_real_part >= scan - 1e-8
+
+
+def test_hbeta_fails_on_the_grid_with_a_positive_high_frequency_limit():
+    """A FORE ``x_r' = -a x_r + e`` (``a = 0.0997``) on ``P = N/D`` with a lightly damped zero pair:
+    ``H = (β N + D)/((s + a) D + N)``, computed here.  ``ω² Re H → a > 0`` for every β, but no β makes
+    ``Re H`` positive on the whole grid (the interval of the grid conditions is empty), so the test
+    fails although the high-frequency condition holds."""
+    a = 0.299 / 3
+    num = [1.09, 1.09 * 0.299, 1.09 * 5.96]
+    den = np.polymul(np.polymul([1.0, 7.83], [1.0, 1.0, 1.0]), [1.0, 1.0])
+    P = "1.09*(s^2+0.299*s+5.96)/((s+7.83)*(s^2+s+1)*(s+1))"
+    C = fh.ResetController(-a, 1.0, 1.0, 0.0, 1.0, fh.ZeroCrossing())
+    res = hbeta_condition(fh.Loop(P, C, reference=0.0))
+    A = fh.Loop(P, C).matrices(0)["A"]
+    sigma = float(np.max(np.abs(np.linalg.eigvals(A))))
+    w = np.geomspace(sigma * 1e-5, sigma * 1e5, 3000)
+    s = 1j * w
+    n, d = np.polyval(num, s), np.polyval(den, s)
+    q = (s + a) * d + n
+    weight = 1.0 + (w / sigma) ** 2
+    lo, hi = feasible_betas((n / q).real * weight, (d / q).real * weight)
+    assert not lo < hi  # no β meets the grid conditions
+    assert res.high_frequency == pytest.approx(a, rel=1e-9)  # ω² Re H → a: the leading terms
+    assert res.base_stable
+    assert not res.satisfied
+    assert res.min_real_part < 0
+
+
+def test_hbeta_with_a_zero_high_frequency_limit_is_not_satisfied_even_where_the_grid_passes():
+    """On a grid that stops before ``Re H`` turns negative, some β passes the grid condition; a Clegg
+    integrator on a relative-degree-2 plant has ``ω² Re H → 0`` for every β, so the strict condition
+    fails and the verdict is not satisfied."""
+    loop = fh.Loop("1/(s+1)^2", fh.clegg(1.0), reference=0.0)
+    res = hbeta_condition(loop, omega=np.geomspace(1e-3, 1e-1, 200))
+    assert res.min_real_part > 1e-3
+    assert res.high_frequency == 0.0
+    assert not res.satisfied
+
+
+def test_best_beta_searches_past_a_finite_end_of_an_unbounded_interval():
+    """Only ``β < -1e5`` is allowed and the objective peaks at ``β = -3e5``: the search runs from
+    ``BETA_RANGE`` times the finite end below it up to that end, and finds the peak."""
+    from frachybrid.reset.hbeta import _best_beta
+
+    a, b = np.array([-1.0]), np.array([-1e5])
+
+    def worst(x):
+        return 1.0 / (1.0 + ((x + 3e5) / 3e5) ** 2)
+
+    beta = _best_beta(a, b, -1.0, -1e5, worst)
+    assert beta == pytest.approx(-3e5, rel=1e-6)
+    # and from below: only β > 2 allowed, the peak at 50
+    beta = _best_beta(
+        np.array([1.0]), np.array([-2.0]), 1.0, -2.0, lambda x: 1.0 / (1.0 + ((x - 50) / 50) ** 2)
+    )
+    assert beta == pytest.approx(50.0, rel=1e-6)

@@ -427,6 +427,7 @@ def test_pieces_hold_one_piece_at_a_time(name, most):
     piece's transform and spectrum, and their product (scipy; FFTW transforms in its own buffer).
     Measured 4 and 3; a helper that kept a piece's arrays to the next piece had 7 and 4 (+5.6 bytes
     per step at 10^7 steps)."""
+    import gc
     import tracemalloc
 
     be = fft.get_backend(name)
@@ -438,12 +439,16 @@ def test_pieces_hold_one_piece_at_a_time(name, most):
     out = np.zeros((1, hi))
     summed = [(None, lambda p: be.spectrum(fft.piece_window(w, a, m, p, lo, hi), n), out)]
     be.add_sum(pieces, n, summed, lo, hi, m - 1)  # plans and buffers made before the count
-    tracemalloc.start()
-    try:
-        be.add_sum(pieces, n, summed, lo, hi, m - 1)
-        peak = tracemalloc.get_traced_memory()[1]
-    finally:
-        tracemalloc.stop()
+    peaks = []
+    for _ in range(3):  # the least of three calls: the algorithm's own peak is the same in each,
+        gc.collect()  # while one call can also count another module's transient allocation (the
+        tracemalloc.start()  # full suite once measured 4.26 here, alone 4.0)
+        try:
+            be.add_sum(pieces, n, summed, lo, hi, m - 1)
+            peaks.append(tracemalloc.get_traced_memory()[1])
+        finally:
+            tracemalloc.stop()
+    peak = min(peaks)
     assert k == 6
     assert peak / ((n // 2 + 1) * 16) <= most + 0.1
 

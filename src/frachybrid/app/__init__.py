@@ -80,9 +80,9 @@ def warm_up(s: Any) -> None:
         try:
             st = Study(s)
             if not st.is_reset:
-                st.margins_rows()
+                st.margins()
                 if len(st.plants) > 1:
-                    _ = st.quadratic
+                    st.quadratic()
         except FrachybridError:  # the page shows the same error with its reason
             return
 

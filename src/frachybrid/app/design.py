@@ -547,20 +547,24 @@ class DesignApp:
         plants, K, is_reset = study.plants, study.controller, study.is_reset
         with detached_figures():
             if not is_reset:
-                curves = [(bode(K * g), m) for g, m in zip(plants, study.margins, strict=True)]
+                curves = [
+                    (bode(K * g), m) for g, m in zip(plants, study.margins().per_subsystem, strict=True)
+                ]
                 self._in_document(lambda: self.bode_views.update(curves))
-                worst = study.worst_margins()
+                worst = study.margins().worst
                 self.pm_text.object = (
                     f"**Phase margin (worst subsystem): {_fmt(worst.phase_margin, 5)}°** at "
                     f"{_fmt(worst.gain_crossover)} rad/s"
                 )
                 if len(plants) > 1:
-                    q = study.quadratic
-                    self._in_document(lambda: self.phase_view.update(q))
-                    verdict = (
-                        "quadratically stable" if q.is_quadratically_stable else "NOT quadratically stable"
+                    q = study.quadratic()
+                    self._in_document(lambda: self.phase_view.update(q.report))
+                    verdict = "quadratically stable" if q.stable else "NOT quadratically stable"
+                    if q.skipped is not None:
+                        verdict = q.skipped
+                    self.q_text.object = (
+                        f"max phase difference {_fmt(q.max_phase_difference_deg)}° ({verdict})"
                     )
-                    self.q_text.object = f"max phase difference {_fmt(q.max_phase_difference)}° ({verdict})"
                 else:
                     self._in_document(lambda: self.phase_view.update(None))
                     self.q_text.object = "one subsystem: no switching"
@@ -739,7 +743,7 @@ class DesignApp:
         if study.is_reset:
             return "<p>specs apply to linear controllers (the base design)</p>"
         rows = []
-        for item, v in zip(study.scenario.specs, study.spec_values, strict=True):
+        for item, v in zip(study.scenario.specs, study.specs().values, strict=True):
             result = spec_status(v)
             note = f"<br><small>{html.escape(v.note)}</small>" if v.note else ""
             colour = "#1a7f37" if v.passed else "#cf222e"  # FAIL in red, pass in green

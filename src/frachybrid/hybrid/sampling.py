@@ -143,7 +143,7 @@ GROWTH = 1e8
 SUPERPOSED_BLOCK = 1024
 
 
-def superposed_run(run: SampledRun) -> OnePass | None:  # noqa: PLR0915 (issue 28: to split)
+def superposed_run(run: SampledRun) -> OnePass | None:
     """A sampled-data loop on a fractional plant with its memory kept, by superposition; or None
     when it does not qualify.
 
@@ -166,99 +166,188 @@ def superposed_run(run: SampledRun) -> OnePass | None:  # noqa: PLR0915 (issue 2
     runs sample by sample on the state the superposition gives there (about 15 µs per sample
     against about 300 through the event loop), its resets recorded as events.
     """
-    from scipy.signal import oaconvolve
-
-    from frachybrid.timesim.solver import solve_linear
-
-    found = _one_pass(run, CQKeepFlow, linear=False)
-    if found is None:
+    plan = _Superposition.make(run)
+    if plan is None:
         return None
-    loop, coords, flow, Z = run.loop, run.coords, run.flow, run.Z
-    sampler, col, taus, sample_at = found
-    sys = run.systems[0]
-    jumpy = [k for k, sig in enumerate((loop.reference, loop.disturbance, loop.noise)) if sig.breakpoints]
-    if any(np.any(sys.B[:, k] != 0.0) for k in jumpy):
-        return None  # a jump in the forcing: the event loop
-    h, N = float(flow.h), int(flow.N)
-    idx = np.rint(taus / h).astype(np.int64)
-    if np.any(np.abs(taus - idx * h) > 1e-9 * h) or np.any(idx < 1) or np.any(idx >= N):
-        return None  # an instant between grid points
-    j = idx[sample_at]
-    K = j.size
-    m = int(j[0]) if K else 1
-    if K and not np.array_equal(j, m * np.arange(1, K + 1)):
-        return None  # samples not every m steps
-    d = Z.size
-    grid: NDArray[np.float64] = h * np.arange(N + 1, dtype=np.float64)
-    W = loop.exogenous(grid)
-    alpha = coords.alpha
-    free = solve_linear(sys.A, alpha, np.ascontiguousarray(W @ sys.B.T), Z, h, N, flow.method).x
-    unit = np.zeros(d)
-    unit[col] = 1.0
-    S = solve_linear(sys.A, alpha, np.zeros((N + 1, d)), unit, h, N, flow.method).x
-    if not np.all(np.isfinite(S)) or np.max(np.abs(S)) > GROWTH or not np.all(np.isfinite(free)):
+    responses = plan.responses(run)
+    if responses is None:
         return None  # a step response that grows (an unstable plant): the event loop
-    # the samples: the controller reads e(t_k) (the held output before the sample, the right limit
-    # of w) and changes its output by du[k]
-    w_plus = loop.exogenous(taus[sample_at]) if K else np.zeros((0, 3))
-    base = free[j] @ sys.E + w_plus @ sys.Ew
-    g = S[::m][: K + 1] @ sys.E if K else np.zeros(1)
-    du = np.zeros(K)
-    events: list[Any] = []
-    if isinstance(sampler.runner, LinearSampleRunner):
-        _linear_samples(sampler.runner, base, g, du, float(Z[col]))
-    else:  # a controller in Python (a sampled reset controller): it reads the plant's state too
-        _python_samples(loop, coords, sampler.runner, taus[sample_at], free[j], w_plus, S[::m][: K + 1],
-                        sys.E, sys.Ew, du, float(Z[col]), events)  # fmt: skip
-    # the states on the grid: the free response and every change's step response from its sample on
-    jumps = np.zeros(N + 1)
-    jumps[j] = du
-    Zg = free.copy()
-    if K:
-        for r in range(d):
-            if r != col:
-                Zg[:, r] += oaconvolve(jumps, S[:, r])[: N + 1]
-        Zg[:, col] = Z[col] + np.cumsum(jumps)  # the held output itself, exactly
-    # FFT sums carry the rounding of their largest terms to every output: a run that grows by more
-    # than GROWTH would lose its small early values, so it goes through the event loop (which also
-    # finds where it diverges)
-    scale = max(1.0, float(np.max(np.abs(Z))), float(np.max(np.abs(W))))
-    if not np.all(np.isfinite(Zg)) or np.max(np.abs(Zg)) > GROWTH * scale:
+    free, S = responses
+    du, events = plan.sample_changes(run, free, S)
+    Zg = plan.grid_states(run, free, S, du)
+    if Zg is None:
         return None
-    flow.solved += 2 * N
-    # what the event loop records: every grid point after t = 0, each instant as its left and right
-    # point (at the instant's own time, with the exogenous signals' left and right limits)
-    at = np.zeros(N + 1, dtype=bool)
-    at[idx] = True
-    rows = np.repeat(np.arange(1, N + 1), 1 + at[1:])
-    pair = np.flatnonzero(at[rows])  # the two rows of each instant, in order
-    left, right = pair[0::2], pair[1::2]
-    out_t = grid[rows]
-    out_Z = Zg[rows]
-    out_W = W[rows]
-    out_t[left] = taus
-    out_t[right] = taus
-    if K:
-        held_before = Z[col] + np.cumsum(jumps)[idx] - jumps[idx]
-        out_Z[left, col] = held_before
-    out_W[right] = loop.exogenous(taus) if taus.size else out_W[right]
-    out_W[left] = out_W[right]
-    last = out_W[-1:].copy()
-    for k in jumpy:  # left limits: before each instant, and at t_final
-        sig = (loop.reference, loop.disturbance, loop.noise)[k]
-        if taus.size:
-            out_W[left, k] = sig.left(taus)
-        last[0, k] = sig.left(grid[-1:])[0]
-    out_W[-1] = last[0]
-    # a state beyond max_state (or not finite) ends the run there, as in the event loop
+    run.flow.solved += 2 * plan.N
+    out_t, out_Z, out_W = plan.records(run, Zg, du)
+    return _until_bound(run, out_t, out_Z, out_W, plan.right, events)
+
+
+@dataclass(frozen=True, eq=False)
+class _Superposition:
+    """Where :func:`superposed_run`'s instants fall on the flow's grid ``h k`` (``k = 0 .. N``):
+    ``idx`` per instant, ``j`` per sample (every ``m`` steps, ``K`` of them), the grid, the
+    exogenous signals on it, which of them jump (``jumpy``: columns of ``W``) and the left and
+    right rows of each instant in the records."""
+
+    sampler: Sampler
+    col: int
+    taus: NDArray[np.float64]
+    sample_at: NDArray[np.bool_]
+    idx: NDArray[np.int64]
+    j: NDArray[np.int64]
+    m: int
+    h: float
+    N: int
+    grid: NDArray[np.float64]
+    W: NDArray[np.float64]
+    jumpy: tuple[int, ...]
+    rows: NDArray[np.int64]
+    left: NDArray[np.int64]
+    right: NDArray[np.int64]
+
+    @property
+    def K(self) -> int:
+        """The number of samples after ``t = 0``."""
+        return int(self.j.size)
+
+    @classmethod
+    def make(cls, run: SampledRun) -> _Superposition | None:
+        """The plan, or None when the run does not qualify (see :func:`superposed_run`)."""
+        found = _one_pass(run, CQKeepFlow, linear=False)
+        if found is None:
+            return None
+        loop, flow, sys = run.loop, run.flow, run.systems[0]
+        sampler, col, taus, sample_at = found
+        signals = (loop.reference, loop.disturbance, loop.noise)
+        jumpy = tuple(k for k, sig in enumerate(signals) if sig.breakpoints)
+        if any(np.any(sys.B[:, k] != 0.0) for k in jumpy):
+            return None  # a jump in the forcing: the event loop
+        h, N = float(flow.h), int(flow.N)
+        idx = np.rint(taus / h).astype(np.int64)
+        if np.any(np.abs(taus - idx * h) > 1e-9 * h) or np.any(idx < 1) or np.any(idx >= N):
+            return None  # an instant between grid points
+        j = idx[sample_at]
+        m = int(j[0]) if j.size else 1
+        if j.size and not np.array_equal(j, m * np.arange(1, j.size + 1)):
+            return None  # samples not every m steps
+        grid: NDArray[np.float64] = h * np.arange(N + 1, dtype=np.float64)
+        # what the event loop records: every grid point after t = 0, each instant as its left and
+        # right point (at the instant's own time, with the exogenous signals' left and right limits)
+        at = np.zeros(N + 1, dtype=bool)
+        at[idx] = True
+        rows = np.repeat(np.arange(1, N + 1), 1 + at[1:])
+        pair = np.flatnonzero(at[rows])  # the two rows of each instant, in order
+        return cls(sampler, col, taus, sample_at, idx, j, m, h, N, grid, loop.exogenous(grid), jumpy,
+                   rows, pair[0::2], pair[1::2])  # fmt: skip
+
+    def responses(self, run: SampledRun) -> tuple[NDArray[np.float64], NDArray[np.float64]] | None:
+        """The free response and the unit held output's step response on the grid; None when
+        either is not finite or the step response grows beyond :data:`GROWTH`."""
+        from frachybrid.timesim.solver import solve_linear
+
+        sys, Z, method = run.systems[0], run.Z, run.flow.method
+        alpha = run.coords.alpha
+        forcing = np.ascontiguousarray(self.W @ sys.B.T)
+        free = solve_linear(sys.A, alpha, forcing, Z, self.h, self.N, method).x
+        unit = np.zeros(Z.size)
+        unit[self.col] = 1.0
+        S = solve_linear(sys.A, alpha, np.zeros((self.N + 1, Z.size)), unit, self.h, self.N, method).x
+        if not np.all(np.isfinite(S)) or np.max(np.abs(S)) > GROWTH or not np.all(np.isfinite(free)):
+            return None
+        return free, S
+
+    def sample_changes(
+        self, run: SampledRun, free: NDArray[np.float64], S: NDArray[np.float64]
+    ) -> tuple[NDArray[np.float64], list[Any]]:
+        """Each sample's change of the held output, and the resets a sampled reset controller made.
+
+        The controller reads ``e(t_k)`` from the held output before the sample (the right limit of
+        the exogenous signals)."""
+        sys, K, m, j = run.systems[0], self.K, self.m, self.j
+        w_plus = run.loop.exogenous(self.taus[self.sample_at]) if K else np.zeros((0, 3))
+        base = free[j] @ sys.E + w_plus @ sys.Ew
+        g = S[::m][: K + 1] @ sys.E if K else np.zeros(1)
+        du = np.zeros(K)
+        events: list[Any] = []
+        held = float(run.Z[self.col])
+        runner = self.sampler.runner
+        if isinstance(runner, LinearSampleRunner):
+            _linear_samples(runner, base, g, du, held)
+        else:  # a controller in Python (a sampled reset controller): it reads the plant's state too
+            _python_samples(run.loop, run.coords, runner, self.taus[self.sample_at], free[j], w_plus,
+                            S[::m][: K + 1], sys.E, sys.Ew, du, held, events)  # fmt: skip
+        return du, events
+
+    def grid_states(
+        self, run: SampledRun, free: NDArray[np.float64], S: NDArray[np.float64], du: NDArray[np.float64]
+    ) -> NDArray[np.float64] | None:
+        """The states on the grid: the free response plus every change's step response from its
+        sample on (one FFT convolution per state; the held output itself exactly).  None when the
+        run grows beyond :data:`GROWTH` times its initial state and signals: FFT sums carry the
+        rounding of their largest terms to every output, so such a run goes through the event loop
+        (which also finds where it diverges)."""
+        from scipy.signal import oaconvolve
+
+        Z, col, N = run.Z, self.col, self.N
+        jumps = np.zeros(N + 1)
+        jumps[self.j] = du
+        Zg = free.copy()
+        if self.K:
+            for r in range(Z.size):
+                if r != col:
+                    Zg[:, r] += oaconvolve(jumps, S[:, r])[: N + 1]
+            Zg[:, col] = Z[col] + np.cumsum(jumps)
+        scale = max(1.0, float(np.max(np.abs(Z))), float(np.max(np.abs(self.W))))
+        if not np.all(np.isfinite(Zg)) or np.max(np.abs(Zg)) > GROWTH * scale:
+            return None
+        return Zg
+
+    def records(
+        self, run: SampledRun, Zg: NDArray[np.float64], du: NDArray[np.float64]
+    ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+        """What the event loop records (``t, Z, W`` after the first point): the grid rows, each
+        instant twice, the held output before each sample on its left row, and the exogenous
+        signals' left limits before each instant and at ``t_final``."""
+        loop, taus, left, right = run.loop, self.taus, self.left, self.right
+        out_t = self.grid[self.rows]
+        out_Z = Zg[self.rows]
+        out_W = self.W[self.rows]
+        out_t[left] = taus
+        out_t[right] = taus
+        if self.K:
+            jumps = np.zeros(self.N + 1)
+            jumps[self.j] = du
+            out_Z[left, self.col] = run.Z[self.col] + np.cumsum(jumps)[self.idx] - jumps[self.idx]
+        out_W[right] = loop.exogenous(taus) if taus.size else out_W[right]
+        out_W[left] = out_W[right]
+        last = out_W[-1:].copy()
+        signals = (loop.reference, loop.disturbance, loop.noise)
+        for k in self.jumpy:
+            if taus.size:
+                out_W[left, k] = signals[k].left(taus)
+            last[0, k] = signals[k].left(self.grid[-1:])[0]
+        out_W[-1] = last[0]
+        return out_t, out_Z, out_W
+
+
+def _until_bound(
+    run: SampledRun,
+    out_t: NDArray[np.float64],
+    out_Z: NDArray[np.float64],
+    out_W: NDArray[np.float64],
+    right: NDArray[np.int64],
+    events: list[Any],
+) -> OnePass:
+    """The records up to the first state beyond ``max_state`` (or not finite), where the run ends
+    as in the event loop (an instant's right point is recorded), and the events made by then."""
     with np.errstate(invalid="ignore"):
         bad = ~np.all(np.abs(out_Z) <= run.max_state, axis=1)
-    if np.any(bad):
-        b = int(np.argmax(bad))
-        end = b + 1 if np.any(right == b) else b  # an instant's right point is recorded
-        kept = tuple(ev for ev in events if ev.time <= out_t[b])
-        return OnePass(out_t[:end], out_Z[:end], out_W[:end], float(out_t[b]), kept)
-    return OnePass(out_t, out_Z, out_W, None, tuple(events))
+    if not np.any(bad):
+        return OnePass(out_t, out_Z, out_W, None, tuple(events))
+    b = int(np.argmax(bad))
+    end = b + 1 if np.any(right == b) else b
+    kept = tuple(ev for ev in events if ev.time <= out_t[b])
+    return OnePass(out_t[:end], out_Z[:end], out_W[:end], float(out_t[b]), kept)
 
 
 def _one_pass(

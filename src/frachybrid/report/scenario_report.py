@@ -21,28 +21,6 @@ from frachybrid.report.provenance import provenance
 __all__ = ["scenario_report"]
 
 
-def _rows(value: Any) -> dict[str, Any] | None:
-    """An analysis result as a table (list of flat dicts), or None when skipped."""
-    if isinstance(value, dict):
-        if "skipped" in value:
-            return None
-        value = [value]
-    rows = []
-    for r in value:
-        flat: dict[str, Any] = {}
-        for k, v in r.items():
-            if isinstance(v, dict):
-                for k2, v2 in v.items():
-                    flat[f"{k} {k2}"] = v2
-            else:
-                flat[k] = v
-        rows.append(flat)
-    cols: list[str] = []
-    for r in rows:
-        cols += [c for c in r if c not in cols]
-    return {"columns": cols, "rows": [{c: r.get(c, "—") for c in cols} for r in rows]}
-
-
 def _figures(s: Any, sim_result: Any) -> list[tuple[str, str, Any]]:
     from frachybrid.frequency.margins import margins
     from frachybrid.frequency.response import bode
@@ -94,7 +72,8 @@ def scenario_report(
     dict
         The JSON document.
     """
-    from frachybrid.scenario import dump, run
+    from frachybrid.scenario import dump
+    from frachybrid.scenario.run import analysis_document
     from frachybrid.scenario.study import Study
 
     fmts = list(rb.FORMATS) if formats is None else formats
@@ -104,19 +83,20 @@ def scenario_report(
     outdir = Path(out)
     outdir.mkdir(parents=True, exist_ok=True)
     study = Study(s)
-    analyses = run.analyze(study)
+    analyses = study.analyze()
     tables, skipped = _analysis_tables(analyses)
     tables.update(_spec_tables(study))
-    sim, summary = run.simulate(s) if s.simulation is not None else (None, None)
-    if summary is not None:
-        tables["simulation metrics"] = _metrics_table(summary)
-    figs = _rendered_figures(s, sim, outdir)
+    sim = study.simulate() if s.simulation is not None else None
+    summary = None if sim is None else sim.to_dict()
+    if sim is not None:
+        tables["simulation metrics"] = _metrics_table(sim)
+    figs = _rendered_figures(s, None if sim is None else sim.result, outdir)
     doc = {
         "schema_version": rb.SCHEMA_VERSION,
         "scenario": s.name,
         "description": s.description,
         "provenance": provenance(command),
-        "analyses": analyses,
+        "analyses": analysis_document(study, analyses),
         "simulation": summary,
         "tables": {
             k: {
@@ -139,17 +119,18 @@ def scenario_report(
 
 
 def _analysis_tables(analyses: dict[str, Any]) -> tuple[dict[str, dict[str, Any]], dict[str, str]]:
-    """The analyses as tables, and the reason of each one skipped."""
+    """The analyses (:class:`~frachybrid.scenario.analyses.Analysis`) as tables, and the reason of
+    each one skipped."""
     tables: dict[str, dict[str, Any]] = {}
     skipped: dict[str, str] = {}
-    for key, val in analyses.items():
-        if key in ("scenario", "controller", "plants"):
-            continue
-        t = _rows(val)
-        if t is None:
-            skipped[key] = val["skipped"]
+    from frachybrid.scenario.study import clean
+
+    for key, analysis in analyses.items():
+        table = clean(analysis.table())  # undefined values (NaN) as None, as in results.json
+        if table is None:
+            skipped[key] = analysis.skipped
         else:
-            tables[key.replace("_", " ")] = t
+            tables[key.replace("_", " ")] = table
     return tables, skipped
 
 
@@ -157,11 +138,13 @@ def _spec_tables(study: Any) -> dict[str, dict[str, Any]]:
     """The scenario's specs evaluated on its own (linear) controller."""
     if not study.scenario.specs or study.is_reset:
         return {}
-    rows = study.spec_rows()
+    rows = study.specs().rows()
     return {"specs (this controller)": {"columns": list(rows[0]), "rows": rows}}
 
 
-def _metrics_table(summary: dict[str, Any]) -> dict[str, Any]:
+def _metrics_table(sim: Any) -> dict[str, Any]:
+    """The simulation's metrics (:class:`~frachybrid.scenario.study.SimulationReport`) as a table."""
+    summary = sim.summary
     m = summary["metrics"]
     return {
         "columns": ["metric", "value"],

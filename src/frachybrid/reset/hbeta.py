@@ -8,9 +8,11 @@ For an integer-order plant and a reset controller with one reset state ``x_r``
 
 The zero equilibrium is globally uniformly asymptotically stable if ``A`` is
 Hurwitz and there are ``β`` and ``ρ > 0`` with ``H_β`` strictly positive real.
-``ρ`` scales ``H_β`` by a positive number, so ``ρ = 1`` without loss; ``β`` is
-searched on a grid and refined to maximise the worst normalised
-``Re H_β(jω)``.  Strict positive realness of the strictly proper ``H_β`` is
+``ρ`` scales ``H_β`` by a positive number, so ``ρ = 1`` without loss.  The
+conditions are linear in ``β``, so the ``β`` that meet them form an interval,
+computed exactly on the frequency grid; ``β`` is the point of it that maximises
+the worst normalised ``Re H_β(jω)`` (quasi-concave there, so a bounded scalar
+search finds it; see :func:`_best_beta`).  Strict positive realness of the strictly proper ``H_β`` is
 tested as ``Re H_β(jω) > 0`` on a dense grid together with
 ``lim_{ω→∞} ω² Re H_β(jω) > 0`` (from the Markov parameters).
 
@@ -34,6 +36,7 @@ non-zero value, a reset row coupling states (``A_R`` off-diagonal) and
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -58,9 +61,12 @@ class HBetaResult:
     beta, rho : float
         The certificate (``rho = 1``).
     min_real_part : float
-        ``min_ω (1 + ω²/σ²) Re H_β(jω) / max_ω sqrt(1 + ω²/σ²) |H_β(jω)|`` at the
-        certificate (``σ`` the largest eigenvalue modulus of ``A``; the weight undoes
-        the ``1/ω²`` decay of the real part).
+        ``min_ω (1 + ω²/σ²) Re H_β(jω) / max_ω sqrt(1 + ω²/σ²) |H_β(jω)|`` at
+        ``beta`` (``σ`` the largest eigenvalue modulus of ``A``; the weight undoes
+        the ``1/ω²`` decay of the real part).  ``beta`` maximises it over the β that
+        meet both conditions, else over those that meet the grid condition; when no
+        β makes ``Re H_β > 0`` on the whole grid, ``beta`` maximises the weighted
+        worst real part ``min_ω (1 + ω²/σ²) Re H_β(jω)`` instead.
     high_frequency : float
         ``lim ω² Re H_β(jω)``.
     reason : str
@@ -127,37 +133,85 @@ def hbeta_condition(loop: Loop, omega: NDArray[np.float64] | None = None) -> HBe
     hr = G[:, ir]  # response of x_r
 
     weight = 1.0 + (w / scale) ** 2  # Re H decays like 1/ω²: weigh it back so the tail does not dominate
+    # H(jω) = C0 B0/(jω) + C0 A B0/(jω)² + ...: the real part behaves like -C0 A B0/ω², with
+    # C0 = β C_p + e_r, so ω² Re H -> β c + d
+    c, d = -float(Cp @ A @ B0), -float(A[ir, ir])
 
     def worst(beta: float) -> float:
-
         H = beta * hp + hr
         return float(np.min(H.real * weight) / np.max(np.abs(H) * np.sqrt(weight)))
 
-    betas = np.concatenate([-np.geomspace(1e-4, 1e4, 81)[::-1], [0.0], np.geomspace(1e-4, 1e4, 81)])
-    vals = np.array([worst(b) for b in betas])
-    k = int(np.argmax(vals))
-    lo, hi = betas[max(k - 1, 0)], betas[min(k + 1, betas.size - 1)]
-    if hi > lo:
-        from scipy.optimize import minimize_scalar
-
-        res = minimize_scalar(
-            lambda b: -worst(b), bounds=(lo, hi), method="bounded", options={"xatol": 1e-10}
-        )
-        beta = float(res.x) if -res.fun >= vals[k] else float(betas[k])
-    else:
-        beta = float(betas[k])
+    beta = _best_beta(hp.real * weight, hr.real * weight, c, d, worst)
     mr = worst(beta)
-    # H(jω) = C0 B0/(jω) + C0 A B0/(jω)² + ...: the real part behaves like -C0 A B0/ω²
-    C0 = beta * Cp
-    C0[ir] += 1.0
-    hf = -float(C0 @ A @ B0)
+    hf = beta * c + d
     ok = mr > 1e-9 and hf > 0
     reason = (
         f"H_beta SPR with beta = {beta:.6g}, rho = 1"
         if ok
-        else f"no beta found: best worst-case normalised Re H = {mr:.3g}, high-frequency limit {hf:.3g}"
+        else f"no beta meets both conditions: at beta = {beta:.6g} the worst normalised Re H is {mr:.3g} "
+        f"and the high-frequency limit {hf:.3g}"
     )
     return HBetaResult(ok, True, beta, 1.0, mr, hf, reason)
+
+
+#: Half-width of the β range searched where the constraints leave it unbounded.
+BETA_RANGE = 1e4
+
+
+def feasible_betas(a: NDArray[np.float64], b: NDArray[np.float64]) -> tuple[float, float]:
+    """The open interval of ``β`` with ``β a_k + b_k > 0`` for every ``k``, as ``(low, high)``
+    (``low >= high``: empty; infinite ends where no constraint bounds that side).
+
+    Parameters
+    ----------
+    a, b : ndarray
+        The constraints' slopes and offsets.
+
+    Examples
+    --------
+    >>> feasible_betas(np.array([1.0, -1.0, 0.0]), np.array([1.0, 2.0, 3.0]))  # β > -1, β < 2
+    (-1.0, 2.0)
+    """
+    with np.errstate(divide="ignore", invalid="ignore"):
+        roots = -b / a
+    low = float(np.max(roots[a > 0], initial=-math.inf))
+    high = float(np.min(roots[a < 0], initial=math.inf))
+    if np.any(b[a == 0] <= 0):  # a constraint no β meets
+        return math.inf, -math.inf
+    return low, high
+
+
+def _best_beta(
+    a: NDArray[np.float64], b: NDArray[np.float64], c: float, d: float, worst: Callable[[float], float]
+) -> float:
+    """The β of the certificate, found without a grid in β.
+
+    ``Re H_β(jω) > 0`` on the grid and ``ω² Re H_β → β c + d > 0`` are linear in β, so the β that
+    meet them form an interval, computed exactly (:func:`feasible_betas`).  On it the normalised
+    worst real part ``worst`` is positive and quasi-concave (a positive concave function, the
+    weighted minimum of affine functions of β, over a positive convex one, the maximum of their
+    moduli), so a bounded scalar search finds its maximum.  Without the high-frequency condition
+    the same holds on the grid's interval (the verdict then fails on ``β c + d``); when even that is
+    empty, the β maximising the weighted worst real part itself (concave) is reported.
+    """
+    from scipy.optimize import minimize_scalar
+
+    def argmax(f: Callable[[float], float], lo: float, hi: float) -> float:
+        # an unbounded side: BETA_RANGE times the other end's size beyond it (or ±BETA_RANGE)
+        if not math.isfinite(lo):
+            lo = hi - BETA_RANGE * max(1.0, abs(hi)) if math.isfinite(hi) else -BETA_RANGE
+        if not math.isfinite(hi):
+            hi = lo + BETA_RANGE * max(1.0, abs(lo))
+        res = minimize_scalar(lambda x: -f(x), bounds=(lo, hi), method="bounded", options={"xatol": 1e-10})
+        return float(res.x)
+
+    lo, hi = feasible_betas(np.append(a, c), np.append(b, d))
+    if lo < hi:
+        return argmax(worst, lo, hi)
+    lo, hi = feasible_betas(a, b)
+    if lo < hi:
+        return argmax(worst, lo, hi)
+    return argmax(lambda x: float(np.min(x * a + b)), -math.inf, math.inf)
 
 
 def _reset_row(ctrl: ResetController) -> int:

@@ -3,41 +3,15 @@ and a JSON-ready summary (numbers as floats, ``None`` for undefined values, neve
 
 from __future__ import annotations
 
-import math
-from collections.abc import Callable
 from typing import Any
 
 from frachybrid.errors import ScenarioError
 from frachybrid.scenario import build
 from frachybrid.scenario import schema as sc
-from frachybrid.scenario.study import Study
+from frachybrid.scenario.analyses import Analysis
+from frachybrid.scenario.study import Study, clean
 
-__all__ = ["analyze", "clean", "simulate", "tune", "tuned_scenario"]
-
-
-def clean(v: Any) -> Any:
-    """JSON-ready: NaN → None, ±inf → ±1e308 strings avoided (as None with the sign kept in text),
-    numpy scalars → Python numbers, |x| < 1e-12 relative noise kept as is."""
-    import numpy as np
-
-    if isinstance(v, dict):
-        return {str(k): clean(x) for k, x in v.items()}
-    if isinstance(v, (list, tuple)):
-        return [clean(x) for x in v]
-    if isinstance(v, np.ndarray):
-        return [clean(x) for x in v.tolist()]
-    if isinstance(v, (bool, np.bool_)):
-        return bool(v)
-    if isinstance(v, (int, np.integer)):
-        return int(v)
-    if isinstance(v, (float, np.floating)):
-        f = float(v)
-        return f if math.isfinite(f) else None
-    if v is None or isinstance(v, str):
-        return v
-    if hasattr(v, "keys"):
-        return {str(k): clean(v[k]) for k in v}
-    return str(v)
+__all__ = ["analysis_document", "analyze", "clean", "simulate", "tune", "tuned_scenario"]
 
 
 def _need_sim(s: sc.Scenario) -> sc.SimulationSpec:
@@ -48,42 +22,10 @@ def _need_sim(s: sc.Scenario) -> sc.SimulationSpec:
 
 def simulate(s: sc.Scenario, sampled: bool = False) -> tuple[Any, dict[str, Any]]:
     """Run :func:`frachybrid.simulate` on the scenario's loop (``sampled``: with the controller's
-    discrete implementation behind a zero-order hold, from the ``[discrete]`` section)."""
-    from frachybrid.hybrid.simulate import simulate as run
-
-    sim = _need_sim(s)
-    kw = build.simulate_kwargs(sim)
-    r = run(build.build_loop(s, build.build_discrete(s) if sampled else None), **kw)
-    m = r.metrics()
-    metrics = {k: m[k] for k in m if k != "limit_cycle"}
-    metrics["limit_cycle"] = dict(m["limit_cycle"])
-    settings: dict[str, Any] = dict(kw)
-    settings.update({k: r.settings[k] for k in ("memory", "method") if k in r.settings})
-    settings.update({"derivative_filter": sim.derivative_filter, "steps": round(sim.t_final / sim.dt)})
-    if sampled and s.discrete is not None:
-        settings["sampled"] = s.discrete.model_dump()
-    summary = {
-        "scenario": s.name,
-        "metrics": metrics,
-        "reset_times": r.reset_times,
-        "switch_times": r.switch_times,
-        "events_truncated": r.events_truncated,
-        "zeno": None
-        if r.zeno is None
-        else {"time": r.zeno.time, "kind": r.zeno.kind, "action": r.zeno.action, "count": r.zeno.count},
-        "diverged": r.diverged,
-        "growth": None
-        if r.growth is None
-        else {
-            "verdict": r.growth.verdict,
-            "ratio": r.growth.ratio,
-            "scale": r.growth.scale,
-            "closed_loop": r.growth.closed_loop,
-            "reason": r.growth.reason,
-        },
-        "settings": settings,
-    }
-    return r, clean(summary)
+    discrete implementation behind a zero-order hold, from the ``[discrete]`` section); the result
+    and its JSON summary (:meth:`Study.simulate <frachybrid.scenario.study.Study.simulate>`)."""
+    rep = Study(s).simulate(sampled)
+    return rep.result, rep.summary
 
 
 #: The controller kind a tuned family is written back as.
@@ -232,189 +174,22 @@ def tuned_scenario(s: sc.Scenario, result: Any, family: str) -> sc.Scenario:
     return sc.Scenario.model_validate(data)
 
 
-def _poincare(s: sc.Scenario, is_reset: bool) -> dict[str, Any]:
-    """The exact reset-to-reset map's periodic orbit (integer-order loops with a constant reference),
-    from the scenario's own simulation as the guess; skipped, with the reason, where it does not apply."""
-    from frachybrid.errors import FrachybridError
-    from frachybrid.reset.limitcycle import poincare_limit_cycle
-
-    if not is_reset:
-        return {"skipped": "the Poincaré map is for reset controllers"}
-    if s.simulation is None:
-        return {"skipped": "needs a [simulation] section (its run gives the starting guess)"}
-    try:
-        pc = poincare_limit_cycle(build.build_loop(s), t_final=s.simulation.t_final, dt=s.simulation.dt)
-    except FrachybridError as exc:
-        return {"skipped": " ".join(str(exc).split())}
-    if not pc.found:
-        return {
-            "found": False,
-            "reason": "no fixed point of the one- or two-reset map near the run's last resets",
-        }
-    rho = float(max(abs(pc.multipliers))) if pc.multipliers.size else math.nan
-    return {
-        "found": True,
-        "period_s": pc.period,
-        "resets_per_period": pc.resets_per_period,
-        "amplitude": pc.amplitude,
-        "largest_multiplier": rho,
-        "attracting": rho < 1.0,
-        "residual": pc.residual,
-    }
-
-
 def analyze(s: sc.Scenario | Study) -> dict[str, Any]:
     """Margins per subsystem, stability, quadratic stability, DF margins, limit cycles predicted by
-    harmonic balance and found by the exact Poincaré map (``s.analyses``, in that order)."""
+    harmonic balance and found by the exact Poincaré map (``s.analyses``, in that order), as the
+    JSON document ``frachybrid analyze --json`` prints (:meth:`Study.analyze
+    <frachybrid.scenario.study.Study.analyze>` gives them as
+    :class:`~frachybrid.scenario.analyses.Analysis` objects)."""
     st = s if isinstance(s, Study) else Study(s)
-    sc_ = st.scenario
+    return analysis_document(st, st.analyze())
+
+
+def analysis_document(st: Study, analyses: dict[str, Analysis]) -> dict[str, Any]:
+    """The analyses with the scenario, controller and plants they are of, JSON-ready."""
     out: dict[str, Any] = {
-        "scenario": sc_.name,
+        "scenario": st.name,
         "controller": str(getattr(st.controller, "name", st.controller)),
         "plants": [str(g) for g in st.plants],
     }
-    for a in sc_.analyses:
-        if a == "poincare":
-            out[a] = _poincare(sc_, st.is_reset)
-            continue
-        linear_only, analysis = ANALYSES[a]
-        skip = _SKIPS[a] if linear_only == st.is_reset else None
-        out[a] = {"skipped": skip} if skip else analysis(st)
+    out.update({k: a.to_dict() for k, a in analyses.items()})
     return clean(out)
-
-
-def _stability_rows(st: Study) -> list[dict[str, Any]]:
-    from frachybrid.frequency.stability import closed_loop_stability
-
-    rows = []
-    for i, g in enumerate(st.plants):
-        rep = closed_loop_stability(st.controller, g)
-        rows.append(
-            {
-                "subsystem": i,
-                "stable": rep.is_stable,
-                "verdict": rep.verdict,
-                "closed_loop_unstable": rep.closed_loop_unstable,
-                "open_loop_unstable": rep.open_loop_unstable,
-                "encirclements": rep.encirclements,
-                "reason": rep.reason,
-            }
-        )
-    return rows
-
-
-def _quadratic(st: Study) -> dict[str, Any]:
-    from frachybrid.frequency.stability import closed_loop_stability
-
-    plants = st.plants
-    if len(plants) < 2:
-        one = closed_loop_stability(st.controller, plants[0])
-        return {
-            "note": "one subsystem: no pair to compare, so the condition holds trivially",
-            "max_phase_difference_deg": 0.0,
-            "bound_deg": 90.0,
-            "quadratically_stable": one.is_stable,
-        }
-    if any(g.delay for g in plants):
-        return {
-            "skipped": "delayed subsystems: the phase-difference test is for quasi-polynomials "
-            "(approximate the delays first)"
-        }
-    q = st.quadratic
-    worst = max(q.pairs, key=lambda p: p.max_deg)
-    return {
-        "max_phase_difference_deg": q.max_phase_difference,
-        "at_omega": worst.omega_at_max,
-        "pair": [worst.i, worst.j],
-        "bound_deg": 90.0,
-        "quadratically_stable": q.is_quadratically_stable,
-    }
-
-
-def _df_margins_rows(st: Study) -> list[dict[str, Any]]:
-    from frachybrid.reset.analysis import describing_function_margins
-
-    rows = []
-    for i, g in enumerate(st.plants):
-        row: dict[str, Any] = {"subsystem": i}
-        for mem in ("restart", "keep"):
-            try:
-                wc, pm = describing_function_margins(st.controller, g, memory=mem)
-                row[mem] = {"gain_crossover": wc, "phase_margin_deg": pm}
-            except Exception as exc:  # not defined for this controller: say why
-                row[mem] = {"skipped": " ".join(str(exc).split())}
-        rows.append(row)
-    return rows
-
-
-def _limit_cycle_rows(st: Study) -> list[dict[str, Any]]:
-    from frachybrid.reset.limitcycle import harmonic_balance
-
-    rows = []
-    for i, g in enumerate(st.plants):
-        try:
-            hb = harmonic_balance(st.controller, g)
-            rows.append({"subsystem": i, "method": "harmonic balance (approximate)", **hb})
-        except Exception as exc:
-            rows.append({"subsystem": i, "skipped": " ".join(str(exc).split())})
-    return rows
-
-
-#: Frequencies of the closed-loop (pseudo-sensitivity) analysis: decades either side of the base
-#: loop's crossover, and points per decade.
-CLOSED_LOOP_DECADES, CLOSED_LOOP_POINTS = 2.0, 50
-
-
-def _closed_loop_rows(st: Study) -> list[dict[str, Any]]:
-    """Pseudo-sensitivity of each subsystem's reset loop (:func:`frachybrid.pseudo_sensitivity`)."""
-    import numpy as np
-
-    from frachybrid.hybrid.loop import Loop
-    from frachybrid.reset.closedloop import crossover_grid, pseudo_sensitivity
-
-    rows = []
-    for i, g in enumerate(st.plants):
-        n = int(2 * CLOSED_LOOP_DECADES * CLOSED_LOOP_POINTS) + 1
-        w = crossover_grid(st.controller, g, CLOSED_LOOP_DECADES, n)
-        try:
-            ps = pseudo_sensitivity(Loop(g, st.controller), w)
-        except Exception as exc:  # the analysis does not describe this loop: say why
-            rows.append({"subsystem": i, "skipped": " ".join(str(exc).split())})
-            continue
-        k, kl = ps.valid_peak_index(), int(np.argmax(np.abs(ps.linear)))
-        bad = ps.omega[~ps.two_resets]
-        rows.append(
-            {
-                "subsystem": i,
-                # over the frequencies where two resets per period hold (elsewhere not the loop's)
-                "peak_pseudo_sensitivity_db": 20 * math.log10(float(ps.magnitude[k])) if k >= 0 else None,
-                "at_omega": float(ps.omega[k]) if k >= 0 else None,
-                "peak_linear_sensitivity_db": 20 * math.log10(float(abs(ps.linear[kl]))),
-                "linear_at_omega": float(ps.omega[kl]),
-                "two_resets_everywhere": bool(ps.two_resets.all()),
-                "more_resets_between": [float(bad.min()), float(bad.max())] if bad.size else None,
-                "omega_range": [float(w[0]), float(w[-1])],
-                "max_harmonics_used": int(ps.harmonics_used.max()),
-            }
-        )
-    return rows
-
-
-#: Analysis name -> (for linear controllers only?, function of the study).
-ANALYSES: dict[str, tuple[bool, Callable[[Study], Any]]] = {
-    "margins": (True, Study.margins_rows),
-    "stability": (True, _stability_rows),
-    "quadratic_stability": (True, _quadratic),
-    "df_margins": (False, _df_margins_rows),
-    "limit_cycle": (False, _limit_cycle_rows),
-    "closed_loop": (False, _closed_loop_rows),
-}
-#: Why an analysis is skipped for the other kind of controller.
-_SKIPS = {
-    "margins": "a reset controller has no transfer function; see df_margins",
-    "stability": "closed-loop stability of a reset loop: see limit_cycle and H_beta",
-    "quadratic_stability": "defined for linear controllers",
-    "df_margins": "describing functions are for reset controllers",
-    "limit_cycle": "limit-cycle prediction is for reset controllers",
-    "closed_loop": "the pseudo-sensitivity is for reset controllers; see margins and |S|",
-}

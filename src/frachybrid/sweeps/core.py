@@ -72,24 +72,28 @@ def _eval_limit_cycle(s: Any, r: Any) -> dict[str, Any]:
 
 def _eval_margins(st: Any) -> dict[str, Any]:
     out: dict[str, Any] = {}
-    for i, m in enumerate(st.margins):
+    report = st.margins()
+    for i, m in enumerate(report.per_subsystem):
         out[f"pm_deg_{i}"] = float(m.phase_margin)
         out[f"wc_{i}"] = float(m.gain_crossover)
-    out["pm_min_deg"] = float(st.worst_margins().phase_margin)
+    out["pm_min_deg"] = float(report.worst.phase_margin)
     return out
 
 
 def _eval_quadratic(st: Any) -> dict[str, Any]:
-    q = st.quadratic
+    q = st.quadratic()
+    if q.skipped is not None:
+        raise ModelError(f"evaluate='quadratic': {q.skipped}")
     return {
-        "max_phase_difference_deg": float(q.max_phase_difference),
-        "quadratically_stable": bool(q.is_quadratically_stable),
+        "max_phase_difference_deg": float(q.max_phase_difference_deg),
+        "quadratically_stable": bool(q.stable),
     }
 
 
 def _eval_specs(st: Any) -> dict[str, Any]:
-    out: dict[str, Any] = {f"spec{k}_{v.name}": bool(v.passed) for k, v in enumerate(st.spec_values)}
-    out["all_specs"] = all(v.passed for v in st.spec_values)
+    report = st.specs()
+    out: dict[str, Any] = {f"spec{k}_{v.name}": bool(v.passed) for k, v in enumerate(report.values)}
+    out["all_specs"] = report.all_pass
     return out
 
 

@@ -361,7 +361,7 @@ class CQStepper:
     are allocated.
     """
 
-    def __init__(  # noqa: PLR0915 (issue 28: to split)
+    def __init__(
         self,
         alpha: NDArray[np.float64],
         method: str | Method,
@@ -388,6 +388,16 @@ class CQStepper:
         self.d, self.h, self.n_max, self.t0 = d, float(h), int(n_max), float(t0)
         self.leaf = int(LEAF if leaf is None else leaf)
         self.bank = bank if bank is not None else bank_for(self.method, self.n_max)
+        self._set_orders()
+        x0 = np.asarray(x0, dtype=float).reshape(d)
+        self.c0 = x0.copy()
+        self.c1 = np.where(self.alpha > 1, 1.0, 0.0) * (np.zeros(d) if x1 is None else np.asarray(x1, float))
+        self._set_starting(starting)
+        self._allocate(x0, forcing)
+        self._clear_solver()
+
+    def _set_orders(self) -> None:
+        """The distinct orders, each state's weight row and the lag-0 weights."""
         self.orders = sorted({float(a) for a in self.alpha})
         self.wrow = np.array([self.orders.index(float(a)) for a in self.alpha], dtype=np.int64)
         # the states of each order; for the FFT kernels, None stands for "every state" (one order)
@@ -396,6 +406,12 @@ class CQStepper:
             [None] if len(self.orders) == 1 else list(self._order_states)
         )
         self.w0 = np.array([self.bank.lags(float(a), 0)[0] for a in self.alpha])
+        self.ha = np.asarray(self.h**self.alpha, dtype=float)
+
+    def _set_starting(self, starting: bool) -> None:
+        """The correction exponents, the start-up block's size ``m`` and its starting weights
+        (later rows get theirs from the virtual source); none when ``starting`` is False, the
+        method has none, or the block would not fit in ``n_max`` steps."""
         gammas: list[float] = (
             correction_exponents(self.alpha, self.method.correction_limit, self.method.max_terms)
             if starting and self.method.uses_starting_weights
@@ -405,11 +421,6 @@ class CQStepper:
         if m > self.n_max:
             gammas, m = [], 0
         self.gammas, self.m = tuple(gammas), m
-        self.ha = np.asarray(self.h**self.alpha, dtype=float)
-        x0 = np.asarray(x0, dtype=float).reshape(d)
-        self.c0 = x0.copy()
-        self.c1 = np.where(self.alpha > 1, 1.0, 0.0) * (np.zeros(d) if x1 is None else np.asarray(x1, float))
-        # starting weights of the start-up block only: later rows get theirs from the virtual source
         self.stiff_start = False
         self.start_fallback = False
         try:
@@ -422,16 +433,22 @@ class CQStepper:
                 ) from None
             self._drop_starting_weights()
             self.start_fallback = True
+        d = self.d
         self.start_exp = np.zeros(0)
         self.start_coef = np.zeros((d, 0))
         self._e_exp = np.zeros((len(self.orders), 0))
         self._e_coef = np.zeros((d, 0))
+
+    def _allocate(self, x0: NDArray[np.float64], forcing: NDArray[np.float64] | None) -> None:
+        """The arrays of ``capacity + 1`` rows (all of ``n_max`` with a given forcing) and the
+        weights up to the capacity."""
+        d = self.d
         if forcing is not None:
             if forcing.shape != (self.n_max + 1, d):
                 raise SolverError(f"forcing must have shape {(self.n_max + 1, d)}, got {forcing.shape}")
             self.cap = self.n_max
         else:
-            self.cap = min(self.n_max, max(INITIAL_CAPACITY, 2 * self.leaf, m + 1))
+            self.cap = min(self.n_max, max(INITIAL_CAPACITY, 2 * self.leaf, self.m + 1))
         N = self.cap + 1
         self.wu = self.bank.stacked(tuple(self.orders), self.cap)  # one weight row per distinct order
         self.wr = self._reversed_lead()
@@ -442,6 +459,10 @@ class CQStepper:
         self.hist = np.zeros((d, N))
         # a given forcing is used as it is (a broadcast view of a constant input costs no memory)
         self.bu = np.asarray(forcing, dtype=float) if forcing is not None else np.zeros((N, d))
+
+    def _clear_solver(self) -> None:
+        """The solver's state before the first step: no indicator, no near field, no step taken."""
+        d = self.d
         self.ind_off = _NO_OFFSETS
         self.near = np.zeros((1, d))
         self.vsrc = np.zeros((1, d))

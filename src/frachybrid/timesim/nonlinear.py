@@ -19,7 +19,7 @@ import math
 import warnings
 import weakref
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any, ClassVar
 
 import numpy as np
@@ -111,7 +111,7 @@ def compile_rhs(f: Rhs, x0: NDArray[np.float64]) -> Any | None:
     return jf
 
 
-def pece(  # noqa: C901, PLR0915 (issue 28: to split)
+def pece(
     f: Rhs,
     alpha: NDArray[np.float64],
     x0: NDArray[np.float64],
@@ -123,114 +123,174 @@ def pece(  # noqa: C901, PLR0915 (issue 28: to split)
     jit: bool | None,
 ) -> tuple[NDArray[np.float64], NDArray[np.float64], bool]:
     """``(t, x, compiled)`` of the PECE scheme (inputs already checked; see ``solve_nonlinear``)."""
-    meth = get_method(method)
-    d, N = alpha.size, n_steps
-    t = np.arange(N + 1, dtype=float) * dt
-    orders = sorted({float(a) for a in alpha})
-    wrow = np.array([orders.index(float(a)) for a in alpha], dtype=np.int64)
-    bank = bank_for(meth, N)
-    pbank = bank_for(PREDICTOR, N)  # the predictor's weights and spectra, shared like the corrector's
-    wc = bank.stacked(tuple(orders), N)  # one row per order (a view for one order: no copy)
-    wp = pbank.stacked(tuple(orders), N)
-    R = min(N + 1, LEAF + 1)
-    # reversed, so the leaf's sums run forward; LEAD_ZEROS zero lags in front, which the compiled
-    # leaf's sums for its next steps may touch but never use
-    pad = LEAD_ZEROS
-    wcr = np.zeros((len(orders), R + pad))
-    wcr[:, pad:] = wc[:, :R][:, ::-1]
-    wpr = np.zeros((len(orders), R + pad))
-    wpr[:, pad:] = wp[:, :R][:, ::-1]
-    ha = np.asarray(dt**alpha, dtype=float)
-    c1 = np.where(alpha > 1, 1.0, 0.0) * x1
-    f0 = np.asarray(f(0.0, x0.copy()), dtype=float).reshape(d)
-    if not np.all(np.isfinite(f0)):
-        raise SolverError("f returned non-finite values at t=0.0")
-    # the f_0 terms (with the corrector's first-point correction) start the history sums
-    hc = np.empty((d, N + 1))
-    hp = np.empty((d, N + 1))
-    for i, a in enumerate(alpha):
-        w_i, s_i = bank.weights(float(a), N)
-        np.multiply(w_i + s_i, f0[i], out=hc[i])
-        np.multiply(wp[wrow[i]], f0[i], out=hp[i])
-    F = np.zeros((d, N + 1))
-    F[:, 0] = f0
-    x = np.zeros((N + 1, d))
-    x[0] = x0
-    jf = None
-    if jit or (jit is None and N >= JIT_FROM):
-        jf = compile_rhs(f, x0)
-    if jf is not None:
-        bound = _bound_leaf(jf)
-
-        def leaf(n1: int, n2: int) -> int:
-            return int(bound(n1, n2, t, x0, c1, ha, wcr, wpr, wrow, hc, hp, F, x, corrector_iterations))
-    else:
-
-        def leaf(n1: int, n2: int) -> int:
-            return _python_leaf(f, n1, n2, t, x0, c1, ha, wcr, wpr, wrow, hc, hp, F, x, corrector_iterations)
-
-    groups: list[NDArray[np.int64] | None] = (
-        [None] if len(orders) == 1 else [np.nonzero(wrow == k)[0] for k in range(len(orders))]
-    )
+    run = _PeceRun.make(f, alpha, x0, x1, dt, n_steps, get_method(method))
+    jf = compile_rhs(f, x0) if jit or (jit is None and n_steps >= JIT_FROM) else None
+    leaf = run.leaf(f, x0, corrector_iterations, jf)
     be = fft.backend()
     fft.threads()  # a bad FRACHYBRID_FFT_THREADS is an error now, not at the first long transform
-    level_kernels: dict[int, list[fft.Kernel]] = {}
+    with fft.scope():
+        for i in range(math.ceil(n_steps / LEAF)):
+            n1, n2 = 1 + i * LEAF, min(1 + (i + 1) * LEAF, n_steps + 1)
+            bad = leaf(n1, n2)
+            if bad >= 0:
+                raise SolverError(f"f returned non-finite values at t={float(run.t[bad])!r}")
+            run.push_completed(be, i + 1)
+    return run.t, run.x, jf is not None
 
-    def add_block(a: int, B: int) -> None:
-        lo, hi = a + B, min(a + 2 * B, N + 1)
+
+@dataclass(eq=False)
+class _PeceRun:
+    """One PECE run's arrays: the grid ``t``, the corrector's and the predictor's weights (``wc``,
+    ``wp``: one row per distinct order; ``wcr``, ``wpr``: their first lags reversed for the leaf),
+    the history sums ``hc``, ``hp`` (started with the ``f_0`` terms), the right-hand sides ``F``
+    and the states ``x``; the FFT kernels are kept per block length."""
+
+    t: NDArray[np.float64]
+    orders: list[float]
+    wrow: NDArray[np.int64]
+    groups: list[NDArray[np.int64] | None]
+    bank: Any
+    pbank: Any
+    wc: NDArray[np.float64]
+    wp: NDArray[np.float64]
+    wcr: NDArray[np.float64]
+    wpr: NDArray[np.float64]
+    ha: NDArray[np.float64]
+    c1: NDArray[np.float64]
+    hc: NDArray[np.float64]
+    hp: NDArray[np.float64]
+    F: NDArray[np.float64]
+    x: NDArray[np.float64]
+    level_kernels: dict[int, list[fft.Kernel]] = field(default_factory=dict)
+
+    @property
+    def N(self) -> int:
+        """The number of steps."""
+        return int(self.t.size - 1)
+
+    @classmethod
+    def make(
+        cls,
+        f: Rhs,
+        alpha: NDArray[np.float64],
+        x0: NDArray[np.float64],
+        x1: NDArray[np.float64],
+        dt: float,
+        N: int,
+        meth: Method,
+    ) -> _PeceRun:
+        """The arrays before the first leaf; ``f`` is evaluated once, at ``(0, x0)``."""
+        d = alpha.size
+        orders = sorted({float(a) for a in alpha})
+        wrow = np.array([orders.index(float(a)) for a in alpha], dtype=np.int64)
+        bank = bank_for(meth, N)
+        pbank = bank_for(PREDICTOR, N)  # the predictor's weights and spectra, shared like the corrector's
+        wc = bank.stacked(tuple(orders), N)  # one row per order (a view for one order: no copy)
+        wp = pbank.stacked(tuple(orders), N)
+        f0 = np.asarray(f(0.0, x0.copy()), dtype=float).reshape(d)
+        if not np.all(np.isfinite(f0)):
+            raise SolverError("f returned non-finite values at t=0.0")
+        # the f_0 terms (with the corrector's first-point correction) start the history sums
+        hc = np.empty((d, N + 1))
+        hp = np.empty((d, N + 1))
+        for i, a in enumerate(alpha):
+            w_i, s_i = bank.weights(float(a), N)
+            np.multiply(w_i + s_i, f0[i], out=hc[i])
+            np.multiply(wp[wrow[i]], f0[i], out=hp[i])
+        F = np.zeros((d, N + 1))
+        F[:, 0] = f0
+        x = np.zeros((N + 1, d))
+        x[0] = x0
+        groups: list[NDArray[np.int64] | None] = (
+            [None] if len(orders) == 1 else [np.nonzero(wrow == k)[0] for k in range(len(orders))]
+        )
+        return cls(np.arange(N + 1, dtype=float) * dt, orders, wrow, groups, bank, pbank, wc, wp,
+                   _reversed_lead(wc, N), _reversed_lead(wp, N), np.asarray(dt**alpha, dtype=float),
+                   np.where(alpha > 1, 1.0, 0.0) * x1, hc, hp, F, x)  # fmt: skip
+
+    def leaf(
+        self, f: Rhs, x0: NDArray[np.float64], iterations: int, jf: Any | None
+    ) -> Callable[[int, int], int]:
+        """Steps ``n1 .. n2 - 1`` (returns the first step where ``f`` was not finite, or -1):
+        compiled when ``jf`` (``f`` compiled by :func:`compile_rhs`) is given, else in Python."""
+        arrays = (
+            self.t,
+            x0,
+            self.c1,
+            self.ha,
+            self.wcr,
+            self.wpr,
+            self.wrow,
+            self.hc,
+            self.hp,
+            self.F,
+            self.x,
+        )
+        if jf is not None:
+            bound = _bound_leaf(jf)
+            return lambda n1, n2: int(bound(n1, n2, *arrays, iterations))
+        return lambda n1, n2: _python_leaf(f, n1, n2, *arrays, iterations)
+
+    def push_completed(self, be: Any, c: int) -> None:
+        """After ``c`` leaves: add what each block they complete owes the later steps."""
+        level = 0
+        while c % (1 << level) == 0:
+            b = (c >> level) - 1
+            if b % 2 == 0:
+                B = LEAF << level
+                self.add_block(be, 1 + b * B, B)
+            level += 1
+
+    def add_block(self, be: Any, a: int, B: int) -> None:
+        """What the block of sources ``a .. a + B - 1`` owes steps ``a + B .. a + 2B - 1`` (both
+        history sums), by FFT convolution."""
+        lo, hi = a + B, min(a + 2 * B, self.N + 1)
         if lo >= hi:
             return
-        kernels: list[fft.Kernel] = []
-        if hi < a + 2 * B and bank.private:
+        F = self.F
+        if hi < a + 2 * B and self.bank.private:
             # the last block of a long run: a shorter transform of the lags used (smaller buffers)
-            nfft = int(sp_fft.next_fast_len(hi - a, real=True))
             if fft.in_pieces(a, a + B, lo, hi):  # sources far longer than targets
-                weights = [
-                    (rows, ws[o], out) for o, rows in enumerate(groups) for ws, out in ((wc, hc), (wp, hp))
-                ]
+                weights = [(rows, ws[o], out) for o, rows in enumerate(self.groups)
+                           for ws, out in ((self.wc, self.hc), (self.wp, self.hp))]  # fmt: skip
                 fft.add_range_in_pieces(be, F, a, a + B, lo, hi, weights)
                 return
-            for k, rows in enumerate(groups):
-                kernels += [
-                    (rows, be.spectrum(wc[k, : hi - a], nfft), hc),
-                    (rows, be.spectrum(wp[k, : hi - a], nfft), hp),
-                ]
+            nfft = int(sp_fft.next_fast_len(hi - a, real=True))
+            kernels: list[fft.Kernel] = []
+            for k, rows in enumerate(self.groups):
+                kernels += [(rows, be.spectrum(self.wc[k, : hi - a], nfft), self.hc),
+                            (rows, be.spectrum(self.wp[k, : hi - a], nfft), self.hp)]  # fmt: skip
         elif be.splits(2 * B):  # two halves of B points, on two threads
             kern: list[fft.Halves] = [
-                (rows, bk.split_spectra(order, B, N, be), out)
-                for order, rows in zip(orders, groups, strict=True)
-                for bk, out in ((bank, hc), (pbank, hp))
+                (rows, bk.split_spectra(order, B, self.N, be), out)
+                for order, rows in zip(self.orders, self.groups, strict=True)
+                for bk, out in ((self.bank, self.hc), (self.pbank, self.hp))
             ]
             be.add_halves(F[:, a : a + B], kern, a + B, hi)
             return
         else:
-            nfft = 2 * B
-            kernels = level_kernels.get(B, [])
-            if not kernels:  # the same spectra and sums for every block of a length
-                for order, rows in zip(orders, groups, strict=True):
-                    kernels += [
-                        (rows, bank.spectrum(order, B, N, be), hc),
-                        (rows, pbank.spectrum(order, B, N, be), hp),
-                    ]
-                level_kernels[B] = kernels
+            nfft, kernels = 2 * B, self.block_kernels(be, B)
         be.add_convolutions(F[:, a : a + B], nfft, kernels, lo, hi, B)
 
-    n_leaves = math.ceil(N / LEAF)
-    with fft.scope():
-        for i in range(n_leaves):
-            n1, n2 = 1 + i * LEAF, min(1 + (i + 1) * LEAF, N + 1)
-            bad = leaf(n1, n2)
-            if bad >= 0:
-                raise SolverError(f"f returned non-finite values at t={float(t[bad])!r}")
-            c = i + 1  # leaves completed: push the blocks they complete
-            level = 0
-            while c % (1 << level) == 0:
-                b = (c >> level) - 1
-                if b % 2 == 0:
-                    B = LEAF << level
-                    add_block(1 + b * B, B)
-                level += 1
-    return t, x, jf is not None
+    def block_kernels(self, be: Any, B: int) -> list[fft.Kernel]:
+        """The spectra and sums of every full block of length ``B`` (made once per length)."""
+        kernels = self.level_kernels.get(B, [])
+        if not kernels:
+            for order, rows in zip(self.orders, self.groups, strict=True):
+                kernels += [(rows, self.bank.spectrum(order, B, self.N, be), self.hc),
+                            (rows, self.pbank.spectrum(order, B, self.N, be), self.hp)]  # fmt: skip
+            self.level_kernels[B] = kernels
+        return kernels
+
+
+def _reversed_lead(w: NDArray[np.float64], N: int) -> NDArray[np.float64]:
+    """The first ``min(N + 1, LEAF + 1)`` lags of each row of ``w``, reversed, so the leaf's sums run
+    forward; :data:`LEAD_ZEROS` zero lags in front, which the compiled leaf's sums for its next
+    steps may touch but never use."""
+    R = min(N + 1, LEAF + 1)
+    out = np.zeros((w.shape[0], R + LEAD_ZEROS))
+    out[:, LEAD_ZEROS:] = w[:, :R][:, ::-1]
+    return out
 
 
 @dataclass(frozen=True)
