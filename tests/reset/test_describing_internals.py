@@ -180,6 +180,16 @@ def test_richardson_keeps_the_last_value_when_nothing_decays():
     assert _richardson(flat, 1)[0] == 1.0
 
 
+def test_richardson_keeps_the_last_value_where_the_ratio_is_infinite_or_one():
+    """A transient that stops (the last difference 0: ratio infinite, no divide warning; warnings
+    are errors here) and one that does not decay (equal differences: ratio 1, which would divide by
+    zero) are both left at the last value."""
+    stopped = np.array([[1.0 + 0j], [2.0], [2.0], [2.0]])
+    assert _richardson(stopped, 1)[0] == 2.0
+    steady = np.array([[0.0 + 0j], [1.0], [5.0], [2.0]])  # h1, h2, h4 = 0, 1, 2: |d1| = |d2|
+    assert _richardson(steady, 1)[0] == 2.0
+
+
 def _driver(monkeypatch, sequence, **kw):
     calls: list[int] = []
 

@@ -178,3 +178,91 @@ def test_coupled_fractional_element_under_keep_against_the_simulator() -> None:
     assert np.allclose(H, sim, atol=1e-5 * np.max(np.abs(H)), rtol=0)
     with pytest.raises(ModelError, match="own dynamics"):
         fh.hosidf(fh.fore(1.0, alpha=0.5), w, method="periodic", memory="keep")
+
+
+# ------------------------------------------------------------------ every parameter named (issue 26)
+@pytest.mark.parametrize(
+    ("make", "name"),
+    [
+        (lambda: fh.fore(-1.0), "omega_r"),
+        (lambda: fh.fore(1.0, k=math.nan), "k"),
+        (lambda: fh.fore(1.0, alpha=0.0), "alpha"),
+        (lambda: fh.sore(-1.0, 0.5), "omega_r"),
+        (lambda: fh.sore(1.0, -0.5), "zeta"),
+        (lambda: fh.sore(1.0, 0.5, gamma=2.0), "gamma"),
+        (lambda: fh.sore(1.0, 0.5, k=math.inf), "k"),
+        (lambda: fh.cglp(-1.0, 10.0, 0.0), "omega_r"),
+        (lambda: fh.cglp(1.0, -10.0, 0.0), "omega_f"),
+        (lambda: fh.cglp(1.0, 10.0, 1.5), "gamma"),
+        (lambda: fh.cglp(1.0, 10.0, 0.0, k=math.nan), "k"),
+        (lambda: fh.cglp(1.0, 10.0, 0.0, alpha=2.5), "alpha"),
+        (lambda: fh.pi_cglp(math.nan, 1.0, 1.0, 10.0, 0.0), "kp"),
+        (lambda: fh.pi_cglp(1.0, 1.0, -1.0, 10.0, 0.0), "omega_r"),
+        (lambda: fh.pi_cglp(1.0, 1.0, 1.0, -10.0, 0.0), "omega_f"),
+        (lambda: fh.pi_cglp(1.0, 1.0, 10.0, 5.0, 0.0), "omega_f must exceed"),
+        (lambda: fh.pi_cglp(1.0, 1.0, 1.0, 10.0, -1.0), "gamma"),
+        (lambda: fh.pi_cglp(1.0, 1.0, 1.0, 10.0, 0.0, alpha=0.0), "alpha"),
+        (lambda: fh.cglp_design(math.nan, 5.0), "theta"),
+        (lambda: fh.cglp_design(20.0, -5.0), "omega_c"),
+        (lambda: fh.cglp_design(20.0, 5.0, r=1.0), "r"),
+        (lambda: fh.cglp_design(20.0, 5.0, f=0.5), "f"),
+    ],
+)
+def test_every_parameter_is_named_in_its_error(make, name) -> None:
+    with pytest.raises(ModelError, match=rf"\b{name}\b"):
+        make()
+
+
+def test_cglp_with_equal_corners_is_refused_and_just_above_is_built() -> None:
+    with pytest.raises(ModelError, match="omega_f must exceed"):
+        fh.cglp(2.0, 2.0, 0.0)
+    with pytest.raises(ModelError, match="omega_f must exceed"):
+        fh.pi_cglp(1.0, 1.0, 2.0, 2.0, 0.0)
+    assert int(np.count_nonzero(fh.cglp(2.0, 2.0 * (1 + 1e-12), 0.0).reset_mask)) == 1
+
+
+@pytest.mark.parametrize(
+    ("make", "name", "n"),
+    [
+        (lambda: fh.sore(3.0, 0.4, gamma=0.2), "SORE", 2),
+        (lambda: fh.cglp(1.0, 10.0, 0.3), "CgLp", 2),
+        (lambda: fh.pi_cglp(2.0, 0.5, 1.0, 10.0, -0.4), "PI+CgLp", 3),
+        (lambda: fh.fore(2.0, 0.5), "FORE(γ=0.5)", 1),
+    ],
+)
+def test_reset_rows_zero_crossings_and_names(make, name, n) -> None:
+    """What each element resets, and when: a SORE scales both states by γ; a CgLp only its GFORE
+    state (the lead's and the PI's states flow through); every reset is to γ x, with no input jump,
+    at the zero crossings of e."""
+    element = make()  # built inside the test, so that the mutation run links it to the constructors
+    assert element.name == name
+    assert isinstance(element.condition, fh.ZeroCrossing)
+    g = element.A_R[0, 0]
+    expect = g * np.eye(n) if name == "SORE" else np.diag([g] + [1.0] * (n - 1))
+    assert g == {"SORE": 0.2, "CgLp": 0.3, "PI+CgLp": -0.4, "FORE(γ=0.5)": 0.5}[name]
+    np.testing.assert_array_equal(element.A_R, expect)
+    np.testing.assert_array_equal(element.B_R, np.zeros(n))
+    assert repr(element).count(name) >= 1
+
+
+def _response(C: fh.ResetController) -> np.ndarray:
+    """The base linear system's response from its state space (mixed orders have no single-power
+    transfer function)."""
+    ss = fh.FractionalStateSpace(C.A_r, C.B_r[:, None], C.C_r[None, :], C.D_r, C.alpha)
+    return np.asarray(ss.freqresp(W))
+
+
+def test_cglp_bases_with_orders_and_corners_off_one() -> None:
+    """``ω_r = 2``, ``α = 0.6``: the GFORE ``1/((s/ω_r)^α + 1)`` (``ω_r^α`` in its state equation) into
+    the lead ``(s/ω_r + 1)/(s/ω_f + 1)``, then the PI ``k_p (1 + ω_i/s)`` (its integrator fed by the
+    lead's output), each against the transfer function written here."""
+    s = 1j * W
+    gfore = 1.0 / ((s / 2.0) ** 0.6 + 1.0)
+    lead = (s / 2.0 + 1.0) / (s / 30.0 + 1.0)
+    np.testing.assert_allclose(
+        _response(fh.cglp(2.0, 30.0, 0.2, k=1.5, alpha=0.6)), 1.5 * gfore * lead, rtol=1e-10
+    )
+    got = _response(fh.pi_cglp(0.8, 0.3, 2.0, 30.0, 0.2, alpha=0.6))
+    np.testing.assert_allclose(got, 0.8 * (1 + 0.3 / s) * gfore * lead, rtol=1e-10)
+    got = _response(fh.pi_cglp(0.8, 0.3, 2.0, 30.0, 0.2))
+    np.testing.assert_allclose(got, 0.8 * (1 + 0.3 / s) / (s / 2.0 + 1.0) * lead, rtol=1e-10)
