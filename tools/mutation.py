@@ -92,12 +92,17 @@ def main(argv: list[str] | None = None) -> int:
     patterns = mutant_patterns(args.modules) if args.modules else []
     t0 = time.perf_counter()
     if not args.report_only:
-        subprocess.run(
+        run = subprocess.run(
             [sys.executable, "-m", "mutmut", "run", "--max-children", str(args.children), *patterns],
             cwd=ROOT,
             check=False,
-            stdout=subprocess.DEVNULL,
+            capture_output=True,
+            text=True,
         )
+        if run.returncode != 0:  # e.g. a selected test failing in the unmutated stats run
+            tail = (run.stdout + run.stderr).strip().splitlines()[-30:]
+            print(f"mutmut run failed (exit {run.returncode}); its last lines:\n" + "\n".join(tail))
+            return 2
     status = _results()
     if patterns:
         status = {n: s for n, s in status.items() if any(fnmatch.fnmatch(n, pt) for pt in patterns)}
