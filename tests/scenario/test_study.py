@@ -93,6 +93,9 @@ def test_loop_study_simulates_as_fh_simulate():
     rep = Study(loop=loop).simulate(t_final=5.0, dt=0.01)
     ref = fh.simulate(loop, 5.0, 0.01)
     np.testing.assert_array_equal(rep.result.y, ref.y)
+    assert rep.summary["settings"]["memory"] == ref.settings["memory"]
+    with pytest.raises(ModelError, match="sampled=True"):
+        Study(loop=loop).simulate(sampled=True, t_final=5.0, dt=0.01)
     assert rep.to_dict()["metrics"]["overshoot_pct"] == clean(ref.metrics()["overshoot_pct"])
 
 

@@ -174,11 +174,13 @@ def superposed_run(run: SampledRun) -> OnePass | None:
         return None  # a step response that grows (an unstable plant): the event loop
     free, S = responses
     du, events = plan.sample_changes(run, free, S)
-    Zg = plan.grid_states(run, free, S, du)
+    jumps = np.zeros(plan.N + 1)  # the held output's changes on the grid
+    jumps[plan.j] = du
+    Zg = plan.grid_states(run, free, S, jumps)
     if Zg is None:
         return None
     run.flow.solved += 2 * plan.N
-    out_t, out_Z, out_W = plan.records(run, Zg, du)
+    out_t, out_Z, out_W = plan.records(run, Zg, jumps)
     return _until_bound(run, out_t, out_Z, out_W, plan.right, events)
 
 
@@ -279,18 +281,17 @@ class _Superposition:
         return du, events
 
     def grid_states(
-        self, run: SampledRun, free: NDArray[np.float64], S: NDArray[np.float64], du: NDArray[np.float64]
+        self, run: SampledRun, free: NDArray[np.float64], S: NDArray[np.float64], jumps: NDArray[np.float64]
     ) -> NDArray[np.float64] | None:
-        """The states on the grid: the free response plus every change's step response from its
-        sample on (one FFT convolution per state; the held output itself exactly).  None when the
-        run grows beyond :data:`GROWTH` times its initial state and signals: FFT sums carry the
-        rounding of their largest terms to every output, so such a run goes through the event loop
-        (which also finds where it diverges)."""
+        """The states on the grid: the free response plus every change of the held output
+        (``jumps``, on the grid) times the step response from its sample on (one FFT convolution
+        per state; the held output itself exactly).  None when the run grows beyond :data:`GROWTH`
+        times its initial state and signals: FFT sums carry the rounding of their largest terms to
+        every output, so such a run goes through the event loop (which also finds where it
+        diverges)."""
         from scipy.signal import oaconvolve
 
         Z, col, N = run.Z, self.col, self.N
-        jumps = np.zeros(N + 1)
-        jumps[self.j] = du
         Zg = free.copy()
         if self.K:
             for r in range(Z.size):
@@ -303,7 +304,7 @@ class _Superposition:
         return Zg
 
     def records(
-        self, run: SampledRun, Zg: NDArray[np.float64], du: NDArray[np.float64]
+        self, run: SampledRun, Zg: NDArray[np.float64], jumps: NDArray[np.float64]
     ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
         """What the event loop records (``t, Z, W`` after the first point): the grid rows, each
         instant twice, the held output before each sample on its left row, and the exogenous
@@ -314,10 +315,8 @@ class _Superposition:
         out_W = self.W[self.rows]
         out_t[left] = taus
         out_t[right] = taus
-        if self.K:
-            jumps = np.zeros(self.N + 1)
-            jumps[self.j] = du
-            out_Z[left, self.col] = run.Z[self.col] + np.cumsum(jumps)[self.idx] - jumps[self.idx]
+        if self.K:  # before each change: the grid's held output less that change
+            out_Z[left, self.col] = Zg[self.idx, self.col] - jumps[self.idx]
         out_W[right] = loop.exogenous(taus) if taus.size else out_W[right]
         out_W[left] = out_W[right]
         last = out_W[-1:].copy()

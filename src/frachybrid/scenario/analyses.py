@@ -16,7 +16,7 @@ from typing import TYPE_CHECKING, Any
 if TYPE_CHECKING:
     from frachybrid.scenario.study import Study
 
-__all__ = ["ANALYSES", "SKIPS", "Analysis"]
+__all__ = ["ANALYSES", "SKIPS", "Analysis", "one_line"]
 
 
 @dataclass(frozen=True)
@@ -50,7 +50,7 @@ class Analysis:
     @classmethod
     def skip(cls, name: str, reason: str) -> Analysis:
         """The analysis skipped, with the reason (white space collapsed)."""
-        return cls(name, skipped=" ".join(str(reason).split()))
+        return cls(name, skipped=one_line(reason))
 
     def to_dict(self) -> Any:
         """``{"skipped": reason}``, the one record, or the list of records (as in ``results.json``)."""
@@ -68,6 +68,22 @@ class Analysis:
         for r in rows:
             cols += [c for c in r if c not in cols]
         return {"columns": cols, "rows": [{c: r.get(c, "—") for c in cols} for r in rows]}
+
+
+def one_line(reason: object) -> str:
+    """A reason (an exception's message) on one line, its white space collapsed.
+
+    Parameters
+    ----------
+    reason : object
+        Usually an exception.
+
+    Examples
+    --------
+    >>> one_line(ValueError("two  words,\\n  two lines"))
+    'two words, two lines'
+    """
+    return " ".join(str(reason).split())
 
 
 def _flat(record: dict[str, Any]) -> dict[str, Any]:
@@ -122,7 +138,7 @@ def _df_margins(st: Study) -> Analysis:
                 wc, pm = describing_function_margins(st.controller, g, memory=mem)
                 row[mem] = {"gain_crossover": wc, "phase_margin_deg": pm}
             except Exception as exc:  # not defined for this controller: say why
-                row[mem] = {"skipped": " ".join(str(exc).split())}
+                row[mem] = {"skipped": one_line(exc)}
         rows.append(row)
     return Analysis("df_margins", tuple(rows))
 
@@ -148,7 +164,7 @@ def _closed_loop(st: Study) -> Analysis:
         try:
             ps = pseudo_sensitivity(Loop(g, st.controller), w)
         except Exception as exc:  # the analysis does not describe this loop: say why
-            rows.append({"subsystem": i, "skipped": " ".join(str(exc).split())})
+            rows.append({"subsystem": i, "skipped": one_line(exc)})
             continue
         rows.append({"subsystem": i, **_pseudo_sensitivity_record(ps, w)})
     return Analysis("closed_loop", tuple(rows))

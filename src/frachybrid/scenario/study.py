@@ -24,7 +24,7 @@ from typing import Any
 from frachybrid.errors import ModelError
 from frachybrid.scenario import build
 from frachybrid.scenario import schema as sc
-from frachybrid.scenario.analyses import ANALYSES, SKIPS, Analysis
+from frachybrid.scenario.analyses import ANALYSES, SKIPS, Analysis, one_line
 
 __all__ = [
     "LimitCycleReport",
@@ -304,9 +304,7 @@ class Study:
     def is_reset(self) -> bool:
         """Whether the controller resets (then it has no transfer function)."""
         if self.scenario is None:
-            from frachybrid.hybrid.reset_controllers import ResetController
-
-            return isinstance(self.controller, ResetController)
+            return bool(self.loop.controller.reset is not None)
         return self.scenario.controller.kind in sc.RESET_KINDS
 
     @cached_property
@@ -377,7 +375,7 @@ class Study:
                 hb = harmonic_balance(self.controller, g)
                 rows.append({"subsystem": i, "method": "harmonic balance (approximate)", **hb})
             except Exception as exc:
-                rows.append({"subsystem": i, "skipped": " ".join(str(exc).split())})
+                rows.append({"subsystem": i, "skipped": one_line(exc)})
         return tuple(rows)
 
     def harmonic_balance(self) -> tuple[dict[str, Any], ...]:
@@ -410,7 +408,7 @@ class Study:
         try:
             pc = poincare_limit_cycle(build.build_loop(s), t_final=s.simulation.t_final, dt=s.simulation.dt)
         except FrachybridError as exc:
-            return {"skipped": " ".join(str(exc).split())}
+            return {"skipped": one_line(exc)}
         if not pc.found:
             reason = "no fixed point of the one- or two-reset map near the run's last resets"
             return {"found": False, "reason": reason}
@@ -432,8 +430,13 @@ class Study:
         if self.scenario is None:
             from frachybrid.hybrid.simulate import simulate
 
+            if sampled:
+                raise ModelError(
+                    "sampled=True is for a scenario's [discrete] section; a loop's study simulates "
+                    "the loop as given (a Loop with a discrete controller is the sampled run)"
+                )
             r = simulate(self.loop, **settings)
-            return SimulationReport(r, clean(_summary(self.name, r, dict(settings))))
+            return SimulationReport(r, clean(_summary(self.name, r, _run_settings(r, settings))))
         if settings:
             raise ModelError(f"{self.name}: a scenario's simulation settings are its [simulation] section")
         if sampled not in self._simulations:
@@ -495,12 +498,16 @@ def clean(v: Any) -> Any:
     return str(v)
 
 
+def _run_settings(r: Any, given: dict[str, Any]) -> dict[str, Any]:
+    """The settings a run was given, with the memory policy and method it used."""
+    return {**given, **{k: r.settings[k] for k in ("memory", "method") if k in r.settings}}
+
+
 def _summary(name: str, r: Any, settings: dict[str, Any]) -> dict[str, Any]:
     """A run's JSON summary: metrics, reset and switch times, Zeno, divergence, growth, settings."""
     m = r.metrics()
     metrics = {k: m[k] for k in m if k != "limit_cycle"}
     metrics["limit_cycle"] = dict(m["limit_cycle"])
-    settings.update({k: r.settings[k] for k in ("memory", "method") if k in r.settings})
     z, g = r.zeno, r.growth
     return {
         "scenario": name,
@@ -533,9 +540,8 @@ def _simulate_scenario(s: sc.Scenario, sampled: bool) -> SimulationReport:
         raise ScenarioError(s.name, ["simulation: missing (required to simulate: t_final and dt)"])
     kw = build.simulate_kwargs(sim)
     r = simulate(build.build_loop(s, build.build_discrete(s) if sampled else None), **kw)
-    settings: dict[str, Any] = dict(kw)
-    summary = _summary(s.name, r, settings)
+    settings = _run_settings(r, kw)
     settings.update({"derivative_filter": sim.derivative_filter, "steps": round(sim.t_final / sim.dt)})
     if sampled and s.discrete is not None:
         settings["sampled"] = s.discrete.model_dump()
-    return SimulationReport(r, clean(summary))
+    return SimulationReport(r, clean(_summary(s.name, r, settings)))
