@@ -14,6 +14,13 @@ that only build error messages are not mutated (``do_not_mutate_patterns``): a c
 changes no number a user sees.  The run resumes where it stopped (mutmut keeps its state in
 ``mutants/``); ``--fresh`` starts over.
 
+``--recheck`` runs again only the last run's non-equivalent survivors with the current tests and
+merges their new verdicts into the last run's (kept in ``mutants/verdicts.json``): after a test is
+added, minutes instead of a whole run.  (Changing ``[tool.mutmut]``'s test selection makes mutmut
+forget every verdict; the merged file keeps them.)  It refuses when a mutated source file changed
+after that run: mutmut then makes that file's mutants again, from coverage measured on the mutated
+tree, and their names no longer match the last run's; run ``--fresh`` for its module instead.
+
 ``--modules`` takes module patterns (``frachybrid.frequency.*``, ``frachybrid.metrics``; fnmatch,
 ``*`` spans dots): only their mutants are run and tabulated.  Survivors that are *equivalent*
 mutants (no input can tell them from the original) are listed with the reason in
@@ -29,6 +36,7 @@ from __future__ import annotations
 
 import argparse
 import fnmatch
+import json
 import re
 import shutil
 import subprocess
@@ -40,6 +48,7 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
 SURVIVORS = Path(__file__).resolve().parent / "mutation_survivors.toml"
+VERDICTS = ROOT / "mutants" / "verdicts.json"
 
 
 def _results() -> dict[str, str]:
@@ -77,6 +86,46 @@ def equivalent_survivors(path: Path = SURVIVORS) -> dict[str, str]:
     return {name: str(entry["reason"]) for name, entry in data.get("equivalent", {}).items()}
 
 
+def merge(previous: dict[str, str], fresh: dict[str, str], names: list[str]) -> dict[str, str]:
+    """The last run's verdicts with those of ``names`` from ``fresh`` (a name the re-run did not
+    reach keeps its old verdict)."""
+    out = dict(previous)
+    out.update({n: fresh[n] for n in names if fresh.get(n, "not checked") != "not checked"})
+    return out
+
+
+def _changed_sources() -> list[str]:
+    """Package files modified after the last run's verdicts were written."""
+    if not VERDICTS.exists():
+        return []
+    stamp = VERDICTS.stat().st_mtime
+    src = ROOT / "src"
+    return sorted(str(p.relative_to(src)) for p in src.rglob("*.py") if p.stat().st_mtime > stamp)
+
+
+def _verdicts() -> dict[str, str]:
+    """The merged verdicts of the last run (``--recheck`` updates them), else mutmut's own."""
+    if VERDICTS.exists():
+        return dict(json.loads(VERDICTS.read_text(encoding="utf-8")))
+    return _results()
+
+
+def _mutmut_run(children: int, names: list[str]) -> bool:
+    """``mutmut run`` of ``names`` (patterns; all mutants when empty); True when it failed."""
+    run = subprocess.run(
+        [sys.executable, "-m", "mutmut", "run", "--max-children", str(children), *names],
+        cwd=ROOT,
+        check=False,
+        capture_output=True,
+        text=True,
+    )
+    if run.returncode != 0:  # e.g. a selected test failing in the unmutated stats run
+        tail = (run.stdout + run.stderr).strip().splitlines()[-30:]
+        print(f"mutmut run failed (exit {run.returncode}); its last lines:\n" + "\n".join(tail))
+        return True
+    return False
+
+
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument(
@@ -86,27 +135,39 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--fresh", action="store_true", help="delete mutants/ and start over")
     p.add_argument("--report-only", action="store_true", help="only print the table of the last run")
     p.add_argument("--max-rate", type=float, default=0.05, help="allowed non-equivalent surviving share")
+    p.add_argument("--recheck", action="store_true", help="run the last run's survivors again and merge")
     args = p.parse_args(argv)
     if args.fresh:
         shutil.rmtree(ROOT / "mutants", ignore_errors=True)
     patterns = mutant_patterns(args.modules) if args.modules else []
+    equivalent = equivalent_survivors()
     t0 = time.perf_counter()
-    if not args.report_only:
-        run = subprocess.run(
-            [sys.executable, "-m", "mutmut", "run", "--max-children", str(args.children), *patterns],
-            cwd=ROOT,
-            check=False,
-            capture_output=True,
-            text=True,
-        )
-        if run.returncode != 0:  # e.g. a selected test failing in the unmutated stats run
-            tail = (run.stdout + run.stderr).strip().splitlines()[-30:]
-            print(f"mutmut run failed (exit {run.returncode}); its last lines:\n" + "\n".join(tail))
+    if args.recheck:
+        changed = _changed_sources()
+        if changed:
+            print(
+                "--recheck: changed since the last run (run --fresh for their modules): " + ", ".join(changed)
+            )
             return 2
-    status = _results()
+        previous = _verdicts()
+        names = [n for n, st in previous.items() if st == "survived" and n not in equivalent]
+        names = [n for n in names if not patterns or any(fnmatch.fnmatch(n, pt) for pt in patterns)]
+        if not names:
+            print("nothing to recheck: the last run left no non-equivalent survivors here")
+            return 0
+        if _mutmut_run(args.children, names):
+            return 2
+        status = merge(previous, _results(), names)
+    elif args.report_only:
+        status = _verdicts()
+    else:
+        if _mutmut_run(args.children, patterns):
+            return 2
+        status = _results()
+    VERDICTS.parent.mkdir(exist_ok=True)
+    VERDICTS.write_text(json.dumps(status, indent=0, sort_keys=True), encoding="utf-8")
     if patterns:
         status = {n: s for n, s in status.items() if any(fnmatch.fnmatch(n, pt) for pt in patterns)}
-    equivalent = equivalent_survivors()
     table: dict[str, Counter[str]] = defaultdict(Counter)
     survivors: dict[str, list[str]] = defaultdict(list)
     for name, st in status.items():

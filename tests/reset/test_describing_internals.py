@@ -244,3 +244,172 @@ def test_higher_harmonics_come_as_columns():
     split = fh.clegg(1.0, 0.5)
     assert describing_function(split, [1.0, 2.0], harmonics=5).shape == (2, 3)
     assert describing_function(split, [1.0, 2.0]).shape == (2,)
+
+
+# ------------------------------------------------- the restart steady state from one half period
+SHAPED_FORE = "1/(s+1)"  # a lag of 45° at 1 rad/s: the resets come 45° after e's zero crossings
+
+
+def test_the_half_period_solve_defaults_to_1e_8():
+    """CI^0.5 under restart: the default tolerance gives the exact DF (``cialpha_df``) to ~1e-8."""
+    H = dfm.periodic_restart_hosidf(fh.clegg(1.0, 0.5), [1.0], [1])
+    exact = cialpha_df([1.0], 0.5)[0]
+    assert abs(H[0, 0] - exact) < 1e-7 * abs(exact)
+
+
+@pytest.mark.parametrize("tol", [0.0, -1e-3, math.nan])
+def test_the_half_period_tolerance_is_checked(tol):
+    with pytest.raises(fh.ModelError, match="tol"):
+        dfm.periodic_restart_hosidf(fh.clegg(1.0, 0.5), [1.0], [1], tol=tol)
+
+
+def test_the_half_period_stops_at_the_first_doubling_that_agrees():
+    """A loose tolerance is met by 256 against 512 steps: the result is the 512-step solve, rotated
+    from the reset's time frame (θ = 45° here) back to e's."""
+    C = fh.fore(1.0, alpha=0.5).with_shaping(SHAPED_FORE)
+    theta = math.pi / 4
+    assert dfm.reset_phase(C, [1.0])[0] == pytest.approx(theta, abs=1e-15)
+    H = dfm.periodic_restart_hosidf(C, [1.0], [1, 3], tol=0.5)
+    t, u = dfm._half_period(C, 1.0, 512, theta)
+    expected = dfm._half_harmonics(t, u, 1.0, [1, 3]) * np.exp(-1j * np.array([1, 3]) * theta)
+    assert np.array_equal(H[0], expected)
+
+
+def test_the_half_period_tolerance_is_relative_to_the_harmonics():
+    """Scaling the output by 1e-6 scales the result and changes no step count."""
+    one = fh.ResetController(-1.0, 1.0, 1.0, 0.0, 0.5, fh.ZeroCrossing(), A_R=0.5)
+    small = fh.ResetController(-1.0, 1.0, 1e-6, 0.0, 0.5, fh.ZeroCrossing(), A_R=0.5)
+    h1 = dfm.periodic_restart_hosidf(one, [1.0], [1, 3], tol=1e-8)
+    h2 = dfm.periodic_restart_hosidf(small, [1.0], [1, 3], tol=1e-8)
+    assert np.allclose(h2 / 1e-6, h1, rtol=1e-12, atol=0)
+
+
+def test_the_half_period_budget_is_the_stated_one(monkeypatch):
+    monkeypatch.setattr(dfm, "MAX_HALF_STEPS", 1024)
+    with pytest.raises(fh.AnalysisError, match="within 1024 steps per half period"):
+        dfm.periodic_restart_hosidf(fh.clegg(1.0, 0.5), [1.0], [1], tol=1e-15)
+
+
+def test_the_half_period_names_a_singular_reset():
+    """A_r = 0 keeps the state through the half period (Φ = 1), and A_R = -1 makes I + A_R Φ zero."""
+    C = fh.ResetController(0.0, 1.0, 1.0, 0.0, 0.5, fh.ZeroCrossing(), A_R=-1.0)
+    with pytest.raises(fh.ModelError, match=r"I \+ A_R Φ\(π/ω\) is singular"):
+        dfm.periodic_restart_hosidf(C, [1.0], [1])
+
+
+# ------------------------------------------------------------- keep, in the frequency domain
+def test_keep_hosidf_reaches_any_harmonic():
+    """CI^0.5 under keep: harmonics up to 23 (beyond the pseudo-sensitivity's default 21) equal
+    the closed forms."""
+    ks = list(range(1, 24, 2))
+    H = dfm.keep_hosidf(fh.clegg(1.0, 0.5), [1.0, 4.0], ks)
+    closed = np.stack([cialpha_df([1.0, 4.0], 0.5, k, "keep") for k in ks], axis=1)
+    assert np.allclose(H, closed, rtol=1e-12, atol=0)
+
+
+def test_keep_without_a_closed_form_is_solved_in_the_frequency_domain():
+    """A CI^0.5 that keeps half its value has no closed form; under keep the default method is the
+    exact frequency-domain solution, not a simulation."""
+    half = fh.ResetController(0.0, 1.0, 1.0, 0.0, 0.5, fh.ZeroCrossing(), A_R=0.5)
+    assert dfm._auto_method(half, "keep") == "periodic"
+    H = fh.hosidf(half, [1.0, 3.0], n=[1, 3], memory="keep")
+    assert np.array_equal(H, dfm.keep_hosidf(half, [1.0, 3.0], [1, 3]))
+
+
+# ------------------------------------------------------------- which method answers, and why
+_CI05 = fh.ResetController(0.0, 1.0, 1.0, 0.0, 0.5, fh.ZeroCrossing())  # CI^0.5
+_FORE05 = fh.ResetController(-1.0, 1.0, 1.0, 0.0, 0.5, fh.ZeroCrossing())  # fractional, own dynamics
+_HALF05 = fh.ResetController(0.0, 1.0, 1.0, 0.0, 0.5, fh.ZeroCrossing(), A_R=0.5)  # keeps half
+_MIXED = fh.ResetController(  # an integer FORE state and a pure CI^0.5 state, both fully reset
+    [[-1.0, 0.0], [0.0, 0.0]], [1.0, 1.0], [1.0, 1.0], 0.0, [1.0, 0.5], fh.ZeroCrossing()
+)
+_COUPLED05 = fh.ResetController(  # fractional states coupled through A_r
+    [[0.0, 0.0], [1.0, -1.0]], [1.0, 0.0], [0.0, 1.0], 0.0, 0.5, fh.ZeroCrossing()
+)
+
+
+@pytest.mark.parametrize(
+    ("make", "memory", "method"),
+    [
+        (fh.clegg, "restart", "closed_form"),
+        (lambda: COUPLED, "keep", "closed_form"),  # integer order: any A_r, partial A_R
+        (lambda: _CI05, "restart", "closed_form"),
+        (lambda: _CI05, fh.Keep(), "closed_form"),  # a policy instance, not only its name
+        (lambda: _CI05, fh.Restart(), "closed_form"),
+        (lambda: _MIXED, "restart", "closed_form"),  # the integer state's own dynamics are allowed
+        (lambda: _CI05, "oustaloup", "numerical"),
+        (lambda: _CI05, fh.Diffusive("erase"), "periodic"),
+        (lambda: _CI05, "diffusive-dc-jump", "periodic"),
+        (lambda: _CI05.with_shaping("1/(s+1)"), "restart", "periodic"),
+        (lambda: _FORE05, "restart", "periodic"),
+        (lambda: _FORE05, "keep", "numerical"),  # a fractional reset state with its own dynamics
+        (lambda: fh.ResetController(-1.0, 1.0, 1.0, 0.0, 1.5, fh.ZeroCrossing()), "restart", "numerical"),
+        (lambda: _HALF05, "restart", "periodic"),
+        (lambda: _HALF05, "keep", "periodic"),
+        (lambda: _COUPLED05, "restart", "periodic"),
+        (lambda: _COUPLED05, "keep", "numerical"),  # its second reset state has its own dynamics
+    ],
+)
+def test_the_method_chosen_for_each_element_and_memory(make, memory, method) -> None:
+    assert dfm._auto_method(make(), memory) == method
+
+
+@pytest.mark.parametrize(
+    ("memory", "name", "rule"),
+    [
+        ("restart", "restart", None),
+        (fh.Restart(), "restart", None),
+        (fh.Keep(), "keep", None),
+        ("oustaloup", None, None),
+        (fh.Diffusive("project"), None, "project"),
+        ("diffusive-scale", None, "scale"),
+        ("diffusive", None, "erase"),
+        (None, None, None),
+    ],
+)
+def test_memory_names_and_diffusive_rules(memory, name, rule) -> None:
+    assert dfm._memory_name(memory) == name
+    assert dfm._diffusive_rule(memory) == rule
+
+
+@pytest.mark.parametrize(
+    ("A_r", "A_R", "splits"),
+    [
+        ([[-1.0, 0.0], [0.0, 0.0]], [[0.0, 0.0], [0.0, 1.0]], True),
+        ([[-1.0, 0.5], [0.0, 0.0]], [[0.0, 0.0], [0.0, 1.0]], False),  # coupled dynamics
+        ([[-1.0, 0.0], [0.0, 0.0]], [[0.0, 0.5], [0.0, 1.0]], False),  # a coupled reset
+        ([[-1.0, 0.0], [0.0, 0.0]], [[0.5, 0.0], [0.0, 1.0]], False),  # a partial reset
+    ],
+)
+def test_which_elements_split_into_single_states(A_r, A_R, splits) -> None:
+    C = fh.ResetController(A_r, [1.0, 1.0], [1.0, 1.0], 0.0, 0.5, fh.ZeroCrossing(), A_R=A_R)
+    assert dfm._splits_into_states(C) is splits
+
+
+def test_a_diffusive_policy_brings_its_own_tolerance() -> None:
+    """method='periodic' under Diffusive(tol=...): the modes' tolerance is the smaller of the
+    policy's and the call's."""
+    from frachybrid.reset.diffusive_hosidf import diffusive_hosidf
+
+    got = fh.describing_function(_CI05, [1.0], "periodic", 1, fh.Diffusive("erase", tol=1e-3), tol=1.0)
+    assert np.array_equal(got, diffusive_hosidf(_CI05, np.array([1.0]), [1], "erase", tol=1e-3)[:, 0])
+    by_name = fh.describing_function(_CI05, [1.0], "periodic", 1, "diffusive-erase", tol=1e-2)
+    assert np.array_equal(by_name, diffusive_hosidf(_CI05, np.array([1.0]), [1], "erase", tol=1e-7)[:, 0])
+
+
+def test_hosidf_defaults_to_a_tolerance_of_1e_4() -> None:
+    got = fh.hosidf(_FORE05, [1.0])
+    assert np.array_equal(got, fh.describing_function(_FORE05, [1.0], "periodic", 1, "restart", tol=1e-4))
+
+
+@pytest.mark.parametrize(("n", "match"), [(0, r"\bn\b"), ([1, True], r"\bn\b"), ([1, 0], r"\bn\b")])
+def test_hosidf_harmonics_are_checked_by_name(n, match) -> None:
+    with pytest.raises(fh.ModelError, match=match):
+        fh.hosidf(fh.clegg(), [1.0], n=n)
+
+
+def test_hosidf_names_its_methods() -> None:
+    with pytest.raises(
+        fh.ModelError, match="method must be 'auto', 'closed_form', 'periodic' or 'numerical'"
+    ):
+        fh.hosidf(fh.clegg(), [1.0], method="bogus")

@@ -87,3 +87,45 @@ def test_bad_arguments_are_refused_by_name(kwargs, match):
     args = {"rule": "erase", "ks": [1], **kwargs}
     with pytest.raises(ModelError, match=match):
         diffusive_hosidf(fh.clegg(1.0, 0.5), [1.0], args["ks"], args["rule"])
+
+
+@pytest.mark.parametrize(("rule", "memory"), [("erase", "restart"), ("dc-jump", "keep")])
+def test_closed_forms_hold_off_the_unit_frequency(rule: str, memory: str) -> None:
+    """The modes cover PERIODS periods of each frequency, whatever it is: at 0.2 and 3 rad/s the
+    CI^0.5's erase and dc-jump HOSIDFs are its restart and keep closed forms."""
+    w = np.array([0.2, 3.0])
+    H = diffusive_hosidf(fh.clegg(1.0, 0.5), w, [1, 3], rule)
+    ref = np.stack([cialpha_df(w, 0.5, k, memory) for k in (1, 3)], axis=1)
+    assert np.allclose(H, ref, rtol=0, atol=1e-9 * np.abs(ref).max())
+
+
+def test_scale_on_a_partially_reset_state_beside_an_integer_one() -> None:
+    """An integer FORE state (fully reset) and a CI^0.5 state keeping half its value, under the
+    scale rule (the fractional state's modes sit after the integer state's column): exactly in the
+    modes against the simulated periodic steady state under the same policy."""
+    C = fh.ResetController(
+        [[-1.0, 0.0], [0.0, 0.0]],
+        [1.0, 1.0],
+        [1.0, 1.0],
+        0.0,
+        [1.0, 0.5],
+        fh.ZeroCrossing(),
+        A_R=[[0.0, 0.0], [0.0, 0.5]],
+    )
+    H = diffusive_hosidf(C, [1.5], [1, 3], "scale")
+    N = fh.describing_function(C, [1.5], "numerical", 3, fh.Diffusive("scale"), tol=1e-5)
+    assert np.allclose(H, N, rtol=0, atol=2e-6 * np.abs(N).max())
+
+
+def test_scale_refuses_a_reset_row_that_reads_another_state() -> None:
+    C = fh.ResetController(
+        [[-1.0, 0.0], [0.0, 0.0]],
+        [1.0, 1.0],
+        [1.0, 1.0],
+        0.0,
+        [1.0, 0.5],
+        fh.ZeroCrossing(),
+        A_R=[[0.0, 0.0], [0.3, 0.5]],
+    )
+    with pytest.raises(ModelError, match="scale rule is linear only"):
+        diffusive_hosidf(C, [1.5], [1], "scale")

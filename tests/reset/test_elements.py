@@ -197,6 +197,7 @@ def test_coupled_fractional_element_under_keep_against_the_simulator() -> None:
         (lambda: fh.cglp(1.0, 10.0, 0.0, k=math.nan), "k"),
         (lambda: fh.cglp(1.0, 10.0, 0.0, alpha=2.5), "alpha"),
         (lambda: fh.pi_cglp(math.nan, 1.0, 1.0, 10.0, 0.0), "kp"),
+        (lambda: fh.pi_cglp(1.0, -1.0, 1.0, 10.0, 0.0), "omega_i"),
         (lambda: fh.pi_cglp(1.0, 1.0, -1.0, 10.0, 0.0), "omega_r"),
         (lambda: fh.pi_cglp(1.0, 1.0, 1.0, -10.0, 0.0), "omega_f"),
         (lambda: fh.pi_cglp(1.0, 1.0, 10.0, 5.0, 0.0), "omega_f must exceed"),
@@ -266,3 +267,31 @@ def test_cglp_bases_with_orders_and_corners_off_one() -> None:
     np.testing.assert_allclose(got, 0.8 * (1 + 0.3 / s) * gfore * lead, rtol=1e-10)
     got = _response(fh.pi_cglp(0.8, 0.3, 2.0, 30.0, 0.2))
     np.testing.assert_allclose(got, 0.8 * (1 + 0.3 / s) / (s / 2.0 + 1.0) * lead, rtol=1e-10)
+
+
+def test_sore_defaults_are_a_full_reset_and_unit_gain() -> None:
+    default, explicit = fh.sore(3.0, 0.4), fh.sore(3.0, 0.4, 0.0, 1.0)
+    for field in ("A_r", "B_r", "C_r", "A_R"):
+        assert np.array_equal(getattr(default, field), getattr(explicit, field))
+    assert np.array_equal(default.A_R, np.zeros((2, 2)))
+
+
+@pytest.mark.parametrize(("r", "f"), [(1.5, 10.0), (10.0, 1.5)])
+def test_cglp_design_takes_any_ratio_above_one(r: float, f: float) -> None:
+    d = fh.cglp_design(5.0, 8.0, r=r, f=f)
+    assert d.omega_r == pytest.approx(8.0 / r, rel=1e-15)
+    assert d.omega_f == pytest.approx(8.0 * f, rel=1e-15)
+
+
+def test_cglp_design_refuses_a_unit_ratio() -> None:
+    with pytest.raises(ModelError, match=r"\bf\b"):
+        fh.cglp_design(20.0, 5.0, f=1.0)
+
+
+@pytest.mark.parametrize("theta", [10.0, 17.3, 45.0])
+def test_cglp_design_reaches_the_lead_to_round_off(theta: float) -> None:
+    """The partial reset is solved to 1e-14 (brentq's default 2e-12 missed 10° by 2e-12°)."""
+    d = fh.cglp_design(theta, 8.0)
+    assert abs(d.theta - theta) <= 1e-12
+    N = fh.describing_function(d.element(), [8.0])[0]
+    assert abs(math.degrees(np.angle(N)) - theta) <= 1e-11

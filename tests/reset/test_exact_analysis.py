@@ -755,3 +755,91 @@ def test_best_beta_searches_past_a_finite_end_of_an_unbounded_interval():
         np.array([1.0]), np.array([-2.0]), 1.0, -2.0, lambda x: 1.0 / (1.0 + ((x - 50) / 50) ** 2)
     )
     assert beta == pytest.approx(50.0, rel=1e-6)
+
+
+# ------------------------------------------------------------- the Poincaré map's starting guesses
+LAG2 = "1/(s^2+0.5*s+1)"  # second order: the post-reset velocity differs from reset to reset
+
+
+def _simulated_resets(loop, t_final, dt, memory=None):
+    return [e for e in fh.simulate(loop, t_final, dt, memory=memory).events if e.kind == "reset"]
+
+
+def test_guesses_are_the_last_simulated_resets():
+    """One and two resets per period start from the post-reset state one and two resets back and
+    the intervals since, read from a simulation made here (its transient makes each reset differ)."""
+    from frachybrid.reset.limitcycle import _guesses
+
+    loop = fh.Loop(LAG2, fh.clegg(1.0))
+    ev = _simulated_resets(loop, 20.0, 1e-3)
+    times = np.array([e.time for e in ev])
+    g = _guesses(loop, 3, None, None, 20.0, 1e-3)
+    for k in (1, 2):
+        assert np.array_equal(g[k][0], ev[-1 - k].state_after)
+        assert np.allclose(g[k][1], np.diff(times[-1 - k :]), rtol=0, atol=1e-12)
+    assert not np.allclose(ev[-2].state_after, ev[-3].state_after)  # the check can tell them apart
+
+
+def test_guesses_from_a_given_period_split_it_in_two():
+    from frachybrid.reset.limitcycle import _guesses
+
+    x = np.array([1.0, -0.5, 0.0])
+    g = _guesses(fh.Loop(LAG2, fh.clegg(1.0)), 3, 3.0, x, None, None)
+    assert np.array_equal(g[1][1], [3.0])
+    assert np.array_equal(g[2][1], [1.5, 1.5])
+    assert np.array_equal(g[1][0], x)
+    assert np.array_equal(g[2][0], x)
+
+
+def test_diffusive_guesses_replay_the_simulated_resets_on_the_modes():
+    """Under a diffusive memory the reset instants of the simulation (made here with that memory:
+    dc-jump's instants differ from the default policy's) are replayed on the modes; back in the
+    loop's coordinates the replayed post-reset states are the simulated ones."""
+    from frachybrid.reset.limitcycle import _diffusive_guesses, _ResetToReset
+
+    loop = fh.Loop(LAG2, fh.clegg(1.0, 0.75))
+    memory = fh.Diffusive("dc-jump")
+    ev = _simulated_resets(loop, 20.0, 1e-3, memory)
+    times = np.array([e.time for e in ev])
+    assert not np.allclose(times[:4], [e.time for e in _simulated_resets(loop, 20.0, 1e-3)][:4])
+    rmap = _ResetToReset.of(loop, memory, 20.0, 1e-3)
+    g = _diffusive_guesses(loop, rmap, memory, 20.0, 1e-3)
+    for k in (1, 2):
+        assert np.allclose(rmap.to_x(g[k][0]), ev[-1 - k].state_after, rtol=0, atol=1e-9)
+        assert np.allclose(g[k][1], np.diff(times[-1 - k :]), rtol=0, atol=1e-12)
+    assert not np.allclose(ev[-2].state_after, ev[-3].state_after)
+
+
+@pytest.mark.parametrize(("t_final", "enough"), [(7.0, False), (9.0, True)])  # resets at 6.43, 7.79, 10.7
+def test_diffusive_guesses_need_four_resets(t_final, enough):
+    from frachybrid.reset.limitcycle import _diffusive_guesses, _ResetToReset
+
+    loop = fh.Loop(LAG2, fh.clegg(1.0, 0.75))
+    memory = fh.Diffusive("dc-jump")
+    assert len(_simulated_resets(loop, t_final, 1e-3, memory)) == (4 if enough else 3)
+    rmap = _ResetToReset.of(loop, memory, t_final, 1e-3)
+    assert (_diffusive_guesses(loop, rmap, memory, t_final, 1e-3) is not None) == enough
+
+
+def test_df_margins_find_a_crossover_on_a_narrow_resonance():
+    """``P = k s ω0²/(s² + 2ζω0 s + ω0²)`` with a Clegg integrator: ``|N P| = 1.62 k`` far below the
+    resonance, so ``|N P|`` crosses 1 only on the resonance peak (ζ = 0.01, ω0 = 100 rad/s, a band
+    about 1 % wide), which the default grid must bracket.  The reference crossing is found here on a
+    dense grid around ω0 from the closed-form DF."""
+    from scipy.optimize import brentq
+
+    k, z, w0 = 0.0148, 0.01, 100.0
+    plant = f"{k * w0**2}*s/(s^2+{2 * z * w0}*s+{w0**2})"
+
+    def gain(w):
+        s = 1j * w
+        return np.abs((1 + 4j / math.pi) / s * k * w0**2 * s / (s**2 + 2 * z * w0 * s + w0**2))
+
+    w = np.linspace(90.0, 110.0, 200_001)
+    above = gain(w) > 1
+    assert above.any()
+    assert gain(np.array([1e-3, 1.0, 1e4])).max() < 1
+    i = int(np.argmax(above))
+    wc_ref = brentq(lambda x: gain(np.array([x]))[0] - 1, w[i - 1], w[i], xtol=1e-13)
+    wc, _ = describing_function_margins(fh.clegg(1.0), plant)
+    assert wc == pytest.approx(wc_ref, rel=1e-12)

@@ -247,7 +247,6 @@ class _Problem:
     C: Any
     R: NDArray[np.bool_]
     blocks: Any  # callable: |s| grid -> (G_wz, G_uz, G_wy, G_uy) responses
-    unity: bool
 
 
 def _state_space_response(p: Any, sabs: NDArray[np.float64]) -> NDArray[np.complex128]:
@@ -314,7 +313,7 @@ def _checked(loop: Any, memory: Any) -> _Problem:
             loop.controller,
             not all(_integer(G) for G in (loop.G_wz, loop.G_uz, loop.G_wy, loop.G_uy)),
         )
-        blocks, unity = _lure_blocks(loop), False
+        blocks = _lure_blocks(loop)
     elif isinstance(loop, Loop):
         C = loop.controller.reset
         if C is None:
@@ -330,7 +329,7 @@ def _checked(loop: Any, memory: Any) -> _Problem:
                 "its zero crossing is not defined by the two-resets model (use a strictly proper plant)"
             )
         fractional = not np.all(p.alpha == 1.0)
-        blocks, unity = _unity_blocks(p, loop.feedforward), True
+        blocks = _unity_blocks(p, loop.feedforward)
     else:
         raise ModelError(f"loop must be a frachybrid.Loop or a LureLoop, got {type(loop).__name__}")
     R = _checked_controller(C)
@@ -340,7 +339,7 @@ def _checked(loop: Any, memory: Any) -> _Problem:
             "model (linear flow plus jumps) is the loop under memory='keep'; under restart a reset "
             "also cuts fractional memory, which no linear model describes: simulate instead"
         )
-    return _Problem(C, R, blocks, unity)
+    return _Problem(C, R, blocks)
 
 
 def pseudo_sensitivity(

@@ -370,7 +370,7 @@ def reset_phase(element: ResetController, omega: ArrayLike) -> NDArray[np.float6
     return np.asarray(np.mod(-np.angle(element.shaping.freqresp(w)), math.pi))
 
 
-def _solve(M: NDArray[np.complex128], b: NDArray[np.complex128], what: str) -> NDArray[np.complex128]:
+def _solve(M: NDArray[Any], b: NDArray[Any], what: str) -> NDArray[Any]:
     if np.linalg.cond(M) > 1e13:
         raise ModelError(f"no periodic steady state: {what} is singular")
     return np.asarray(np.linalg.solve(M, b))
@@ -705,7 +705,7 @@ MAX_HALF_STEPS = 2**17
 
 
 def _half_period(
-    element: ResetController, w: float, m: int, theta: float = 0.0
+    element: ResetController, w: float, m: int, theta: float
 ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     """Times and output over the first half period of the restart steady state, ``m`` steps.
 
@@ -724,9 +724,7 @@ def _half_period(
     F = solve_fde(A, alpha, np.zeros(n), h, dt, forcing=lambda t: np.outer(np.sin(w * t + theta), B)).x
     Phi = np.stack(cols, axis=2)  # (m+1, n, n)
     R = np.asarray(element.A_R)
-    x0 = np.real(
-        _solve((np.eye(n) + R @ Phi[-1]).astype(complex), (-R @ F[-1]).astype(complex), "I + A_R Φ(π/ω)")
-    )
+    x0 = _solve(np.eye(n) + R @ Phi[-1], -R @ F[-1], "I + A_R Φ(π/ω)")  # a real system
     x = Phi @ x0 + F
     t = np.linspace(0.0, h, m + 1)
     return t, x @ np.asarray(element.C_r) + element.D_r * np.sin(w * t + theta)

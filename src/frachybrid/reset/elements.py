@@ -133,7 +133,7 @@ def _chain(
     n = len(B)
     R = np.eye(n)
     R[0, 0] = gamma
-    return ResetController(A, B, C, 0.0, alphas, ZeroCrossing(), A_R=R, B_R=np.zeros(n), name="CgLp")
+    return ResetController(A, B, C, 0.0, alphas, ZeroCrossing(), A_R=R, B_R=np.zeros(n))  # named by callers
 
 
 def cglp(omega_r: float, omega_f: float, gamma: float, k: float = 1.0, alpha: float = 1.0) -> ResetController:
