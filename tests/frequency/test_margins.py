@@ -26,10 +26,13 @@ def test_margins_match_python_control(L):
     from hypothesis import assume, note
 
     note(f"num={list(map(float, L.num[0][0]))} den={list(map(float, L.den[0][0]))}")
-    # |L(0)| within 1e-9 of 1: the crossover sits near ω = 0 where log|L| departs from 0 by less than
+    # |L(0)| within 1e-6 of 1: the crossover sits near ω = 0 where log|L| departs from 0 by less than
     # its round-off over decades (1 + 1e-14 crosses at 1e-7 rad/s); frachybrid reports no crossing
-    # that exists only in round-off, python-control solves |num|² = |den|² and does
-    assume(abs(abs(float(control.dcgain(L))) - 1.0) > 1e-9)
+    # that exists only in round-off, python-control solves |num|² = |den|² and does.  Between, the
+    # root of log|L| = 0 carries the round-off of log|L| (~1e-16) over its slope: a relative error
+    # of about 1e-16 / (2 log|L(0)|), 5e-8 at |L(0)| = 1 + 1e-9 (see
+    # test_a_crossover_near_zero_frequency_is_round_off_limited); from 1e-6 it is below 1e-10
+    assume(abs(abs(float(control.dcgain(L))) - 1.0) > 1e-6)
     gm, pm, wpc, wgc = control.margin(L)
     m = fh.margins(tf(L))
     if math.isfinite(pm) and not math.isnan(wgc):
@@ -168,3 +171,20 @@ def test_errors_name_the_argument():
 
     with pytest.raises(fh.ModelError, match=r"^plant: "):
         describing_function_margins(fh.clegg(1.0), object())
+
+
+def test_a_crossover_near_zero_frequency_is_round_off_limited():
+    """``L = k/((s+1)(s+2))`` with ``k = 2(1 + 1e-9)``: ``|L|² = 1`` at
+    ``ω² = 2(k² - 4)/(5 + √(25 + 4(k² - 4)))`` (the root of ``ω⁴ + 5ω² + 4 - k² = 0``, evaluated in
+    50 digits for the double ``k``): 4.0000001658e-5 rad/s.  ``log|L|`` is within 1e-9 of 0 there, so
+    its round-off (~1.1e-16) moves the root by 1.1e-16 / (2 log|L(0)|) = 5.5e-8 of itself; the crossover
+    is that close, and no closer is claimed."""
+    from mpmath import mp, mpf, sqrt
+
+    k = 2.000000002
+    with mp.workdps(50):
+        d = mpf(k) ** 2 - 4
+        exact = float(sqrt(2 * d / (5 + sqrt(25 + 4 * d))))
+    m = fh.margins(tf(control.tf([k], [1.0, 3.0, 2.0])))
+    bound = 1.1e-16 / (2 * math.log(k / 2))
+    assert abs(m.gain_crossover - exact) <= 2 * bound * exact

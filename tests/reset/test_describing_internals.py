@@ -413,3 +413,20 @@ def test_hosidf_names_its_methods() -> None:
         fh.ModelError, match="method must be 'auto', 'closed_form', 'periodic' or 'numerical'"
     ):
         fh.hosidf(fh.clegg(), [1.0], method="bogus")
+
+
+def test_the_simulated_periodic_steady_state_is_accurate_to_its_resolution():
+    """A FORE keeping half its state (no split into single states): the simulated steady state's
+    harmonics 1 and 3 equal the closed form to 3e-7 at 4000 points per period (dropping one sample
+    of the period, or one step of its length, costs ~2.5e-4)."""
+    H = describing_function(FORE_HALF, [1.0, 3.0], "numerical", 3, tol=1e-6)
+    ref = linear_reset_hosidf(FORE_HALF, [1.0, 3.0], 3)
+    assert np.allclose(H, ref, rtol=0, atol=2e-6 * np.abs(ref).max())
+
+
+def test_the_feedforward_is_not_part_of_a_simulated_describing_function():
+    """The same FORE with a feedforward (u += 0.7 r): the simulated e -> u harmonics are unchanged."""
+    fed = fh.ResetController(-1.0, 1.0, 1.0, 0.0, 1.0, fh.ZeroCrossing(), A_R=0.5, feedforward=0.7)
+    a = describing_function(FORE_HALF, [1.0], "numerical", 3, tol=1e-6)
+    b = describing_function(fed, [1.0], "numerical", 3, tol=1e-6)
+    np.testing.assert_allclose(b, a, rtol=1e-12, atol=0)

@@ -99,33 +99,22 @@ def test_closed_forms_hold_off_the_unit_frequency(rule: str, memory: str) -> Non
     assert np.allclose(H, ref, rtol=0, atol=1e-9 * np.abs(ref).max())
 
 
+def _fore_beside_ci(A_R) -> fh.ResetController:
+    """An integer FORE state and a CI^0.5 state, both reset by the rows of ``A_R``."""
+    A = [[-1.0, 0.0], [0.0, 0.0]]
+    return fh.ResetController(A, [1.0, 1.0], [1.0, 1.0], 0.0, [1.0, 0.5], fh.ZeroCrossing(), A_R=A_R)
+
+
 def test_scale_on_a_partially_reset_state_beside_an_integer_one() -> None:
-    """An integer FORE state (fully reset) and a CI^0.5 state keeping half its value, under the
-    scale rule (the fractional state's modes sit after the integer state's column): exactly in the
-    modes against the simulated periodic steady state under the same policy."""
-    C = fh.ResetController(
-        [[-1.0, 0.0], [0.0, 0.0]],
-        [1.0, 1.0],
-        [1.0, 1.0],
-        0.0,
-        [1.0, 0.5],
-        fh.ZeroCrossing(),
-        A_R=[[0.0, 0.0], [0.0, 0.5]],
-    )
+    """The FORE state fully reset and the CI^0.5 state keeping half its value, under the scale rule
+    (the fractional state's modes sit after the integer state's column): exactly in the modes
+    against the simulated periodic steady state under the same policy."""
+    C = _fore_beside_ci([[0.0, 0.0], [0.0, 0.5]])
     H = diffusive_hosidf(C, [1.5], [1, 3], "scale")
     N = fh.describing_function(C, [1.5], "numerical", 3, fh.Diffusive("scale"), tol=1e-5)
     assert np.allclose(H, N, rtol=0, atol=2e-6 * np.abs(N).max())
 
 
 def test_scale_refuses_a_reset_row_that_reads_another_state() -> None:
-    C = fh.ResetController(
-        [[-1.0, 0.0], [0.0, 0.0]],
-        [1.0, 1.0],
-        [1.0, 1.0],
-        0.0,
-        [1.0, 0.5],
-        fh.ZeroCrossing(),
-        A_R=[[0.0, 0.0], [0.3, 0.5]],
-    )
     with pytest.raises(ModelError, match="scale rule is linear only"):
-        diffusive_hosidf(C, [1.5], [1], "scale")
+        diffusive_hosidf(_fore_beside_ci([[0.0, 0.0], [0.3, 0.5]]), [1.5], [1], "scale")
