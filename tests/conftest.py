@@ -10,6 +10,14 @@ import os
 
 import numpy as np
 import pytest
+from hypothesis import settings
+
+#: CI (``.ci/run`` sets ``CI``) draws the same property-test examples on every run, so that a
+#: submission's verdict does not depend on the draw; elsewhere each run draws afresh and keeps
+#: exploring (a failing draw is replayed from ``.hypothesis/`` until fixed).
+settings.register_profile("ci", derandomize=True)
+if os.environ.get("CI"):
+    settings.load_profile("ci")
 
 #: Set by mutmut while it runs the tests against mutants (``tools/mutation.py``): its trampolines add
 #: stack frames to every call, so a test of the recursion limits cannot run under it.

@@ -389,12 +389,25 @@ def test_the_budgets_are_the_stated_ones(monkeypatch) -> None:
 
 
 def test_the_tolerance_is_relative_to_the_peak() -> None:
-    """Scaling the exogenous input by 1e-3 scales e and changes no truncation."""
+    """Scaling the exogenous input by 1e-6 scales e and changes no truncation (a plant of relative
+    degree 1, whose harmonics decay slowly: 1701 and 189 harmonics at 0.5 and 3 rad/s)."""
     C = fh.fore(1.0, 0.0, k=1.0)
-    one = fh.pseudo_sensitivity(fh.LureLoop("1", "-1/(s*(s+1))", "0", "1/(s*(s+1))", C), [0.5, 3.0])
-    small = fh.pseudo_sensitivity(fh.LureLoop("0.001", "-1/(s*(s+1))", "0", "0.001/(s*(s+1))", C), [0.5, 3.0])
+    one = fh.pseudo_sensitivity(fh.LureLoop("1", "-1/(s+1)", "0", "1/(s+1)", C), [0.5, 3.0])
+    small = fh.pseudo_sensitivity(fh.LureLoop("1e-6", "-1/(s+1)", "0", "1e-6/(s+1)", C), [0.5, 3.0])
+    assert one.harmonics_used.tolist() == [1701, 189]
     assert np.array_equal(small.harmonics_used, one.harmonics_used)
-    assert np.allclose(small.magnitude, 1e-3 * one.magnitude, rtol=1e-12, atol=0)
+    assert np.allclose(small.magnitude, 1e-6 * one.magnitude, rtol=1e-10, atol=0)
+
+
+def test_the_crossover_grid_centres_on_the_base_loops_crossover() -> None:
+    from frachybrid.reset.closedloop import crossover_grid
+
+    C, plant = fh.fore(1.0, 0.0, k=1.0), "1/(s*(s+1))"
+    wc = fh.margins(C.base() * fh.tf(plant)).gain_crossover
+    w = crossover_grid(C, plant)
+    assert w.size == 200
+    assert w[0] == pytest.approx(wc / 100, rel=1e-12)
+    assert w[-1] == pytest.approx(wc * 100, rel=1e-12)
 
 
 @pytest.mark.parametrize(
@@ -525,6 +538,7 @@ def test_the_phase_grid_spans_the_half_period() -> None:
         ([5.0, -1.0, 1.0, 1.0, 0.0], 1),  # the second counts, the first (a reset) does not
         ([0.0, 1.0, 2.0, 3.0, -5.0], 0),  # nor does the last
         ([0.0, 1.0, 1e-10, 1.0, 0.0], 0),  # a touch within 1e-9 of the peak is no crossing
+        ([0.0, -1.0, 1e-10, -1.0, 0.0], 0),  # nor from below
         ([0.0, 1.0, -2e-9, 1.0, 0.0], 2),  # beyond it, it is
     ],
 )

@@ -259,7 +259,7 @@ def test_the_half_period_solve_defaults_to_1e_8():
 
 @pytest.mark.parametrize("tol", [0.0, -1e-3, math.nan])
 def test_the_half_period_tolerance_is_checked(tol):
-    with pytest.raises(fh.ModelError, match="tol"):
+    with pytest.raises(fh.ModelError, match=r"\btol\b"):
         dfm.periodic_restart_hosidf(fh.clegg(1.0, 0.5), [1.0], [1], tol=tol)
 
 
@@ -430,3 +430,14 @@ def test_the_feedforward_is_not_part_of_a_simulated_describing_function():
     a = describing_function(FORE_HALF, [1.0], "numerical", 3, tol=1e-6)
     b = describing_function(fed, [1.0], "numerical", 3, tol=1e-6)
     np.testing.assert_allclose(b, a, rtol=1e-12, atol=0)
+
+
+def test_the_half_period_solve_carries_the_feedthrough_in_the_resets_frame():
+    """An integer FORE keeping half its state, with feedthrough D_r = 0.4 and a lag in its reset
+    trigger: the half-period solve equals the closed form (the feedthrough's sine is shifted by θ
+    with the states)."""
+    C = fh.ResetController(-1.0, 1.0, 1.0, 0.4, 1.0, fh.ZeroCrossing(), A_R=0.5).with_shaping(SHAPED_FORE)
+    w = [1.0, 2.5]
+    half = dfm.periodic_restart_hosidf(C, w, [1, 3], tol=1e-8)
+    closed = linear_reset_hosidf(C, w, 3)
+    assert np.allclose(half, closed, rtol=0, atol=1e-6 * np.abs(closed).max())
