@@ -158,8 +158,9 @@ def main(argv: list[str] | None = None) -> int:
         if _mutmut_run(args.children, names):
             return 2
         status = merge(previous, _results(), names)
-    elif args.report_only:
-        status = _verdicts()
+    elif args.report_only:  # mutmut's verdicts, the merged ones where mutmut has none
+        kept = _verdicts() if VERDICTS.exists() else {}
+        status = {n: kept.get(n, st) if st == "not checked" else st for n, st in _results().items()}
     else:
         if _mutmut_run(args.children, patterns):
             return 2
