@@ -3,8 +3,10 @@
 Run: ``python benchmarks/app_speed.py``.  Prints, for ``frachybrid app vehicle-fpi``:
 
 1. seconds from launching the server to the first page showing a phase margin (goal ≤ 3 s on 2 cores);
-2. the k_p slider: 20 steps with the keyboard, the time from each step to the phase margin on the
-   page changing (median and 95th percentile; goal ≤ 200 ms);
+2. the k_p slider: one step pressed the moment the phase margin shows (the page still drawing its
+   first response), then, once the first response is drawn and a second has passed, 20 steps with
+   the keyboard: the time from each step to the phase margin on the page changing (median and 95th
+   percentile; goal ≤ 200 ms);
 3. the sampled vehicle response: the time from ticking "simulate the discrete implementation" to the
    page saying the sampled run is drawn (its note above the Bokeh response; goal ≤ 2 s).
 
@@ -77,14 +79,21 @@ def main() -> None:
             t_pm = time.perf_counter() - t0
             handle = page.locator(".fh-slider-kp .noUi-handle").first
             handle.focus()
-            steps = []
-            for _ in range(20):
+
+            def step() -> float:
                 before = _text(page, ".fh-pm")
                 ts = time.perf_counter()
                 handle.press("ArrowRight")
                 while _text(page, ".fh-pm") == before and time.perf_counter() - ts < 10:
                     time.sleep(0.005)
-                steps.append(time.perf_counter() - ts)
+                return time.perf_counter() - ts
+
+            early = step()  # at once, while the page still draws its first response
+            while "continuous run" not in _text(page, ".fh-response-note") and time.perf_counter() - t0 < 60:
+                time.sleep(0.02)
+            t_complete = time.perf_counter() - t0
+            time.sleep(1.0)  # the browser done drawing
+            steps = [step() for _ in range(20)]
             time.sleep(3)  # the last continuous simulation
             ts = time.perf_counter()
             page.locator("input[type=checkbox]").first.check()
@@ -99,6 +108,8 @@ def main() -> None:
     p50, p95 = float(np.median(st)), float(np.percentile(st, 95))
     print(f"server listening after {t_listen:.2f} s")
     print(f"first phase margin on the page after {t_pm:.2f} s (goal 3 s: {t_pm / 3:.2f}x)")
+    print(f"a k_p step pressed at that moment, while the first response is drawn: {1e3 * early:.0f} ms")
+    print(f"first response drawn (the page complete) after {t_complete:.2f} s")
     print(
         f"k_p slider step to the new phase margin: median {1e3 * p50:.0f} ms, 95th percentile {1e3 * p95:.0f} ms "
         f"(goal 200 ms: {p95 / 0.2:.2f}x)"

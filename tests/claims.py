@@ -211,6 +211,13 @@ CLAIMS: dict[str, list[tuple[str, tuple[str, ...] | str]]] = {
     "src/frachybrid/discrete/controller.py": [
         ("from the exact ``K(jω)`` over a band", TERM + "names the reference (" + T_DEFAULT_ACC + ")"),
         ("exact integer part by the prewarped Tustin operator", (T_METHOD_CLAIMS,)),
+        (
+            "(exact at the prewarp frequency ``ω_p``, rad/s)",
+            (
+                "tests/discrete/test_discrete.py::test_prewarped_tustin_matches_python_control",
+                T_METHOD_CLAIMS,
+            ),
+        ),
         ("integer part exact, fractional by CFE", (T_METHOD_CLAIMS,)),
         (
             "and the exact inverse of the biproper",

@@ -75,12 +75,15 @@ SHADOW_TEXT = (
 )
 
 
-#: Server-rendered SVG figures on the page (through every shadow root).
-SVG_FIGURES = (
-    "(() => { const walk = r => Array.from(r.querySelectorAll('*')).reduce((n, e) => n + "
-    "((e.tagName === 'IMG' && (e.getAttribute('src') || '').startsWith('data:image/svg')) || "
-    "(e.tagName.toLowerCase() === 'svg' && e.querySelector('path')) ? 1 : 0) + "
-    "(e.shadowRoot ? walk(e.shadowRoot) : 0), 0); return walk(document); })()"
+#: The SVG figures shown (images with SVG data URIs, inline SVGs with paths; through every shadow
+#: root), each as its length and a 32-bit hash of its source.
+SVG_SOURCES = (
+    "(() => { const hash = s => s.length + ':' + Array.from(s).reduce((h, c) => (h * 31 + "
+    "c.charCodeAt(0)) | 0, 0); const walk = r => Array.from(r.querySelectorAll('*')).flatMap(e => "
+    "((e.tagName === 'IMG' && (e.getAttribute('src') || '').startsWith('data:image/svg')) ? "
+    "[hash(e.getAttribute('src'))] : (e.tagName.toLowerCase() === 'svg' && e.querySelector('path')) ? "
+    "[hash(e.outerHTML)] : []).concat(e.shadowRoot ? walk(e.shadowRoot) : [])); "
+    "return walk(document); })()"
 )
 
 
@@ -174,10 +177,13 @@ def test_phase_margin_follows_the_kp_slider_and_errors_are_inline(server, tmp_pa
         assert _pm(edited) == pytest.approx(min(fh.margins(K1 * g).phase_margin for g in G2), abs=6e-3)
         assert _text(page, ".fh-error").strip() == ""
 
-        # the lazily drawn tabs: each draws its figure when shown, without an error
-        for n, tab in enumerate(("Nyquist", "Nichols", "Closed loop"), start=1):
+        # the lazily drawn tabs (only the shown one is in the page): each draws a figure of its own
+        # when shown, without an error
+        seen: set[str] = set()
+        for tab in ("Nyquist", "Nichols", "Closed loop"):
             page.get_by_text(tab).first.click()
-            page.wait_for_function(SVG_FIGURES + f" >= {n}", timeout=30_000)
+            page.wait_for_function(f"{SVG_SOURCES}.some(s => !{sorted(seen)!r}.includes(s))", timeout=30_000)
+            seen |= set(page.evaluate(SVG_SOURCES))
         assert _text(page, ".fh-error").strip() == ""
 
         shots = Path(os.environ.get("FRACHYBRID_ARTIFACTS", tmp_path))

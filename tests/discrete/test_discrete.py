@@ -263,3 +263,31 @@ def test_restart_and_keep_of_an_integer_order_reset_state(method):
         np.testing.assert_allclose(d[:41], 0.0, atol=1e-12)
         np.testing.assert_allclose(d[41:80], g * e[40], rtol=1e-9)  # after the first reset
         np.testing.assert_allclose(d[81:], g * e[80], rtol=1e-9)  # after the second
+
+
+@pytest.mark.parametrize(
+    ("alpha", "n", "Ts", "prewarp"), [(-0.5, 3, 0.01, 2.0), (-0.71, 5, 0.1, 0.3), (0.4, 2, 1e-3, 50.0)]
+)
+def test_prewarped_tustin_matches_python_control(alpha, n, Ts, prewarp):
+    """The numpy bilinear map of the Oustaloup filters against python-control's sample_system."""
+    import control
+
+    from frachybrid.discrete.controller import _tustin
+
+    sys = fh.oustaloup(alpha, 1e-3, 1e3, n).matrices()
+    ours = _tustin(sys, Ts, prewarp)
+    theirs = control.sample_system(control.ss(*sys), Ts, method="tustin", prewarp_frequency=prewarp)
+    for a, b in zip(ours, (theirs.A, theirs.B, theirs.C, theirs.D), strict=True):
+        np.testing.assert_allclose(a, np.asarray(b), rtol=1e-12, atol=1e-12 * np.max(np.abs(b)))
+
+
+def test_oustaloup_matrices_are_those_of_to_control():
+    z = fh.oustaloup(-0.6, 1e-2, 1e2, 4)
+    ss = z.to_control()
+    for a, b in zip(z.matrices(), (ss.A, ss.B, ss.C, ss.D), strict=True):
+        np.testing.assert_array_equal(a, np.asarray(b))
+    import dataclasses
+
+    improper = dataclasses.replace(z, zeros=np.append(z.zeros, [-1.0] * (len(z.poles) - len(z.zeros) + 1)))
+    with pytest.raises(fh.ModelError, match="improper"):
+        improper.matrices()

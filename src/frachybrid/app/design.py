@@ -215,7 +215,11 @@ class DesignApp:
         self._last_job: tuple[Any, bool] | None = None
         self.response_note = pn.pane.Markdown("", css_classes=["fh-response-note"])
         self.specs = pn.pane.HTML("", css_classes=["fh-specs"])
-        self.busy = pn.indicators.LoadingSpinner(value=False, size=24, name="simulating", visible=False)
+        # shown and hidden by CSS, not by ``visible``: a change of ``visible`` lays the whole page out
+        # again in the browser (the first slider step took 0.9 s, the later ones 0.1-0.2 s)
+        self.busy = pn.indicators.LoadingSpinner(
+            value=False, size=24, name="simulating", styles={"visibility": "hidden"}, css_classes=["fh-busy"]
+        )
         self.tune_button = pn.widgets.Button(name="tune", button_type="primary")
         self.save = pn.widgets.FileDownload(
             callback=self._save_scenario, filename="scenario.toml", label="save scenario"
@@ -242,7 +246,7 @@ class DesignApp:
             ("Nyquist", self.nyquist),
             ("Nichols", self.nichols),
             ("Closed loop |S|, |T|", self.closed_loop),
-            dynamic=False,
+            dynamic=True,  # only the shown tab is in the browser: a first page with one figure
         )
         self.tabs.param.watch(lambda event: self._lazy_views(), "active")
         self.choose.param.watch(self._on_choose, "value")
@@ -400,7 +404,8 @@ class DesignApp:
             self._show_error(ScenarioError(name, [f"could not be read ({type(exc).__name__}: {exc})"]))
 
     def _on_change(self, event: Any) -> None:
-        self._last_edit = time.monotonic()
+        if any(p.box is getattr(event, "obj", None) for p in self.sliders.values()):
+            self._last_edit = time.monotonic()  # a parameter moves: its simulation waits for quiet
         self._remember(event)
         self.refresh()
 
@@ -777,6 +782,7 @@ class DesignApp:
     def _run_simulations(self) -> None:
         """Worker thread: run the pending request until none is left; show each latest result."""
         while True:
+            self._wait_for_quiet(starting=True)
             with self._lock:
                 job, self._pending = self._pending, None
                 if job is None:
@@ -797,14 +803,17 @@ class DesignApp:
                 )
         self._in_document(lambda: self._set_busy(False))
 
-    def _wait_for_quiet(self) -> bool:
-        """Whether to show a finished run: not when a newer request is pending (it is superseded),
-        and not while the user is still moving a control: a new response redraws in the browser, so
-        it waits until :data:`QUIET_S` after the last edit (the phase margin of each step comes
-        first)."""
+    def _wait_for_quiet(self, starting: bool = False) -> bool:
+        """Wait until :data:`QUIET_S` after the last move of a parameter, then say whether to go on.
+
+        Before a run (``starting``): the simulation starts only once the parameters are quiet, so
+        that while a slider moves the two cores go to the phase margins and the browser (a run
+        started on each step made every step 3-4x slower on 2 cores; ``benchmarks/app_speed.py``).
+        After a run: whether to show it, not when a newer request is pending (it is superseded)
+        nor while the user is still moving a control (a new response redraws in the browser)."""
         while True:
             with self._lock:
-                if self._pending is not None:
+                if self._pending is not None and not starting:
                     return False
             quiet = time.monotonic() - self._last_edit
             if quiet >= QUIET_S:
@@ -824,7 +833,7 @@ class DesignApp:
     def _set_busy(self, busy: bool) -> None:
         """The spinner and its label, shown only while a simulation runs."""
         self.busy.value = busy
-        self.busy.visible = busy
+        self.busy.styles = {"visibility": "visible" if busy else "hidden"}
 
 
 COLORS = ("#1f77b4", "#ff7f0e", "#2ca02c", "#d62728", "#9467bd", "#8c564b")
@@ -904,7 +913,8 @@ class _BodeViews:
             else:
                 for r in renderers:
                     r.visible = False
-        self.mag.legend.items = self._items[: len(curves)]  # only the curves drawn
+        if len(self.mag.legend.items) != len(curves):  # only the curves drawn (and no message else)
+            self.mag.legend.items = self._items[: len(curves)]
         self.marks.data = marks
         self.gm.data = gms
 
@@ -943,7 +953,7 @@ class _PhaseView:
         for k, src in enumerate(self.sources):
             if k < len(pairs):
                 src.data = {"w": pairs[k].omega, "d": pairs[k].difference_deg}
-            else:
+            elif len(src.data["w"]):  # an unused line already empty is left alone (no message)
                 src.data = {"w": [], "d": []}
 
 

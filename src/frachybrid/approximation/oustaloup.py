@@ -84,7 +84,24 @@ class ZPKApproximation:
         return len(self.zeros) <= len(self.poles)
 
     def to_control(self) -> Any:
-        """A python-control ``StateSpace``: a cascade of first-order sections."""
+        """A python-control ``StateSpace``: a cascade of first-order sections (:meth:`matrices`)."""
+        import control
+
+        return control.ss(*self.matrices())
+
+    def matrices(
+        self,
+    ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+        """``(A, B, C, D)`` of the cascade of first-order sections, as numpy arrays (``(n, n)``,
+        ``(n, 1)``, ``(1, n)``, ``(1, 1)``; no python-control needed).
+
+        Examples
+        --------
+        >>> import frachybrid as fh
+        >>> A, B, C, D = fh.oustaloup(-0.5, 1e-2, 1e2, 2).matrices()
+        >>> A.shape, B.shape, C.shape, D.shape
+        ((6, 6), (6, 1), (1, 6), (1, 1))
+        """
         if not self.is_proper:
             raise ModelError(
                 f"s^{self.alpha:g} approximation is improper ({len(self.zeros)} zeros, "
@@ -93,7 +110,9 @@ class ZPKApproximation:
         return _cascade(self.zeros, self.poles, self.gain)
 
 
-def _cascade(zeros: NDArray[np.complex128], poles: NDArray[np.complex128], gain: float) -> Any:
+def _cascade(
+    zeros: NDArray[np.complex128], poles: NDArray[np.complex128], gain: float
+) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
     """Lower-triangular state space of ``gain * ∏ (s - z_k)/(s - p_k)``, one state per pole.
 
     Section ``k`` is ``(s - z_k)/(s - p_k) = 1 + (p_k - z_k)/(s - p_k)`` (or
@@ -101,8 +120,6 @@ def _cascade(zeros: NDArray[np.complex128], poles: NDArray[np.complex128], gain:
     section's output.  The matrices are assembled directly, each entry a
     product of at most two section parameters.
     """
-    import control
-
     if np.any(np.abs(np.imag(zeros)) > 0) or np.any(np.abs(np.imag(poles)) > 0):
         raise ModelError("cascade realisation supports real zeros and poles only")
     # pair each pole with the zero nearest to it on a log scale: well-conditioned sections
@@ -125,7 +142,7 @@ def _cascade(zeros: NDArray[np.complex128], poles: NDArray[np.complex128], gain:
         cy = d * cy
         cy[k] += c
         dy = d * dy
-    return control.ss(A, B, cy.reshape(1, n), [[dy]])
+    return A, B, cy.reshape(1, n), np.array([[dy]])
 
 
 #: Band edges (rad/s) an Oustaloup filter may have: its gain ``wh^α`` and the products of its

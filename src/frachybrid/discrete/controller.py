@@ -62,6 +62,23 @@ def _parallel(x: SS, y: SS) -> SS:
     return A, np.vstack([x[1], y[1]]), np.hstack([x[2], y[2]]), x[3] + y[3]
 
 
+def _tustin(sys: SS, Ts: float, prewarp: float) -> SS:
+    """A continuous ``(A, B, C, D)`` mapped by the bilinear rule ``s = c (z - 1)/(z + 1)`` with
+    ``c = ω_p / tan(ω_p Ts / 2)`` (exact at the prewarp frequency ``ω_p``, rad/s).
+
+    The rule is the trapezoidal one with the step ``T = 2/c``: ``Ad = (I - A T/2)⁻¹ (I + A T/2)``,
+    ``Bd = (I - A T/2)⁻¹ B T``, ``Cd = C (I - A T/2)⁻¹``, ``Dd = D + C Bd / 2`` (the same matrices as
+    python-control's ``sample_system(..., "tustin", prewarp_frequency=ω_p)``, a test checks).
+    """
+    A, B, C, D = sys
+    T = 2.0 * math.tan(prewarp * Ts / 2) / prewarp
+    ima = np.eye(A.shape[0]) - 0.5 * T * A
+    Ad = np.linalg.solve(ima, np.eye(A.shape[0]) + 0.5 * T * A)
+    Bd = np.linalg.solve(ima, T * B)
+    Cd = np.linalg.solve(ima.T, C.T).T
+    return tuple(np.asarray(x, dtype=np.float64) for x in (Ad, Bd, Cd, D + 0.5 * (C @ Bd)))  # type: ignore[return-value]
+
+
 def _series(first: SS, second: SS) -> SS:
     """``second ∘ first`` (the output of ``first`` feeds ``second``)."""
     A1, B1, C1, D1 = first
@@ -509,8 +526,6 @@ def _split(beta: float) -> tuple[int, float]:
 def _oustaloup_term(meth: OustaloupTustin, beta: float, Ts: float) -> SS:
     """``s^{-β}``: exact integer part by the prewarped Tustin operator, fractional part by an
     Oustaloup filter mapped with the same prewarped bilinear transform."""
-    import control
-
     from frachybrid.approximation.oustaloup import oustaloup
 
     lo, hi, pw = meth.resolved(Ts)
@@ -519,10 +534,7 @@ def _oustaloup_term(meth: OustaloupTustin, beta: float, Ts: float) -> SS:
     b, a = operator_power(c, np.array([1.0, -1.0]), np.array([1.0, 1.0]), -m)
     out = _tf2ss(b, a)
     if abs(phi) > 1e-12:
-        sys = oustaloup(-phi, lo, hi, meth.order).to_control()
-        d = control.sample_system(control.ss(sys), Ts, method="tustin", prewarp_frequency=pw)
-        frac: SS = tuple(np.asarray(x, dtype=float) for x in (d.A, d.B, d.C, d.D))  # type: ignore[assignment]
-        out = _series(out, frac)
+        out = _series(out, _tustin(oustaloup(-phi, lo, hi, meth.order).matrices(), Ts, pw))
     return out
 
 

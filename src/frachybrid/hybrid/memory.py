@@ -130,8 +130,8 @@ class Coordinates:
         def realise(i: int, a: float) -> Realisation | None:
             if a == 1.0 or i not in expand:
                 return None
-            sys = oustaloup(-float(a), wb, wh, n).to_control()
-            Af, Bf, Cf = np.asarray(sys.A), np.asarray(sys.B)[:, 0], np.asarray(sys.C)[0]
+            A, B, C, _ = oustaloup(-float(a), wb, wh, n).matrices()
+            Af, Bf, Cf = A, B[:, 0], C[0]
             ns = null_space(Af)
             if ns.shape[1] != 1:
                 raise ModelError(f"Oustaloup filter of s^-{a:g} has no unique integrator direction")
