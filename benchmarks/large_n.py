@@ -13,6 +13,10 @@ installed, ``fftw``; see :mod:`frachybrid.timesim.fft`):
    spectra ("setup %"), and making the weights and starting weights alone ("weights %"); and the
    largest error against the exact response ``1 - E_0.8(-t^0.8)``
    (pymittagleffler);
+   With ``--measure`` (FFTW only; about 2 minutes of planning): the floor planned with
+   ``FFTW_MEASURE`` (an out-of-place convolution of ``2^k >= 2N`` points), and the step with its own
+   transforms planned by ``FFTW_MEASURE`` against ``FFTW_ESTIMATE`` (:data:`frachybrid.timesim.fft.PLANNER`),
+   interleaved (plans made afresh for each, medians of 3 after one run that plans);
 2. N = 1e7 in a child process: wall time and peak resident memory beyond the output arrays, in
    bytes per step (the child's ``VmHWM`` after the run, minus its ``VmHWM`` after a warm-up at
    N = 1e3 and the outputs ``t`` and ``y``; Linux).  Until 2026-12-15 this read ``ru_maxrss``,
@@ -123,6 +127,49 @@ def fftw_convolution(x: np.ndarray, threads: int) -> Any:
     return run
 
 
+def measured_floor(x: np.ndarray) -> tuple[float, float]:
+    """(planning s, median s of 5) of the FFTW convolution of ``x`` with itself planned with
+    ``FFTW_MEASURE``, out of place, on the power of two ``>= 2 x.size`` (one thread)."""
+    import pyfftw
+
+    m = 1 << (2 * x.size - 1).bit_length()
+    a = pyfftw.zeros_aligned(m)
+    t0 = time.perf_counter()
+    fa = pyfftw.builders.rfft(a, planner_effort="FFTW_MEASURE", threads=1)
+    inv = pyfftw.builders.irfft(fa.output_array, m, planner_effort="FFTW_MEASURE", threads=1)
+    planning = time.perf_counter() - t0
+
+    def run() -> np.ndarray:
+        a[: x.size] = x
+        s = fa()
+        s *= s
+        return np.asarray(inv(s)[: 2 * x.size - 1])
+
+    np.testing.assert_allclose(run(), fft_convolution(x), atol=1e-6)
+    return planning, median(run, 5)
+
+
+def planner_ab(n: int) -> dict[str, list[float]]:
+    """The step with its FFTW plans made by each planner effort, interleaved (4 rounds of 3)."""
+    from frachybrid.timesim import fft
+
+    be = fft.get_backend("fftw")
+    times: dict[str, list[float]] = {"FFTW_ESTIMATE": [], "FFTW_MEASURE": []}
+    saved = fft.PLANNER
+    try:
+        with fft.use("fftw"):
+            for _ in range(4):
+                for effort, got in times.items():
+                    fft.PLANNER = effort
+                    be._local.plans = None  # plans made afresh with this effort
+                    fh.step(G, n * DT, DT)  # plans (MEASURE: timed once, then from FFTW's wisdom)
+                    got.extend(median(lambda: fh.step(G, n * DT, DT), 1) for _ in range(3))
+    finally:
+        fft.PLANNER = saved
+        be._local.plans = None
+    return times
+
+
 def max_error(t: np.ndarray, y: np.ndarray) -> float:
     """Largest error against the exact step response 1 - E_0.8(-t^0.8) (pymittagleffler, from the
     ``dev`` extra) on 2000 points of the grid; NaN without pymittagleffler."""
@@ -163,6 +210,7 @@ def main() -> None:
 
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="N = 1e5 and 1e6 instead of 1e6 and 1e7")
+    ap.add_argument("--measure", action="store_true", help="the FFTW_MEASURE floor and planner A/B")
     args = ap.parse_args()
     n1, n2 = (100_000, 1_000_000) if args.quick else (1_000_000, 10_000_000)
     x = np.random.default_rng(0).random(n1)
@@ -197,6 +245,15 @@ def main() -> None:
             f"   {name:>8} {t_step:7.3f} {t_step / t_conv:12.1f} {vs_fftw} {t_step / t_pass:11.0f} "
             f"{t_cold:12.3f} {100 * t_setup / t_cold:8.0f} {100 * t_weights / t_cold:9.0f} "
             f"{max_error(r.t, r.y):9.2e}"
+        )
+    if args.measure and t_fftw is not None:
+        planning, t_floor = measured_floor(x)
+        ab = planner_ab(n1)
+        est, mea = (float(np.median(ab[k])) for k in ("FFTW_ESTIMATE", "FFTW_MEASURE"))
+        print(
+            f"   FFTW_MEASURE floor: {t_floor:.4f} s (planned in {planning:.0f} s); the step with "
+            f"FFTW_ESTIMATE plans {est:.3f} s ({est / t_floor:.1f}x that floor), with FFTW_MEASURE "
+            f"plans {mea:.3f} s ({mea / t_floor:.1f}x; MEASURE / ESTIMATE {mea / est:.3f})"
         )
     code = CHILD.format(G=G, DT=DT)
     print(f"2. N = {n2:.0e} (child process)")

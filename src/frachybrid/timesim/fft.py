@@ -8,7 +8,8 @@ back-ends compute them:
     ``scipy.fft`` (pocketfft); :func:`threads` workers for transforms of :data:`SCIPY_THREADS_FROM`
     points or more in all rows (pocketfft parallelises over rows only).
 ``"fftw"``
-    FFTW through pyFFTW (``pip install "frachybrid[fftw]"``), plans made with ``FFTW_ESTIMATE``,
+    FFTW through pyFFTW (``pip install "frachybrid[fftw]"``), plans made with ``FFTW_ESTIMATE``
+    (:data:`PLANNER`; measured plans gained nothing on these transforms),
     in place on one aligned buffer per thread and shape (kept up to :data:`PLAN_CACHE_POINTS`
     points and :data:`PLAN_CACHE_BYTES` per thread); :func:`threads` threads for transforms of
     :data:`FFTW_THREADS_FROM` points or more in all rows.  Its 1-D transforms are
@@ -99,6 +100,12 @@ SCIPY_THREADS_FROM = 1 << 20
 #: FFTW transforms of at least this many points in all rows run on :func:`threads` threads
 #: (measured: 2^15 points 1.6x, 2^18 1.9x; below 2^13 two threads are slower than one).
 FFTW_THREADS_FROM = 1 << 15
+#: FFTW's planner effort for the transforms of the schemes.  ``FFTW_MEASURE`` (plans timed on this
+#: machine, kept as wisdom) made the in-place transforms of a 10^6-step run no faster (0.133 against
+#: 0.134 s, interleaved in one process) and cost 31 s of planning the first time; its gain is on
+#: out-of-place transforms of one long row (2.6x at 2^21 points), which the schemes do not make
+#: (``python benchmarks/large_n.py --measure`` measures both).
+PLANNER = "FFTW_ESTIMATE"
 #: Threads a transform uses unless told otherwise (see :func:`threads`).
 DEFAULT_THREADS = 1
 #: scipy back-end: convolutions of at least this many points are made as two halves on two threads
@@ -376,13 +383,13 @@ class _InPlace:
         self.buf = pyfftw.empty_aligned((d, n // 2 + 1), dtype="complex128")
         self.real = self.buf.view(np.float64)
         data = self.real[:, :n]
-        self.forward = pyfftw.FFTW(data, self.buf, axes=(1,), flags=("FFTW_ESTIMATE",), threads=threads)
+        self.forward = pyfftw.FFTW(data, self.buf, axes=(1,), flags=(PLANNER,), threads=threads)
         self.inverse = pyfftw.FFTW(
             self.buf,
             data,
             axes=(1,),
             direction="FFTW_BACKWARD",
-            flags=("FFTW_ESTIMATE", "FFTW_DESTROY_INPUT"),
+            flags=(PLANNER, "FFTW_DESTROY_INPUT"),
             threads=threads,
         )
 
