@@ -157,6 +157,13 @@ def test_phase_margin_follows_the_kp_slider_and_errors_are_inline(server, tmp_pa
             handle.press("ArrowRight")
         _wait_text(page, ".fh-pm", lambda t: "Phase margin" in t and _pm(t) != pm0)
         moved, label = _settled(page)
+        # the spinner and its "simulating" label show only while a run is in flight
+        deadline = time.time() + 60
+        label_shown = page.get_by_text("simulating", exact=True)
+        while label_shown.count() and label_shown.first.is_visible() and time.time() < deadline:
+            time.sleep(0.1)
+        assert not page.locator(".fh-busy").first.is_visible()
+        assert not (label_shown.count() and label_shown.first.is_visible())
         kp = float(NUMBER.findall(label)[0])
         assert kp > 0.15
         K1 = fh.fpi(kp, 0.07, 0.71)

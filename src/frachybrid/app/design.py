@@ -215,10 +215,8 @@ class DesignApp:
         self._last_job: tuple[Any, bool] | None = None
         self.response_note = pn.pane.Markdown("", css_classes=["fh-response-note"])
         self.specs = pn.pane.HTML("", css_classes=["fh-specs"])
-        # shown and hidden by CSS, not by ``visible``: a change of ``visible`` lays the whole page out
-        # again in the browser (the first slider step took 0.9 s, the later ones 0.1-0.2 s)
         self.busy = pn.indicators.LoadingSpinner(
-            value=False, size=24, name="simulating", styles={"visibility": "hidden"}, css_classes=["fh-busy"]
+            value=False, size=24, name="simulating", visible=False, css_classes=["fh-busy"]
         )
         self.tune_button = pn.widgets.Button(name="tune", button_type="primary")
         self.save = pn.widgets.FileDownload(
@@ -833,7 +831,7 @@ class DesignApp:
     def _set_busy(self, busy: bool) -> None:
         """The spinner and its label, shown only while a simulation runs."""
         self.busy.value = busy
-        self.busy.styles = {"visibility": "visible" if busy else "hidden"}
+        self.busy.visible = busy
 
 
 COLORS = ("#1f77b4", "#ff7f0e", "#2ca02c", "#d62728", "#9467bd", "#8c564b")
@@ -860,13 +858,11 @@ class _BodeViews:
             x_axis_label="frequency (rad/s)",
             y_axis_label="phase (deg)",
         )
-        self.lines = []
-        for k, c in enumerate(COLORS):
-            src = ColumnDataSource({"w": [], "db": [], "deg": []})
-            self.mag.line("w", "db", source=src, color=c, legend_label=f"K·G{k + 1}", visible=False)
-            # (a legend item lists its renderer even while hidden: items are kept in step in update)
-            self.ph.line("w", "deg", source=src, color=c, visible=False)
-            self.lines.append(src)
+        # one line pair per subsystem, made when a design first has that many (a first page with
+        # two subsystems sends 2 of the 6 possible pairs: 60 fewer Bokeh models to build and draw)
+        self.lines: list[Any] = []
+        self._items: list[Any] = []
+        self._legend: Any = None  # made with the first line
         self.marks = ColumnDataSource({"w": [], "y0": [], "y1": [], "text": [], "dy": []})
         self.ph.segment("w", "y0", "w", "y1", source=self.marks, color="red", line_width=2)
         # labels of crossovers close in frequency are stacked (dy, px) instead of drawn over each other
@@ -879,11 +875,28 @@ class _BodeViews:
         self.mag.text("w", "y0", text="text", source=self.gm, text_font_size="8pt", x_offset=4, y_offset="dy")
         self.mag.add_layout(Span(location=0, dimension="width", line_color="gray", line_dash="dotted"))
         self.ph.add_layout(Span(location=-180, dimension="width", line_color="gray", line_dash="dotted"))
-        self.mag.legend.location = "top_right"
-        self._items: list[Any] = list(self.mag.legend.items)
         self.layout = column(self.mag, self.ph, sizing_mode="stretch_width")
 
+    def _ensure_lines(self, n: int) -> None:
+        """At least ``min(n, len(COLORS))`` line pairs (magnitude and phase, one source each)."""
+        from bokeh.models import ColumnDataSource
+        from bokeh.models.annotations import Legend, LegendItem
+
+        while len(self.lines) < min(n, len(COLORS)):
+            k = len(self.lines)
+            src = ColumnDataSource({"w": [], "db": [], "deg": []})
+            line: Any = self.mag.line("w", "db", source=src, color=COLORS[k], visible=False)
+            self.ph.line("w", "deg", source=src, color=COLORS[k], visible=False)
+            self.lines.append(src)
+            # (a legend item lists its renderer even while hidden: items are kept in step in update)
+            self._items.append(LegendItem(label=f"K·G{k + 1}", renderers=[line]))
+            if self._legend is None:
+                self._legend = Legend(items=[], location="top_right")
+                self.mag.add_layout(self._legend)
+
     def update(self, curves: list[tuple[Any, Any]]) -> None:
+        """Draw the open loop ``(bode, margins)`` of each subsystem (the first ``len(COLORS)``)."""
+        self._ensure_lines(len(curves))
         marks: dict[str, list[Any]] = {"w": [], "y0": [], "y1": [], "text": [], "dy": []}
         gms: dict[str, list[Any]] = {"w": [], "y0": [], "y1": [], "text": [], "dy": []}
         for k, src in enumerate(self.lines):
@@ -913,8 +926,9 @@ class _BodeViews:
             else:
                 for r in renderers:
                     r.visible = False
-        if len(self.mag.legend.items) != len(curves):  # only the curves drawn (and no message else)
-            self.mag.legend.items = self._items[: len(curves)]
+        shown = self._items[: len(curves)]
+        if self._legend is not None and list(self._legend.items) != shown:  # only the curves drawn
+            self._legend.items = shown
         self.marks.data = marks
         self.gm.data = gms
 
