@@ -774,11 +774,14 @@ class DesignApp:
             if self._running:
                 return
             self._running = True
-        self._set_busy(True)
         threading.Thread(target=self._run_simulations, daemon=True).start()
 
     def _run_simulations(self) -> None:
-        """Worker thread: run the pending request until none is left; show each latest result."""
+        """Worker thread: run the pending request until none is left; show each latest result.
+
+        The spinner shows from the moment a run starts (not while a slider still moves: showing it
+        lays the page out again, which cost the step that showed it 150-300 ms)."""
+        busy = False
         while True:
             self._wait_for_quiet(starting=True)
             with self._lock:
@@ -786,6 +789,9 @@ class DesignApp:
                 if job is None:
                     self._running = False
                     break
+            if not busy:
+                busy = True
+                self._in_document(lambda: self._set_busy(True))
             try:
                 data, message, note = _simulator().submit(_simulate, *job).result()
                 self._last_job = job
@@ -799,7 +805,8 @@ class DesignApp:
                 self._in_document(
                     lambda data=data, message=message, note=note: self._show_response(data, message, note)
                 )
-        self._in_document(lambda: self._set_busy(False))
+        if busy:  # (still shown if a newer thread has started a run meanwhile)
+            self._in_document(lambda: self._set_busy(self._running))
 
     def _wait_for_quiet(self, starting: bool = False) -> bool:
         """Wait until :data:`QUIET_S` after the last move of a parameter, then say whether to go on.
