@@ -421,36 +421,55 @@ def test_a_bad_thread_count_in_the_environment_fails_any_run_at_once(monkeypatch
         fh.step("1/(s^0.5+1)", 1.0, 0.01)
 
 
+#: The measurement of :func:`test_pieces_hold_one_piece_at_a_time`, run in a fresh interpreter:
+#: tracemalloc's peak counts every thread's allocations, and in the full suite other threads (a
+#: sweep's process-wide Dask cluster, servers) allocated during the call (4.26-4.27 measured there
+#: against 4.0 alone, even as the least of three calls).
+_PIECES_PEAK = """
+import gc, sys, tracemalloc
+import numpy as np
+from frachybrid.timesim import fft
+
+be = fft.get_backend(sys.argv[1])
+rng = np.random.default_rng(7)
+a, b, lo, hi = 0, 6 * 65536, 6 * 65536, 7 * 65536
+x = rng.standard_normal((1, b - a))
+w = rng.standard_normal(hi)
+m, k, n = fft.range_pieces(a, b, lo, hi)
+pieces = [x[:, p * m : min(b - a, (p + 1) * m)] for p in range(k)]
+out = np.zeros((1, hi))
+summed = [(None, lambda p: be.spectrum(fft.piece_window(w, a, m, p, lo, hi), n), out)]
+be.add_sum(pieces, n, summed, lo, hi, m - 1)  # plans and buffers made before the count
+peaks = []
+for _ in range(3):
+    gc.collect()
+    tracemalloc.start()
+    try:
+        be.add_sum(pieces, n, summed, lo, hi, m - 1)
+        peaks.append(tracemalloc.get_traced_memory()[1])
+    finally:
+        tracemalloc.stop()
+print(k, min(peaks) / ((n // 2 + 1) * 16))
+"""
+
+
 @pytest.mark.parametrize(("name", "most"), [("scipy", 4.0), ("fftw", 3.0)])
 def test_pieces_hold_one_piece_at_a_time(name, most):
     """The peak of summing a cut block in pieces, in arrays of one piece's spectrum: the sum, the
     piece's transform and spectrum, and their product (scipy; FFTW transforms in its own buffer).
     Measured 4 and 3; a helper that kept a piece's arrays to the next piece had 7 and 4 (+5.6 bytes
-    per step at 10^7 steps)."""
-    import gc
-    import tracemalloc
+    per step at 10^7 steps).  Measured in a fresh interpreter (see :data:`_PIECES_PEAK`)."""
+    import subprocess
+    import sys
 
-    be = fft.get_backend(name)
-    a, b, lo, hi = 0, 6 * 65536, 6 * 65536, 7 * 65536
-    x = RNG.standard_normal((1, b - a))
-    w = RNG.standard_normal(hi)
-    m, k, n = fft.range_pieces(a, b, lo, hi)
-    pieces = [x[:, p * m : min(b - a, (p + 1) * m)] for p in range(k)]
-    out = np.zeros((1, hi))
-    summed = [(None, lambda p: be.spectrum(fft.piece_window(w, a, m, p, lo, hi), n), out)]
-    be.add_sum(pieces, n, summed, lo, hi, m - 1)  # plans and buffers made before the count
-    peaks = []
-    for _ in range(3):  # the least of three calls: the algorithm's own peak is the same in each,
-        gc.collect()  # while one call can also count another module's transient allocation (the
-        tracemalloc.start()  # full suite once measured 4.26 here, alone 4.0)
-        try:
-            be.add_sum(pieces, n, summed, lo, hi, m - 1)
-            peaks.append(tracemalloc.get_traced_memory()[1])
-        finally:
-            tracemalloc.stop()
-    peak = min(peaks)
-    assert k == 6
-    assert peak / ((n // 2 + 1) * 16) <= most + 0.1
+    if name == "fftw":
+        pytest.importorskip("pyfftw")
+    done = subprocess.run(
+        [sys.executable, "-c", _PIECES_PEAK, name], capture_output=True, text=True, check=True, timeout=120
+    )
+    k, ratio = done.stdout.split()
+    assert int(k) == 6
+    assert float(ratio) <= most + 0.1
 
 
 def test_an_openmp_runtimes_default_is_no_limit(monkeypatch):
