@@ -401,8 +401,12 @@ class DesignApp:
         except Exception as exc:
             self._show_error(ScenarioError(name, [f"could not be read ({type(exc).__name__}: {exc})"]))
 
+    def _parameter_of(self, event: Any) -> str | None:
+        """The controller parameter whose box sent ``event`` (None: another control)."""
+        return next((k for k, p in self.sliders.items() if p.box is getattr(event, "obj", None)), None)
+
     def _on_change(self, event: Any) -> None:
-        if any(p.box is getattr(event, "obj", None) for p in self.sliders.values()):
+        if self._parameter_of(event) is not None:
             self._last_edit = time.monotonic()  # a parameter moves: its simulation waits for quiet
         self._remember(event)
         self.refresh()
@@ -415,7 +419,7 @@ class DesignApp:
         """Keep the parameters before a change (one entry per value the user left), for undo."""
         if self._undoing or not hasattr(event, "old") or event.old is None:
             return
-        name = next((k for k, p in self.sliders.items() if p.box is getattr(event, "obj", None)), None)
+        name = self._parameter_of(event)
         if name is None:
             return
         before = {k: p.value for k, p in self.sliders.items()}
@@ -868,6 +872,7 @@ class _BodeViews:
         # one line pair per subsystem, made when a design first has that many (a first page with
         # two subsystems sends 2 of the 6 possible pairs: 60 fewer Bokeh models to build and draw)
         self.lines: list[Any] = []
+        self._renderers: list[tuple[Any, Any]] = []  # each line pair's (magnitude, phase) renderers
         self._items: list[Any] = []
         self._legend: Any = None  # made with the first line
         self.marks = ColumnDataSource({"w": [], "y0": [], "y1": [], "text": [], "dy": []})
@@ -893,7 +898,9 @@ class _BodeViews:
             k = len(self.lines)
             src = ColumnDataSource({"w": [], "db": [], "deg": []})
             line: Any = self.mag.line("w", "db", source=src, color=COLORS[k], visible=False)
-            self.ph.line("w", "deg", source=src, color=COLORS[k], visible=False)
+            self._renderers.append(
+                (line, self.ph.line("w", "deg", source=src, color=COLORS[k], visible=False))
+            )
             self.lines.append(src)
             # (a legend item lists its renderer even while hidden: items are kept in step in update)
             self._items.append(LegendItem(label=f"K·G{k + 1}", renderers=[line]))
@@ -906,13 +913,7 @@ class _BodeViews:
         self._ensure_lines(len(curves))
         marks: dict[str, list[Any]] = {"w": [], "y0": [], "y1": [], "text": [], "dy": []}
         gms: dict[str, list[Any]] = {"w": [], "y0": [], "y1": [], "text": [], "dy": []}
-        for k, src in enumerate(self.lines):
-            renderers = [
-                r
-                for fig in (self.mag, self.ph)
-                for r in fig.renderers
-                if getattr(r, "data_source", None) is src
-            ]
+        for k, (src, renderers) in enumerate(zip(self.lines, self._renderers, strict=True)):
             if k < len(curves):
                 b, m = curves[k]
                 src.data = {"w": b.omega, "db": b.magnitude_db, "deg": b.phase_deg}

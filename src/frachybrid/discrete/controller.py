@@ -64,19 +64,13 @@ def _parallel(x: SS, y: SS) -> SS:
 
 def _tustin(sys: SS, Ts: float, prewarp: float) -> SS:
     """A continuous ``(A, B, C, D)`` mapped by the bilinear rule ``s = c (z - 1)/(z + 1)`` with
-    ``c = ω_p / tan(ω_p Ts / 2)`` (exact at the prewarp frequency ``ω_p``, rad/s).
+    ``c = ω_p / tan(ω_p Ts / 2)`` (exact at the prewarp frequency ``ω_p``, rad/s): scipy's bilinear
+    map with the step ``2/c``, as python-control's ``sample_system(..., "tustin",
+    prewarp_frequency=ω_p)`` makes it (a test checks), without importing python-control."""
+    from scipy.signal import cont2discrete
 
-    The rule is the trapezoidal one with the step ``T = 2/c``: ``Ad = (I - A T/2)⁻¹ (I + A T/2)``,
-    ``Bd = (I - A T/2)⁻¹ B T``, ``Cd = C (I - A T/2)⁻¹``, ``Dd = D + C Bd / 2`` (the same matrices as
-    python-control's ``sample_system(..., "tustin", prewarp_frequency=ω_p)``, a test checks).
-    """
-    A, B, C, D = sys
-    T = 2.0 * math.tan(prewarp * Ts / 2) / prewarp
-    ima = np.eye(A.shape[0]) - 0.5 * T * A
-    Ad = np.linalg.solve(ima, np.eye(A.shape[0]) + 0.5 * T * A)
-    Bd = np.linalg.solve(ima, T * B)
-    Cd = np.linalg.solve(ima.T, C.T).T
-    return tuple(np.asarray(x, dtype=np.float64) for x in (Ad, Bd, Cd, D + 0.5 * (C @ Bd)))  # type: ignore[return-value]
+    Ad, Bd, Cd, Dd, _ = cont2discrete(sys, 2.0 * math.tan(prewarp * Ts / 2) / prewarp, method="bilinear")
+    return tuple(np.asarray(x, dtype=np.float64) for x in (Ad, Bd, Cd, Dd))  # type: ignore[return-value]
 
 
 def _series(first: SS, second: SS) -> SS:

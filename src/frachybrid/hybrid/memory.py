@@ -130,12 +130,11 @@ class Coordinates:
         def realise(i: int, a: float) -> Realisation | None:
             if a == 1.0 or i not in expand:
                 return None
-            A, B, C, _ = oustaloup(-float(a), wb, wh, n).matrices()
-            Af, Bf, Cf = A, B[:, 0], C[0]
+            Af, B, C, _ = oustaloup(-float(a), wb, wh, n).matrices()
             ns = null_space(Af)
             if ns.shape[1] != 1:
                 raise ModelError(f"Oustaloup filter of s^-{a:g} has no unique integrator direction")
-            return Af, Bf, Cf, ns[:, 0] / float(Cf @ ns[:, 0])
+            return Af, B[:, 0], C[0], ns[:, 0] / float(C[0] @ ns[:, 0])
 
         return cls(*assemble(alpha, realise))
 
