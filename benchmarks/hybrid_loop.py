@@ -7,9 +7,14 @@
 2. Every memory policy on a fractional plant with a Clegg integrator: time, steps solved / steps
    kept (goal <= 1.1), and the floor: one linear solve of the same length (``fh.step``).
 3. Per-event cost against the number of events (periodic resets of a CI^0.7 state, 1e5 steps, up to
-   1e4 events; ``--alpha 0.1`` for an order whose start-up block is refined in double-double), for ``restart`` (a new segment per event) and ``keep`` (one global history): the cost
-   per event is (time with events - time without) / events (best of 7 below 1000 events; a
-   difference below the timing noise prints as ``< noise``).
+   1e4 events; ``--alpha 0.1`` for an order whose start-up block is refined in double-double, which
+   takes the Python path), for ``restart`` in the compiled event path
+   (:mod:`frachybrid.hybrid.compiled_events`, the default) and in the Python path
+   (``event_path="python"``), and for ``keep`` (one global history): the cost per event is (time
+   with events - time without) / events, also in plain steps of the run without events (best of 5
+   below 1000 events; a difference below the timing noise prints as ``< noise``).  Then a
+   PI^0.5 + CI^0.5 loop reset at the zero crossings of ``e`` (about 1600 resets in 1e5 steps),
+   against the same loop whose condition never fires.
 4. ``reset-restart`` against ``restart`` + ``oustaloup`` on the same loop (goal: no slower than their sum).
 5. A sampled-data loop: the vehicle's throttle subsystem with the FPI discretised
    (oustaloup-tustin, 12 sections) at Ts = dt = 2.5 ms, 60 s (24000 samples), against the peer: the
@@ -83,29 +88,79 @@ def main() -> None:
         f"ratio {times['reset-restart'] / total:.2f} (goal <= 1)"
     )
 
-    print(f"\nper-event cost: CI^{args.alpha} state D^a x = -x + 1, reset to 0 at fixed instants, 1e5 steps")
+    per_event(args.alpha, scale)
+    zero_crossings(scale)
+    sampled(scale)
+
+
+def _per_event_row(events: int, runs: dict[str, Any], base: dict[str, float], steps: int) -> str:
+    """One row of part 3: time and cost per event (in us and in plain steps) of each path."""
+    row = [f"{events:>8}"]
+    for key, fn in runs.items():
+        t, r = best(fn, repeat=1 if events >= 1000 else 5)
+        if events == 0:
+            base[key] = t
+            row.append(f"{t:>10.3f}{'':>10}{'':>8}")
+            continue
+        per = (t - base[key]) / events
+        plain = per / (base[key] / steps)
+        # a difference below the timing noise (a few ms) is shown as such, not as a negative cost
+        cost = f"{per * 1e6:>10.1f}{plain:>8.0f}" if per >= 0 else f"{'< noise':>10}{'< 0':>8}"
+        row.append(f"{t:>10.3f}{cost}")
+        if key == "compiled":
+            row.append(f"{r.settings['compiled_instants'] / max(1, len(r.events)):>9.2f}")
+    return "".join(row)
+
+
+def per_event(alpha: float, scale: int) -> None:
+    """Part 3: periodic resets of a CI^alpha state, compiled event path against the Python path."""
     steps = 100_000 // scale
     T = 10.0
-    print(f"{'events':>8}{'restart s':>11}{'per event us':>14}{'keep s':>9}{'per event us':>14}")
+    print(
+        f"\nper-event cost: CI^{alpha} state D^a x = -x + 1, reset to 0 at fixed instants, {steps} steps\n"
+        "(cost = (time with events - time without) / events; 'steps': that cost in plain steps of the run "
+        "without events; 'kernel': share of the instants the compiled path committed)"
+    )
+    head = f"{'time s':>10}{'per ev us':>10}{'steps':>8}"
+    print(f"{'events':>8}{'restart compiled':>28}{'kernel':>9}{'restart python':>28}{'keep':>28}")
+    print(f"{'':>8}{head}{'':>9}{head}{head}")
     base: dict[str, float] = {}
     for events in (0, 10, 100, 1000, 10_000 // scale):
         cond = fh.FixedInstants(T / (events + 1)) if events else fh.FixedInstants(times=(2 * T,))
-        C = fh.ResetController(-1.0, 1.0, 1.0, 0.0, args.alpha, cond, fh.ToZero())
-        lp = fh.Loop("0", C, reference=1.0)
-        row = [f"{events:>8}"]
-        for memory in ("restart", "keep"):
-            t, r = best(
-                lambda lp=lp, memory=memory: fh.simulate(lp, T, T / steps, memory=memory, max_events=10**6),
-                repeat=1 if events >= 1000 else 7,
-            )
-            if events == 0:
-                base[memory] = t
-            per = (t - base[memory]) / events * 1e6 if events else float("nan")
-            row.append(f"{t:>11.3f}" if memory == "restart" else f"{t:>9.3f}")
-            # a difference below the timing noise (a few ms) is shown as such, not as a negative cost
-            row.append(f"{per:>14.1f}" if not per < 0 else f"{'< noise':>14}")
-        print("".join(row))
-    sampled(scale)
+        lp = fh.Loop("0", fh.ResetController(-1.0, 1.0, 1.0, 0.0, alpha, cond, fh.ToZero()), reference=1.0)
+
+        def run(memory: str, path: str, lp: fh.Loop = lp) -> Any:
+            return lambda: fh.simulate(lp, T, T / steps, memory=memory, max_events=10**6, event_path=path)
+
+        runs = {
+            "compiled": run("restart", "auto"),
+            "python": run("restart", "python"),
+            "keep": run("keep", "auto"),
+        }
+        print(_per_event_row(events, runs, base, steps))
+
+
+def zero_crossings(scale: int) -> None:
+    """Part 3b: a PI^0.5 + CI^0.5 loop reset at the zero crossings of e (a bounded limit cycle)."""
+    T, dt = 400.0 / scale, 4e-3
+    plant = "100/(s^2+2*s+100)"
+    loops = {
+        "resets": fh.Loop(plant, fh.pi_ci(0.3, 0.2, 0.5, 0.5)),
+        "none": fh.Loop(plant, fh.pi_ci(0.3, 0.2, 0.5, 0.5, condition=fh.FixedInstants(times=(2 * T,)))),
+    }
+    print(f"\nzero crossings: {plant} with PI^0.5 + CI^0.5 (kp 0.3, ti 0.2, p_reset 0.5), {T / dt:.0f} steps")
+    print(
+        f"{'path':<10}{'resets':>8}{'time s':>9}{'no resets s':>13}{'per ev us':>11}{'steps':>8}{'kernel':>8}"
+    )
+    for path in ("auto", "python"):
+        t0, _ = best(lambda path=path: fh.simulate(loops["none"], T, dt, event_path=path))
+        t1, r = best(lambda path=path: fh.simulate(loops["resets"], T, dt, event_path=path, max_events=10**6))
+        n = len(r.events)
+        per = (t1 - t0) / max(n, 1)
+        share = r.settings["compiled_instants"] / max(1, n)
+        print(
+            f"{path:<10}{n:>8}{t1:>9.3f}{t0:>13.3f}{per * 1e6:>11.1f}{per / (t0 / (T / dt)):>8.0f}{share:>8.2f}"
+        )
 
 
 def sampled(scale: int) -> None:

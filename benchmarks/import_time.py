@@ -7,7 +7,8 @@ Run: ``python benchmarks/import_time.py``. Each figure comes from a fresh child 
    import pulls in (none of scipy.optimize, scipy.stats, matplotlib, numba, dask should be); then
    the first use of the whole public API (``frachybrid.__all__`` read once, which imports every
    module the names live in), again against ``import numpy``;
-2. the first ``fh.step`` and the first ``memory="keep"`` simulation with an empty numba cache
+2. the first ``fh.step``, the first ``memory="keep"`` simulation and then the first run through the
+   compiled event path (:mod:`frachybrid.hybrid.compiled_events`) with an empty numba cache
    (``NUMBA_CACHE_DIR`` set to a new temporary directory) and then with that cache warm.
    An editable install caches next to the sources instead, so the cold figure is the one a user
    sees once after installing.
@@ -40,7 +41,11 @@ fh.step("1/(s^0.5+1)", 1.0, 1e-3)
 t1 = time.perf_counter()
 fh.simulate(fh.Loop("1/(s^0.5+1)", fh.clegg(1.0, 0.7)), 5.0, 1e-3, memory="keep")
 t2 = time.perf_counter()
-print(t1 - t0, t2 - t1)
+C = fh.ResetController(-1.0, 1.0, 1.0, 0.0, 0.7, fh.FixedInstants(0.01), fh.ToZero())
+r = fh.simulate(fh.Loop("0", C, reference=1.0), 1.0, 1e-3)
+t3 = time.perf_counter()
+assert r.settings["compiled_instants"] > 0
+print(t1 - t0, t2 - t1, t3 - t2)
 """
 
 
@@ -70,8 +75,11 @@ def main() -> None:
     with tempfile.TemporaryDirectory() as cache:
         env = {**os.environ, "NUMBA_CACHE_DIR": cache}
         for label in ("empty numba cache", "warm numba cache"):
-            step, keep = (float(v) for v in child(FIRST, env))
-            print(f"2. {label}: first fh.step {step:.2f} s, first keep-memory simulate {keep:.2f} s")
+            step, keep, events = (float(v) for v in child(FIRST, env))
+            print(
+                f"2. {label}: first fh.step {step:.2f} s, first keep-memory simulate {keep:.2f} s, "
+                f"then the first run in the compiled event path {events:.2f} s"
+            )
 
 
 if __name__ == "__main__":

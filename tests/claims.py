@@ -262,6 +262,12 @@ CLAIMS: dict[str, list[tuple[str, tuple[str, ...] | str]]] = {
             ("tests/hybrid/test_simulate.py::test_predicate_reset_and_callable_map",),
         ),
     ],
+    "src/frachybrid/hybrid/compiled_events.py": [
+        (
+            "exactly as the",
+            ("tests/hybrid/test_compiled_events.py::test_the_compiled_path_gives_the_python_paths_run",),
+        ),
+    ],
     "src/frachybrid/hybrid/flows.py": [
         ("exact first-order-hold matrix exponential", (T_LIN_EXACT, T_INT_RESET)),
         (

@@ -106,8 +106,10 @@ class SimulationResult:
     events_truncated : bool
         True if ``max_events`` was reached (later events were not applied).
     settings : dict
-        dt, horizon, method, memory semantics and options used, and the solver's step counts
-        (``solved_steps``, ``kept_steps``).
+        dt, horizon, method, memory semantics and options used, the solver's step counts
+        (``solved_steps``, ``kept_steps``), and where events were handled: ``event_path``
+        (``"compiled"``, or ``"python: <why>"``, see :mod:`frachybrid.hybrid.compiled_events`) and
+        ``compiled_instants`` (the event instants the compiled path committed).
     zeno : Zeno or None
         Set when events accumulated or chattered (a :class:`~frachybrid.errors.ZenoWarning` was issued).
     diverged : float or None

@@ -34,7 +34,7 @@ from numpy.typing import NDArray
 
 from frachybrid import _checks
 from frachybrid.errors import DivergenceWarning, ModelError, SolverError
-from frachybrid.hybrid import sampling
+from frachybrid.hybrid import compiled_events, sampling
 from frachybrid.hybrid.events import Crossing, EventContext, EventSource, Watch, Watcher
 from frachybrid.hybrid.flows import Chunk, CQKeepFlow, CQRestartFlow, Flow, LTIFlow
 from frachybrid.hybrid.growth import growth
@@ -67,6 +67,8 @@ class RunOptions:
     max_state: float
     #: Try the one-pass paths of :mod:`frachybrid.hybrid.sampling` for a sampled-data loop.
     one_pass: bool = True
+    #: Try the compiled event path of :mod:`frachybrid.hybrid.compiled_events`.
+    compiled_events: bool = True
 
 
 @dataclass
@@ -202,6 +204,11 @@ class Run:
         self.diverged: float | None = None
         self.stopped = False
         self.max_steps = SMALL_CHUNK
+        self._compiled: compiled_events.RestartPlan | None = None
+        self.event_path = "python"
+        self.compiled_instants = 0  # instants committed by the compiled event path
+        self._wait = 0  # instants the Python path takes before the compiled path is tried again
+        self._backoff = 1
 
     # ------------------------------------------------------------------------------ start
     def start(self) -> None:
@@ -225,6 +232,12 @@ class Run:
         self.schedule = self.zeno.screen(self.schedule, self.sources)
         if loop.sampled and self.opts.one_pass:
             self._one_pass(Z)
+        if not self.opts.compiled_events:
+            self.event_path = "python: event_path='python'"
+        else:
+            p = compiled_events.plan(self)
+            self._compiled = None if isinstance(p, str) else p
+            self.event_path = "compiled" if self._compiled is not None else f"python: {p}"
 
     def _one_pass(self, Z: NDArray[np.float64]) -> None:
         o = self.opts
@@ -245,6 +258,25 @@ class Run:
         return self.stopped or self.t_now >= self.opts.t_final - self.eps_t
 
     # ------------------------------------------------------------------------------ steps
+    def compiled_step(self) -> bool:
+        """Segments from the current event on in the compiled event path
+        (:mod:`frachybrid.hybrid.compiled_events`); False when the Python path takes the next one."""
+        p = self._compiled
+        if p is None or self._wait or not self.events_on or getattr(self.flow, "st", None) is not None:
+            return False
+        n, code = compiled_events.advance(self, p)
+        self.compiled_instants += n
+        if self.watcher.watches[p.i_src].dwell:  # a Zeno dwell: the Python path from here on
+            self._compiled = None
+        if n >= 8:
+            self._backoff = 1
+        if code == compiled_events.kernels.BAIL_SEGMENT:
+            self._wait = self._backoff
+            self._backoff = min(2 * self._backoff, compiled_events.MAX_BACKOFF)
+        elif code != compiled_events.kernels.BAIL_DONE:
+            self._wait = 1
+        return n > 0 or self.stopped
+
     def advance(self) -> Chunk | None:
         """Flow towards the next scheduled instant; None when the run diverged in the new samples."""
         sched, eps_t = self.schedule, self.eps_t
@@ -343,6 +375,8 @@ class Run:
         self.flow.event(tau, Zm, Z_new, self.mode)
         self.t_now = tau
         self.max_steps = SMALL_CHUNK
+        if self._wait:
+            self._wait -= 1
         self.zeno.observe(applied, tau, self.watcher)
         if self.zeno.stops(self.t_now):
             self.stopped = True
@@ -410,6 +444,8 @@ class Run:
             "on_zeno": o.on_zeno,
             "zeno_dwell": o.zeno_dwell,
             "solved_steps": int(self.flow.solved),
+            "event_path": self.event_path,
+            "compiled_instants": self.compiled_instants,
             "kept_steps": int(rec.kept),
         }
         if "oustaloup" not in settings:

@@ -41,7 +41,7 @@ from frachybrid.hybrid.zeno import ON_ZENO, ZENO_WINDOW
 from frachybrid.timesim import fft
 from frachybrid.timesim.methods import Method, get_method
 
-__all__ = ["DIVERGENCE_BOUND", "MEMORY", "SAMPLED", "ZENO_WINDOW", "simulate"]
+__all__ = ["DIVERGENCE_BOUND", "EVENT_PATHS", "MEMORY", "SAMPLED", "ZENO_WINDOW", "simulate"]
 
 #: States beyond this magnitude count as diverged (the run stops before float overflow).
 DIVERGENCE_BOUND = 1e100
@@ -50,6 +50,10 @@ DIVERGENCE_BOUND = 1e100
 #: its memory kept by superposed step responses) and falls back to the event loop; ``"event-loop"``
 #: runs it sample by sample (the tests compare them).
 SAMPLED = ("auto", "event-loop")
+#: How events are handled: ``"auto"`` runs the segments of a qualifying restarted loop in the
+#: compiled event path (:mod:`frachybrid.hybrid.compiled_events`; the same numbers to rounding),
+#: ``"python"`` takes the Python driver for every event.
+EVENT_PATHS = ("auto", "python")
 
 
 def simulate(
@@ -66,6 +70,7 @@ def simulate(
     max_state: float | None = None,
     oustaloup: tuple[float, float, int] | None = None,
     sampled: str = "auto",
+    event_path: str = "auto",
 ) -> SimulationResult:
     """Simulate a (hybrid) closed loop on ``[0, t_final]`` seconds with step ``dt``.
 
@@ -103,6 +108,9 @@ def simulate(
         ``memory=OustaloupMemory((w_b, w_h), n)``).
     sampled : {"auto", "event-loop"}
         How a sampled-data loop runs (see :data:`SAMPLED`); ignored for other loops.
+    event_path : {"auto", "python"}
+        Where events are handled (see :data:`EVENT_PATHS`); ``result.settings["event_path"]`` says
+        which path ran and, for the Python one, why.
 
     Returns
     -------
@@ -116,11 +124,13 @@ def simulate(
     2.418399
     """
     opts = _options(loop, t_final, dt, method, memory, min_dwell, max_events, on_zeno, zeno_dwell,
-                    max_state, oustaloup, sampled)  # fmt: skip
+                    max_state, oustaloup, sampled, event_path)  # fmt: skip
     with fft.scope():  # long transforms keep one buffer for the run (see frachybrid.timesim.fft.scope)
         run = Run(loop, opts)
         run.start()
         while not run.done():
+            if run.compiled_step():
+                continue  # segments run in the compiled event path
             chunk = run.advance()
             if chunk is None:
                 continue  # diverged: the run has stopped
@@ -144,6 +154,7 @@ def _options(
     max_state: float | None,
     oustaloup: tuple[float, float, int] | None,
     sampled: str,
+    event_path: str = "auto",
 ) -> RunOptions:
     """Every argument of :func:`simulate` checked, with its defaults filled in."""
     if not isinstance(loop, Loop):
@@ -159,6 +170,8 @@ def _options(
         raise SolverError(f"on_zeno must be one of {ON_ZENO}, got {_checks.show(on_zeno)}")
     if not isinstance(sampled, str) or sampled not in SAMPLED:
         raise SolverError(f"sampled must be one of {SAMPLED}, got {_checks.show(sampled)}")
+    if not isinstance(event_path, str) or event_path not in EVENT_PATHS:
+        raise SolverError(f"event_path must be one of {EVENT_PATHS}, got {_checks.show(event_path)}")
     z_dwell = (
         max(10 * dt, min_dwell)
         if zeno_dwell is None
@@ -168,5 +181,15 @@ def _options(
         max_state = min(DIVERGENCE_BOUND * input_scale(loop, t_final), 1e300)
     max_state = _checks.real(max_state, "max_state", SolverError, low=0.0, low_open=True)
     return RunOptions(
-        t_final, dt, meth, policy, min_dwell, max_events, on_zeno, z_dwell, max_state, sampled == "auto"
+        t_final,
+        dt,
+        meth,
+        policy,
+        min_dwell,
+        max_events,
+        on_zeno,
+        z_dwell,
+        max_state,
+        sampled == "auto",
+        event_path == "auto",
     )

@@ -1,0 +1,352 @@
+"""The compiled event path of a run: many resets per call instead of a Python loop per event.
+
+A restarted fractional loop (``memory="restart"``) with a standard reset controller spends most
+of its time between events in Python when events are dense: a new stepper, its start-up block,
+the detection, the location and the reset map per event (450-600 µs, 600-800 plain steps).
+:func:`plan` checks once per run whether the run qualifies and prepares the arrays of
+:func:`frachybrid.hybrid.event_kernels.restart_events`; :func:`advance` calls it and writes what
+it committed into the run's record, event list, detection state and Zeno watch, exactly as the
+Python driver of :mod:`frachybrid.hybrid.run` would have.
+
+The run qualifies when (otherwise ``plan`` returns the reason and the Python path runs):
+
+* the flow is :class:`~frachybrid.hybrid.flows.CQRestartFlow` (fractional, ``memory="restart"``),
+  of a plant with one mode, not a sampled-data loop;
+* its one reset condition is a :class:`~frachybrid.ZeroCrossing` or :class:`~frachybrid.FixedInstants`
+  with a standard reset map (:class:`~frachybrid.ToZero`, :class:`~frachybrid.ToValue`,
+  :class:`~frachybrid.VariableValue`, :class:`~frachybrid.StateFeedbackValue`), no dwell;
+* the reference, disturbance and noise are constant or piecewise constant;
+* the start-up blocks can be formed (in float64, or in double-double where their starting weights
+  amplify rounding beyond :data:`frachybrid.timesim.startup.AMPLIFICATION_LIMIT`, as in the Python path).
+
+Python reset maps and callables keep the Python path.  Inside a qualifying run, a segment the
+kernel does not handle (see :mod:`frachybrid.hybrid.event_kernels`) is handed back to the Python
+path, which takes that segment; the next ones are tried in the kernel again.  Which path ran is
+``result.settings["event_path"]``; the two agree to rounding (``tests/hybrid/test_compiled_events.py``).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from frachybrid._lazy import lazy_module
+from frachybrid.hybrid.events import Crossing
+from frachybrid.hybrid.flows import CQRestartFlow
+from frachybrid.hybrid.reset_controllers import (
+    FixedInstants,
+    StateFeedbackValue,
+    ToValue,
+    ToZero,
+    VariableValue,
+    ZeroCrossing,
+)
+from frachybrid.hybrid.result import Event
+from frachybrid.hybrid.signals import Constant, PiecewiseConstant
+from frachybrid.timesim import startup
+from frachybrid.timesim.history import DIRECT_LIMIT, LEAD_ZEROS, LEAF, _exact_ratios
+from frachybrid.timesim.weights import correction_exponents, start_exponents
+
+if TYPE_CHECKING:
+    from frachybrid.hybrid.run import Run
+
+kernels = lazy_module("frachybrid.hybrid.event_kernels")
+
+__all__ = ["MAP_KINDS", "RestartPlan", "advance", "plan"]
+
+#: The reset maps the kernel applies, by its code.
+MAP_KINDS: dict[type, int] = {ToZero: 0, ToValue: 1, VariableValue: 2, StateFeedbackValue: 3}
+#: Samples and instants per kernel call (the call is repeated while the run goes on).
+ROWS_PER_CALL = 1 << 16
+INSTANTS_PER_CALL = 1 << 12
+#: Segments the Python path takes after one that outgrew the first leaf, doubling up to this
+#: (sparse events: the kernel's attempt would cost a leaf each time).
+MAX_BACKOFF = 64
+
+
+@dataclass(frozen=True)
+class RestartPlan:
+    """The arrays of :func:`frachybrid.hybrid.event_kernels.restart_events` for one run."""
+
+    i_src: int
+    loop_args: tuple[Any, ...]
+    method_args: tuple[Any, ...]
+    map_args: tuple[Any, ...]
+    sched_t: NDArray[np.float64]
+    sched_kind: NDArray[np.int64]
+    exo_args: tuple[Any, ...]
+
+
+def _exo_table(loop: Any) -> tuple[Any, ...] | str:
+    sigs = (loop.reference, loop.disturbance, loop.noise)
+    width = 1
+    for s in sigs:
+        if type(s) is PiecewiseConstant:
+            width = max(width, len(s.times))
+        elif type(s) is not Constant:
+            return f"an exogenous signal of type {type(s).__name__}"
+    tt = np.zeros((3, width))
+    vv = np.zeros((3, width))
+    cnt = np.ones(3, dtype=np.int64)
+    for k, s in enumerate(sigs):
+        if type(s) is Constant:
+            vv[k, 0] = float(s.value)
+        else:
+            n = len(s.times)
+            tt[k, :n], vv[k, :n], cnt[k] = s.times, s.values, n
+    return tt, vv, cnt, bool(loop.breakpoints)
+
+
+def _method_args(flow: CQRestartFlow) -> tuple[Any, ...] | str:
+    """Weights, reversed lead rows and the start-up block's data, as the steppers of the flow use them."""
+    alpha, method, bank = flow.alpha, flow.method, flow.bank
+    d = alpha.size
+    orders = sorted({float(a) for a in alpha})
+    wrow = np.array([orders.index(float(a)) for a in alpha], dtype=np.int64)
+    order_rows = np.zeros((len(orders), d), dtype=np.int64)
+    order_cnt = np.zeros(len(orders), dtype=np.int64)
+    for o in range(len(orders)):
+        rows = np.nonzero(wrow == o)[0]
+        order_rows[o, : rows.size], order_cnt[o] = rows, rows.size
+    n_w = LEAF + 2 + kernels.PIECE
+    wts = np.stack([bank.weights(a, n_w)[0][: n_w + 1] for a in orders])
+    fpc = np.stack([bank.weights(a, n_w)[1][: n_w + 1] for a in orders])
+    R = 2 * max(LEAF, math.isqrt(DIRECT_LIMIT)) + 1  # CQStepper._reversed_lead of a long segment
+    wu = bank.stacked(tuple(orders), R)
+    wr = np.zeros((len(orders), R + LEAD_ZEROS))
+    wr[:, LEAD_ZEROS:] = wu[:, :R][:, ::-1]
+    w0 = np.array([bank.lags(float(a), 0)[0] for a in alpha])
+    gammas = (
+        correction_exponents(alpha, method.correction_limit, method.max_terms)
+        if method.uses_starting_weights
+        else []
+    )
+    m = len(start_exponents(gammas, method.exact_exponents)) if gammas else 0
+    g = tuple(gammas)
+    if m:
+        try:
+            data = {a: bank.starting(a, g, m) for a in orders}
+        except np.linalg.LinAlgError:
+            return "starting weights that cannot be formed"
+        blocks = {a: bank.block(a, g, m) for a in orders}
+        refined = max(b.amplification for b in blocks.values()) > startup.AMPLIFICATION_LIMIT
+        per = [blocks[float(a)] for a in alpha]
+        Cb = np.ascontiguousarray(np.stack([b.C for b in per]))
+        Lb = np.ascontiguousarray(np.stack([b.L for b in per]))
+        Vb = np.ascontiguousarray(np.stack([b.V for b in per]))
+        wsb = np.ascontiguousarray(np.stack([b.ws for b in per]))
+        exps = np.array(data[float(alpha[0])].exponents, dtype=float)
+        exact = np.array([_exact_ratios(float(a), tuple(exps.tolist())) for a in alpha]).reshape(d, exps.size)
+        e_base = exps[None, :] + np.asarray(orders)[:, None]
+        dd = _refined_args(flow, g, m) if refined else _refined_args(None, g, m)
+    else:
+        dd = _refined_args(None, g, 0)
+        Cb = Lb = np.zeros((d, 1, 1))
+        Vb = np.zeros((d, 1, 0))
+        wsb = np.zeros((d, 1))
+        exps, exact, e_base = np.zeros(0), np.zeros((d, 0)), np.zeros((len(orders), 0))
+    stiff = bool(method.stiff_check and np.all(alpha < 1.0))
+    return (
+        w0, wr, wrow, wts, fpc, order_rows, order_cnt, m, Cb, Lb, Vb, wsb, exps, e_base, exact, stiff,
+        startup.CHECK_FROM, startup.STIFF_DEPARTURE, LEAF, *dd,
+    )  # fmt: skip
+
+
+def _refined_args(flow: CQRestartFlow | None, gammas: tuple[float, ...], m: int) -> tuple[Any, ...]:
+    """The double-double starting weights of a start-up block beyond float64
+    (:func:`frachybrid.timesim.startup.refined_solve`), or empty arrays of the same ranks."""
+    if flow is None:
+        return (False, np.zeros((1, 1)), np.zeros((1, 1)), *(np.zeros((1, 1, 1)),) * 4, startup.MAX_SWEEPS)
+    alpha, bank = flow.alpha, flow.bank
+    w = np.stack([bank.weights(float(a), m)[0][: m + 1] for a in alpha])
+    s = np.stack([bank.weights(float(a), m)[1][: m + 1] for a in alpha])
+    ext = [bank.extended(float(a), gammas, m) for a in alpha]
+    W_hi = np.ascontiguousarray(np.stack([e.W[0][1 : m + 1] for e in ext]))
+    W_lo = np.ascontiguousarray(np.stack([e.W[1][1 : m + 1] for e in ext]))
+    V_hi = np.ascontiguousarray(np.stack([e.Vinv[0] for e in ext]))
+    V_lo = np.ascontiguousarray(np.stack([e.Vinv[1] for e in ext]))
+    return True, w, s, W_hi, W_lo, V_hi, V_lo, startup.MAX_SWEEPS
+
+
+def _structure(run: Run) -> int | str:
+    """The index of the run's one reset source when the loop's structure qualifies, else why not."""
+    flow, loop = run.flow, run.loop
+    if loop.sampled:
+        return "a sampled-data loop"
+    if type(flow) is not CQRestartFlow:
+        return f"the {type(flow).__name__} flow"
+    if loop.plant.n_modes != 1:
+        return "a switched plant"
+    L = run.problem.coords.L
+    if L.shape[0] != L.shape[1] or not np.array_equal(L, np.eye(L.shape[1])):
+        return "expanded coordinates"
+    resets = [i for i, s in enumerate(run.sources) if s.kind == "reset"]
+    if len(resets) != 1 or type(run.sources[resets[0]]) not in (ZeroCrossing, FixedInstants):
+        return "a reset condition other than ZeroCrossing or FixedInstants"
+    i_src = resets[0]
+    for i, s in enumerate(run.sources):
+        if i != i_src and s.kind != "break" and s.indicator(0) is not None:
+            return f"a {type(s).__name__} event source"
+    for _t, _k, i, _payload in run.schedule:
+        if i != i_src and run.sources[i].kind != "break":
+            return f"scheduled {run.sources[i].kind} events"
+    if any(dw != 0.0 for dw in run.watcher.dwells) or any(w.dwell != 0.0 for w in run.watcher.watches):
+        return "a dwell"
+    ind = run.watcher.watches[i_src].indicator
+    if isinstance(ind, Crossing) and not ind.is_linear:
+        return "a crossing of a function"
+    return i_src
+
+
+def _map_args(run: Run) -> tuple[Any, ...] | str:
+    """``x_r⁺ = A_R x_r + B_R v``: the controller's matrices and the map's code and parameters."""
+    ctrl = run.loop.controller.reset
+    assert ctrl is not None
+    rm = ctrl.reset_map
+    map_kind = MAP_KINDS.get(type(rm))
+    if map_kind is None:
+        return f"the reset map {type(rm).__name__}"
+    n_p = run.loop.n_plant
+    mpar = np.zeros(5)
+    Emap = np.zeros(max(n_p, 1))
+    if isinstance(rm, (ToValue, VariableValue)):
+        mpar[:3] = rm.K, rm.n_reset, rm.c_r
+    if isinstance(rm, VariableValue):
+        mpar[3] = rm.D_r
+    if isinstance(rm, StateFeedbackValue):
+        if len(rm.E) != n_p:
+            return "a state-feedback map of the wrong size"  # the Python path names the error
+        Emap[:n_p], mpar[4] = rm.E, rm.G
+    system = run.problem.systems[0]
+    return (
+        n_p, np.ascontiguousarray(ctrl.A_R, dtype=float), np.ascontiguousarray(ctrl.B_R, dtype=float),
+        map_kind, mpar, Emap, np.ascontiguousarray(system.E, dtype=float),
+        np.ascontiguousarray(system.Ew, dtype=float),
+    )  # fmt: skip
+
+
+def _loop_args(run: Run, i_src: int) -> tuple[Any, ...]:
+    """The loop's matrices and the watched signal's rows (none for reset instants alone)."""
+    system = run.problem.systems[0]
+    d = system.A.shape[0]
+    ind = run.watcher.watches[i_src].indicator
+    if isinstance(ind, Crossing):
+        row, roww = system.signal(str(ind.signal))
+        row, roww = np.ascontiguousarray(row, dtype=float), np.ascontiguousarray(roww, dtype=float)
+        sig: tuple[Any, ...] = (row, roww, float(ind.level), True)
+    else:
+        sig = (np.zeros(d), np.zeros(3), 0.0, False)
+    flow = run.flow
+    assert isinstance(flow, CQRestartFlow)
+    return (
+        np.ascontiguousarray(system.A, dtype=float), np.ascontiguousarray(system.B, dtype=float),
+        np.ascontiguousarray(flow.alpha, dtype=float), *sig,
+    )  # fmt: skip
+
+
+def plan(run: Run) -> RestartPlan | str:
+    """The kernel's arrays for ``run``, or why it takes the Python path (module docstring)."""
+    i_src = _structure(run)
+    if isinstance(i_src, str):
+        return i_src
+    map_args = _map_args(run)
+    if isinstance(map_args, str):
+        return map_args
+    exo = _exo_table(run.loop)
+    if isinstance(exo, str):
+        return exo
+    assert isinstance(run.flow, CQRestartFlow)
+    meth = _method_args(run.flow)
+    if isinstance(meth, str):
+        return meth
+    kinds = np.array([1 if e[2] == i_src else 0 for e in run.schedule], dtype=np.int64)
+    times = np.array([e[0] for e in run.schedule], dtype=float)
+    return RestartPlan(i_src, _loop_args(run, i_src), meth, map_args, times, kinds, exo)
+
+
+def advance(run: Run, p: RestartPlan) -> tuple[int, int]:
+    """Run segments in the kernel from the run's current event on: ``(instants committed, why it
+    stopped)`` (a ``BAIL_*`` code of :mod:`frachybrid.hybrid.event_kernels`).
+
+    The run's record, events, watch state, Zeno watch, flow and schedule position end where the
+    Python driver would have them after the same instants."""
+    total = 0
+    while True:
+        code, n = _call(run, p)
+        total += n
+        if code != kernels.BAIL_ROWS or run.stopped or n == 0 or run.watcher.watches[p.i_src].dwell:
+            return total, code
+
+
+def _call(run: Run, p: RestartPlan) -> tuple[int, int]:
+    o = run.opts
+    d = p.loop_args[0].shape[0]
+    watch = run.watcher.watches[p.i_src]
+    state = watch.state.copy()
+    rows_cap = ROWS_PER_CALL
+    out_t, out_Z, out_W = np.empty(rows_cap), np.empty((rows_cap, d)), np.empty((rows_cap, 3))
+    ni = INSTANTS_PER_CALL
+    ins_tau, ins_Zm, ins_Zp = np.empty(ni), np.empty((ni, d)), np.empty((ni, d))
+    ins_applied, ins_rows, ins_si = (
+        np.zeros(ni, dtype=np.bool_),
+        np.zeros(ni, dtype=np.int64),
+        np.zeros(ni, dtype=np.int64),
+    )
+    ins_state = np.empty((ni, state.size))
+    counts = np.zeros(3, dtype=np.int64)
+    budget = o.max_events - len(run.rec.events)
+    flow = run.flow
+    assert isinstance(flow, CQRestartFlow)
+    tt, vv, cnt, has_breaks = p.exo_args
+    try:
+        code = int(
+            kernels.restart_events(
+                *p.loop_args, *p.method_args, *p.map_args, p.sched_t, p.sched_kind, run.si, has_breaks,
+                tt, vv, cnt, flow.t0, flow.Z0, state, o.t_final, o.dt, run.eps_t, o.max_state, budget,
+                out_t, out_Z, out_W, ins_tau, ins_Zm, ins_Zp, ins_applied, ins_rows, ins_si, ins_state,
+                counts,
+            )
+        )  # fmt: skip
+    except np.linalg.LinAlgError:  # a singular start-up block: the Python path falls back on it
+        code = kernels.BAIL_OTHER
+    n_ins, n_rows, solved = (int(c) for c in counts)
+    done = code == kernels.BAIL_DONE
+    cut = n_ins
+    rec, zeno = run.rec, run.zeno
+    for j in range(n_ins):
+        if not ins_applied[j]:
+            continue
+        tau = float(ins_tau[j])
+        rec.events.append(Event(tau, "reset", ins_Zm[j].copy(), ins_Zp[j].copy(), 0, 0))
+        watch.last_event = tau
+        watch.state[:] = ins_state[j]
+        zeno.observe([(p.i_src, "reset")], tau, run.watcher)
+        if watch.dwell != 0.0 or zeno.stops(tau):  # Zeno handling changed the run: the Python path goes on
+            cut = j + 1
+            done = False
+            break
+    if cut < n_ins or not done:
+        n_rows = int(ins_rows[cut - 1]) if cut else 0
+    if n_rows:
+        rec.block(out_t[:n_rows].copy(), out_Z[:n_rows].copy(), out_W[:n_rows].copy(), run.mode)
+    flow.solved += solved
+    if done:
+        watch.state[:] = state
+        run.stopped = True
+        run.t_now = o.t_final
+        return code, n_ins
+    if cut:
+        j = cut - 1
+        tau = float(ins_tau[j])
+        if not ins_applied[j]:
+            watch.state[:] = ins_state[j]
+        run.si = int(ins_si[j])
+        flow.start(tau, ins_Zp[j], run.mode)
+        run.t_now = tau
+        if zeno.stops(tau):
+            run.stopped = True
+    return code, cut

@@ -1,0 +1,247 @@
+"""The compiled event path against the Python driver: the same run, to rounding.
+
+Every case runs twice, ``event_path="auto"`` (the kernel of :mod:`frachybrid.hybrid.event_kernels`
+where the run qualifies) and ``event_path="python"``; the samples, the events, the counters and the
+diagnostics must agree.  The cases cover each standard condition and map, piecewise-constant
+references, fractional plants, the start-up block's stiff check, the segments handed back to the
+Python path (a crossing inside the start-up block, a segment longer than a leaf, the event budget,
+a divergence, Zeno handling), and the reasons a run takes the Python path.
+"""
+
+from __future__ import annotations
+
+import warnings
+from collections import Counter
+from typing import Any
+
+import numpy as np
+import pytest
+
+import frachybrid as fh
+from frachybrid.errors import SolverError
+from frachybrid.hybrid import compiled_events, event_kernels
+
+OSC = "1/(s^2+0.2*s+1)"
+FAST = "400/(s^2+0.01*s+400)"
+
+
+def _ci(alpha: float, cond: Any, rmap: Any = None, a: float = -1.0, d_r: float = 0.0) -> fh.ResetController:
+    return fh.ResetController(a, 1.0, 1.0, d_r, alpha, cond, rmap if rmap is not None else fh.ToZero())
+
+
+#: name -> (loop, t_final, dt, simulate keywords)
+CASES: dict[str, tuple[fh.Loop, float, float, dict[str, Any]]] = {
+    "periodic CI^0.5": (fh.Loop("0", _ci(0.5, fh.FixedInstants(0.01)), reference=1.0), 2.0, 1e-4, {}),
+    "periodic CI^0.9": (fh.Loop("0", _ci(0.9, fh.FixedInstants(0.003)), reference=1.0), 1.0, 1e-4, {}),
+    "a double-double start-up block (CI^0.1)": (
+        fh.Loop("0", _ci(0.1, fh.FixedInstants(0.01)), reference=1.0),
+        1.0,
+        1e-4,
+        {},
+    ),
+    "explicit instants": (
+        fh.Loop("1/(s+1)", _ci(0.7, fh.FixedInstants(times=(0.3, 0.35, 1.0, 1.01)))),
+        2.0,
+        1e-3,
+        {},
+    ),
+    "clegg^0.6, oscillating plant": (fh.Loop(OSC, fh.clegg(1.0, 0.6)), 100.0, 1e-2, {}),
+    "rising crossings": (fh.Loop(OSC, fh.clegg(1.0, 0.6, fh.ZeroCrossing("rising"))), 100.0, 1e-2, {}),
+    "falling crossings": (fh.Loop(OSC, fh.clegg(1.0, 0.6, fh.ZeroCrossing("falling"))), 100.0, 1e-2, {}),
+    "PI+CI^0.5": (fh.Loop("1/(s^2+0.1*s+1)", fh.pi_ci(0.5, 2.0, 0.5, 0.5)), 100.0, 1e-2, {}),
+    "fractional plant": (fh.Loop("1/(s^1.5+0.2*s+1)", fh.clegg(1.0, 0.6)), 100.0, 1e-2, {}),
+    "ToValue": (
+        fh.Loop(OSC, _ci(0.6, fh.ZeroCrossing(), fh.ToValue(0.5, 1, 1.0), 0.0, 0.5)),
+        100.0,
+        1e-2,
+        {},
+    ),
+    "VariableValue at instants": (
+        fh.Loop(OSC, _ci(0.6, fh.FixedInstants(0.7), fh.VariableValue(0.5, 1, 1.0, 0.5), 0.0, 0.5)),
+        50.0,
+        1e-2,
+        {},
+    ),
+    "StateFeedbackValue": (
+        fh.Loop(OSC, _ci(0.6, fh.ZeroCrossing(), fh.StateFeedbackValue((0.1, 0.2), 0.3), 0.0, 0.5)),
+        100.0,
+        1e-2,
+        {},
+    ),
+    "reference steps": (
+        fh.Loop(OSC, fh.clegg(1.0, 0.6), reference=("steps", [0.0, 30.0, 61.3], [1.0, -1.0, 0.5])),
+        100.0,
+        1e-2,
+        {},
+    ),
+    "disturbance steps": (
+        fh.Loop(OSC, fh.clegg(1.0, 0.6), disturbance=("steps", [0.0, 20.0], [0.0, 0.3])),
+        60.0,
+        1e-2,
+        {},
+    ),
+    "event budget": (fh.Loop(OSC, fh.clegg(1.0, 0.6)), 100.0, 1e-2, {"max_events": 20}),
+    "stiff start": (
+        fh.Loop("1/(s^0.5+1000)", _ci(0.5, fh.FixedInstants(0.05), a=-100.0)),
+        5.0,
+        1e-2,
+        {},
+    ),
+    "crossings inside the start-up block": (fh.Loop(FAST, fh.pi_ci(0.2, 1.0, 0.5, 0.6)), 20.0, 0.02, {}),
+    "segments longer than a leaf": (fh.Loop(OSC, fh.clegg(1.0, 0.6)), 60.0, 2e-3, {}),
+    "divergence": (
+        fh.Loop("1/(s^0.5-1)", _ci(0.6, fh.FixedInstants(0.05), fh.ToValue(1.0, 1, 1.0), a=1.0)),
+        50.0,
+        1e-2,
+        {"max_state": 1e6},
+    ),
+    "chattering schedule (regularize)": (
+        fh.Loop("1", _ci(0.5, fh.FixedInstants(0.002), a=0.0)),
+        1.0,
+        1e-3,
+        {},
+    ),
+    "chattering schedule (stop)": (
+        fh.Loop("1", _ci(0.5, fh.FixedInstants(0.002), a=0.0)),
+        1.0,
+        1e-3,
+        {"on_zeno": "stop"},
+    ),
+}
+
+
+def _both(name: str) -> tuple[fh.SimulationResult, fh.SimulationResult]:
+    loop, t_final, dt, kw = CASES[name]
+    kw = {"max_events": 10**6, **kw}
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        fast = fh.simulate(loop, t_final, dt, **kw)
+        slow = fh.simulate(loop, t_final, dt, event_path="python", **kw)
+    return fast, slow
+
+
+@pytest.mark.parametrize("name", list(CASES))
+def test_the_compiled_path_gives_the_python_paths_run(name: str) -> None:
+    fast, slow = _both(name)
+    assert fast.settings["event_path"] == "compiled"
+    assert slow.settings["event_path"] == "python: event_path='python'"
+    assert fast.t.size == slow.t.size
+    np.testing.assert_allclose(fast.t, slow.t, rtol=0, atol=1e-12 * fast.t[-1])
+    scale = max(1.0, float(np.max(np.abs(slow.x_controller))), float(np.max(np.abs(slow.y))))
+    for a, b in (
+        (fast.y, slow.y),
+        (fast.u, slow.u),
+        (fast.x_controller, slow.x_controller),
+        (fast.x_plant, slow.x_plant),
+    ):
+        np.testing.assert_allclose(a, b, rtol=0, atol=1e-9 * scale)
+    assert [e.kind for e in fast.events] == [e.kind for e in slow.events]
+    np.testing.assert_allclose(fast.reset_times, slow.reset_times, rtol=0, atol=1e-12 * fast.t[-1])
+    for ea, eb in zip(fast.events, slow.events, strict=True):
+        np.testing.assert_allclose(ea.state_after, eb.state_after, rtol=0, atol=1e-9 * scale)
+    assert fast.suppressed_events == slow.suppressed_events
+    assert fast.events_truncated == slow.events_truncated
+    assert fast.diverged == slow.diverged
+    assert fast.zeno == slow.zeno
+    assert fast.settings["solved_steps"] == slow.settings["solved_steps"]
+    assert fast.settings["kept_steps"] == slow.settings["kept_steps"]
+
+
+@pytest.mark.parametrize(
+    "name",
+    [
+        "periodic CI^0.5",
+        "a double-double start-up block (CI^0.1)",
+        "clegg^0.6, oscillating plant",
+        "PI+CI^0.5",
+        "reference steps",
+        "divergence",
+    ],
+)
+def test_the_kernel_commits_the_events(name: str) -> None:
+    fast, _ = _both(name)
+    assert fast.settings["compiled_instants"] >= 0.9 * len(fast.events) > 0
+
+
+def _codes(name: str, monkeypatch: pytest.MonkeyPatch) -> Counter[int]:
+    seen: Counter[int] = Counter()
+    call = compiled_events._call
+
+    def counted(run: Any, p: Any) -> tuple[int, int]:
+        code, n = call(run, p)
+        seen[code] += 1
+        return code, n
+
+    monkeypatch.setattr(compiled_events, "_call", counted)
+    _both(name)
+    return seen
+
+
+@pytest.mark.parametrize(
+    ("name", "code"),
+    [
+        ("crossings inside the start-up block", event_kernels.BAIL_OTHER),
+        ("segments longer than a leaf", event_kernels.BAIL_SEGMENT),
+        ("event budget", event_kernels.BAIL_BUDGET),
+        ("divergence", event_kernels.BAIL_OTHER),
+        ("periodic CI^0.5", event_kernels.BAIL_DONE),
+    ],
+)
+def test_segments_are_handed_back_where_the_kernel_stops(
+    name: str, code: int, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """The hand-back cases of the comparison above do reach the kernel's exits."""
+    assert _codes(name, monkeypatch)[code] >= 1
+
+
+def test_many_instants_take_several_calls(monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.setattr(compiled_events, "INSTANTS_PER_CALL", 16)
+    fast, slow = _both("periodic CI^0.9")
+    assert fast.settings["compiled_instants"] == len(slow.events) > 16
+    np.testing.assert_allclose(fast.y, slow.y, rtol=0, atol=1e-12)
+
+
+#: loops that take the Python path, and the reason given
+PYTHON_PATH: dict[str, tuple[fh.Loop, dict[str, Any], str]] = {
+    "memory kept": (fh.Loop("1/(s+1)", fh.clegg(1.0, 0.5)), {"memory": "keep"}, "CQKeepFlow"),
+    "integer orders": (fh.Loop("1/(s+1)", fh.clegg(1.0)), {}, "LTIFlow"),
+    "a Python reset map": (
+        fh.Loop("1/(s+1)", _ci(0.5, fh.ZeroCrossing(), fh.CallableValue(lambda ctx: 0.0))),
+        {},
+        "CallableValue",
+    ),
+    "a predicate": (
+        fh.Loop("1/(s+1)", fh.clegg(1.0, 0.5, fh.PredicateReset(lambda t, s: s["y"] > 0.5))),
+        {},
+        "ZeroCrossing",
+    ),
+    "a dwell": (fh.Loop("1/(s+1)", fh.clegg(1.0, 0.5)), {"min_dwell": 0.1}, "dwell"),
+    "a switched plant": (
+        fh.Loop(
+            fh.SwitchedPlant(["1/(s+1)", "2/(s+1)"], fh.RandomSwitching(1.0, 0.5, seed=1)), fh.clegg(1.0, 0.5)
+        ),
+        {},
+        "switched",
+    ),
+    "a function reference": (
+        fh.Loop("1/(s+1)", fh.clegg(1.0, 0.5), reference=np.sin),
+        {},
+        "FunctionSignal",
+    ),
+}
+
+
+@pytest.mark.parametrize("name", list(PYTHON_PATH))
+def test_runs_that_do_not_qualify_say_why(name: str) -> None:
+    loop, kw, reason = PYTHON_PATH[name]
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        r = fh.simulate(loop, 1.0, 1e-2, **kw)
+    assert r.settings["event_path"].startswith("python: ")
+    assert reason in r.settings["event_path"]
+    assert r.settings["compiled_instants"] == 0
+
+
+def test_a_bad_event_path_is_named() -> None:
+    with pytest.raises(SolverError, match="event_path must be one of"):
+        fh.simulate(fh.Loop("1/(s+1)", fh.clegg(1.0, 0.5)), 1.0, 1e-2, event_path="numba")
