@@ -16,6 +16,8 @@ from typing import Any
 
 import numpy as np
 import pytest
+from hypothesis import given
+from hypothesis import strategies as st
 
 import frachybrid as fh
 from frachybrid.errors import SolverError
@@ -74,6 +76,28 @@ CASES: dict[str, tuple[fh.Loop, float, float, dict[str, Any]]] = {
         1e-2,
         {},
     ),
+    "sine reference (a describing function's run)": (
+        fh.Loop("0", fh.clegg(1.0, 0.5), reference=("sine", 1.0, 1.0)),
+        40 * np.pi,
+        np.pi / 128,
+        {},
+    ),
+    "sine noise on a fractional plant": (
+        fh.Loop("1/(s^0.5+1)", fh.pi_ci(1.0, 0.5, 0.5, 0.6), noise=("sine", 0.05, 7.0, 0.3)),
+        30.0,
+        1e-2,
+        {},
+    ),
+    "sampled reference": (
+        fh.Loop(
+            OSC,
+            fh.clegg(1.0, 0.6),
+            reference=(np.array([0.0, 10.0, 20.0, 50.0]), np.array([0.0, 1.0, -0.5, 0.5])),
+        ),
+        60.0,
+        1e-2,
+        {},
+    ),
     "disturbance steps": (
         fh.Loop(OSC, fh.clegg(1.0, 0.6), disturbance=("steps", [0.0, 20.0], [0.0, 0.3])),
         60.0,
@@ -94,6 +118,22 @@ CASES: dict[str, tuple[fh.Loop, float, float, dict[str, Any]]] = {
         50.0,
         1e-2,
         {"max_state": 1e6},
+    ),
+    "accumulating resets (regularize)": (
+        fh.Loop(
+            "1/(s+1)", _ci(0.5, fh.FixedInstants(times=tuple(2 * (1 - 0.8**k) for k in range(1, 18))), a=0.0)
+        ),
+        3.0,
+        1e-3,
+        {},
+    ),
+    "accumulating resets (stop)": (
+        fh.Loop(
+            "1/(s+1)", _ci(0.5, fh.FixedInstants(times=tuple(2 * (1 - 0.8**k) for k in range(1, 18))), a=0.0)
+        ),
+        3.0,
+        1e-3,
+        {"on_zeno": "stop"},
     ),
     "chattering schedule (regularize)": (
         fh.Loop("1", _ci(0.5, fh.FixedInstants(0.002), a=0.0)),
@@ -155,6 +195,7 @@ def test_the_compiled_path_gives_the_python_paths_run(name: str) -> None:
         "clegg^0.6, oscillating plant",
         "PI+CI^0.5",
         "reference steps",
+        "sine reference (a describing function's run)",
         "divergence",
     ],
 )
@@ -245,3 +286,36 @@ def test_runs_that_do_not_qualify_say_why(name: str) -> None:
 def test_a_bad_event_path_is_named() -> None:
     with pytest.raises(SolverError, match="event_path must be one of"):
         fh.simulate(fh.Loop("1/(s+1)", fh.clegg(1.0, 0.5)), 1.0, 1e-2, event_path="numba")
+
+
+@given(
+    st.lists(st.floats(0.1, 5.0), min_size=1, max_size=60),
+    st.sampled_from([1e-3, 0.05, 0.5]),
+    st.integers(0, 30),
+)
+def test_batch_zeno_screening_finds_what_each_event_finds(gaps: list[float], dt: float, split: int) -> None:
+    """``record_until_finding`` on a batch (after ``split`` events observed one by one) stops at the
+    event where ``observe`` would first make a finding, and leaves the monitor as ``observe`` would."""
+    from frachybrid.hybrid.zeno import _Monitor
+
+    times = np.cumsum(np.array(gaps) * dt)
+    # geometric runs (accumulating) and runs of close events (chattering) inside the sequence
+    times = np.concatenate(
+        [times, times[-1] + 2.0 * (1 - 0.8 ** np.arange(1, 16)), times[-1] + 3 + dt * np.arange(14)]
+    )
+    one, batch = _Monitor(dt, float(times[-1]) + 10.0), _Monitor(dt, float(times[-1]) + 10.0)
+    first = next((k for k, t in enumerate(times) if one.observe(0, float(t)) is not None), None)
+    split = min(split, times.size)
+    pre = next((k for k in range(split) if batch.observe(0, float(times[k])) is not None), None)
+    if pre is not None:
+        assert pre == first
+        return
+    found = batch.record_until_finding(0, times[split:])
+    assert (None if found is None else split + found) == first
+    if first is not None:  # the finding's event, then the same record as one by one
+        assert batch.observe(0, float(times[first])) is not None
+        one2 = _Monitor(dt, float(times[-1]) + 10.0)
+        for t in times[: first + 1]:
+            one2.observe(0, float(t))
+        assert list(batch.times[0]) == list(one2.times[0])
+        assert batch.counts[0] == one2.counts[0]

@@ -80,3 +80,22 @@ def test_the_loops_one_point_exogenous_equals_its_array_form():
         np.testing.assert_array_equal(
             loop.exogenous_at(t, left_end=True), loop.exogenous(np.array([t]), left_end=True)[0]
         )
+
+
+def test_sine_signals():
+    """``("sine", A, ω[, φ])`` is a :class:`Sine`; its one-point value is the array value (to an ulp:
+    ``math.sin`` against ``numpy.sin``), continuous (no breakpoints, the left limit is the value)."""
+    from frachybrid.hybrid.signals import Sine
+
+    s = as_signal(("sine", 2.0, 3.0, 0.5), "r")
+    assert s == Sine(2.0, 3.0, 0.5)
+    t = np.linspace(0.0, 10.0, 101)
+    np.testing.assert_allclose(s(t), 2.0 * np.sin(3.0 * t + 0.5), rtol=0, atol=1e-15)
+    np.testing.assert_allclose([s.at(float(v)) for v in t], s(t), rtol=0, atol=1e-15)
+    np.testing.assert_allclose([s.at(float(v), left=True) for v in t], s(t), rtol=0, atol=1e-15)
+    assert s.breakpoints == ()
+    assert Sine(1.0, 1.0, offset=0.5)(np.array([0.0]))[0] == 0.5
+    with pytest.raises(fh.ModelError, match="a sine is"):
+        as_signal(("sine", 1.0), "r")
+    with pytest.raises(fh.ModelError, match="omega"):
+        Sine(1.0, float("nan"))

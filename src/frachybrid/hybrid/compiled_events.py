@@ -15,7 +15,8 @@ The run qualifies when (otherwise ``plan`` returns the reason and the Python pat
 * its one reset condition is a :class:`~frachybrid.ZeroCrossing` or :class:`~frachybrid.FixedInstants`
   with a standard reset map (:class:`~frachybrid.ToZero`, :class:`~frachybrid.ToValue`,
   :class:`~frachybrid.VariableValue`, :class:`~frachybrid.StateFeedbackValue`), no dwell;
-* the reference, disturbance and noise are constant or piecewise constant;
+* the reference, disturbance and noise are constant, piecewise constant, sines
+  (:class:`~frachybrid.hybrid.signals.Sine`, ``("sine", amplitude, omega)``) or sampled profiles;
 * the start-up blocks can be formed (in float64, or in double-double where their starting weights
   amplify rounding beyond :data:`frachybrid.timesim.startup.AMPLIFICATION_LIMIT`, as in the Python path).
 
@@ -46,7 +47,7 @@ from frachybrid.hybrid.reset_controllers import (
     ZeroCrossing,
 )
 from frachybrid.hybrid.result import Event
-from frachybrid.hybrid.signals import Constant, PiecewiseConstant
+from frachybrid.hybrid.signals import Constant, PiecewiseConstant, Sampled, Sine
 from frachybrid.timesim import startup
 from frachybrid.timesim.history import DIRECT_LIMIT, LEAD_ZEROS, LEAF, _exact_ratios
 from frachybrid.timesim.weights import correction_exponents, start_exponents
@@ -82,23 +83,31 @@ class RestartPlan:
 
 
 def _exo_table(loop: Any) -> tuple[Any, ...] | str:
+    """The exogenous signals as the kernel evaluates them (``event_kernels._exogenous``): a kind per
+    signal (0 piecewise constant, 1 sine, 2 sampled), tables of times and values, sine parameters."""
     sigs = (loop.reference, loop.disturbance, loop.noise)
     width = 1
     for s in sigs:
         if type(s) is PiecewiseConstant:
             width = max(width, len(s.times))
-        elif type(s) is not Constant:
+        elif type(s) is Sampled:
+            width = max(width, s.times.size)
+        elif type(s) not in (Constant, Sine):
             return f"an exogenous signal of type {type(s).__name__}"
-    tt = np.zeros((3, width))
-    vv = np.zeros((3, width))
+    kind = np.zeros(3, dtype=np.int64)
+    tt, vv = np.zeros((3, width)), np.zeros((3, width))
     cnt = np.ones(3, dtype=np.int64)
+    par = np.zeros((3, 4))
     for k, s in enumerate(sigs):
         if type(s) is Constant:
             vv[k, 0] = float(s.value)
+        elif type(s) is Sine:
+            kind[k], par[k] = 1, (s.amplitude, s.omega, s.phase, s.offset)
         else:
             n = len(s.times)
+            kind[k] = 2 if type(s) is Sampled else 0
             tt[k, :n], vv[k, :n], cnt[k] = s.times, s.values, n
-    return tt, vv, cnt, bool(loop.breakpoints)
+    return kind, tt, vv, cnt, par, bool(loop.breakpoints)
 
 
 def _method_args(flow: CQRestartFlow) -> tuple[Any, ...] | str:
@@ -282,71 +291,113 @@ def advance(run: Run, p: RestartPlan) -> tuple[int, int]:
             return total, code
 
 
+@dataclass
+class _Out:
+    """What one kernel call wrote: samples, then one row per instant (see ``restart_events``)."""
+
+    t: NDArray[np.float64]
+    Z: NDArray[np.float64]
+    W: NDArray[np.float64]
+    tau: NDArray[np.float64]
+    Zm: NDArray[np.float64]
+    Zp: NDArray[np.float64]
+    applied: NDArray[np.bool_]
+    rows: NDArray[np.int64]
+    si: NDArray[np.int64]
+    solved: NDArray[np.int64]
+    state: NDArray[np.float64]
+    counts: NDArray[np.int64]
+
+    @classmethod
+    def empty(cls, d: int, n_state: int) -> _Out:
+        r, n = ROWS_PER_CALL, INSTANTS_PER_CALL
+        return cls(
+            np.empty(r), np.empty((r, d)), np.empty((r, 3)), np.empty(n), np.empty((n, d)), np.empty((n, d)),
+            np.zeros(n, dtype=np.bool_), np.zeros(n, dtype=np.int64), np.zeros(n, dtype=np.int64),
+            np.zeros(n, dtype=np.int64), np.empty((n, n_state)), np.zeros(3, dtype=np.int64),
+        )  # fmt: skip
+
+
 def _call(run: Run, p: RestartPlan) -> tuple[int, int]:
-    o = run.opts
-    d = p.loop_args[0].shape[0]
+    """One kernel call from the run's current event, committed: ``(why it stopped, instants kept)``."""
     watch = run.watcher.watches[p.i_src]
     state = watch.state.copy()
-    rows_cap = ROWS_PER_CALL
-    out_t, out_Z, out_W = np.empty(rows_cap), np.empty((rows_cap, d)), np.empty((rows_cap, 3))
-    ni = INSTANTS_PER_CALL
-    ins_tau, ins_Zm, ins_Zp = np.empty(ni), np.empty((ni, d)), np.empty((ni, d))
-    ins_applied, ins_rows, ins_si = (
-        np.zeros(ni, dtype=np.bool_),
-        np.zeros(ni, dtype=np.int64),
-        np.zeros(ni, dtype=np.int64),
-    )
-    ins_state = np.empty((ni, state.size))
-    counts = np.zeros(3, dtype=np.int64)
-    budget = o.max_events - len(run.rec.events)
-    flow = run.flow
+    out = _Out.empty(p.loop_args[0].shape[0], state.size)
+    code = _kernel(run, p, state, out)
+    return code, _commit(run, p, code, state, out)
+
+
+def _kernel(run: Run, p: RestartPlan, state: NDArray[np.float64], out: _Out) -> int:
+    o, flow = run.opts, run.flow
     assert isinstance(flow, CQRestartFlow)
-    tt, vv, cnt, has_breaks = p.exo_args
+    budget = o.max_events - len(run.rec.events)
+    ekind, tt, vv, cnt, par, has_breaks = p.exo_args
     try:
-        code = int(
+        return int(
             kernels.restart_events(
                 *p.loop_args, *p.method_args, *p.map_args, p.sched_t, p.sched_kind, run.si, has_breaks,
-                tt, vv, cnt, flow.t0, flow.Z0, state, o.t_final, o.dt, run.eps_t, o.max_state, budget,
-                out_t, out_Z, out_W, ins_tau, ins_Zm, ins_Zp, ins_applied, ins_rows, ins_si, ins_state,
-                counts,
+                ekind, tt, vv, cnt, par, flow.t0, flow.Z0, state, o.t_final, o.dt, run.eps_t, o.max_state,
+                budget, out.t, out.Z, out.W, out.tau, out.Zm, out.Zp, out.applied, out.rows, out.si,
+                out.solved, out.state, out.counts,
             )
         )  # fmt: skip
-    except np.linalg.LinAlgError:  # a singular start-up block: the Python path falls back on it
-        code = kernels.BAIL_OTHER
-    n_ins, n_rows, solved = (int(c) for c in counts)
-    done = code == kernels.BAIL_DONE
+    except np.linalg.LinAlgError:  # pragma: no cover - the kernel solves its own blocks
+        return int(kernels.BAIL_OTHER)
+
+
+def _cut(run: Run, p: RestartPlan, out: _Out, n_ins: int) -> tuple[int, int | None, NDArray[np.int64]]:
+    """How many instants to keep (a Zeno stop or finding ends the batch there), the index of the
+    finding among the resets, and the resets kept; the Zeno watch has seen them."""
+    zeno, watch = run.zeno, run.watcher.watches[p.i_src]
     cut = n_ins
-    rec, zeno = run.rec, run.zeno
-    for j in range(n_ins):
-        if not ins_applied[j]:
-            continue
-        tau = float(ins_tau[j])
-        rec.events.append(Event(tau, "reset", ins_Zm[j].copy(), ins_Zp[j].copy(), 0, 0))
-        watch.last_event = tau
-        watch.state[:] = ins_state[j]
-        zeno.observe([(p.i_src, "reset")], tau, run.watcher)
-        if watch.dwell != 0.0 or zeno.stops(tau):  # Zeno handling changed the run: the Python path goes on
-            cut = j + 1
-            done = False
-            break
-    if cut < n_ins or not done:
-        n_rows = int(ins_rows[cut - 1]) if cut else 0
+    z = zeno.record
+    if z is not None and z.action == "stop":  # a stop found before the run: at the first instant past it
+        late = np.flatnonzero(out.tau[:n_ins] >= min(zeno.stop_at, z.time))
+        if late.size:
+            cut = int(late[0]) + 1
+    applied = np.flatnonzero(out.applied[:cut])
+    found = zeno.observe_resets(p.i_src, out.tau[applied]) if applied.size else None
+    if found is not None:  # the Zeno watch acts at that reset: the instants after it are not kept
+        j = int(applied[found])
+        watch.last_event = float(out.tau[j])
+        watch.state[:] = out.state[j]
+        zeno.observe([(p.i_src, "reset")], float(out.tau[j]), run.watcher)
+        cut = j + 1
+        applied = applied[: found + 1]
+    return cut, found, applied
+
+
+def _commit(run: Run, p: RestartPlan, code: int, state: NDArray[np.float64], out: _Out) -> int:
+    """Write the kept instants into the run (record, events, watch, flow, schedule position)."""
+    n_ins, n_rows, solved = (int(c) for c in out.counts)
+    cut, found, applied = _cut(run, p, out, n_ins)
+    done = code == kernels.BAIL_DONE and cut == n_ins
+    watch = run.watcher.watches[p.i_src]
+    Zm, Zp = out.Zm[applied], out.Zp[applied]
+    run.rec.events.extend(
+        Event(float(tau), "reset", Zm[k], Zp[k], 0, 0) for k, tau in enumerate(out.tau[applied].tolist())
+    )
+    if applied.size:
+        watch.last_event = float(out.tau[applied[-1]])
+    if not done:
+        n_rows = int(out.rows[cut - 1]) if cut else 0
+        solved = int(out.solved[cut - 1]) if cut else 0
     if n_rows:
-        rec.block(out_t[:n_rows].copy(), out_Z[:n_rows].copy(), out_W[:n_rows].copy(), run.mode)
-    flow.solved += solved
+        run.rec.block(out.t[:n_rows].copy(), out.Z[:n_rows].copy(), out.W[:n_rows].copy(), run.mode)
+    run.flow.solved += solved
     if done:
         watch.state[:] = state
         run.stopped = True
-        run.t_now = o.t_final
-        return code, n_ins
+        run.t_now = run.opts.t_final
+        return n_ins
     if cut:
         j = cut - 1
-        tau = float(ins_tau[j])
-        if not ins_applied[j]:
-            watch.state[:] = ins_state[j]
-        run.si = int(ins_si[j])
-        flow.start(tau, ins_Zp[j], run.mode)
+        tau = float(out.tau[j])
+        if found is None:  # (a Zeno finding set the state at its event, its dwell included)
+            watch.state[:] = out.state[j]
+        run.si = int(out.si[j])
+        run.flow.start(tau, out.Zp[j], run.mode)
         run.t_now = tau
-        if zeno.stops(tau):
+        if run.zeno.stops(tau):
             run.stopped = True
-    return code, cut
+    return cut

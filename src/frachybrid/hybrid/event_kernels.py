@@ -123,15 +123,25 @@ def _signal_value(
 def _exogenous(
     t: float,
     left: bool,
+    kind: NDArray[np.int64],
     tt: NDArray[np.float64],
     vv: NDArray[np.float64],
     cnt: NDArray[np.int64],
+    par: NDArray[np.float64],
     out: NDArray[np.float64],
 ) -> None:  # pragma: no cover - compiled
-    """``w = [r, d, n]`` at ``t`` of piecewise-constant signals (``vv[k, i]`` on ``[tt[k, i],
-    tt[k, i + 1])``), right-continuous, or the left limit (``searchsorted`` left, as the signals)."""
+    """``w = [r, d, n]`` at ``t``, or its left limit, as :mod:`frachybrid.hybrid.signals` gives it:
+    ``kind`` 0 piecewise constant (``vv[k, i]`` on ``[tt[k, i], tt[k, i + 1])``, right-continuous;
+    the left limit by ``searchsorted`` left), 1 a sine (``par[k] = amplitude, omega, phase,
+    offset``), 2 samples linearly interpolated (``numpy.interp``)."""
     for k in range(3):
         c = cnt[k]
+        if kind[k] == 1:
+            out[k] = par[k, 3] + par[k, 0] * math.sin(par[k, 1] * t + par[k, 2])
+            continue
+        if kind[k] == 2:
+            out[k] = _interp(t, tt[k, :c], vv[k, :c])
+            continue
         if c == 1:
             out[k] = vv[k, 0]
             continue
@@ -143,6 +153,35 @@ def _exogenous(
             else:
                 hi = mid
         out[k] = vv[k, max(lo - 1, 0)]
+
+
+@njit(cache=True)
+def _interp(x: float, xp: NDArray[np.float64], fp: NDArray[np.float64]) -> float:  # pragma: no cover
+    """``numpy.interp(x, xp, fp)`` at one point (its cases and arithmetic)."""
+    n = xp.shape[0]
+    if x > xp[n - 1]:
+        return fp[n - 1]
+    if x < xp[0]:
+        return fp[0]
+    if x == xp[n - 1]:
+        return fp[n - 1]
+    lo, hi = 0, n - 1  # xp[lo] <= x < xp[hi]
+    while hi - lo > 1:
+        mid = (lo + hi) // 2
+        if xp[mid] <= x:
+            lo = mid
+        else:
+            hi = mid
+    j = lo
+    if xp[j] == x:
+        return fp[j]
+    slope = (fp[j + 1] - fp[j]) / (xp[j + 1] - xp[j])
+    res = slope * (x - xp[j]) + fp[j]
+    if math.isnan(res):
+        res = slope * (x - xp[j + 1]) + fp[j + 1]
+        if math.isnan(res) and fp[j] == fp[j + 1]:
+            res = fp[j]
+    return res
 
 
 @njit(cache=True)
@@ -310,9 +349,11 @@ def _fill(
     B: NDArray[np.float64],
     roww: NDArray[np.float64],
     level: float,
+    ekind: NDArray[np.int64],
     tt: NDArray[np.float64],
     vv: NDArray[np.float64],
     cnt: NDArray[np.int64],
+    par: NDArray[np.float64],
     W: NDArray[np.float64],
     bu: NDArray[np.float64],
     ind_off: NDArray[np.float64],
@@ -321,7 +362,7 @@ def _fill(
     their forcing ``B w`` and the indicator's offsets (``CQRestartFlow._fill``)."""
     d = B.shape[0]
     for j in range(lo, hi):
-        _exogenous(t0 + j * h, j == n_max, tt, vv, cnt, W[j])
+        _exogenous(t0 + j * h, j == n_max, ekind, tt, vv, cnt, par, W[j])
         for i in range(d):
             bu[j, i] = W[j, 0] * B[i, 0] + W[j, 1] * B[i, 1] + W[j, 2] * B[i, 2]
         ind_off[j] = W[j, 0] * roww[0] + W[j, 1] * roww[1] + W[j, 2] * roww[2] - level
@@ -376,9 +417,11 @@ def _start_segment(  # noqa: C901, PLR0912 (a numba kernel: CQStepper._startup i
     h: float,
     n_max: int,
     Z0: NDArray[np.float64],
+    ekind: NDArray[np.int64],
     tt: NDArray[np.float64],
     vv: NDArray[np.float64],
     cnt: NDArray[np.int64],
+    par: NDArray[np.float64],
     x: NDArray[np.float64],
     src: NDArray[np.float64],
     hist: NDArray[np.float64],
@@ -419,7 +462,7 @@ def _start_segment(  # noqa: C901, PLR0912 (a numba kernel: CQStepper._startup i
             src[i, j] = 0.0
     _copy(x[0], Z0)
     zero = n_max - n_max  # not a literal: a literal argument compiles its own specialisation
-    _fill(zero, m + 1, n_max, t0, h, B, sig_roww, level, tt, vv, cnt, W, bu, ind_off)
+    _fill(zero, m + 1, n_max, t0, h, B, sig_roww, level, ekind, tt, vv, cnt, par, W, bu, ind_off)
     for i in range(d):
         acc = 0.0
         for k in range(d):
@@ -660,9 +703,11 @@ def restart_events(  # noqa: C901, PLR0912, PLR0915 (the driver loop, as the Pyt
     sched_kind: NDArray[np.int64],
     si0: int,
     has_breaks: bool,
+    ekind: NDArray[np.int64],
     tt: NDArray[np.float64],
     vv: NDArray[np.float64],
     cnt: NDArray[np.int64],
+    par: NDArray[np.float64],
     # where the run is
     t_start: float,
     Z_start: NDArray[np.float64],
@@ -682,12 +727,14 @@ def restart_events(  # noqa: C901, PLR0912, PLR0915 (the driver loop, as the Pyt
     ins_applied: NDArray[np.bool_],
     ins_rows: NDArray[np.int64],
     ins_si: NDArray[np.int64],
+    ins_solved: NDArray[np.int64],
     ins_state: NDArray[np.float64],
     counts: NDArray[np.int64],
 ) -> int:  # pragma: no cover - compiled
     """Segments from ``(t_start, Z_start)`` until the run ends or one needs the Python path.
 
-    Returns why it stopped (``BAIL_*``); ``counts = [instants, rows, solved steps]`` committed.
+    Returns why it stopped (``BAIL_*``); ``counts = [instants, rows, solved steps]`` committed
+    (``ins_rows``, ``ins_solved``: the rows and solved steps up to each instant).
     ``state`` is the watch's detection state (:mod:`frachybrid.timesim.indicator`), advanced
     through the committed segments (``ins_state[j]``: after instant ``j``).  Both are written at
     each commit only, so a return (or an exception) anywhere leaves them at the last commit.
@@ -757,9 +804,11 @@ def restart_events(  # noqa: C901, PLR0912, PLR0915 (the driver loop, as the Pyt
             h,
             n_max,
             Z0,
+            ekind,
             tt,
             vv,
             cnt,
+            par,
             x,
             src,
             hist,
@@ -798,7 +847,22 @@ def restart_events(  # noqa: C901, PLR0912, PLR0915 (the driver loop, as the Pyt
                     piece_end = min(n_from + PIECE, end)
                     if piece_end > filled:
                         _fill(
-                            filled, piece_end, n_max, t0, h, B, sig_roww, level, tt, vv, cnt, W, bu, ind_off
+                            filled,
+                            piece_end,
+                            n_max,
+                            t0,
+                            h,
+                            B,
+                            sig_roww,
+                            level,
+                            ekind,
+                            tt,
+                            vv,
+                            cnt,
+                            par,
+                            W,
+                            bu,
+                            ind_off,
                         )
                         filled = piece_end
                     if piece_end > started:
@@ -876,8 +940,8 @@ def restart_events(  # noqa: C901, PLR0912, PLR0915 (the driver loop, as the Pyt
             return BAIL_BUDGET
         # ---------------------------------------------------------------- commit the segment
         rows = _record(out_t, out_Z, out_W, rows, x, W, one, keep_to, t0, h, n_max, t_stop)
-        _exogenous(tau, no, tt, vv, cnt, wp)
-        _exogenous(tau, has_breaks, tt, vv, cnt, wm)
+        _exogenous(tau, no, ekind, tt, vv, cnt, par, wp)
+        _exogenous(tau, has_breaks, ekind, tt, vv, cnt, par, wm)
         if todo_reset:
             _reset_map(Zm, wp, n_p, AR, BR, map_kind, mpar, Emap, E, Ew, Zp)
             auth[IND_LAST_SIGN] = 0.0
@@ -896,6 +960,7 @@ def restart_events(  # noqa: C901, PLR0912, PLR0915 (the driver loop, as the Pyt
         _copy(ins_state[n_ins], auth)
         n_ins += 1
         solved_all += solved
+        ins_solved[n_ins - 1] = solved_all
         counts[0], counts[1], counts[2] = n_ins, rows, solved_all
         _copy(state, auth)
         t0 = tau

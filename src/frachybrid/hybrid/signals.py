@@ -8,6 +8,7 @@ jump is never smeared across a time step.
 from __future__ import annotations
 
 import bisect
+import math
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
@@ -18,7 +19,7 @@ from numpy.typing import ArrayLike, NDArray
 from frachybrid import _checks
 from frachybrid.errors import ModelError
 
-__all__ = ["Constant", "FunctionSignal", "PiecewiseConstant", "Sampled", "Signal", "as_signal"]
+__all__ = ["Constant", "FunctionSignal", "PiecewiseConstant", "Sampled", "Signal", "Sine", "as_signal"]
 
 
 class Signal:
@@ -118,6 +119,47 @@ class PiecewiseConstant(Signal):
 
 
 @dataclass(frozen=True)
+class Sine(Signal):
+    """``offset + amplitude · sin(omega t + phase)`` (t in s, ``omega`` in rad/s, ``phase`` in rad).
+
+    A named signal rather than a function of ``t``: the compiled event path
+    (:mod:`frachybrid.hybrid.compiled_events`) evaluates it in its kernel, so a describing function
+    simulated on a reset element runs its resets there.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from frachybrid.hybrid.signals import Sine
+    >>> Sine(2.0, np.pi)(np.array([0.0, 0.5])).round(12).tolist()  # 2 sin(π t)
+    [0.0, 2.0]
+    """
+
+    amplitude: float
+    omega: float
+    phase: float = 0.0
+    offset: float = 0.0
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "amplitude", _checks.real(self.amplitude, "amplitude"))
+        object.__setattr__(self, "omega", _checks.real(self.omega, "omega (rad/s)"))
+        object.__setattr__(self, "phase", _checks.real(self.phase, "phase (rad)"))
+        object.__setattr__(self, "offset", _checks.real(self.offset, "offset"))
+
+    def __call__(self, t: NDArray[np.float64]) -> NDArray[np.float64]:
+        return np.asarray(
+            self.offset + self.amplitude * np.sin(self.omega * np.asarray(t, dtype=float) + self.phase)
+        )
+
+    def into(self, t: NDArray[np.float64], out: NDArray[np.float64]) -> None:
+        """Write the values at ``t`` into ``out``."""
+        out[:] = self(t)
+
+    def at(self, t: float, left: bool = False) -> float:
+        """The value at ``t`` (s): continuous, so the left limit is the value."""
+        return float(self.offset + self.amplitude * math.sin(self.omega * t + self.phase))
+
+
+@dataclass(frozen=True)
 class Sampled(Signal):
     """Samples ``values`` at ``times``, linearly interpolated (held constant outside)."""
 
@@ -156,6 +198,8 @@ def as_signal(value: Any, name: str) -> Signal:
     * ``Signal``: itself;
     * a callable: :class:`FunctionSignal`;
     * ``("steps", times, values)`` or a dict ``{"times": ..., "values": ...}``: :class:`PiecewiseConstant`;
+    * ``("sine", amplitude, omega)`` or ``("sine", amplitude, omega, phase)``: :class:`Sine`
+      (``omega`` in rad/s, ``phase`` in rad);
     * ``(times, values)`` arrays: :class:`Sampled`.
     """
     if value is None:
@@ -174,6 +218,12 @@ def as_signal(value: Any, name: str) -> Signal:
         return _steps(value["times"], value["values"], name)
     if isinstance(value, tuple) and len(value) == 3 and isinstance(value[0], str) and value[0] == "steps":
         return _steps(value[1], value[2], name)
+    if isinstance(value, tuple) and value and isinstance(value[0], str) and value[0] == "sine":
+        if len(value) not in (3, 4):
+            raise ModelError(
+                f"{name}: a sine is ('sine', amplitude, omega[, phase]), got {_checks.show(value)}"
+            )
+        return Sine(*value[1:])
     if isinstance(value, tuple) and len(value) == 2:
         t = _checks.real_array(value[0], f"{name} times", ndim=1)
         v = _checks.real_array(value[1], f"{name} values", ndim=1)

@@ -57,6 +57,10 @@ class _Monitor:
         self.counts[source] += 1
         if source in self.flagged or len(q) < ZENO_WINDOW + 1:
             return None
+        return self._finding(q, t)
+
+    def _finding(self, q: deque[float], t: float) -> tuple[str, float] | None:
+        """The tests on the last :data:`ZENO_WINDOW` + 1 times ``q`` (the latest ``t``)."""
         # a dozen numbers per event: plain Python is several times faster than numpy here
         d = [b - a for a, b in itertools.pairwise(q)]
         if math.fsum(d) / len(d) <= 3.0 * self.dt and max(d) <= 5.0 * self.dt:
@@ -69,6 +73,47 @@ class _Monitor:
             if limit <= self.t_final:
                 return "accumulating", float(limit)
         return None
+
+    def record_until_finding(self, source: int, times: NDArray[np.float64]) -> int | None:
+        """Record events of ``source`` at ``times`` (s, in order) as :meth:`observe` would, up to the
+        first one that would make a finding, which is left unrecorded: its index, or None.
+
+        A batch of the compiled event path: numpy screens every window at once with a margin of
+        1e-9 on the thresholds, and only a window it cannot clear is tested exactly, so the
+        findings are :meth:`observe`'s."""
+        q = self.times[source]
+        start, n = 0, times.size
+        while start < n:
+            c = None if source in self.flagged else self._candidate(q, times[start:])
+            stop = n if c is None else start + c
+            q.extend(times[start:stop].tolist())
+            self.counts[source] += stop - start
+            if c is None:
+                return None
+            trial = deque(q, maxlen=ZENO_WINDOW + 1)
+            trial.append(float(times[stop]))
+            if self._finding(trial, float(times[stop])) is not None:
+                return stop
+            q.append(float(times[stop]))
+            self.counts[source] += 1
+            start = stop + 1
+        return None
+
+    def _candidate(self, q: deque[float], times: NDArray[np.float64]) -> int | None:
+        """The first index of ``times`` whose window (after the recorded ``q``) the tests might flag."""
+        allt = np.concatenate([np.asarray(q, dtype=float), times])
+        if allt.size < ZENO_WINDOW + 1:
+            return None
+        d = np.lib.stride_tricks.sliding_window_view(np.diff(allt), ZENO_WINDOW)  # row r: event r + 12
+        slack = 1.0 + 1e-9
+        chat = (d.mean(axis=1) <= 3.0 * self.dt * slack) & (d.max(axis=1) <= 5.0 * self.dt * slack)
+        tail = d[:, -8:]
+        with np.errstate(divide="ignore", invalid="ignore"):
+            ratios = tail[:, 1:] / np.maximum(tail[:, :-1], 1e-300)
+        acc = np.all(ratios < 0.9 * slack, axis=1) & np.all(tail > 0, axis=1)
+        hit = np.nonzero(chat | acc)[0] + ZENO_WINDOW - len(q)  # as indices of times
+        hit = hit[hit >= 0]
+        return int(hit[0]) if hit.size else None
 
 
 def schedule_chatters(times: NDArray[np.float64], dt: float) -> int | None:
@@ -170,6 +215,12 @@ class ZenoGuard:
             if self.on_zeno == "regularize":
                 watcher.watches[i_src].set_dwell(max(self.dwell, watcher.watches[i_src].dwell))
                 watcher.dwells[i_src] = max(self.dwell, watcher.dwells[i_src])
+
+    def observe_resets(self, source: int, times: NDArray[np.float64]) -> int | None:
+        """Record reset events of ``source`` at ``times`` (s) up to the first that makes a finding
+        (:meth:`_Monitor.record_until_finding`): its index, which the caller then passes to
+        :meth:`observe` itself (after setting the watch's state at that event), or None."""
+        return self.monitor.record_until_finding(source, times)
 
     def stops(self, t: float) -> bool:
         """Whether a ``"stop"`` finding ends the run at ``t`` (s)."""

@@ -204,10 +204,11 @@ def _period_harmonics(
     """Harmonics ``ks`` of the element driven by ``e = sin(ωt)`` over each of ``periods`` periods
     (its feedforward, an ``r`` path, excluded): shape ``(periods, len(ks))``."""
     from frachybrid.hybrid.loop import Loop
+    from frachybrid.hybrid.signals import Sine
     from frachybrid.hybrid.simulate import simulate
 
     T = 2 * math.pi / omega
-    loop = Loop("0", element, reference=lambda t: np.sin(omega * t))
+    loop = Loop("0", element, reference=Sine(1.0, omega))  # a named sine: the compiled event path
     res = simulate(loop, periods * T, T / points_per_period, memory=memory)
     u = res.u - element.feedforward * np.sin(omega * res.t)
     out = np.zeros((periods, len(ks)), dtype=complex)
