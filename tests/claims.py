@@ -268,6 +268,15 @@ CLAIMS: dict[str, list[tuple[str, tuple[str, ...] | str]]] = {
             ("tests/hybrid/test_compiled_events.py::test_the_compiled_path_gives_the_python_paths_run",),
         ),
     ],
+    "src/frachybrid/hybrid/zeno.py": [
+        (
+            "only a window it cannot clear is tested exactly",
+            (
+                "tests/hybrid/test_compiled_events.py::test_batch_zeno_screening_finds_what_each_event_finds",
+                "tests/hybrid/test_compiled_events.py::test_the_compiled_path_gives_the_python_paths_run",
+            ),
+        ),
+    ],
     "src/frachybrid/hybrid/flows.py": [
         ("exact first-order-hold matrix exponential", (T_LIN_EXACT, T_INT_RESET)),
         (
