@@ -24,6 +24,15 @@ from frachybrid.errors import SolverError
 from frachybrid.hybrid import compiled_events, event_kernels
 
 OSC = "1/(s^2+0.2*s+1)"
+
+
+@pytest.fixture(autouse=True)
+def _no_warm_up(monkeypatch: pytest.MonkeyPatch) -> None:
+    """The kernel from the first event on, so that short runs exercise it too (the default warm-up
+    is tested on its own below)."""
+    monkeypatch.setattr(compiled_events, "WARM_UP", 0)
+
+
 FAST = "400/(s^2+0.01*s+400)"
 
 
@@ -281,6 +290,21 @@ def test_runs_that_do_not_qualify_say_why(name: str) -> None:
     assert r.settings["event_path"].startswith("python: ")
     assert reason in r.settings["event_path"]
     assert r.settings["compiled_instants"] == 0
+
+
+@pytest.mark.parametrize(("events", "compiled"), [(5, 0), (200, 200 - 8)])
+def test_the_first_instants_take_the_python_path(
+    monkeypatch: pytest.MonkeyPatch, events: int, compiled: int
+) -> None:
+    """By default the kernel starts after ``WARM_UP`` instants: a run with a few events never compiles
+    it; the run is the same either way."""
+    monkeypatch.setattr(compiled_events, "WARM_UP", 8)
+    loop = fh.Loop("0", _ci(0.7, fh.FixedInstants(1.0 / (events + 1))), reference=1.0)
+    fast = fh.simulate(loop, 1.0, 1e-4)
+    slow = fh.simulate(loop, 1.0, 1e-4, event_path="python")
+    assert len(fast.events) == events
+    assert fast.settings["compiled_instants"] == compiled
+    np.testing.assert_allclose(fast.y, slow.y, rtol=0, atol=1e-12)
 
 
 def test_a_bad_event_path_is_named() -> None:

@@ -18,12 +18,16 @@ The run qualifies when (otherwise ``plan`` returns the reason and the Python pat
 * the reference, disturbance and noise are constant, piecewise constant, sines
   (:class:`~frachybrid.hybrid.signals.Sine`, ``("sine", amplitude, omega)``) or sampled profiles;
 * the start-up blocks can be formed (in float64, or in double-double where their starting weights
-  amplify rounding beyond :data:`frachybrid.timesim.startup.AMPLIFICATION_LIMIT`, as in the Python path).
+  amplify rounding beyond :data:`frachybrid.timesim.startup.AMPLIFICATION_LIMIT`, as the Python
+  path does).
 
-Python reset maps and callables keep the Python path.  Inside a qualifying run, a segment the
-kernel does not handle (see :mod:`frachybrid.hybrid.event_kernels`) is handed back to the Python
-path, which takes that segment; the next ones are tried in the kernel again.  Which path ran is
-``result.settings["event_path"]``; the two agree to rounding (``tests/hybrid/test_compiled_events.py``).
+The Python path takes the instants of a run until :data:`WARM_UP` segments in a row were short
+(a run with few or sparse events does not compile the kernel).  Python reset maps and callables
+keep the Python path.  Inside a qualifying run, a segment the kernel does not handle (see
+:mod:`frachybrid.hybrid.event_kernels`) is handed back to the Python path, which takes that
+segment; the next ones are tried in the kernel again.
+Which path ran is ``result.settings["event_path"]``; the two agree to rounding
+(``tests/hybrid/test_compiled_events.py``).
 """
 
 from __future__ import annotations
@@ -57,16 +61,19 @@ if TYPE_CHECKING:
 
 kernels = lazy_module("frachybrid.hybrid.event_kernels")
 
-__all__ = ["MAP_KINDS", "RestartPlan", "advance", "plan"]
+__all__ = ["LEAF", "MAP_KINDS", "WARM_UP", "RestartPlan", "advance", "plan"]
 
 #: The reset maps the kernel applies, by its code.
 MAP_KINDS: dict[type, int] = {ToZero: 0, ToValue: 1, VariableValue: 2, StateFeedbackValue: 3}
 #: Samples and instants per kernel call (the call is repeated while the run goes on).
 ROWS_PER_CALL = 1 << 16
 INSTANTS_PER_CALL = 1 << 12
-#: Segments the Python path takes after one that outgrew the first leaf, doubling up to this
-#: (sparse events: the kernel's attempt would cost a leaf each time).
-MAX_BACKOFF = 64
+#: Instants in a row whose segments were at most a leaf of steps (:data:`LEAF`) before the compiled
+#: path is tried: a run with a few events, or with events far apart (where an event costs little
+#: against its segment), never compiles the kernel (15-19 s, once per installation), one with many
+#: close events pays it once and then runs its events at a few plain steps each.  After the kernel
+#: hands back a segment longer than a leaf, the count starts again.
+WARM_UP = 8
 
 
 @dataclass(frozen=True)

@@ -207,8 +207,9 @@ class Run:
         self._compiled: compiled_events.RestartPlan | None = None
         self.event_path = "python"
         self.compiled_instants = 0  # instants committed by the compiled event path
-        self._wait = 0  # instants the Python path takes before the compiled path is tried again
-        self._backoff = 1
+        self._wait = 0  # instants the Python path takes after the kernel handed a segment back
+        self._short = 0  # instants in a row whose segment was at most a leaf of steps
+        self._segment_t0 = 0.0
 
     # ------------------------------------------------------------------------------ start
     def start(self) -> None:
@@ -262,17 +263,21 @@ class Run:
         """Segments from the current event on in the compiled event path
         (:mod:`frachybrid.hybrid.compiled_events`); False when the Python path takes the next one."""
         p = self._compiled
-        if p is None or self._wait or not self.events_on or getattr(self.flow, "st", None) is not None:
+        if (
+            p is None
+            or self._wait
+            or self._short < compiled_events.WARM_UP
+            or not self.events_on
+            or getattr(self.flow, "st", None) is not None
+        ):
             return False
         n, code = compiled_events.advance(self, p)
         self.compiled_instants += n
+        self._segment_t0 = self.t_now
         if self.watcher.watches[p.i_src].dwell:  # a Zeno dwell: the Python path from here on
             self._compiled = None
-        if n >= 8:
-            self._backoff = 1
-        if code == compiled_events.kernels.BAIL_SEGMENT:
-            self._wait = self._backoff
-            self._backoff = min(2 * self._backoff, compiled_events.MAX_BACKOFF)
+        if code == compiled_events.kernels.BAIL_SEGMENT:  # long segments again: wait for short ones
+            self._short = 0
         elif code != compiled_events.kernels.BAIL_DONE:
             self._wait = 1
         return n > 0 or self.stopped
@@ -377,6 +382,9 @@ class Run:
         self.max_steps = SMALL_CHUNK
         if self._wait:
             self._wait -= 1
+        short = tau - self._segment_t0 <= compiled_events.LEAF * self.opts.dt
+        self._short = self._short + 1 if short else 0
+        self._segment_t0 = tau
         self.zeno.observe(applied, tau, self.watcher)
         if self.zeno.stops(self.t_now):
             self.stopped = True
