@@ -97,7 +97,8 @@ def _per_event_row(events: int, runs: dict[str, Any], base: dict[str, float], st
     """One row of part 3: time and cost per event (in us and in plain steps) of each path."""
     row = [f"{events:>8}"]
     for key, fn in runs.items():
-        t, r = best(fn, repeat=1 if events >= 1000 else 5)
+        # the slow paths once at 1000 events and more; the compiled one (fast) best of 5 everywhere
+        t, r = best(fn, repeat=1 if events >= 1000 and key != "compiled" else 5)
         if events == 0:
             base[key] = t
             row.append(f"{t:>10.3f}{'':>10}{'':>8}")

@@ -343,3 +343,27 @@ def test_batch_zeno_screening_finds_what_each_event_finds(gaps: list[float], dt:
             one2.observe(0, float(t))
         assert list(batch.times[0]) == list(one2.times[0])
         assert batch.counts[0] == one2.counts[0]
+
+
+@pytest.mark.parametrize(("alpha", "order"), [(0.5, 1.9), (0.7, 1.95), (0.9, 1.6)])
+def test_periodic_restarts_converge_to_mittag_leffler(alpha: float, order: float) -> None:
+    """Each segment of ``D^α x = -x + 1`` restarted from 0 at t_k is ``1 - E_α(-(t - t_k)^α)``
+    (pymittagleffler): the compiled path's error over every sample falls at order 2 (the product
+    trapezoid with starting weights; 1.6-1.9 measured at α = 0.9 on these grids)."""
+    from pymittagleffler import mittag_leffler
+
+    C = _ci(alpha, fh.FixedInstants(0.1))
+    errors = []
+    for dt in (2e-3, 1e-3, 5e-4, 2.5e-4):
+        r = fh.simulate(fh.Loop("0", C, reference=1.0), 1.0, dt)
+        assert r.settings["compiled_instants"] == 9
+        starts = np.concatenate([[0.0], r.reset_times])
+        left = np.zeros(r.t.size, dtype=bool)
+        left[:-1] = r.t[:-1] == r.t[1:]  # the left point of an event, and the last sample, end a segment
+        left[-1] = True
+        seg = np.where(left, np.searchsorted(starts, r.t, "left"), np.searchsorted(starts, r.t, "right")) - 1
+        tp = r.t - starts[seg]
+        exact = 1.0 - np.real(mittag_leffler(-(tp**alpha), alpha, 1.0))
+        errors.append(float(np.max(np.abs(r.x_controller[:, 0] - exact))))
+    orders = np.log2(np.array(errors[:-1]) / np.array(errors[1:]))
+    assert np.all(orders > order), orders
