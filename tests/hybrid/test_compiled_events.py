@@ -172,7 +172,8 @@ def _both(name: str) -> tuple[fh.SimulationResult, fh.SimulationResult]:
 @pytest.mark.parametrize("name", list(CASES))
 def test_the_compiled_path_gives_the_python_paths_run(name: str) -> None:
     fast, slow = _both(name)
-    assert fast.settings["event_path"] == "compiled"
+    used = fast.settings["compiled_instants"] > 0
+    assert fast.settings["event_path"] == ("compiled" if used else compiled_events.UNUSED)
     assert slow.settings["event_path"] == "python: event_path='python'"
     assert fast.t.size == slow.t.size
     np.testing.assert_allclose(fast.t, slow.t, rtol=0, atol=1e-12 * fast.t[-1])
@@ -304,6 +305,7 @@ def test_the_first_instants_take_the_python_path(
     slow = fh.simulate(loop, 1.0, 1e-4, event_path="python")
     assert len(fast.events) == events
     assert fast.settings["compiled_instants"] == compiled
+    assert fast.settings["event_path"] == ("compiled" if compiled else compiled_events.UNUSED)
     np.testing.assert_allclose(fast.y, slow.y, rtol=0, atol=1e-12)
 
 

@@ -2,7 +2,8 @@
 
 A restarted fractional loop (``memory="restart"``) with a standard reset controller spends most
 of its time between events in Python when events are dense: a new stepper, its start-up block,
-the detection, the location and the reset map per event (450-600 µs, 600-800 plain steps).
+the detection, the location and the reset map per event (270-450 µs, 500-1200 plain steps in
+``benchmarks/hybrid_loop.py``; 2-9 µs, 8-19 plain steps, in the kernel).
 :func:`plan` checks once per run whether the run qualifies and prepares the arrays of
 :func:`frachybrid.hybrid.event_kernels.restart_events`; :func:`advance` calls it and writes what
 it committed into the run's record, event list, detection state and Zeno watch, exactly as the
@@ -61,16 +62,18 @@ if TYPE_CHECKING:
 
 kernels = lazy_module("frachybrid.hybrid.event_kernels")
 
-__all__ = ["LEAF", "MAP_KINDS", "WARM_UP", "RestartPlan", "advance", "plan"]
+__all__ = ["LEAF", "MAP_KINDS", "UNUSED", "WARM_UP", "RestartPlan", "advance", "plan"]
 
 #: The reset maps the kernel applies, by its code.
 MAP_KINDS: dict[type, int] = {ToZero: 0, ToValue: 1, VariableValue: 2, StateFeedbackValue: 3}
+#: ``settings["event_path"]`` of a run that qualified but whose segments never were short enough.
+UNUSED = "python: qualifies for the compiled path, but its segments were too long to use it"
 #: Samples and instants per kernel call (the call is repeated while the run goes on).
 ROWS_PER_CALL = 1 << 16
 INSTANTS_PER_CALL = 1 << 12
 #: Instants in a row whose segments were at most a leaf of steps (:data:`LEAF`) before the compiled
 #: path is tried: a run with a few events, or with events far apart (where an event costs little
-#: against its segment), never compiles the kernel (15-19 s, once per installation), one with many
+#: against its segment), never compiles the kernel (15-20 s, once per installation), one with many
 #: close events pays it once and then runs its events at a few plain steps each.  After the kernel
 #: hands back a segment longer than a leaf, the count starts again.
 WARM_UP = 8

@@ -108,7 +108,8 @@ class SimulationResult:
     settings : dict
         dt, horizon, method, memory semantics and options used, the solver's step counts
         (``solved_steps``, ``kept_steps``), and where events were handled: ``event_path``
-        (``"compiled"``, or ``"python: <why>"``, see :mod:`frachybrid.hybrid.compiled_events`) and
+        (``"compiled"`` when the compiled path committed instants, else ``"python: <why>"``, see
+        :mod:`frachybrid.hybrid.compiled_events`) and
         ``compiled_instants`` (the event instants the compiled path committed).
     zeno : Zeno or None
         Set when events accumulated or chattered (a :class:`~frachybrid.errors.ZenoWarning` was issued).

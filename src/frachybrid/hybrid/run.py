@@ -452,7 +452,11 @@ class Run:
             "on_zeno": o.on_zeno,
             "zeno_dwell": o.zeno_dwell,
             "solved_steps": int(self.flow.solved),
-            "event_path": self.event_path,
+            "event_path": (
+                compiled_events.UNUSED
+                if self.event_path == "compiled" and not self.compiled_instants
+                else self.event_path
+            ),
             "compiled_instants": self.compiled_instants,
             "kept_steps": int(rec.kept),
         }
