@@ -121,7 +121,14 @@ CASES: dict[str, tuple[fh.Loop, float, float, dict[str, Any]]] = {
         {},
     ),
     "crossings inside the start-up block": (fh.Loop(FAST, fh.pi_ci(0.2, 1.0, 0.5, 0.6)), 20.0, 0.02, {}),
-    "segments longer than a leaf": (fh.Loop(OSC, fh.clegg(1.0, 0.6)), 60.0, 2e-3, {}),
+    "segments longer than the kernel's 1024 steps": (fh.Loop(OSC, fh.clegg(1.0, 0.6)), 60.0, 2e-3, {}),
+    "segments of two leaves (fixed instants)": (
+        fh.Loop("0", _ci(0.7, fh.FixedInstants(0.09)), reference=1.0),
+        2.0,
+        1e-4,
+        {},
+    ),
+    "segments of two leaves (zero crossings)": (fh.Loop(OSC, fh.clegg(1.0, 0.6)), 100.0, 4e-3, {}),
     "divergence": (
         fh.Loop("1/(s^0.5-1)", _ci(0.6, fh.FixedInstants(0.05), fh.ToValue(1.0, 1, 1.0), a=1.0)),
         50.0,
@@ -206,6 +213,8 @@ def test_the_compiled_path_gives_the_python_paths_run(name: str) -> None:
         "PI+CI^0.5",
         "reference steps",
         "sine reference (a describing function's run)",
+        "segments of two leaves (fixed instants)",
+        "segments of two leaves (zero crossings)",
         "divergence",
     ],
 )
@@ -232,7 +241,7 @@ def _codes(name: str, monkeypatch: pytest.MonkeyPatch) -> Counter[int]:
     ("name", "code"),
     [
         ("crossings inside the start-up block", event_kernels.BAIL_OTHER),
-        ("segments longer than a leaf", event_kernels.BAIL_SEGMENT),
+        ("segments longer than the kernel's 1024 steps", event_kernels.BAIL_SEGMENT),
         ("event budget", event_kernels.BAIL_BUDGET),
         ("divergence", event_kernels.BAIL_OTHER),
         ("periodic CI^0.5", event_kernels.BAIL_DONE),

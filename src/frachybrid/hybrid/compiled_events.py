@@ -62,20 +62,25 @@ if TYPE_CHECKING:
 
 kernels = lazy_module("frachybrid.hybrid.event_kernels")
 
-__all__ = ["LEAF", "MAP_KINDS", "UNUSED", "WARM_UP", "RestartPlan", "advance", "plan"]
+__all__ = ["MAP_KINDS", "NSEG", "UNUSED", "WARM_UP", "RestartPlan", "advance", "plan"]
 
 #: The reset maps the kernel applies, by its code.
 MAP_KINDS: dict[type, int] = {ToZero: 0, ToValue: 1, VariableValue: 2, StateFeedbackValue: 3}
 #: ``settings["event_path"]`` of a run that qualified but whose segments never were short enough.
 UNUSED = "python: qualifies for the compiled path, but its segments were too long to use it"
+#: Most steps of a segment in the kernel: two leaves, the second one's history from the first by
+#: one FFT convolution of 1024 points (the kernel's own radix-2 FFT, measured 3x slower than
+#: scipy's real FFT: longer segments, whose pushes are more and longer, gained nothing over the
+#: Python path at 2048 and lost at 4096).  A longer one without an event goes back to Python.
+NSEG = 1024
 #: Samples and instants per kernel call (the call is repeated while the run goes on).
-ROWS_PER_CALL = 1 << 16
+ROWS_PER_CALL = 1 << 17
 INSTANTS_PER_CALL = 1 << 12
-#: Instants in a row whose segments were at most a leaf of steps (:data:`LEAF`) before the compiled
+#: Instants in a row whose segments fitted the kernel (at most :data:`NSEG` steps) before the compiled
 #: path is tried: a run with a few events, or with events far apart (where an event costs little
 #: against its segment), never compiles the kernel (15-20 s, once per installation), one with many
 #: close events pays it once and then runs its events at a few plain steps each.  After the kernel
-#: hands back a segment longer than a leaf, the count starts again.
+#: hands back a longer segment, the count starts again.
 WARM_UP = 8
 
 
@@ -131,7 +136,7 @@ def _method_args(flow: CQRestartFlow) -> tuple[Any, ...] | str:
     for o in range(len(orders)):
         rows = np.nonzero(wrow == o)[0]
         order_rows[o, : rows.size], order_cnt[o] = rows, rows.size
-    n_w = LEAF + 2 + kernels.PIECE
+    n_w = NSEG + LEAF + 2 + kernels.PIECE  # the start-up terms of every row a segment can reach
     wts = np.stack([bank.weights(a, n_w)[0][: n_w + 1] for a in orders])
     fpc = np.stack([bank.weights(a, n_w)[1][: n_w + 1] for a in orders])
     R = 2 * max(LEAF, math.isqrt(DIRECT_LIMIT)) + 1  # CQStepper._reversed_lead of a long segment
@@ -171,8 +176,26 @@ def _method_args(flow: CQRestartFlow) -> tuple[Any, ...] | str:
     stiff = bool(method.stiff_check and np.all(alpha < 1.0))
     return (
         w0, wr, wrow, wts, fpc, order_rows, order_cnt, m, Cb, Lb, Vb, wsb, exps, e_base, exact, stiff,
-        startup.CHECK_FROM, startup.STIFF_DEPARTURE, LEAF, *dd,
+        startup.CHECK_FROM, startup.STIFF_DEPARTURE, LEAF, *_spectra(bank, orders), *dd,
     )  # fmt: skip
+
+
+def _spectra(bank: Any, orders: list[float]) -> tuple[Any, ...]:
+    """The weights' spectra of every block length the kernel pushes (``2B`` points for blocks of
+    ``B = LEAF 2^l <= NSEG / 2``), side by side per order, and the FFT's twiddles."""
+    sizes = []
+    B = LEAF
+    while 2 * B <= NSEG:
+        sizes.append(2 * B)
+        B *= 2
+    off = np.concatenate([[0], np.cumsum(sizes)[:-1]]).astype(np.int64)
+    spec = np.zeros((len(orders), int(sum(sizes))), dtype=np.complex128)
+    for o, a in enumerate(orders):
+        w = bank.lags(a, NSEG)
+        for k, n in enumerate(sizes):
+            spec[o, off[k] : off[k] + n] = np.fft.fft(w[:n])
+    tw = np.exp(-2j * np.pi * np.arange(NSEG // 2) / NSEG)
+    return NSEG, spec, off, tw
 
 
 def _refined_args(flow: CQRestartFlow | None, gammas: tuple[float, ...], m: int) -> tuple[Any, ...]:
@@ -355,16 +378,17 @@ def _kernel(run: Run, p: RestartPlan, state: NDArray[np.float64], out: _Out) -> 
         return int(kernels.BAIL_OTHER)
 
 
-def _cut(run: Run, p: RestartPlan, out: _Out, n_ins: int) -> tuple[int, int | None, NDArray[np.int64]]:
+def _cut(run: Run, p: RestartPlan, out: _Out, n_ins: int) -> tuple[int, int | None, NDArray[np.int64], bool]:
     """How many instants to keep (a Zeno stop or finding ends the batch there), the index of the
-    finding among the resets, and the resets kept; the Zeno watch has seen them."""
+    finding among the resets, the resets kept, and whether the batch ends before the run's end
+    (the final segment after a cut is not kept); the Zeno watch has seen them."""
     zeno, watch = run.zeno, run.watcher.watches[p.i_src]
-    cut = n_ins
+    cut, early = n_ins, False
     z = zeno.record
     if z is not None and z.action == "stop":  # a stop found before the run: at the first instant past it
         late = np.flatnonzero(out.tau[:n_ins] >= min(zeno.stop_at, z.time))
         if late.size:
-            cut = int(late[0]) + 1
+            cut, early = int(late[0]) + 1, True
     applied = np.flatnonzero(out.applied[:cut])
     found = zeno.observe_resets(p.i_src, out.tau[applied]) if applied.size else None
     if found is not None:  # the Zeno watch acts at that reset: the instants after it are not kept
@@ -372,16 +396,16 @@ def _cut(run: Run, p: RestartPlan, out: _Out, n_ins: int) -> tuple[int, int | No
         watch.last_event = float(out.tau[j])
         watch.state[:] = out.state[j]
         zeno.observe([(p.i_src, "reset")], float(out.tau[j]), run.watcher)
-        cut = j + 1
+        cut, early = j + 1, True
         applied = applied[: found + 1]
-    return cut, found, applied
+    return cut, found, applied, early
 
 
 def _commit(run: Run, p: RestartPlan, code: int, state: NDArray[np.float64], out: _Out) -> int:
     """Write the kept instants into the run (record, events, watch, flow, schedule position)."""
     n_ins, n_rows, solved = (int(c) for c in out.counts)
-    cut, found, applied = _cut(run, p, out, n_ins)
-    done = code == kernels.BAIL_DONE and cut == n_ins
+    cut, found, applied, early = _cut(run, p, out, n_ins)
+    done = code == kernels.BAIL_DONE and not early
     watch = run.watcher.watches[p.i_src]
     Zm, Zp = out.Zm[applied], out.Zp[applied]
     run.rec.events.extend(

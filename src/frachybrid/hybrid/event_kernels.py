@@ -9,7 +9,8 @@ crossings detected by :func:`frachybrid.timesim.kernels.crossing` with the drive
 scale, located by the quadratic through the last three samples, and the standard reset maps.
 
 It commits whole segments only.  A segment that needs what the kernel does not do (a crossing
-inside the start-up block, an event that does not come within the first leaf, a divergence, a
+inside the start-up block, an event that does not come within ``nseg`` steps (two leaves, the
+second one's history by an FFT convolution in the kernel, :func:`_push_blocks`), a divergence, a
 crossing inside a dwell, the event budget) ends the call with the state of its start, and the
 Python path takes that segment from there: the result is the same either way.
 
@@ -38,7 +39,7 @@ __all__ = [
 ]
 
 #: Why :func:`restart_events` returned: the run reached ``t_final``; the event budget or the output
-#: arrays are used up; a segment outgrew the first leaf; a segment needs the Python path.
+#: arrays are used up; a segment outgrew the kernel's ``nseg`` steps; a segment needs the Python path.
 BAIL_DONE, BAIL_BUDGET, BAIL_ROWS, BAIL_SEGMENT, BAIL_OTHER = 0, 1, 2, 3, 4
 
 #: Steps :func:`restart_events` advances per call of the leaf kernel (a multiple of its groups of 8,
@@ -389,6 +390,82 @@ def _start_terms(
 
 
 @njit(cache=True)
+def _fft(a: NDArray[np.complex128], tw: NDArray[np.complex128], inverse: bool) -> None:
+    # pragma: no cover - compiled
+    """In-place radix-2 FFT of ``a`` (length a power of two dividing ``2 len(tw)``), with the
+    twiddles ``tw[k] = exp(-2πik/N_max)`` made once (accurate to an ulp each, no recurrence)."""
+    n = a.shape[0]
+    j = 0
+    for i in range(1, n):  # bit reversal
+        bit = n >> 1
+        while j & bit:
+            j ^= bit
+            bit >>= 1
+        j ^= bit
+        if i < j:
+            a[i], a[j] = a[j], a[i]
+    n_max = 2 * tw.shape[0]
+    length = 2
+    while length <= n:
+        half = length // 2
+        stride = n_max // length
+        for start in range(0, n, length):
+            for k in range(half):
+                w = tw[k * stride]
+                if inverse:
+                    w = w.conjugate()
+                u = a[start + k]
+                v = a[start + k + half] * w
+                a[start + k] = u + v
+                a[start + k + half] = u - v
+        length *= 2
+    if inverse:
+        for i in range(n):
+            a[i] /= n
+
+
+@njit(cache=True)
+def _push_blocks(
+    c: int,
+    L: int,
+    rows_end: int,
+    src: NDArray[np.float64],
+    hist: NDArray[np.float64],
+    wrow: NDArray[np.int64],
+    spec: NDArray[np.complex128],
+    spec_off: NDArray[np.int64],
+    tw: NDArray[np.complex128],
+    buf: NDArray[np.complex128],
+) -> None:  # pragma: no cover - compiled
+    """The blocks completed by the ``c``-th leaf, added to the history sums of the rows they owe
+    (``CQStepper._push``): block ``b`` of ``B = L 2^l`` sources from ``a = 1 + b B`` adds
+    ``Σ_j w_{r-j} src_j`` to rows ``a + B <= r < min(a + 2B, rows_end)``, by one FFT convolution of
+    ``2B`` points with the weights' spectrum ``spec[o, spec_off[l]:]``."""
+    d = src.shape[0]
+    level = 0
+    while c % (1 << level) == 0:
+        b = (c >> level) - 1
+        if b % 2 == 0:
+            B = L << level
+            a = 1 + b * B
+            hi = min(a + 2 * B, rows_end)
+            if a + B < hi:
+                n = 2 * B
+                off = spec_off[level]
+                for i in range(d):
+                    for q in range(n):
+                        buf[q] = src[i, a + q] if q < B else 0.0
+                    _fft(buf[:n], tw, False)
+                    o = wrow[i]
+                    for q in range(n):
+                        buf[q] *= spec[o, off + q]
+                    _fft(buf[:n], tw, True)
+                    for r in range(a + B, hi):
+                        hist[i, r] += buf[r - a].real
+        level += 1
+
+
+@njit(cache=True)
 def _start_segment(  # noqa: C901, PLR0912 (a numba kernel: CQStepper._startup in one function)
     A: NDArray[np.float64],
     B: NDArray[np.float64],
@@ -681,6 +758,10 @@ def restart_events(  # noqa: C901, PLR0912, PLR0915 (the driver loop, as the Pyt
     check_from: float,
     stiff_departure: float,
     leaf: int,
+    nseg: int,
+    spec: NDArray[np.complex128],
+    spec_off: NDArray[np.int64],
+    tw: NDArray[np.complex128],
     refined: bool,
     w_small: NDArray[np.float64],
     s_small: NDArray[np.float64],
@@ -746,7 +827,8 @@ def restart_events(  # noqa: C901, PLR0912, PLR0915 (the driver loop, as the Pyt
     zero = L - L
     one = zero + 1
     no = L < 0
-    N = L + 2 + PIECE
+    N = nseg + L + 2 + PIECE
+    buf = np.empty(2 * tw.shape[0], dtype=np.complex128)
     x, src, hist = np.zeros((N, d)), np.zeros((d, N)), np.zeros((d, N))
     bu, W, ind_off = np.zeros((N, d)), np.zeros((N, 3)), np.zeros(N)
     near, inactive, c1 = np.zeros((1, d)), np.zeros(state.shape[0]), np.zeros(d)
@@ -766,7 +848,7 @@ def restart_events(  # noqa: C901, PLR0912, PLR0915 (the driver loop, as the Pyt
     n_ins, rows, solved_all, n_events = 0, 0, 0, 0
     while True:
         # ---------------------------------------------------------------- a new segment
-        if n_ins >= ins_tau.shape[0] or rows + L + 4 > out_t.shape[0]:
+        if n_ins >= ins_tau.shape[0] or rows + nseg + L + 4 > out_t.shape[0]:
             return BAIL_ROWS
         while si < ns and sched_t[si] <= t0 + eps_t:
             si += 1
@@ -836,6 +918,8 @@ def restart_events(  # noqa: C901, PLR0912, PLR0915 (the driver loop, as the Pyt
         _start_terms(hist, zero, m + 1, order_rows, order_cnt, wts, fpc, f0s, ee, ec, no_pow)
         filled = started = m + 1
         n = solved = m
+        n_local = one  # the current leaf's first step
+        zeroed = end + PIECE  # hist rows below are cleared for this segment
         a = 0  # the first sample of the current chunk (as the Python driver cuts them)
         _copy(hint, auth)
         k_fire = -1
@@ -873,7 +957,7 @@ def restart_events(  # noqa: C901, PLR0912, PLR0915 (the driver loop, as the Pyt
                     k = cq_leaf(
                         n_from,
                         piece_end,
-                        one,
+                        n_local,
                         wr,
                         wrow,
                         hist,
@@ -910,8 +994,19 @@ def restart_events(  # noqa: C901, PLR0912, PLR0915 (the driver loop, as the Pyt
                 k_fire = _scan(x, W, a, n, n_max, t0, h, t_stop, sig_row, sig_roww, level, auth)
             if k_fire >= 0 or n == n_max:
                 break
-            if n >= end - 1:  # the first leaf is done without an event: the Python path goes on
-                return BAIL_SEGMENT
+            if n >= end - 1:  # a leaf done without an event: push its blocks, then the next leaf
+                if n >= nseg:  # longer than the kernel's arrays: the Python path goes on
+                    return BAIL_SEGMENT
+                c = (n - 1) // L + 1
+                rows_end = min(n_max + 1, nseg + 1)
+                reach = min(rows_end, n + 1 + (c & -c) * L)  # the rows the completed blocks owe
+                for i in range(d):
+                    for j in range(zeroed, max(reach, n + 1 + L + PIECE)):
+                        hist[i, j] = 0.0
+                zeroed = max(zeroed, reach, n + 1 + L + PIECE)
+                _push_blocks(c, L, rows_end, src, hist, wrow, spec, spec_off, tw, buf)
+                n_local = n + 1
+                end = min(n_local + L, n_max + 1)
             # a hint of the leaf kernel that the driver's scan does not confirm: the chunk is kept
             a = n
             _copy(hint, auth)

@@ -208,7 +208,7 @@ class Run:
         self.event_path = "python"
         self.compiled_instants = 0  # instants committed by the compiled event path
         self._wait = 0  # instants the Python path takes after the kernel handed a segment back
-        self._short = 0  # instants in a row whose segment was at most a leaf of steps
+        self._short = 0  # instants in a row whose segment fitted the kernel (NSEG steps)
         self._segment_t0 = 0.0
 
     # ------------------------------------------------------------------------------ start
@@ -276,7 +276,7 @@ class Run:
         self._segment_t0 = self.t_now
         if self.watcher.watches[p.i_src].dwell:  # a Zeno dwell: the Python path from here on
             self._compiled = None
-        if code == compiled_events.kernels.BAIL_SEGMENT:  # long segments again: wait for short ones
+        if code == compiled_events.kernels.BAIL_SEGMENT:  # a segment too long: wait for short ones
             self._short = 0
         elif code != compiled_events.kernels.BAIL_DONE:
             self._wait = 1
@@ -382,7 +382,7 @@ class Run:
         self.max_steps = SMALL_CHUNK
         if self._wait:
             self._wait -= 1
-        short = tau - self._segment_t0 <= compiled_events.LEAF * self.opts.dt
+        short = tau - self._segment_t0 <= compiled_events.NSEG * self.opts.dt
         self._short = self._short + 1 if short else 0
         self._segment_t0 = tau
         self.zeno.observe(applied, tau, self.watcher)
