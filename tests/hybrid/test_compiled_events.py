@@ -302,13 +302,13 @@ def test_runs_that_do_not_qualify_say_why(name: str) -> None:
     assert r.settings["compiled_instants"] == 0
 
 
-@pytest.mark.parametrize(("events", "compiled"), [(5, 0), (200, 200 - 8)])
+@pytest.mark.parametrize(("events", "compiled"), [(5, 0), (31, 0), (200, 200 - 32)])
 def test_the_first_instants_take_the_python_path(
     monkeypatch: pytest.MonkeyPatch, events: int, compiled: int
 ) -> None:
     """By default the kernel starts after ``WARM_UP`` instants: a run with a few events never compiles
     it; the run is the same either way."""
-    monkeypatch.setattr(compiled_events, "WARM_UP", 8)
+    monkeypatch.setattr(compiled_events, "WARM_UP", 32)
     loop = fh.Loop("0", _ci(0.7, fh.FixedInstants(1.0 / (events + 1))), reference=1.0)
     fast = fh.simulate(loop, 1.0, 1e-4)
     slow = fh.simulate(loop, 1.0, 1e-4, event_path="python")

@@ -81,7 +81,7 @@ INSTANTS_PER_CALL = 1 << 12
 #: against its segment), never compiles the kernel (15-20 s, once per installation), one with many
 #: close events pays it once and then runs its events at a few plain steps each.  After the kernel
 #: hands back a longer segment, the count starts again.
-WARM_UP = 8
+WARM_UP = 32
 
 
 @dataclass(frozen=True)
