@@ -129,6 +129,16 @@ CASES: dict[str, tuple[fh.Loop, float, float, dict[str, Any]]] = {
         {},
     ),
     "segments of two leaves (zero crossings)": (fh.Loop(OSC, fh.clegg(1.0, 0.6)), 100.0, 4e-3, {}),
+    "accumulating crossings on a fractional plant (alpha 1.2, sine)": (
+        fh.Loop(
+            "1/(s^0.5+1)",
+            fh.ResetController(-1.0, 1.0, 1.0, 0.5, 1.2, fh.ZeroCrossing(), fh.ToValue(0.319, 1, 1.0)),
+            reference=("sine", 1.0, 0.7555),
+        ),
+        20.0,
+        2e-3,
+        {},
+    ),
     "divergence": (
         fh.Loop("1/(s^0.5-1)", _ci(0.6, fh.FixedInstants(0.05), fh.ToValue(1.0, 1, 1.0), a=1.0)),
         50.0,
@@ -199,7 +209,7 @@ def test_the_compiled_path_gives_the_python_paths_run(name: str) -> None:
     assert fast.suppressed_events == slow.suppressed_events
     assert fast.events_truncated == slow.events_truncated
     assert fast.diverged == slow.diverged
-    assert fast.zeno == slow.zeno
+    _same_zeno(fast.zeno, slow.zeno, float(fast.t[-1]))
     assert fast.settings["solved_steps"] == slow.settings["solved_steps"]
     assert fast.settings["kept_steps"] == slow.settings["kept_steps"]
 
@@ -423,9 +433,20 @@ def test_random_loops_run_the_same_on_both_paths(seed: int) -> None:
     assert len(fast.events) == len(slow.events)
     scale = max(1.0, float(np.max(np.abs(slow.y))), float(np.max(np.abs(slow.x_controller))))
     np.testing.assert_allclose(fast.y, slow.y, rtol=0, atol=1e-8 * scale)
-    assert (fast.diverged, fast.zeno, fast.suppressed_events) == (
-        slow.diverged,
-        slow.zeno,
-        slow.suppressed_events,
-    )
+    assert (fast.diverged, fast.suppressed_events) == (slow.diverged, slow.suppressed_events)
+    _same_zeno(fast.zeno, slow.zeno, t_final)
     assert fast.settings["solved_steps"] == slow.settings["solved_steps"]
+
+
+def _same_zeno(a: Any, b: Any, t_final: float) -> None:
+    """The same Zeno finding, its instants to rounding (a located crossing's time may differ by an
+    ulp between the paths: a drawn loop's accumulating resets gave 3.9440923319907024 against
+    3.944092331990703)."""
+    assert (a is None) == (b is None)
+    if a is None:
+        return
+    assert (a.count, a.kind, a.action, a.source) == (b.count, b.kind, b.action, b.source)
+    np.testing.assert_allclose([a.time, a.dwell], [b.time, b.dwell], rtol=0, atol=1e-12 * t_final)
+    assert np.isnan(a.limit) == np.isnan(b.limit)
+    if not np.isnan(a.limit):
+        np.testing.assert_allclose(a.limit, b.limit, rtol=1e-9)
