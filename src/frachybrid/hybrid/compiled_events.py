@@ -33,7 +33,6 @@ Which path ran is ``result.settings["event_path"]``; the two agree to rounding
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
@@ -54,8 +53,7 @@ from frachybrid.hybrid.reset_controllers import (
 from frachybrid.hybrid.result import Event
 from frachybrid.hybrid.signals import Constant, PiecewiseConstant, Sampled, Sine
 from frachybrid.timesim import startup
-from frachybrid.timesim.history import DIRECT_LIMIT, LEAD_ZEROS, LEAF, _exact_ratios
-from frachybrid.timesim.weights import correction_exponents, start_exponents
+from frachybrid.timesim.history import LEAF, CQStepper, _exact_ratios
 
 if TYPE_CHECKING:
     from frachybrid.hybrid.run import Run
@@ -129,8 +127,13 @@ def _method_args(flow: CQRestartFlow) -> tuple[Any, ...] | str:
     """Weights, reversed lead rows and the start-up block's data, as the steppers of the flow use them."""
     alpha, method, bank = flow.alpha, flow.method, flow.bank
     d = alpha.size
-    orders = sorted({float(a) for a in alpha})
-    wrow = np.array([orders.index(float(a)) for a in alpha], dtype=np.int64)
+    # a stepper of two leaves, for what every segment's stepper sets up the same way: the distinct
+    # orders, the lag-0 weights, the reversed lead rows, the starting exponents and their count
+    probe = CQStepper(alpha, method, flow.dt, 2 * LEAF, np.zeros(d), bank=bank)
+    if probe.start_fallback:
+        return "starting weights that cannot be formed"
+    orders, wrow, w0, wr = probe.orders, probe.wrow, probe.w0, probe.wr
+    g, m = probe.gammas, probe.m
     order_rows = np.zeros((len(orders), d), dtype=np.int64)
     order_cnt = np.zeros(len(orders), dtype=np.int64)
     for o in range(len(orders)):
@@ -139,23 +142,8 @@ def _method_args(flow: CQRestartFlow) -> tuple[Any, ...] | str:
     n_w = NSEG + LEAF + 2 + kernels.PIECE  # the start-up terms of every row a segment can reach
     wts = np.stack([bank.weights(a, n_w)[0][: n_w + 1] for a in orders])
     fpc = np.stack([bank.weights(a, n_w)[1][: n_w + 1] for a in orders])
-    R = 2 * max(LEAF, math.isqrt(DIRECT_LIMIT)) + 1  # CQStepper._reversed_lead of a long segment
-    wu = bank.stacked(tuple(orders), R)
-    wr = np.zeros((len(orders), R + LEAD_ZEROS))
-    wr[:, LEAD_ZEROS:] = wu[:, :R][:, ::-1]
-    w0 = np.array([bank.lags(float(a), 0)[0] for a in alpha])
-    gammas = (
-        correction_exponents(alpha, method.correction_limit, method.max_terms)
-        if method.uses_starting_weights
-        else []
-    )
-    m = len(start_exponents(gammas, method.exact_exponents)) if gammas else 0
-    g = tuple(gammas)
     if m:
-        try:
-            data = {a: bank.starting(a, g, m) for a in orders}
-        except np.linalg.LinAlgError:
-            return "starting weights that cannot be formed"
+        data = {a: bank.starting(a, g, m) for a in orders}
         blocks = {a: bank.block(a, g, m) for a in orders}
         refined = max(b.amplification for b in blocks.values()) > startup.AMPLIFICATION_LIMIT
         per = [blocks[float(a)] for a in alpha]
@@ -207,11 +195,7 @@ def _refined_args(flow: CQRestartFlow | None, gammas: tuple[float, ...], m: int)
     w = np.stack([bank.weights(float(a), m)[0][: m + 1] for a in alpha])
     s = np.stack([bank.weights(float(a), m)[1][: m + 1] for a in alpha])
     ext = [bank.extended(float(a), gammas, m) for a in alpha]
-    W_hi = np.ascontiguousarray(np.stack([e.W[0][1 : m + 1] for e in ext]))
-    W_lo = np.ascontiguousarray(np.stack([e.W[1][1 : m + 1] for e in ext]))
-    V_hi = np.ascontiguousarray(np.stack([e.Vinv[0] for e in ext]))
-    V_lo = np.ascontiguousarray(np.stack([e.Vinv[1] for e in ext]))
-    return True, w, s, W_hi, W_lo, V_hi, V_lo, startup.MAX_SWEEPS
+    return True, w, s, *startup.refined_arrays(ext, m), startup.MAX_SWEEPS
 
 
 def _structure(run: Run) -> int | str:
@@ -365,17 +349,14 @@ def _kernel(run: Run, p: RestartPlan, state: NDArray[np.float64], out: _Out) -> 
     assert isinstance(flow, CQRestartFlow)
     budget = o.max_events - len(run.rec.events)
     ekind, tt, vv, cnt, par, has_breaks = p.exo_args
-    try:
-        return int(
-            kernels.restart_events(
-                *p.loop_args, *p.method_args, *p.map_args, p.sched_t, p.sched_kind, run.si, has_breaks,
-                ekind, tt, vv, cnt, par, flow.t0, flow.Z0, state, o.t_final, o.dt, run.eps_t, o.max_state,
-                budget, out.t, out.Z, out.W, out.tau, out.Zm, out.Zp, out.applied, out.rows, out.si,
-                out.solved, out.state, out.counts,
-            )
-        )  # fmt: skip
-    except np.linalg.LinAlgError:  # pragma: no cover - the kernel solves its own blocks
-        return int(kernels.BAIL_OTHER)
+    return int(
+        kernels.restart_events(
+            *p.loop_args, *p.method_args, *p.map_args, p.sched_t, p.sched_kind, run.si, has_breaks,
+            ekind, tt, vv, cnt, par, flow.t0, flow.Z0, state, o.t_final, o.dt, run.eps_t, o.max_state,
+            budget, out.t, out.Z, out.W, out.tau, out.Zm, out.Zp, out.applied, out.rows, out.si,
+            out.solved, out.state, out.counts,
+        )
+    )  # fmt: skip
 
 
 def _cut(run: Run, p: RestartPlan, out: _Out, n_ins: int) -> tuple[int, int | None, NDArray[np.int64], bool]:

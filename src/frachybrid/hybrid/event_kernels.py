@@ -27,7 +27,7 @@ from numba import njit
 from numpy.typing import NDArray
 
 from frachybrid.timesim.indicator import IND_DWELL_UNTIL, IND_LAST_SIGN
-from frachybrid.timesim.kernels import add_start_terms, cq_leaf, crossing, refined_block
+from frachybrid.timesim.kernels import add_start_terms, cq_leaf, crossing, lu_factor, lu_solve, refined_block
 
 __all__ = [
     "BAIL_BUDGET",
@@ -57,53 +57,34 @@ def _copy(dst: NDArray[np.float64], src: NDArray[np.float64]) -> None:  # pragma
 @njit(cache=True)
 def _solve(M: NDArray[np.float64], b: NDArray[np.float64], out: NDArray[np.float64]) -> bool:
     # pragma: no cover - compiled
-    """``M out = b`` by Gaussian elimination with partial pivoting (``M``, ``b`` overwritten);
-    False when ``M`` is singular.  Numba's LAPACK bindings would cost seconds of compilation."""
-    n = b.shape[0]
-    for k in range(n):
-        p = k
-        big = abs(M[k, k])
-        for i in range(k + 1, n):
-            if abs(M[i, k]) > big:
-                big = abs(M[i, k])
-                p = i
-        if big == 0.0:
+    """``M out = b`` (:func:`frachybrid.timesim.kernels.lu_factor`); False when ``M`` is singular
+    or the solution is not finite."""
+    LU, piv, ok = lu_factor(M)
+    if not ok:
+        return False
+    x = lu_solve(LU, piv, b)
+    for i in range(b.shape[0]):
+        if not math.isfinite(x[i]):
             return False
-        if p != k:
-            for j in range(n):
-                M[k, j], M[p, j] = M[p, j], M[k, j]
-            b[k], b[p] = b[p], b[k]
-        for i in range(k + 1, n):
-            f = M[i, k] / M[k, k]
-            for j in range(k + 1, n):
-                M[i, j] -= f * M[k, j]
-            b[i] -= f * b[k]
-    for i in range(n - 1, -1, -1):
-        acc = b[i]
-        for j in range(i + 1, n):
-            acc -= M[i, j] * out[j]
-        out[i] = acc / M[i, i]
-    for i in range(n):  # noqa: SIM110 (a compiled loop, no generator)
-        if not math.isfinite(out[i]):
-            return False
+        out[i] = x[i]
     return True
 
 
 @njit(cache=True)
 def _inverse(M: NDArray[np.float64], out: NDArray[np.float64]) -> bool:  # pragma: no cover - compiled
-    """``out = M^-1`` column by column (:func:`_solve`); False when ``M`` is singular."""
+    """``out = M^-1``, one factorisation and a solve per column; False when ``M`` is singular."""
     n = M.shape[0]
-    work = np.empty((n, n))
-    e = np.empty(n)
-    col = np.empty(n)
+    LU, piv, ok = lu_factor(M)
+    if not ok:
+        return False
+    e = np.zeros(n)
     for c in range(n):
+        e[c] = 1.0
+        col = lu_solve(LU, piv, e)
+        e[c] = 0.0
         for i in range(n):
-            for j in range(n):
-                work[i, j] = M[i, j]
-            e[i] = 1.0 if i == c else 0.0
-        if not _solve(work, e, col):
-            return False
-        for i in range(n):
+            if not math.isfinite(col[i]):
+                return False
             out[i, c] = col[i]
     return True
 

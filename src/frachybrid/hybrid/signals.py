@@ -150,10 +150,6 @@ class Sine(Signal):
             self.offset + self.amplitude * np.sin(self.omega * np.asarray(t, dtype=float) + self.phase)
         )
 
-    def into(self, t: NDArray[np.float64], out: NDArray[np.float64]) -> None:
-        """Write the values at ``t`` into ``out``."""
-        out[:] = self(t)
-
     def at(self, t: float, left: bool = False) -> float:
         """The value at ``t`` (s): continuous, so the left limit is the value."""
         return float(self.offset + self.amplitude * math.sin(self.omega * t + self.phase))

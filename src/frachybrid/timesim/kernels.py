@@ -309,7 +309,37 @@ def _two_prod(a: float, b: float) -> tuple[float, float]:  # pragma: no cover - 
 
 
 @njit(cache=True)
-def _lu_solve(
+def lu_factor(M: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.int64], bool]:
+    # pragma: no cover - compiled
+    """Gaussian elimination with partial pivoting: ``(LU, piv, ok)`` for :func:`lu_solve`
+    (``ok`` False when ``M`` is singular).  Numba's LAPACK bindings would cost seconds of
+    compilation in every kernel that solves a small system."""
+    n = M.shape[0]
+    LU = M.copy()
+    piv = np.arange(n)
+    for k in range(n):
+        p = k
+        big = abs(LU[k, k])
+        for i in range(k + 1, n):
+            if abs(LU[i, k]) > big:
+                big = abs(LU[i, k])
+                p = i
+        if big == 0.0:
+            return LU, piv, False
+        if p != k:
+            for j in range(n):
+                LU[k, j], LU[p, j] = LU[p, j], LU[k, j]
+            piv[k], piv[p] = piv[p], piv[k]
+        for i in range(k + 1, n):
+            f = LU[i, k] / LU[k, k]
+            LU[i, k] = f
+            for j in range(k + 1, n):
+                LU[i, j] -= f * LU[k, j]
+    return LU, piv, True
+
+
+@njit(cache=True)
+def lu_solve(
     LU: NDArray[np.float64], piv: NDArray[np.int64], b: NDArray[np.float64]
 ) -> NDArray[np.float64]:  # pragma: no cover
     n = b.shape[0]
@@ -330,7 +360,7 @@ def _lu_solve(
 
 
 @njit(cache=True)
-def refine_solve(  # noqa: C901 (a numba kernel: one loop on purpose)
+def refine_solve(
     M_hi: NDArray[np.float64],
     M_lo: NDArray[np.float64],
     r_hi: NDArray[np.float64],
@@ -349,27 +379,10 @@ def refine_solve(  # noqa: C901 (a numba kernel: one loop on purpose)
     factors: the refinement converges only while ``cond(M) · 2^-53 < 1``).
     """
     n = M_hi.shape[0]
-    LU = M_hi.copy()
-    piv = np.arange(n)
-    for k in range(n):
-        p = k
-        big = abs(LU[k, k])
-        for i in range(k + 1, n):
-            if abs(LU[i, k]) > big:
-                big = abs(LU[i, k])
-                p = i
-        if big == 0.0:
-            return -1
-        if p != k:
-            for j in range(n):
-                LU[k, j], LU[p, j] = LU[p, j], LU[k, j]
-            piv[k], piv[p] = piv[p], piv[k]
-        for i in range(k + 1, n):
-            f = LU[i, k] / LU[k, k]
-            LU[i, k] = f
-            for j in range(k + 1, n):
-                LU[i, j] -= f * LU[k, j]
-    x0 = _lu_solve(LU, piv, r_hi)
+    LU, piv, ok = lu_factor(M_hi)
+    if not ok:
+        return -1
+    x0 = lu_solve(LU, piv, r_hi)
     for i in range(n):  # element loops: a slice assignment costs numba ~1.8 s more to compile
         x_hi[i] = x0[i]
         x_lo[i] = 0.0
@@ -384,7 +397,7 @@ def refine_solve(  # noqa: C901 (a numba kernel: one loop on purpose)
                 sh, t = _two_sum(sh, -pr)
                 sl += t - e
             res[i] = sh + sl
-        dx = _lu_solve(LU, piv, res)
+        dx = lu_solve(LU, piv, res)
         step = 0.0
         size = 0.0
         for i in range(n):

@@ -279,6 +279,17 @@ def departure(x: F64, x_plain: F64, x0: F64) -> float:
     return num / scale
 
 
+def refined_arrays(ext: list[ExtendedStart], m: int) -> tuple[F64, F64, F64, F64]:
+    """Each state's :class:`ExtendedStart` stacked as :func:`frachybrid.timesim.kernels.refined_block`
+    takes them: ``W_hi, W_lo`` (``(d, m, m)``: ``[i, n-1, j-1]``, rows ``n = 1..m``) and ``V_hi,
+    V_lo`` (``(d, m, q)``)."""
+    W_hi = np.ascontiguousarray(np.stack([e.W[0][1 : m + 1] for e in ext]))
+    W_lo = np.ascontiguousarray(np.stack([e.W[1][1 : m + 1] for e in ext]))
+    V_hi = np.ascontiguousarray(np.stack([e.Vinv[0] for e in ext]))
+    V_lo = np.ascontiguousarray(np.stack([e.Vinv[1] for e in ext]))
+    return W_hi, W_lo, V_hi, V_lo
+
+
 def refined_solve(
     A: F64,
     bu: F64,
@@ -301,10 +312,7 @@ def refined_solve(
     place (at most :data:`MAX_SWEEPS`).
     """
     d = A.shape[0]
-    W_hi = np.stack([e.W[0][1 : m + 1] for e in ext])  # (d, m, m): [i, n-1, j-1]
-    W_lo = np.stack([e.W[1][1 : m + 1] for e in ext])
-    V_hi = np.stack([e.Vinv[0] for e in ext])  # (d, m, q)
-    V_lo = np.stack([e.Vinv[1] for e in ext])
+    W_hi, W_lo, V_hi, V_lo = refined_arrays(ext, m)
     x, f, coef = np.empty((m, d)), np.empty((m, d)), np.empty((d, V_hi.shape[2]))
     sweeps = kernels.refined_block(
         np.ascontiguousarray(A, dtype=float),
