@@ -44,6 +44,12 @@ def _ci(alpha: float, cond: Any, rmap: Any = None, a: float = -1.0, d_r: float =
 CASES: dict[str, tuple[fh.Loop, float, float, dict[str, Any]]] = {
     "periodic CI^0.5": (fh.Loop("0", _ci(0.5, fh.FixedInstants(0.01)), reference=1.0), 2.0, 1e-4, {}),
     "periodic CI^0.9": (fh.Loop("0", _ci(0.9, fh.FixedInstants(0.003)), reference=1.0), 1.0, 1e-4, {}),
+    "2^17 steps, 1310 resets": (
+        fh.Loop("0", _ci(0.7, fh.FixedInstants(0.01)), reference=1.0),
+        13.1072,
+        1e-4,
+        {},
+    ),
     "a double-double start-up block (CI^0.1)": (
         fh.Loop("0", _ci(0.1, fh.FixedInstants(0.01)), reference=1.0),
         1.0,
